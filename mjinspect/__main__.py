@@ -1,0 +1,5 @@
+"""``python -m mjinspect`` runs the CLI."""
+
+from mjinspect.cli import main
+
+main()

@@ -1,0 +1,1 @@
+"""Reference agents: discretized tabular Q-learning/SARSA and DDPG, in numpy."""

@@ -1,0 +1,43 @@
+"""What every agent's ``train`` returns, and the per-episode hook it calls.
+
+Kept free of I/O: ``mjinspect.bench`` turns a ``TrainResult`` into a run record on disk.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+
+@dataclass
+class EpisodeLog:
+    """One finished training episode."""
+
+    ret: float  # undiscounted return
+    length: int  # env steps
+    terminated: bool  # ended by the env, not by the time limit
+    reward_terms: dict[str, float]  # per-episode sums of each reward_* info term
+    env_steps: int  # total env steps of the run when this episode ended
+
+
+@dataclass
+class EvalPoint:
+    """Deterministic evaluation episodes at one point of training (apart from training returns)."""
+
+    env_steps: int
+    returns: list[float]
+    lengths: list[int]
+
+
+@dataclass
+class TrainResult:
+    episodes: list[EpisodeLog] = field(default_factory=list)
+    evals: list[EvalPoint] = field(default_factory=list)
+    env_steps: int = 0
+    # algorithm facts worth recording, e.g. the discretization chosen and why, hash collisions
+    notes: dict[str, Any] = field(default_factory=dict)
+
+
+# Called after each training episode with (episode_index, log); used for progress bars.
+EpisodeHook = Callable[[int, EpisodeLog], None]

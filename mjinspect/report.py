@@ -1,0 +1,395 @@
+"""Plain, frozen data passed between the introspection layer and the renderers.
+
+Only the introspection modules (``model``, ``observation``, ``action``, ``reward``, ``stats``) touch
+``mujoco.MjModel``/``MjData``; they return these dataclasses. Renderers (terminal, Markdown, JSON,
+site) take them and never import mujoco. ``to_jsonable`` turns any of them into plain JSON data.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+# --------------------------------------------------------------------------- model
+
+
+@dataclass(frozen=True)
+class Geom:
+    id: int
+    label: str
+    named: bool
+    type: str  # plane, hfield, sphere, capsule, ellipsoid, cylinder, box, mesh, sdf
+    size: tuple[float, ...]
+    pos: tuple[float, float, float]
+    rgba: tuple[float, float, float, float]
+    material: str | None
+    mesh: str | None
+    contype: int
+    conaffinity: int
+
+
+@dataclass(frozen=True)
+class Site:
+    id: int
+    label: str
+    named: bool
+    pos: tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class Body:
+    id: int
+    label: str
+    named: bool
+    parent: int  # -1 for the world body
+    depth: int
+    mass: float  # kg
+    inertia: tuple[float, float, float]  # principal moments, kg·m²
+    pos: tuple[float, float, float]  # in the parent frame, m
+    joints: tuple[int, ...]
+    geoms: tuple[Geom, ...]
+    sites: tuple[Site, ...]
+    children: tuple[int, ...]
+
+
+@dataclass(frozen=True)
+class Joint:
+    id: int
+    label: str
+    named: bool
+    type: str  # free, ball, slide, hinge
+    body: int
+    body_label: str
+    qpos_adr: int
+    qpos_width: int
+    dof_adr: int
+    dof_width: int
+    limited: bool
+    range: tuple[float, float] | None  # native unit: rad (hinge, ball) or m (slide); None if unlimited
+    range_deg: tuple[float, float] | None  # hinge/ball only
+    damping: tuple[float, ...]  # per dof
+    armature: tuple[float, ...]
+    frictionloss: tuple[float, ...]
+    stiffness: float
+    unit: str  # of its qpos: rad, m, or "m / unitless (quaternion)"
+
+
+@dataclass(frozen=True)
+class Actuator:
+    index: int  # = action index
+    label: str
+    named: bool
+    trntype: str  # joint, jointinparent, slidercrank, tendon, site, body
+    target_type: str  # joint, tendon, site, body
+    target: str
+    target_id: int
+    target_qpos_adr: int | None  # joints only
+    target_dof_adr: int | None  # joints only
+    gear: tuple[float, ...]  # the full 6-vector
+    dyntype: str
+    gaintype: str
+    biastype: str
+    gain: float  # gainprm[0]
+    ctrllimited: bool
+    ctrlrange: tuple[float, float] | None
+    forcelimited: bool
+    forcerange: tuple[float, float] | None
+    # gear[0] × gain × ctrlrange, clipped by forcerange; None when the force depends on state
+    # (a bias term or a non-fixed gain) or the control is unlimited.
+    generalized_force_range: tuple[float, float] | None
+    force_unit: str  # of the generalized force: N·m, N, or "-" when unknown
+
+
+@dataclass(frozen=True)
+class TendonElement:
+    type: str  # site, geom, pulley, joint
+    target: str
+    coef: float | None  # joints of a fixed tendon; pulley divisor
+
+
+@dataclass(frozen=True)
+class Tendon:
+    id: int
+    label: str
+    named: bool
+    kind: str  # fixed or spatial
+    limited: bool
+    range: tuple[float, float] | None
+    stiffness: float
+    damping: float
+    path: tuple[TendonElement, ...]
+
+
+@dataclass(frozen=True)
+class Sensor:
+    id: int
+    label: str
+    named: bool
+    type: str  # MuJoCo's name without mjSENS_, lower case: accelerometer, jointpos, …
+    object_type: str
+    object: str
+    dim: int
+    adr: int  # into sensordata
+    noise: float
+    cutoff: float
+
+
+@dataclass(frozen=True)
+class Equality:
+    id: int
+    label: str
+    named: bool
+    type: str  # connect, weld, joint, tendon, flex, distance
+    object_type: str
+    obj1: str
+    obj2: str
+    active: bool
+
+
+@dataclass(frozen=True)
+class ContactRule:
+    kind: str  # pair or exclude
+    label: str
+    first: str
+    second: str
+
+
+@dataclass(frozen=True)
+class Options:
+    timestep: float
+    integrator: str
+    gravity: tuple[float, float, float]
+    solver: str
+    iterations: int
+    tolerance: float
+    cone: str
+    jacobian: str
+    wind: tuple[float, float, float]
+    density: float
+    viscosity: float
+    # only for an env:
+    frame_skip: int | None
+    dt: float | None  # timestep × frame_skip
+    max_episode_steps: int | None
+
+
+@dataclass(frozen=True)
+class ModelCounts:
+    nbody: int
+    njnt: int
+    nq: int
+    nv: int
+    nu: int
+    ngeom: int
+    nsite: int
+    ntendon: int
+    nsensor: int
+    nsensordata: int
+    neq: int
+    nkey: int
+    nmesh: int
+
+
+@dataclass(frozen=True)
+class ModelReport:
+    counts: ModelCounts
+    bodies: tuple[Body, ...]
+    joints: tuple[Joint, ...]
+    actuators: tuple[Actuator, ...]
+    # True when actuator i drives a joint of lower qpos address than actuator i-1 (Ant's does)
+    action_order_differs: bool
+    action_order_note: str | None
+    tendons: tuple[Tendon, ...]
+    sensors: tuple[Sensor, ...]
+    equalities: tuple[Equality, ...]
+    contacts: tuple[ContactRule, ...]
+    options: Options
+
+
+# --------------------------------------------------------------------------- observation
+
+
+@dataclass(frozen=True)
+class Minus:
+    """The subtrahend of a ``difference`` row: obs = field[element] - minus.field[minus.element]."""
+
+    field: str
+    element: int
+    entity: str
+
+
+@dataclass(frozen=True)
+class ObsRow:
+    """Where one observation index comes from.
+
+    ``field``/``element`` name the flat element of ``MjData.<field>`` that feeds it. ``transform``
+    is one of identity, sin, cos, clip, difference, scale, or ``unattributed`` (then ``field``,
+    ``element``, ``entity`` … are None: never guessed).
+    """
+
+    index: int
+    field: str | None
+    element: int | None
+    entity: str | None
+    entity_type: str | None  # joint, body, site, tendon, actuator, sensor
+    component: str | None  # x, qw, torque_x, lin_z, angle, I_xx, …
+    transform: str
+    unit: str
+    dead: bool
+    clip: tuple[float, float] | None = None
+    minus: Minus | None = None
+    scale: float | None = None
+
+
+@dataclass(frozen=True)
+class Verification:
+    states: int
+    max_abs_error: float
+    ok: bool
+
+
+@dataclass(frozen=True)
+class ObservationReport:
+    size: int
+    rows: tuple[ObsRow, ...]
+    verification: Verification
+    unattributed: int
+    dead: int
+
+
+# --------------------------------------------------------------------------- action
+
+
+@dataclass(frozen=True)
+class ActionRow:
+    index: int
+    actuator: str
+    actuator_named: bool
+    target_type: str
+    target: str
+    qpos_adr: int | None
+    dof_adr: int | None
+    gear: float
+    low: float  # action space bounds
+    high: float
+    ctrlrange: tuple[float, float] | None
+    generalized_force_range: tuple[float, float] | None
+    force_unit: str
+
+
+@dataclass(frozen=True)
+class ActionReport:
+    size: int
+    rows: tuple[ActionRow, ...]
+    order_differs: bool
+    order_note: str | None
+
+
+# --------------------------------------------------------------------------- reward, stats
+
+
+@dataclass(frozen=True)
+class TermStats:
+    mean: float
+    std: float
+    min: float
+    max: float
+
+
+@dataclass(frozen=True)
+class RewardTerm:
+    key: str  # the info key, e.g. reward_forward
+    weight_kwarg: str | None  # the constructor kwarg that weights it, if one can be tied to it
+    weight: float | None
+    stats: TermStats
+
+
+@dataclass(frozen=True)
+class SumCheck:
+    steps: int
+    terms: tuple[str, ...]  # the info keys that are summed
+    max_abs_residual: float  # max |reward - sum(terms) - constant|
+    constant: float  # the residual's mean: a constant offset the info does not report (HumanoidStandup: +1)
+    ok: bool
+
+
+@dataclass(frozen=True)
+class Termination:
+    terminate_when_unhealthy: bool | None
+    healthy_ranges: dict[str, Any]  # kwarg name -> value, e.g. healthy_z_range
+    max_episode_steps: int | None
+    reset_noise_scale: float | None
+    episodes: int
+    early_termination_fraction: float  # of random-policy episodes
+
+
+@dataclass(frozen=True)
+class RewardReport:
+    terms: tuple[RewardTerm, ...]
+    weights: dict[str, Any]  # every weight-like constructor kwarg and its value
+    sum_check: SumCheck
+    termination: Termination
+    reward_stats: TermStats
+    source: dict[str, str]  # "_get_obs", "step", "_get_rew", … -> source text
+
+
+@dataclass(frozen=True)
+class RolloutStats:
+    """Per observation index statistics over ``steps`` seeded random-policy steps."""
+
+    steps: int
+    seed: int
+    mean: tuple[float, ...]
+    std: tuple[float, ...]
+    min: tuple[float, ...]
+    max: tuple[float, ...]
+    episode_lengths: tuple[int, ...]
+    episode_returns: tuple[float, ...]
+    steps_per_second: float
+
+
+# --------------------------------------------------------------------------- the whole report
+
+
+@dataclass(frozen=True)
+class Target:
+    kind: str  # env or file
+    id: str  # env id or path
+    kwargs: dict[str, Any] = field(default_factory=dict)
+    entry_point: str | None = None
+
+
+@dataclass(frozen=True)
+class EnvReport:
+    target: Target
+    versions: dict[str, str]
+    model: ModelReport
+    observation: ObservationReport | None = None
+    action: ActionReport | None = None
+    reward: RewardReport | None = None
+    stats: RolloutStats | None = None
+
+
+def _clean(value: Any) -> Any:
+    if isinstance(value, float):
+        if math.isnan(value):
+            return None
+        if math.isinf(value):
+            return "inf" if value > 0 else "-inf"
+        return value
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return {f.name: _clean(getattr(value, f.name)) for f in dataclasses.fields(value)}
+    if isinstance(value, dict):
+        return {str(k): _clean(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_clean(v) for v in value]
+    if hasattr(value, "item") and callable(value.item):  # numpy scalars
+        return _clean(value.item())
+    return value
+
+
+def to_jsonable(value: Any) -> Any:
+    """Plain JSON data (dicts, lists, numbers, strings) for any report dataclass."""
+    return _clean(value)
