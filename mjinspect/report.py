@@ -67,7 +67,8 @@ class Joint:
     dof_adr: int
     dof_width: int
     limited: bool
-    range: tuple[float, float] | None  # native unit: rad (hinge, ball) or m (slide); None if unlimited
+    # native unit: rad (hinge, ball) or m (slide); None if unlimited
+    range: tuple[float, float] | None
     range_deg: tuple[float, float] | None  # hinge/ball only
     damping: tuple[float, ...]  # per dof
     armature: tuple[float, ...]
@@ -311,7 +312,8 @@ class SumCheck:
     steps: int
     terms: tuple[str, ...]  # the info keys that are summed
     max_abs_residual: float  # max |reward - sum(terms) - constant|
-    constant: float  # the residual's mean: a constant offset the info does not report (HumanoidStandup: +1)
+    # the residual's mean: a constant offset the info does not report (HumanoidStandup: +1)
+    constant: float
     ok: bool
 
 

@@ -1,0 +1,95 @@
+"""Put a target's whole report together: model, observation, action, reward and rollout stats.
+
+This is the library entry point behind ``mjinspect describe``; renderers take its ``EnvReport``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Collection
+from importlib import metadata
+from typing import Any
+
+from mjinspect import __version__
+from mjinspect.action import action_report
+from mjinspect.model import model_report
+from mjinspect.report import EnvReport
+from mjinspect.targets import Loaded, load
+
+SECTIONS = ("model", "observation", "action", "reward", "stats")
+
+
+def versions() -> dict[str, str]:
+    """Versions of the packages whose behaviour a report depends on."""
+    out = {"mjinspect": __version__}
+    for pkg in ("mujoco", "gymnasium", "numpy"):
+        try:
+            out[pkg] = metadata.version(pkg)
+        except metadata.PackageNotFoundError:
+            out[pkg] = "not installed"
+    return out
+
+
+def describe_loaded(
+    loaded: Loaded,
+    *,
+    steps: int = 2_000,
+    seed: int = 0,
+    sections: Collection[str] = SECTIONS,
+) -> EnvReport:
+    """Describe an already loaded target (see ``describe``)."""
+    model = model_report(
+        loaded.model, frame_skip=loaded.frame_skip, max_episode_steps=loaded.max_episode_steps
+    )
+    env = loaded.env
+    if env is None:
+        return EnvReport(target=loaded.target, versions=versions(), model=model)
+
+    # Imported here so that describing a file does not pay for them.
+    from mjinspect.observation import observation_report
+    from mjinspect.reward import reward_report
+    from mjinspect.stats import rollout_stats
+
+    stats = None
+    if "stats" in sections or "observation" in sections:
+        stats = rollout_stats(env, steps=steps, seed=seed)
+    observation = (
+        observation_report(env, stats=stats, seed=seed) if "observation" in sections else None
+    )
+    action = action_report(env, model) if "action" in sections else None
+    reward = reward_report(env, steps=steps, seed=seed) if "reward" in sections else None
+    return EnvReport(
+        target=loaded.target,
+        versions=versions(),
+        model=model,
+        observation=observation,
+        action=action,
+        reward=reward,
+        stats=stats if "stats" in sections else None,
+    )
+
+
+def describe(
+    target: str,
+    kwargs: dict[str, Any] | None = None,
+    *,
+    steps: int = 2_000,
+    seed: int = 0,
+    sections: Collection[str] = SECTIONS,
+) -> EnvReport:
+    """Describe a target: an env id (with constructor kwargs) or an MJCF/URDF path.
+
+    Args:
+        target: a registered Gymnasium MuJoCo env id, or a model file path.
+        kwargs: env constructor kwargs.
+        steps: seeded random-policy steps for rollout statistics and reward checks.
+        seed: the seed of those rollouts.
+        sections: which of ``SECTIONS`` to compute (the model is always described).
+
+    Raises:
+        UserError: a bad target or kwargs (one line).
+    """
+    loaded = load(target, kwargs)
+    try:
+        return describe_loaded(loaded, steps=steps, seed=seed, sections=sections)
+    finally:
+        loaded.close()

@@ -1,0 +1,1 @@
+"""Renderers: terminal (rich), Markdown (jinja2 templates), JSON. None of them imports mujoco."""

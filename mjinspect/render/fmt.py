@@ -1,0 +1,72 @@
+"""Number, range and text formatting shared by the terminal and Markdown renderers."""
+
+from __future__ import annotations
+
+import html
+import math
+import re
+from collections.abc import Sequence
+from typing import Any
+
+
+def num(x: Any, digits: int = 4) -> str:
+    """A number in at most ``digits`` significant digits; ``-`` for None."""
+    if x is None:
+        return "-"
+    if isinstance(x, bool):
+        return "yes" if x else "no"
+    if isinstance(x, int):
+        return str(x)
+    x = float(x)
+    if math.isnan(x):
+        return "nan"
+    if math.isinf(x):
+        return "inf" if x > 0 else "-inf"
+    if x == 0:
+        return "0"
+    return f"{x:.{digits}g}"
+
+
+def rng(pair: Sequence[float] | None, digits: int = 4) -> str:
+    """``[lo, hi]`` or ``-`` when unlimited."""
+    if pair is None:
+        return "-"
+    return f"[{num(pair[0], digits)}, {num(pair[1], digits)}]"
+
+
+def vec(values: Sequence[float] | None, digits: int = 3) -> str:
+    if values is None:
+        return "-"
+    return "(" + ", ".join(num(v, digits) for v in values) + ")"
+
+
+def uniform(values: Sequence[float], digits: int = 4) -> str:
+    """One value when all entries agree (per-dof damping of a free joint), else the tuple."""
+    if not values:
+        return "-"
+    if all(v == values[0] for v in values):
+        return num(values[0], digits)
+    return vec(values, digits)
+
+
+_MD_SPECIAL = re.compile(r"([\\`*_{}\[\]|#~!])")
+
+
+def md(text: Any) -> str:
+    """Escape text for a Markdown table cell and for the HTML it becomes.
+
+    HTML metacharacters become entities (so ``<script>`` renders as text) and Markdown
+    punctuation is backslash-escaped (so ``*bold*`` or a ``|`` stays literal).
+    """
+    escaped = html.escape(str(text), quote=True)
+    return _MD_SPECIAL.sub(r"\\\1", escaped).replace("\n", " ")
+
+
+def code(text: Any) -> str:
+    """Inline code span that survives any content (backticks inside, HTML)."""
+    s = str(text).replace("\n", " ")
+    ticks = "`"
+    while ticks in s:
+        ticks += "`"
+    pad = " " if s.startswith("`") or s.endswith("`") else ""
+    return f"{ticks}{pad}{s}{pad}{ticks}"
