@@ -44,19 +44,21 @@ def describe_loaded(
     if env is None:
         return EnvReport(target=loaded.target, versions=versions(), model=model)
 
-    # Imported here so that describing a file does not pay for them.
-    from mjinspect.observation import observation_report
-    from mjinspect.reward import reward_report
-    from mjinspect.stats import rollout_stats
-
-    stats = None
+    # Imported where needed so that the model section alone does not pay for them.
+    stats = observation = reward = None
     if "stats" in sections or "observation" in sections:
+        from mjinspect.stats import rollout_stats
+
         stats = rollout_stats(env, steps=steps, seed=seed)
-    observation = (
-        observation_report(env, stats=stats, seed=seed) if "observation" in sections else None
-    )
+    if "observation" in sections:
+        from mjinspect.observation import observation_report
+
+        observation = observation_report(env, stats=stats, seed=seed)
     action = action_report(env, model) if "action" in sections else None
-    reward = reward_report(env, steps=steps, seed=seed) if "reward" in sections else None
+    if "reward" in sections:
+        from mjinspect.reward import reward_report
+
+        reward = reward_report(env, steps=steps, seed=seed)
     return EnvReport(
         target=loaded.target,
         versions=versions(),

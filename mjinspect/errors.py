@@ -12,3 +12,10 @@ class UserError(ValueError):
 
     def __init__(self, message: str) -> None:
         super().__init__(" ".join(str(message).split()))
+
+
+class LayoutError(ValueError):
+    """A derived observation layout that does not rebuild the env's own observation."""
+
+    def __init__(self, message: str) -> None:
+        super().__init__(" ".join(str(message).split()))

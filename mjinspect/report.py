@@ -315,6 +315,12 @@ class SumCheck:
     # the residual's mean: a constant offset the info does not report (HumanoidStandup: +1)
     constant: float
     ok: bool
+    # every reward-like scalar info key the env reports (the keys the decomposition chose from)
+    candidates: tuple[str, ...] = ()
+    # info key -> the summed term it equals at every step (Ant-v4: forward_reward, x_velocity)
+    aliases: dict[str, str] = field(default_factory=dict)
+    # one plain sentence on what was found: a constant, duplicates, or why it does not sum
+    note: str | None = None
 
 
 @dataclass(frozen=True)
@@ -361,6 +367,8 @@ class Target:
     id: str  # env id or path
     kwargs: dict[str, Any] = field(default_factory=dict)
     entry_point: str | None = None
+    # MuJoCo's own warnings while compiling the model (e.g. deprecated attributes)
+    warnings: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -395,3 +403,20 @@ def _clean(value: Any) -> Any:
 def to_jsonable(value: Any) -> Any:
     """Plain JSON data (dicts, lists, numbers, strings) for any report dataclass."""
     return _clean(value)
+
+
+@dataclass(frozen=True)
+class CatalogRow:
+    """One registered MuJoCo env id, as ``mjinspect list`` shows it."""
+
+    id: str
+    buildable: bool
+    reason: str | None  # why it does not build (needs mujoco-py, needs mujoco < 3 …)
+    obs_dim: int | None
+    action_dim: int | None
+    nbody: int | None
+    njnt: int | None
+    nu: int | None
+    dt: float | None
+    max_episode_steps: int | None
+    entry_point: str | None

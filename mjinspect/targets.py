@@ -265,6 +265,18 @@ def _one_line(text: str) -> str:
     return " ".join(str(text).split())
 
 
+@contextlib.contextmanager
+def mujoco_warnings() -> typing.Iterator[list[str]]:
+    """Collect MuJoCo's C-level warnings (printed to stderr otherwise) into a list."""
+    caught: list[str] = []
+    previous = mujoco.get_mju_user_warning()
+    mujoco.set_mju_user_warning(lambda msg: caught.append(" ".join(str(msg).split())))
+    try:
+        yield caught
+    finally:
+        mujoco.set_mju_user_warning(previous)
+
+
 def load_env(env_id: str, kwargs: dict[str, Any]) -> gym.Env:
     """``gymnasium.make(env_id, **kwargs)`` with every failure as one ``UserError`` line."""
     spec = resolve_spec(env_id)
@@ -272,9 +284,14 @@ def load_env(env_id: str, kwargs: dict[str, Any]) -> gym.Env:
     assert cls is not None  # resolve_spec checked it
     validate_kwargs(env_id, cls, kwargs)
     try:
-        with warnings.catch_warnings(), contextlib.redirect_stderr(io.StringIO()):
+        with (
+            warnings.catch_warnings(),
+            contextlib.redirect_stderr(io.StringIO()),
+            mujoco_warnings() as caught,
+        ):
             warnings.simplefilter("ignore")
             env = gym.make(env_id, **kwargs)
+        env.unwrapped.mjinspect_compiler_warnings = tuple(dict.fromkeys(caught))
     except ImportError as exc:
         raise UserError(f"'{env_id}' cannot be built here: {_one_line(exc)}") from None
     except Exception as exc:  # noqa: BLE001 - the env's own constructor failed on these kwargs
@@ -288,15 +305,21 @@ def load_env(env_id: str, kwargs: dict[str, Any]) -> gym.Env:
     return env
 
 
-def load_model_file(path: str | os.PathLike[str]) -> mujoco.MjModel:
-    """Compile an MJCF or URDF file, resolving includes and assets relative to it."""
+def load_model_file(path: str | os.PathLike[str]) -> tuple[mujoco.MjModel, tuple[str, ...]]:
+    """Compile an MJCF or URDF file, resolving includes and assets relative to it.
+
+    Returns:
+        The model and MuJoCo's compiler warnings.
+    """
     p = Path(path)
     if not p.exists():
         raise UserError(f"no such file: '{p}'; give an MJCF/URDF path or a registered env id")
     if p.is_dir():
         raise UserError(f"'{p}' is a directory; give an MJCF/URDF file")
     try:
-        return mujoco.MjModel.from_xml_path(str(p))
+        with mujoco_warnings() as caught:
+            model = mujoco.MjModel.from_xml_path(str(p))
+        return model, tuple(dict.fromkeys(caught))
     except Exception as exc:  # noqa: BLE001 - MuJoCo raises ValueError; keep its message
         raise UserError(f"cannot compile '{p}': {_one_line(exc)}") from None
 
@@ -320,8 +343,10 @@ def load(target: str, kwargs: dict[str, Any] | None = None) -> Loaded:
     if looks_like_path(target) and target not in gym.registry:
         if kwargs:
             raise UserError("--kw applies to env ids only; a model file takes no kwargs")
-        model = load_model_file(target)
-        return Loaded(Target(kind="file", id=str(target)), model, mujoco.MjData(model))
+        model, caught = load_model_file(target)
+        return Loaded(
+            Target(kind="file", id=str(target), warnings=caught), model, mujoco.MjData(model)
+        )
     env = load_env(target, kwargs)
     spec = env.spec
     entry = spec.entry_point if spec is not None and isinstance(spec.entry_point, str) else None

@@ -1,0 +1,45 @@
+"""Markdown through jinja2 templates (``templates/``); every model name passes the ``md`` filter."""
+
+from __future__ import annotations
+
+from functools import cache
+from importlib import resources
+from typing import Any
+
+import jinja2
+
+from mjinspect.render import fmt
+from mjinspect.report import EnvReport
+
+
+@cache
+def environment() -> jinja2.Environment:
+    """The one jinja2 environment for generated text: StrictUndefined, shared filters."""
+    root = resources.files("mjinspect.templates")
+    env = jinja2.Environment(
+        loader=jinja2.FileSystemLoader(str(root)),
+        undefined=jinja2.StrictUndefined,
+        autoescape=jinja2.select_autoescape(enabled_extensions=("html", "htm", "xml")),
+        keep_trailing_newline=True,
+        trim_blocks=True,
+        lstrip_blocks=True,
+    )
+    env.filters.update(
+        num=fmt.num, rng=fmt.rng, vec=fmt.vec, uniform=fmt.uniform, md=fmt.md, code=fmt.code
+    )
+    return env
+
+
+def render(template: str, **context: Any) -> str:
+    """Render ``template`` (a path under ``templates/``) with ``context``."""
+    return environment().get_template(template).render(**context)
+
+
+def describe_markdown(report: EnvReport, *, explain: Any = None) -> str:
+    """The whole describe report as Markdown.
+
+    Args:
+        report: the report.
+        explain: a function ObsRow → one-line text, used for the observation table.
+    """
+    return render("describe.md.j2", r=report, explain=explain)

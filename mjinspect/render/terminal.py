@@ -1,0 +1,363 @@
+"""The rich terminal view of a report: a body tree and tables. Model names are markup-escaped."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+from rich.console import Console, Group, RenderableType
+from rich.markup import escape
+from rich.panel import Panel
+from rich.table import Table
+from rich.tree import Tree
+
+from mjinspect.render.fmt import num, rng, uniform, vec
+from mjinspect.report import EnvReport, ModelReport, ObsRow
+
+
+def _name(label: str, named: bool) -> str:
+    return escape(label) if named else f"[italic]{escape(label)}[/] [dim](unnamed)[/]"
+
+
+def _table(title: str, *columns: str) -> Table:
+    table = Table(title=title, title_justify="left", title_style="bold", header_style="bold cyan")
+    for c in columns:
+        table.add_column(c, overflow="fold")
+    return table
+
+
+def body_tree(m: ModelReport) -> Tree:
+    def label(i: int) -> str:
+        b = m.bodies[i]
+        joints = ", ".join(f"{escape(m.joints[j].label)} ({m.joints[j].type})" for j in b.joints)
+        geoms = ", ".join(f"{g.type}" for g in b.geoms)
+        parts = [f"[bold]{_name(b.label, b.named)}[/]", f"{num(b.mass)} kg"]
+        if joints:
+            parts.append(f"[green]joints[/] {joints}")
+        if geoms:
+            parts.append(f"[blue]geoms[/] {geoms}")
+        if b.sites:
+            parts.append("[magenta]sites[/] " + ", ".join(escape(s.label) for s in b.sites))
+        return " · ".join(parts)
+
+    root = Tree(label(0))
+
+    def grow(node: Tree, i: int) -> None:
+        for c in m.bodies[i].children:
+            grow(node.add(label(c)), c)
+
+    grow(root, 0)
+    return root
+
+
+def _model_renderables(r: EnvReport) -> list[RenderableType]:
+    m = r.model
+    out: list[RenderableType] = []
+    c = m.counts
+    head = (
+        f"[bold]{escape(r.target.id)}[/]  ({r.target.kind})\n"
+        + "  ".join(f"{k} {escape(v)}" for k, v in r.versions.items())
+        + f"\nbodies {c.nbody}  joints {c.njnt}  nq {c.nq}  nv {c.nv}  actuators {c.nu}  "
+        f"geoms {c.ngeom}  sites {c.nsite}  tendons {c.ntendon}  sensors {c.nsensor}"
+    )
+    if r.target.kwargs:
+        head += "\nkwargs " + ", ".join(f"{k}={v!r}" for k, v in r.target.kwargs.items())
+    out.append(Panel(head, title="mjinspect describe", expand=False))
+
+    o = m.options
+    opts = _table("Options", "option", "value")
+    opts.add_row("timestep", f"{num(o.timestep)} s")
+    if o.frame_skip is not None:
+        opts.add_row("frame_skip", str(o.frame_skip))
+        opts.add_row("dt = timestep × frame_skip", f"{num(o.dt)} s")
+    if o.max_episode_steps is not None:
+        opts.add_row("max episode steps", str(o.max_episode_steps))
+    opts.add_row("integrator", o.integrator)
+    opts.add_row("solver", f"{o.solver} ({o.iterations} it, tol {num(o.tolerance)})")
+    opts.add_row("cone / jacobian", f"{o.cone} / {o.jacobian}")
+    opts.add_row("gravity", f"{vec(o.gravity)} m/s²")
+    out.append(opts)
+
+    out.append(Panel(body_tree(m), title="Body tree", title_align="left", expand=False))
+
+    if m.joints:
+        t = _table(
+            "Joints",
+            "id",
+            "joint",
+            "type",
+            "body",
+            "qpos adr",
+            "w",
+            "dof adr",
+            "w",
+            "range",
+            "range°",
+            "damping",
+            "armature",
+            "stiffness",
+            "friction",
+        )
+        for j in m.joints:
+            t.add_row(
+                str(j.id),
+                _name(j.label, j.named),
+                j.type,
+                escape(j.body_label),
+                str(j.qpos_adr),
+                str(j.qpos_width),
+                str(j.dof_adr),
+                str(j.dof_width),
+                rng(j.range) + ("" if j.range is None else (" m" if j.type == "slide" else " rad")),
+                rng(j.range_deg),
+                uniform(j.damping),
+                uniform(j.armature),
+                num(j.stiffness),
+                uniform(j.frictionloss),
+            )
+        out.append(t)
+
+    if m.actuators:
+        if m.action_order_differs and m.action_order_note:
+            out.append(
+                Panel(escape(m.action_order_note), title="⚠ action order", border_style="yellow")
+            )
+        t = _table(
+            "Actuators (action order)",
+            "action",
+            "actuator",
+            "target",
+            "qpos adr",
+            "dof adr",
+            "gear",
+            "ctrlrange",
+            "forcerange",
+            "generalized force",
+            "dyn/gain/bias",
+        )
+        for a in m.actuators:
+            gen = rng(a.generalized_force_range)
+            if a.generalized_force_range is not None:
+                gen += f" {a.force_unit}"
+            t.add_row(
+                str(a.index),
+                _name(a.label, a.named),
+                f"{a.target_type} {escape(a.target)}",
+                num(a.target_qpos_adr),
+                num(a.target_dof_adr),
+                num(a.gear[0]),
+                rng(a.ctrlrange),
+                rng(a.forcerange),
+                gen,
+                f"{a.dyntype}/{a.gaintype}/{a.biastype}",
+            )
+        out.append(t)
+
+    if m.tendons:
+        t = _table("Tendons", "id", "tendon", "kind", "path", "range")
+        for td in m.tendons:
+            path = " → ".join(
+                f"{e.type} {escape(e.target)}" + ("" if e.coef is None else f"×{num(e.coef)}")
+                for e in td.path
+            )
+            t.add_row(str(td.id), _name(td.label, td.named), td.kind, path, rng(td.range))
+        out.append(t)
+    if m.sensors:
+        t = _table("Sensors", "id", "sensor", "type", "object", "dim", "adr")
+        for s in m.sensors:
+            t.add_row(
+                str(s.id),
+                _name(s.label, s.named),
+                s.type,
+                f"{s.object_type} {escape(s.object)}",
+                str(s.dim),
+                str(s.adr),
+            )
+        out.append(t)
+    if m.equalities or m.contacts:
+        t = _table(
+            "Equality constraints and contact rules", "kind", "name", "type", "first", "second"
+        )
+        for e in m.equalities:
+            t.add_row("equality", escape(e.label), e.type, escape(e.obj1), escape(e.obj2))
+        for cr in m.contacts:
+            t.add_row(
+                f"contact {cr.kind}", escape(cr.label), "-", escape(cr.first), escape(cr.second)
+            )
+        out.append(t)
+    return out
+
+
+def obs_table(
+    rows: list[ObsRow] | tuple[ObsRow, ...],
+    *,
+    title: str = "Observation layout",
+    stats: tuple[tuple[float, ...], tuple[float, ...]] | None = None,
+) -> Table:
+    columns = ["index", "field[element]", "entity", "component", "transform", "unit", "dead"]
+    if stats is not None:
+        columns += ["mean", "std"]
+    t = _table(title, *columns)
+    for row in rows:
+        if row.field is None:
+            src, entity = "[red]unattributed[/]", "-"
+        else:
+            src = f"{row.field}[{row.element}]"
+            entity = f"{row.entity_type} {escape(row.entity or '-')}"
+        transform = row.transform
+        if row.clip is not None:
+            transform += f" {rng(row.clip)}"
+        if row.minus is not None:
+            transform += f" − {row.minus.field}[{row.minus.element}]"
+        if row.scale is not None:
+            transform += f" × {num(row.scale)}"
+        cells = [
+            str(row.index),
+            src,
+            entity,
+            escape(row.component or "-"),
+            transform,
+            escape(row.unit),
+            "[yellow]dead[/]" if row.dead else "",
+        ]
+        if stats is not None:
+            cells += [num(stats[0][row.index]), num(stats[1][row.index])]
+        t.add_row(*cells)
+    return t
+
+
+def _env_renderables(r: EnvReport) -> list[RenderableType]:
+    out: list[RenderableType] = []
+    if r.observation is not None:
+        o = r.observation
+        v = o.verification
+        status = "[green]verified[/]" if v.ok else "[red]FAILED[/]"
+        stats = (r.stats.mean, r.stats.std) if r.stats is not None else None
+        out.append(obs_table(o.rows, title=f"Observation layout ({o.size})", stats=stats))
+        out.append(
+            f"Layout {status}: rebuilt from MjData on {v.states} random states, largest error "
+            f"{num(v.max_abs_error, 3)}; {o.unattributed} unattributed, {o.dead} dead."
+        )
+    if r.action is not None:
+        t = _table(
+            "Action layout",
+            "action",
+            "actuator",
+            "target",
+            "qpos adr",
+            "dof adr",
+            "bounds",
+            "gear",
+            "generalized force",
+        )
+        for a in r.action.rows:
+            gen = rng(a.generalized_force_range)
+            if a.generalized_force_range is not None:
+                gen += f" {a.force_unit}"
+            t.add_row(
+                str(a.index),
+                escape(a.actuator),
+                f"{a.target_type} {escape(a.target)}",
+                num(a.qpos_adr),
+                num(a.dof_adr),
+                rng((a.low, a.high)),
+                num(a.gear),
+                gen,
+            )
+        out.append(t)
+    if r.reward is not None:
+        rw = r.reward
+        t = _table("Reward terms", "term", "weight kwarg", "weight", "mean", "std", "min", "max")
+        for term in rw.terms:
+            s = term.stats
+            t.add_row(
+                escape(term.key),
+                escape(term.weight_kwarg or "-"),
+                num(term.weight),
+                num(s.mean),
+                num(s.std),
+                num(s.min),
+                num(s.max),
+            )
+        s = rw.reward_stats
+        t.add_row("[bold]reward[/]", "", "", num(s.mean), num(s.std), num(s.min), num(s.max))
+        out.append(t)
+        sc = rw.sum_check
+        ok = "[green]sum to the reward[/]" if sc.ok else "[red]do NOT sum to the reward[/]"
+        const = f" plus a constant {num(sc.constant)}" if sc.constant else ""
+        out.append(
+            f"Terms {ok}{const} over {sc.steps} steps (largest residual "
+            f"{num(sc.max_abs_residual, 3)})."
+        )
+        term = rw.termination
+        facts = [f"terminate_when_unhealthy {num(term.terminate_when_unhealthy)}"]
+        facts += [f"{k} {v}" for k, v in term.healthy_ranges.items()]
+        facts += [
+            f"max_episode_steps {num(term.max_episode_steps)}",
+            f"reset_noise_scale {num(term.reset_noise_scale)}",
+            f"early termination {num(100 * term.early_termination_fraction, 3)}% of "
+            f"{term.episodes} random episodes",
+        ]
+        out.append(Panel(escape("; ".join(facts)), title="Termination and reset", expand=False))
+    if r.stats is not None:
+        s = r.stats
+        lengths = s.episode_lengths
+        mean_len = num(sum(lengths) / len(lengths)) if lengths else "-"
+        out.append(
+            f"Random policy: {s.steps} steps (seed {s.seed}), {len(lengths)} episodes, "
+            f"mean length {mean_len}, {num(s.steps_per_second, 3)} env steps/s."
+        )
+    return out
+
+
+def render(report: EnvReport, console: Console) -> None:
+    """Print the whole report to ``console``."""
+    console.print(Group(*_model_renderables(report), *_env_renderables(report)))
+
+
+def print_lines(
+    lines: list[str], console: Console, *, style: Callable[[str], str] = escape
+) -> None:
+    for line in lines:
+        console.print(style(line))
+
+
+def catalog_table(rows: list) -> Table:
+    """The ``mjinspect list`` table (rows are ``CatalogRow``)."""
+    t = _table(
+        "Registered MuJoCo envs",
+        "id",
+        "obs",
+        "act",
+        "bodies",
+        "joints",
+        "actuators",
+        "dt (s)",
+        "max steps",
+        "note",
+    )
+    for r in rows:
+        if r.buildable:
+            t.add_row(
+                escape(r.id),
+                num(r.obs_dim),
+                num(r.action_dim),
+                num(r.nbody),
+                num(r.njnt),
+                num(r.nu),
+                num(r.dt),
+                num(r.max_episode_steps),
+                "",
+            )
+        else:
+            t.add_row(
+                f"[dim]{escape(r.id)}[/]",
+                "-",
+                "-",
+                "-",
+                "-",
+                "-",
+                "-",
+                num(r.max_episode_steps),
+                f"[yellow]not buildable[/]: {escape(r.reason or '')}",
+            )
+    return t

@@ -1,0 +1,132 @@
+"""The JSON Schema of ``mjinspect describe --format json``, generated from the report dataclasses.
+
+The shipped file ``mjinspect/schema/describe.schema.json`` is this module's output
+(``python -m mjinspect.schema > mjinspect/schema/describe.schema.json``); a test keeps the two
+equal, so the schema cannot drift from the code.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import types
+import typing
+from importlib import resources
+from typing import Any
+
+from mjinspect import report
+
+SCHEMA_ID = "https://mjinspect.invalid/schema/describe.schema.json"
+
+# Descriptions of the fields a reader most needs explained; the rest are described by their class.
+FIELD_DOCS: dict[str, str] = {
+    "ObsRow.field": "MjData field the index is read from (qpos, qvel, cfrc_ext, …); null if unattributed",
+    "ObsRow.element": "flat, row-major index into that MjData array (cfrc_ext body b, component c: 6b+c)",
+    "ObsRow.component": "component in MuJoCo's order: x…qz for free-joint qpos, torque_x…force_z, …",
+    "ObsRow.transform": "identity, sin, cos, clip, difference, scale, or unattributed",
+    "ObsRow.unit": "physical unit of the observation entry (m, rad, m/s, rad/s, N, N·m, kg, unitless …)",
+    "ObsRow.dead": "constant over the seeded random rollout",
+    "ObsRow.clip": "[lo, hi] of a clip transform",
+    "ObsRow.minus": "the subtracted element of a difference",
+    "Joint.qpos_adr": "first index of the joint in MjData.qpos",
+    "Joint.dof_adr": "first index of the joint in MjData.qvel (and every nv-sized array)",
+    "Joint.range": "joint range in rad (hinge, ball) or m (slide); null if unlimited",
+    "Actuator.index": "action index: action[index] is written to MjData.ctrl[index]",
+    "Actuator.generalized_force_range": "gear × gain × ctrlrange clipped to forcerange; null if it "
+    "depends on the state",
+    "SumCheck.constant": "a constant part of the reward that info does not report",
+    "Options.dt": "timestep × frame_skip: the env's step duration in s",
+    "EnvReport.observation": "null for a model file; present for an env",
+}
+
+
+def _type_schema(hint: Any, defs: dict[str, Any]) -> dict[str, Any]:
+    origin = typing.get_origin(hint)
+    args = typing.get_args(hint)
+    if origin in (typing.Union, types.UnionType):
+        return {"anyOf": [_type_schema(a, defs) for a in args]}
+    if hint is type(None):
+        return {"type": "null"}
+    if hint is bool:
+        return {"type": "boolean"}
+    if hint is int:
+        return {"type": "integer"}
+    if hint is float:
+        # inf/-inf are written as strings (JSON has no infinity), nan as null
+        return {"anyOf": [{"type": "number"}, {"enum": ["inf", "-inf"]}, {"type": "null"}]}
+    if hint is str:
+        return {"type": "string"}
+    if origin is tuple:
+        if len(args) == 2 and args[1] is Ellipsis:
+            return {"type": "array", "items": _type_schema(args[0], defs)}
+        return {
+            "type": "array",
+            "prefixItems": [_type_schema(a, defs) for a in args],
+            "minItems": len(args),
+            "maxItems": len(args),
+        }
+    if origin is list:
+        return {"type": "array", "items": _type_schema(args[0], defs) if args else {}}
+    if origin is dict or hint is dict:
+        return {"type": "object"}
+    if hint is Any:
+        return {}
+    if dataclasses.is_dataclass(hint):
+        _define(hint, defs)
+        return {"$ref": f"#/$defs/{hint.__name__}"}
+    raise TypeError(f"no JSON schema for {hint!r}")
+
+
+def _class_doc(cls: type) -> str:
+    doc = " ".join((cls.__doc__ or "").split())
+    # dataclasses without a docstring get their signature as __doc__: not a description
+    return cls.__name__ if not doc or doc.startswith(f"{cls.__name__}(") else doc
+
+
+def _define(cls: type, defs: dict[str, Any]) -> None:
+    if cls.__name__ in defs:
+        return
+    defs[cls.__name__] = {}  # placeholder against recursion
+    hints = typing.get_type_hints(cls)
+    props = {}
+    for f in dataclasses.fields(cls):
+        prop = _type_schema(hints[f.name], defs)
+        doc = FIELD_DOCS.get(f"{cls.__name__}.{f.name}")
+        if doc:
+            prop = {**prop, "description": doc}
+        props[f.name] = prop
+    defs[cls.__name__] = {
+        "type": "object",
+        "description": _class_doc(cls),
+        "properties": props,
+        "required": [f.name for f in dataclasses.fields(cls)],
+        "additionalProperties": False,
+    }
+
+
+def describe_schema() -> dict[str, Any]:
+    """The JSON Schema (draft 2020-12) of one describe report."""
+    defs: dict[str, Any] = {}
+    _define(report.EnvReport, defs)
+    root = defs.pop("EnvReport")
+    return {
+        "$schema": "https://json-schema.org/draft/2020-12/schema",
+        "$id": SCHEMA_ID,
+        "title": "mjinspect describe report",
+        **root,
+        "$defs": dict(sorted(defs.items())),
+    }
+
+
+def schema_text() -> str:
+    return json.dumps(describe_schema(), indent=2, ensure_ascii=False) + "\n"
+
+
+def shipped_schema() -> dict[str, Any]:
+    """The schema file shipped in the package."""
+    text = resources.files("mjinspect").joinpath("schema/describe.schema.json").read_text("utf-8")
+    return json.loads(text)
+
+
+if __name__ == "__main__":
+    print(schema_text(), end="")

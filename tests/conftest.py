@@ -1,0 +1,78 @@
+"""Shared fixtures: tiny MJCF models written into the test files, and the env ids to cover."""
+
+from __future__ import annotations
+
+import os
+import warnings
+
+import pytest
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+warnings.filterwarnings("ignore", category=DeprecationWarning)
+
+# Every v4/v5 id that builds on mujoco >= 3 (Pusher-v4 refuses; v2/v3 need mujoco-py).
+TASKS = [
+    "Ant", "HalfCheetah", "Hopper", "Humanoid", "HumanoidStandup", "InvertedDoublePendulum",
+    "InvertedPendulum", "Pusher", "Reacher", "Swimmer", "Walker2d",
+]
+BUILDABLE = [f"{t}-v{v}" for t in TASKS for v in (4, 5) if f"{t}-v{v}" != "Pusher-v4"]
+
+# One model with every element kind the model layer reports.
+KITCHEN_SINK = """
+<mujoco model="sink">
+  <option timestep="0.005" integrator="implicitfast"/>
+  <default>
+    <default class="leg"><joint damping="0.5" armature="0.01"/><geom rgba="0.1 0.2 0.3 1"/></default>
+  </default>
+  <worldbody>
+    <geom name="floor" type="plane" size="5 5 0.1"/>
+    <site name="anchor" pos="0 0 2"/>
+    <body name="base" pos="0 0 1">
+      <freejoint name="root"/>
+      <geom type="box" size="0.1 0.1 0.1" mass="2"/>
+      <site name="base_site" pos="0 0 0.1"/>
+      <body pos="0.2 0 0">
+        <joint type="ball"/>
+        <geom type="capsule" fromto="0 0 0 0.2 0 0" size="0.02"/>
+        <body name="slider" pos="0.2 0 0" childclass="leg">
+          <joint name="slide_x" type="slide" axis="1 0 0" range="-0.1 0.1"/>
+          <geom type="sphere" size="0.03"/>
+          <body name="tip" pos="0.1 0 0">
+            <joint name="elbow" type="hinge" axis="0 1 0" range="-90 90"/>
+            <geom name="tip_geom" type="cylinder" size="0.02 0.05"/>
+            <site name="tip_site"/>
+          </body>
+        </body>
+      </body>
+    </body>
+  </worldbody>
+  <tendon>
+    <fixed name="coupler"><joint joint="slide_x" coef="1"/><joint joint="elbow" coef="-0.5"/></fixed>
+    <spatial name="rope" limited="true" range="0 3">
+      <site site="anchor"/><site site="base_site"/><pulley divisor="2"/><site site="base_site"/><site site="tip_site"/>
+    </spatial>
+  </tendon>
+  <equality><connect body1="tip" anchor="0 0 0" name="pin"/></equality>
+  <contact><exclude body1="base" body2="slider"/></contact>
+  <actuator>
+    <motor name="elbow_motor" joint="elbow" gear="25" ctrlrange="-1 1" ctrllimited="true"/>
+    <motor joint="slide_x" gear="10" ctrlrange="-2 2" forcerange="-5 5"/>
+    <motor name="rope_motor" tendon="rope" gear="3" ctrlrange="0 1"/>
+    <general name="thruster" site="tip_site" gear="0 0 1 0 0 0" ctrlrange="-1 1"/>
+    <position name="servo" joint="elbow" kp="10" ctrlrange="-1 1"/>
+  </actuator>
+  <sensor>
+    <jointpos name="elbow_pos" joint="elbow"/>
+    <framequat objtype="body" objname="base"/>
+    <accelerometer name="acc" site="tip_site"/>
+    <tendonpos tendon="coupler"/>
+  </sensor>
+</mujoco>
+"""
+
+
+@pytest.fixture
+def sink_path(tmp_path):
+    path = tmp_path / "sink.xml"
+    path.write_text(KITCHEN_SINK)
+    return path

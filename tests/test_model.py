@@ -1,0 +1,150 @@
+"""The model layer on tiny MJCF strings: every element kind, unnamed labels, includes and meshes."""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import pytest
+
+from mjinspect.model import model_report
+from mjinspect.targets import load
+
+
+@pytest.fixture
+def sink(sink_path):
+    return model_report(load(str(sink_path)).model)
+
+
+def test_joint_kinds_addresses_and_units(sink):
+    by = {j.label: j for j in sink.joints}
+    assert [j.type for j in sink.joints] == ["free", "ball", "slide", "hinge"]
+    root, shoulder, slide, elbow = by["root"], by["joint 1 (in body 2 (child of base))"], by[
+        "slide_x"], by["elbow"]
+    assert (root.qpos_adr, root.qpos_width, root.dof_adr, root.dof_width) == (0, 7, 0, 6)
+    assert (shoulder.qpos_adr, shoulder.qpos_width, shoulder.dof_adr, shoulder.dof_width) == (7, 4, 6, 3)
+    assert (slide.qpos_adr, slide.dof_adr) == (11, 9)
+    assert (elbow.qpos_adr, elbow.dof_adr) == (12, 10)
+    assert not shoulder.named and root.named
+    assert slide.range == (-0.1, 0.1) and slide.range_deg is None and slide.unit == "m"
+    # MJCF ranges are in degrees by default; the compiled model holds radians.
+    assert elbow.range == pytest.approx((-math.pi / 2, math.pi / 2))
+    assert elbow.range_deg == pytest.approx((-90, 90))
+    assert elbow.damping == (0.5,) and elbow.armature == (0.01,)  # from the default class
+    assert root.damping == (0.0,) * 6
+    assert not root.limited and root.range is None
+
+
+def test_body_tree_and_unnamed_labels(sink):
+    labels = [b.label for b in sink.bodies]
+    assert labels == ["world", "base", "body 2 (child of base)", "slider", "tip"]
+    assert [b.named for b in sink.bodies] == [True, True, False, True, True]
+    assert [b.depth for b in sink.bodies] == [0, 1, 2, 3, 4]
+    assert sink.bodies[1].children == (2,)
+    assert sink.bodies[1].mass == pytest.approx(2.0)
+    assert [g.type for g in sink.bodies[0].geoms] == ["plane"]
+    assert sink.bodies[3].geoms[0].rgba == pytest.approx((0.1, 0.2, 0.3, 1))
+    assert [s.label for s in sink.bodies[4].sites] == ["tip_site"]
+
+
+def test_actuators_on_joint_tendon_site(sink):
+    a = sink.actuators
+    assert [x.target_type for x in a] == ["joint", "joint", "tendon", "site", "joint"]
+    assert a[0].target == "elbow" and a[0].target_qpos_adr == 12 and a[0].target_dof_adr == 10
+    assert a[0].generalized_force_range == (-25.0, 25.0) and a[0].force_unit == "N·m"
+    # unnamed, clipped by forcerange before the gear: gear 10 × clip([-2, 2], [-5, 5])
+    assert not a[1].named and a[1].label == "actuator 1 (on slide_x)"
+    assert a[1].generalized_force_range == (-20.0, 20.0) and a[1].force_unit == "N"
+    assert a[2].target == "rope" and a[2].generalized_force_range == (0.0, 3.0)
+    assert a[3].target == "tip_site" and a[3].generalized_force_range is None
+    assert a[3].gear == (0, 0, 1, 0, 0, 0)
+    # a position servo has a bias term: its force depends on the state
+    assert a[4].biastype == "affine" and a[4].generalized_force_range is None
+    assert sink.action_order_differs  # action 0 drives elbow (qpos 12), action 1 slide_x (11)
+
+
+def test_action_order_warning_only_when_out_of_qpos_order():
+    xml = """<mujoco><worldbody><body><joint name="a"/><geom size=".1"/>
+      <body><joint name="b"/><geom size=".1"/></body></body></worldbody>
+      <actuator><motor joint="b"/><motor joint="a"/></actuator></mujoco>"""
+    m = model_report(mujoco.MjModel.from_xml_string(xml))
+    assert m.action_order_differs
+    assert "action 0 → b (qpos 1)" in m.action_order_note
+    xml_ok = xml.replace('<motor joint="b"/><motor joint="a"/>', '<motor joint="a"/><motor joint="b"/>')
+    assert not model_report(mujoco.MjModel.from_xml_string(xml_ok)).action_order_differs
+
+
+def test_tendons_sensors_equality_contacts_options(sink):
+    fixed, rope = sink.tendons
+    assert fixed.kind == "fixed" and [(e.type, e.target, e.coef) for e in fixed.path] == [
+        ("joint", "slide_x", 1.0), ("joint", "elbow", -0.5)]
+    assert rope.kind == "spatial" and rope.range == (0.0, 3.0)
+    assert [e.type for e in rope.path] == ["site", "site", "pulley", "site", "site"]
+    assert rope.path[2].coef == 2.0
+    s = sink.sensors
+    assert [(x.type, x.dim, x.adr) for x in s] == [
+        ("jointpos", 1, 0), ("framequat", 4, 1), ("accelerometer", 3, 5), ("tendonpos", 1, 8)]
+    assert s[1].label == "sensor 1" and not s[1].named and s[1].object == "base"
+    assert s[3].object == "coupler"
+    assert [(e.type, e.obj1) for e in sink.equalities] == [("connect", "tip")]
+    assert [(c.kind, c.first, c.second) for c in sink.contacts] == [("exclude", "base", "slider")]
+    o = sink.options
+    assert o.timestep == 0.005 and o.integrator == "implicitfast" and o.frame_skip is None
+    assert o.gravity == (0, 0, -9.81)
+
+
+def test_include_defaults_and_mesh_assets_relative_to_file(tmp_path):
+    (tmp_path / "assets").mkdir()
+    (tmp_path / "assets" / "tet.obj").write_text(
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n"
+    )
+    (tmp_path / "parts").mkdir()
+    (tmp_path / "parts" / "arm.xml").write_text(
+        '<mujoco><body name="arm" childclass="heavy"><joint name="j"/>'
+        '<geom type="mesh" mesh="tet"/></body></mujoco>'
+    )
+    (tmp_path / "main.xml").write_text(
+        '<mujoco><compiler meshdir="assets"/><asset><mesh name="tet" file="tet.obj"/></asset>'
+        '<default><default class="heavy"><geom density="5000"/><joint damping="3"/></default></default>'
+        '<worldbody><include file="parts/arm.xml"/></worldbody></mujoco>'
+    )
+    m = model_report(load(str(tmp_path / "main.xml")).model)
+    arm = m.bodies[1]
+    assert arm.label == "arm" and arm.geoms[0].type == "mesh" and arm.geoms[0].mesh == "tet"
+    assert m.joints[0].damping == (3.0,)
+    assert m.counts.nmesh == 1 and arm.mass > 0
+
+
+def test_urdf_compiles(tmp_path):
+    urdf = tmp_path / "two.urdf"
+    urdf.write_text(
+        '<robot name="two"><link name="a"><inertial><mass value="1"/>'
+        '<inertia ixx="1" iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/></inertial></link>'
+        '<link name="b"><inertial><mass value="0.5"/>'
+        '<inertia ixx="1" iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/></inertial></link>'
+        '<joint name="hinge_ab" type="revolute"><parent link="a"/><child link="b"/>'
+        '<axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>'
+    )
+    m = model_report(load(str(urdf)).model)
+    assert [j.label for j in m.joints] == ["hinge_ab"] and m.joints[0].type == "hinge"
+    assert m.joints[0].range == (-1.0, 1.0)
+
+
+@pytest.mark.parametrize("env_id", ["Ant-v4", "HalfCheetah-v5", "Humanoid-v5"])
+def test_env_models_read_from_the_live_env(env_id):
+    loaded = load(env_id)
+    m = model_report(loaded.model, frame_skip=loaded.frame_skip, max_episode_steps=1000)
+    u = loaded.env.unwrapped
+    assert m.options.dt == pytest.approx(u.dt)
+    assert len(m.actuators) == u.action_space.shape[0]
+    assert [a.gear[0] for a in m.actuators] == list(u.model.actuator_gear[:, 0])
+    assert sum(j.qpos_width for j in m.joints) == u.model.nq
+    loaded.close()
+
+
+def test_ant_actuator_order_differs_and_gear():
+    m = model_report(load("Ant-v4").model)
+    assert m.action_order_differs
+    assert [a.target for a in m.actuators[:3]] == ["hip_4", "ankle_4", "hip_1"]
+    assert all(a.gear[0] == 150 for a in m.actuators)
+    assert [b.named for b in m.bodies].count(False) == 4  # the four lower legs
