@@ -198,10 +198,9 @@ def describe(
 
             _emit(describe_json(report), output)
         elif fmt is Format.markdown:
-            from mjinspect.observation import explain
             from mjinspect.render.markdown import describe_markdown
 
-            _emit(describe_markdown(report, explain=explain), output)
+            _emit(describe_markdown(report), output)
         else:
             from mjinspect.render.terminal import render
 
@@ -259,9 +258,7 @@ def obs(
         else:
             from mjinspect.render.terminal import obs_table
 
-            _console().print(
-                obs_table(rows, title=f"{target}: observation layout ({report.size})")
-            )
+            _console().print(obs_table(rows, title=f"{target}: observation layout ({report.size})"))
 
 
 @app.command()

@@ -12,8 +12,17 @@ warnings.filterwarnings("ignore", category=DeprecationWarning)
 
 # Every v4/v5 id that builds on mujoco >= 3 (Pusher-v4 refuses; v2/v3 need mujoco-py).
 TASKS = [
-    "Ant", "HalfCheetah", "Hopper", "Humanoid", "HumanoidStandup", "InvertedDoublePendulum",
-    "InvertedPendulum", "Pusher", "Reacher", "Swimmer", "Walker2d",
+    "Ant",
+    "HalfCheetah",
+    "Hopper",
+    "Humanoid",
+    "HumanoidStandup",
+    "InvertedDoublePendulum",
+    "InvertedPendulum",
+    "Pusher",
+    "Reacher",
+    "Swimmer",
+    "Walker2d",
 ]
 BUILDABLE = [f"{t}-v{v}" for t in TASKS for v in (4, 5) if f"{t}-v{v}" != "Pusher-v4"]
 

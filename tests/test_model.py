@@ -19,10 +19,19 @@ def sink(sink_path):
 def test_joint_kinds_addresses_and_units(sink):
     by = {j.label: j for j in sink.joints}
     assert [j.type for j in sink.joints] == ["free", "ball", "slide", "hinge"]
-    root, shoulder, slide, elbow = by["root"], by["joint 1 (in body 2 (child of base))"], by[
-        "slide_x"], by["elbow"]
+    root, shoulder, slide, elbow = (
+        by["root"],
+        by["joint 1 (in body 2 (child of base))"],
+        by["slide_x"],
+        by["elbow"],
+    )
     assert (root.qpos_adr, root.qpos_width, root.dof_adr, root.dof_width) == (0, 7, 0, 6)
-    assert (shoulder.qpos_adr, shoulder.qpos_width, shoulder.dof_adr, shoulder.dof_width) == (7, 4, 6, 3)
+    assert (shoulder.qpos_adr, shoulder.qpos_width, shoulder.dof_adr, shoulder.dof_width) == (
+        7,
+        4,
+        6,
+        3,
+    )
     assert (slide.qpos_adr, slide.dof_adr) == (11, 9)
     assert (elbow.qpos_adr, elbow.dof_adr) == (12, 10)
     assert not shoulder.named and root.named
@@ -70,20 +79,28 @@ def test_action_order_warning_only_when_out_of_qpos_order():
     m = model_report(mujoco.MjModel.from_xml_string(xml))
     assert m.action_order_differs
     assert "action 0 → b (qpos 1)" in m.action_order_note
-    xml_ok = xml.replace('<motor joint="b"/><motor joint="a"/>', '<motor joint="a"/><motor joint="b"/>')
+    xml_ok = xml.replace(
+        '<motor joint="b"/><motor joint="a"/>', '<motor joint="a"/><motor joint="b"/>'
+    )
     assert not model_report(mujoco.MjModel.from_xml_string(xml_ok)).action_order_differs
 
 
 def test_tendons_sensors_equality_contacts_options(sink):
     fixed, rope = sink.tendons
     assert fixed.kind == "fixed" and [(e.type, e.target, e.coef) for e in fixed.path] == [
-        ("joint", "slide_x", 1.0), ("joint", "elbow", -0.5)]
+        ("joint", "slide_x", 1.0),
+        ("joint", "elbow", -0.5),
+    ]
     assert rope.kind == "spatial" and rope.range == (0.0, 3.0)
     assert [e.type for e in rope.path] == ["site", "site", "pulley", "site", "site"]
     assert rope.path[2].coef == 2.0
     s = sink.sensors
     assert [(x.type, x.dim, x.adr) for x in s] == [
-        ("jointpos", 1, 0), ("framequat", 4, 1), ("accelerometer", 3, 5), ("tendonpos", 1, 8)]
+        ("jointpos", 1, 0),
+        ("framequat", 4, 1),
+        ("accelerometer", 3, 5),
+        ("tendonpos", 1, 8),
+    ]
     assert s[1].label == "sensor 1" and not s[1].named and s[1].object == "base"
     assert s[3].object == "coupler"
     assert [(e.type, e.obj1) for e in sink.equalities] == [("connect", "tip")]

@@ -40,6 +40,13 @@ def vec(values: Sequence[float] | None, digits: int = 3) -> str:
     return "(" + ", ".join(num(v, digits) for v in values) + ")"
 
 
+def gear(values: Sequence[float]) -> str:
+    """An actuator's gear: the scalar when only its first entry is set (joints, tendons)."""
+    if not any(values[1:]):
+        return num(values[0])
+    return vec(values)
+
+
 def uniform(values: Sequence[float], digits: int = 4) -> str:
     """One value when all entries agree (per-dof damping of a free joint), else the tuple."""
     if not values:
@@ -58,7 +65,7 @@ def md(text: Any) -> str:
     HTML metacharacters become entities (so ``<script>`` renders as text) and Markdown
     punctuation is backslash-escaped (so ``*bold*`` or a ``|`` stays literal).
     """
-    escaped = html.escape(str(text), quote=True)
+    escaped = html.escape(str(text), quote=False)
     return _MD_SPECIAL.sub(r"\\\1", escaped).replace("\n", " ")
 
 

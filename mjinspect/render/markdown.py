@@ -25,7 +25,13 @@ def environment() -> jinja2.Environment:
         lstrip_blocks=True,
     )
     env.filters.update(
-        num=fmt.num, rng=fmt.rng, vec=fmt.vec, uniform=fmt.uniform, md=fmt.md, code=fmt.code
+        num=fmt.num,
+        rng=fmt.rng,
+        vec=fmt.vec,
+        gear=fmt.gear,
+        uniform=fmt.uniform,
+        md=fmt.md,
+        code=fmt.code,
     )
     return env
 
@@ -35,11 +41,6 @@ def render(template: str, **context: Any) -> str:
     return environment().get_template(template).render(**context)
 
 
-def describe_markdown(report: EnvReport, *, explain: Any = None) -> str:
-    """The whole describe report as Markdown.
-
-    Args:
-        report: the report.
-        explain: a function ObsRow → one-line text, used for the observation table.
-    """
-    return render("describe.md.j2", r=report, explain=explain)
+def describe_markdown(report: EnvReport) -> str:
+    """The whole describe report as Markdown."""
+    return render("describe.md.j2", r=report)

@@ -10,7 +10,7 @@ from rich.panel import Panel
 from rich.table import Table
 from rich.tree import Tree
 
-from mjinspect.render.fmt import num, rng, uniform, vec
+from mjinspect.render.fmt import gear, num, rng, uniform, vec
 from mjinspect.report import EnvReport, ModelReport, ObsRow
 
 
@@ -144,7 +144,7 @@ def _model_renderables(r: EnvReport) -> list[RenderableType]:
                 f"{a.target_type} {escape(a.target)}",
                 num(a.target_qpos_adr),
                 num(a.target_dof_adr),
-                num(a.gear[0]),
+                gear(a.gear),
                 rng(a.ctrlrange),
                 rng(a.forcerange),
                 gen,
