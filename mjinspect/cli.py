@@ -176,7 +176,7 @@ def describe(
     ] = None,
     steps: Annotated[
         int, typer.Option(min=1, help="Seeded random-policy steps for statistics and checks.")
-    ] = 2_000,
+    ] = 1_000,
     seed: Annotated[int, typer.Option(help="Seed of the random-policy rollouts.")] = 0,
     model_only: Annotated[
         bool, typer.Option("--model-only", help="Only the model section (no rollouts).")
@@ -220,7 +220,7 @@ def obs(
     ] = Format.rich,
     steps: Annotated[
         int, typer.Option(min=1, help="Random steps for the dead-index check.")
-    ] = 2_000,
+    ] = 1_000,
     seed: Annotated[int, typer.Option(help="Seed of that rollout.")] = 0,
 ) -> None:
     """Explain observation indices in one line each, e.g.

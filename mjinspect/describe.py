@@ -32,7 +32,7 @@ def versions() -> dict[str, str]:
 def describe_loaded(
     loaded: Loaded,
     *,
-    steps: int = 2_000,
+    steps: int = 1_000,
     seed: int = 0,
     sections: Collection[str] = SECTIONS,
 ) -> EnvReport:
@@ -46,7 +46,12 @@ def describe_loaded(
 
     # Imported where needed so that the model section alone does not pay for them.
     stats = observation = reward = None
-    if "stats" in sections or "observation" in sections:
+    if "reward" in sections:
+        from mjinspect.reward import reward_report_and_stats
+
+        # one seeded rollout serves the reward check and the per-index statistics
+        reward, stats = reward_report_and_stats(env, steps=steps, seed=seed)
+    elif "stats" in sections or "observation" in sections:
         from mjinspect.stats import rollout_stats
 
         stats = rollout_stats(env, steps=steps, seed=seed)
@@ -55,10 +60,6 @@ def describe_loaded(
 
         observation = observation_report(env, stats=stats, seed=seed)
     action = action_report(env, model) if "action" in sections else None
-    if "reward" in sections:
-        from mjinspect.reward import reward_report
-
-        reward = reward_report(env, steps=steps, seed=seed)
     return EnvReport(
         target=loaded.target,
         versions=versions(),
@@ -74,7 +75,7 @@ def describe(
     target: str,
     kwargs: dict[str, Any] | None = None,
     *,
-    steps: int = 2_000,
+    steps: int = 1_000,
     seed: int = 0,
     sections: Collection[str] = SECTIONS,
 ) -> EnvReport:

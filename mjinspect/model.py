@@ -281,6 +281,8 @@ def _sensors(model: mujoco.MjModel, labels: Labels) -> tuple[Sensor, ...]:
             obj = mujoco.mjtObj(objtype)
         except ValueError:
             obj = None
+        if obj == mujoco.mjtObj.mjOBJ_UNKNOWN:  # clock, user sensors without an object
+            obj = None
         label, named = labels.sensor(s)
         out.append(
             Sensor(
@@ -288,7 +290,7 @@ def _sensors(model: mujoco.MjModel, labels: Labels) -> tuple[Sensor, ...]:
                 label=label,
                 named=named,
                 type=enum_name(mujoco.mjtSensor, model.sensor_type[s], "mjSENS_"),
-                object_type=enum_name(mujoco.mjtObj, objtype, "mjOBJ_"),
+                object_type="none" if obj is None else enum_name(mujoco.mjtObj, objtype, "mjOBJ_"),
                 object=labels.object(obj, int(model.sensor_objid[s]))[0],
                 dim=int(model.sensor_dim[s]),
                 adr=int(model.sensor_adr[s]),

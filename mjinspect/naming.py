@@ -27,6 +27,11 @@ class Labels:
 
     model: mujoco.MjModel
 
+    def _short_body(self, i: int) -> str:
+        """A body's name, or ``body N`` — what other labels refer to (kept short in deep trees)."""
+        name = _name(self.model, _OBJ.mjOBJ_BODY, i)
+        return name or ("world" if i == 0 else f"body {i}")
+
     def body(self, i: int) -> tuple[str, bool]:
         name = _name(self.model, _OBJ.mjOBJ_BODY, i)
         if name:
@@ -34,13 +39,13 @@ class Labels:
         if i == 0:
             return "world", False
         parent = int(self.model.body_parentid[i])
-        return f"body {i} (child of {self.body(parent)[0]})", False
+        return f"body {i} (child of {self._short_body(parent)})", False
 
     def _in_body(self, kind: str, obj: mujoco.mjtObj, i: int, body_id: int) -> tuple[str, bool]:
         name = _name(self.model, obj, i)
         if name:
             return name, True
-        return f"{kind} {i} (in {self.body(body_id)[0]})", False
+        return f"{kind} {i} (in {self._short_body(body_id)})", False
 
     def joint(self, i: int) -> tuple[str, bool]:
         return self._in_body("joint", _OBJ.mjOBJ_JOINT, i, int(self.model.jnt_bodyid[i]))

@@ -21,7 +21,7 @@ def test_joint_kinds_addresses_and_units(sink):
     assert [j.type for j in sink.joints] == ["free", "ball", "slide", "hinge"]
     root, shoulder, slide, elbow = (
         by["root"],
-        by["joint 1 (in body 2 (child of base))"],
+        by["joint 1 (in body 2)"],
         by["slide_x"],
         by["elbow"],
     )

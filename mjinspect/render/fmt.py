@@ -24,7 +24,19 @@ def num(x: Any, digits: int = 4) -> str:
         return "inf" if x > 0 else "-inf"
     if x == 0:
         return "0"
-    return f"{x:.{digits}g}"
+    text = f"{x:.{digits}g}"
+    if "e+" in text and abs(x) < 1e9:  # 23000, not 2.3e+04
+        return f"{x:.0f}"
+    return text
+
+
+def entity(entity_type: str | None, label: str | None) -> str:
+    """``joint hip_1``; a label that already says its kind stays ``body 4 (child of aux_1)``."""
+    if label is None:
+        return "-"
+    if entity_type is None or label.startswith(f"{entity_type} "):
+        return label
+    return f"{entity_type} {label}"
 
 
 def rng(pair: Sequence[float] | None, digits: int = 4) -> str:

@@ -29,6 +29,7 @@ def environment() -> jinja2.Environment:
         rng=fmt.rng,
         vec=fmt.vec,
         gear=fmt.gear,
+        entity=fmt.entity,
         uniform=fmt.uniform,
         md=fmt.md,
         code=fmt.code,

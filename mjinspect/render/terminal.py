@@ -10,6 +10,7 @@ from rich.panel import Panel
 from rich.table import Table
 from rich.tree import Tree
 
+from mjinspect.render.fmt import entity as fmt_entity
 from mjinspect.render.fmt import gear, num, rng, uniform, vec
 from mjinspect.report import EnvReport, ModelReport, ObsRow
 
@@ -202,7 +203,7 @@ def obs_table(
             src, entity = "[red]unattributed[/]", "-"
         else:
             src = f"{row.field}[{row.element}]"
-            entity = f"{row.entity_type} {escape(row.entity or '-')}"
+            entity = escape(fmt_entity(row.entity_type, row.entity))
         transform = row.transform
         if row.clip is not None:
             transform += f" {rng(row.clip)}"

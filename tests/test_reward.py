@@ -1,0 +1,339 @@
+"""Tests of mjinspect.reward: terms, the sums-to-reward check, weight ties, termination, source."""
+
+from __future__ import annotations
+
+import warnings
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.envs.mujoco import MujocoEnv
+from gymnasium.spaces import Box
+from gymnasium.wrappers import TimeLimit
+
+from mjinspect.report import to_jsonable
+from mjinspect.reward import (
+    _decompose,
+    constructor_kwargs,
+    env_source,
+    is_reward_like,
+    is_weight_kwarg,
+    reward_report,
+    reward_report_and_stats,
+)
+from mjinspect.stats import rollout_stats
+
+
+def _mujoco_ids() -> list[str]:
+    return sorted(
+        env_id
+        for env_id, spec in gym.registry.items()
+        if isinstance(spec.entry_point, str)
+        and spec.entry_point.startswith("gymnasium.envs.mujoco")
+        and env_id.endswith(("-v4", "-v5"))
+    )
+
+
+def _make(env_id: str, **kwargs) -> gym.Env:
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        try:
+            return gym.make(env_id, **kwargs)
+        except ImportError as exc:  # Pusher-v4 needs mujoco < 3
+            pytest.skip(f"{env_id} does not build here: {exc}")
+
+
+def _independent_steps(env: gym.Env, steps: int, seed: int) -> list[tuple[np.ndarray, float, dict]]:
+    """(action, reward, info) of a plain loop with the env's own action sampler."""
+    env.action_space.seed(seed + 1)
+    env.reset(seed=seed + 1)
+    out = []
+    for _ in range(steps):
+        action = env.action_space.sample()
+        _, reward, terminated, truncated, info = env.step(action)
+        out.append((action, float(reward), info))
+        if terminated or truncated:
+            env.reset()
+    return out
+
+
+def test_mujoco_ids_cover_both_versions() -> None:
+    ids = _mujoco_ids()
+    assert sum(i.endswith("-v4") for i in ids) == 11
+    assert sum(i.endswith("-v5") for i in ids) == 11
+
+
+@pytest.mark.parametrize("env_id", _mujoco_ids())
+def test_sum_check(env_id: str) -> None:
+    env = _make(env_id)
+    report = reward_report(env)
+    check = report.sum_check
+    assert check.steps == 1_000
+    assert set(check.terms) <= set(check.candidates)
+    assert tuple(t.key for t in report.terms) == check.terms
+    assert all(is_reward_like(k) for k in check.candidates)
+    if check.candidates:
+        assert check.ok, check.note
+        assert check.max_abs_residual <= 1e-6 * max(
+            1.0, abs(report.reward_stats.min), abs(report.reward_stats.max)
+        )
+        assert check.constant == (1.0 if env_id.startswith("HumanoidStandup") else 0.0)
+        # An independent rollout (another seed, the env's own sampler) obeys the same sum.
+        for _, reward, info in _independent_steps(env, 200, seed=7):
+            total = sum(float(info[k]) for k in check.terms) + check.constant
+            assert total == pytest.approx(reward, rel=1e-6, abs=1e-9)
+        for alias, term in check.aliases.items():
+            assert term in check.terms and alias not in check.terms
+            for _, _, info in _independent_steps(env, 50, seed=3):
+                assert float(info[alias]) == pytest.approx(float(info[term]), rel=1e-12)
+    else:
+        # Hopper-v4, Walker2d-v4, Inverted*Pendulum-v4 report no reward terms in info: the
+        # check must say so, and may only pass if the reward itself was constant.
+        assert check.terms == ()
+        assert "cannot be decomposed" in check.note
+        constant_reward = report.reward_stats.min == report.reward_stats.max
+        assert check.ok == constant_reward
+    term = report.termination
+    assert term.episodes >= 1
+    assert 0.0 <= term.early_termination_fraction <= 1.0
+    assert term.max_episode_steps == env.spec.max_episode_steps
+    for t in report.terms:
+        assert t.stats.min <= t.stats.mean <= t.stats.max
+        assert (t.weight_kwarg is None) == (t.weight is None)
+        if t.weight_kwarg is not None:
+            assert report.weights[t.weight_kwarg] == t.weight
+    assert report.reward_stats.min <= report.reward_stats.mean <= report.reward_stats.max
+    assert {"_get_obs", "step"} <= set(report.source)
+
+
+def test_ant_v4_contact_forces_do_not_sum() -> None:
+    # Ant-v4 with use_contact_forces=True overwrites info["reward_ctrl"] with the contact cost,
+    # so the control cost is in the reward but in no info key.
+    env = _make("Ant-v4", use_contact_forces=True)
+    report = reward_report(env, steps=300)
+    assert not report.sum_check.ok
+    assert report.sum_check.note.startswith("no subset")
+    weight = constructor_kwargs(env)["ctrl_cost_weight"]
+    for action, reward, info in _independent_steps(env, 50, seed=0):
+        natural = info["reward_forward"] + info["reward_survive"] + info["reward_ctrl"]
+        ctrl_cost = weight * float(np.sum(np.square(action)))
+        assert reward - natural == pytest.approx(-ctrl_cost, rel=1e-5, abs=1e-9)
+
+
+def test_ant_v4_duplicates_reported_as_aliases() -> None:
+    report = reward_report(_make("Ant-v4"), steps=300)
+    assert report.sum_check.ok
+    assert report.sum_check.terms == ("reward_forward", "reward_ctrl", "reward_survive")
+    assert report.sum_check.aliases == {
+        "x_velocity": "reward_forward",
+        "forward_reward": "reward_forward",
+    }
+
+
+def test_ctrl_cost_weight_tied_and_scales() -> None:
+    default = reward_report(_make("HalfCheetah-v5"), steps=300, seed=1)
+    env = _make("HalfCheetah-v5", ctrl_cost_weight=0.3)
+    changed = reward_report(env, steps=300, seed=1)
+    assert changed.weights["ctrl_cost_weight"] == 0.3
+    ctrl = {t.key: t for t in changed.terms}["reward_ctrl"]
+    assert (ctrl.weight_kwarg, ctrl.weight) == ("ctrl_cost_weight", 0.3)
+    # Same seed, same actions: the control cost scales exactly with the weight.
+    before = {t.key: t for t in default.terms}
+    assert ctrl.stats.mean == pytest.approx(3.0 * before["reward_ctrl"].stats.mean, rel=1e-6)
+    assert ctrl.stats.min == pytest.approx(3.0 * before["reward_ctrl"].stats.min, rel=1e-6)
+    forward = {t.key: t for t in changed.terms}["reward_forward"]
+    assert forward.stats == before["reward_forward"].stats
+    # And the tie is the documented formula, checked directly on the env.
+    for action, _, info in _independent_steps(env, 20, seed=0):
+        assert info["reward_ctrl"] == pytest.approx(
+            -0.3 * float(np.sum(np.square(action))), rel=1e-6
+        )
+    # The weight replay restored the attribute it changed.
+    assert env.unwrapped._ctrl_cost_weight == 0.3
+
+
+def test_unused_weight_stays_untied() -> None:
+    # HumanoidStandup-v5 accepts uph_cost_weight but its reward never reads it.
+    report = reward_report(_make("HumanoidStandup-v5"), steps=50)
+    assert {t.key: t.weight_kwarg for t in report.terms}["reward_linup"] is None
+    a = _independent_steps(_make("HumanoidStandup-v5"), 20, seed=0)
+    b = _independent_steps(_make("HumanoidStandup-v5", uph_cost_weight=3.0), 20, seed=0)
+    assert [i["reward_linup"] for _, _, i in a] == [i["reward_linup"] for _, _, i in b]
+
+
+def test_termination_facts_follow_kwargs() -> None:
+    env = _make(
+        "Hopper-v5", healthy_z_range=(0.5, 3.0), reset_noise_scale=0.02, max_episode_steps=40
+    )
+    term = reward_report(env, steps=200).termination
+    assert term.terminate_when_unhealthy is True
+    assert term.healthy_ranges == {
+        "healthy_state_range": (-100.0, 100.0),
+        "healthy_z_range": (0.5, 3.0),
+        "healthy_angle_range": (-0.2, 0.2),
+    }
+    assert term.reset_noise_scale == 0.02
+    assert term.max_episode_steps == 40
+
+
+def test_hopper_random_policy_terminates_early() -> None:
+    term = reward_report(_make("Hopper-v5"), steps=300, episodes=12).termination
+    assert term.episodes == 12
+    assert term.early_termination_fraction > 0.5
+
+
+def test_episodes_extends_the_rollout() -> None:
+    # 100 steps cannot end a 1000-step HalfCheetah episode; episodes=2 runs on until two have.
+    report = reward_report(_make("HalfCheetah-v5", max_episode_steps=150), steps=100, episodes=2)
+    assert report.sum_check.steps == 100
+    assert report.termination.episodes == 2
+    assert report.termination.early_termination_fraction == 0.0
+    assert reward_report(_make("HalfCheetah-v5"), steps=100).termination.episodes == 0
+
+
+def test_source_follows_reward_code() -> None:
+    source = env_source(_make("Humanoid-v5"))
+    assert {"_get_obs", "step", "reset_model", "_get_rew", "control_cost", "contact_cost"} <= set(
+        source
+    )
+    assert {"healthy_reward", "is_healthy", "mass_center"} <= set(source)
+    assert "render" not in source and "close" not in source
+    for name, text in source.items():
+        assert f"def {name}(" in text
+
+
+def test_report_is_deterministic_and_combined_matches() -> None:
+    env = _make("Walker2d-v5")
+    first = to_jsonable(reward_report(env, steps=300, seed=4))
+    assert to_jsonable(reward_report(env, steps=300, seed=4)) == first
+    combined, stats = reward_report_and_stats(env, steps=300, seed=4)
+    assert to_jsonable(combined) == first
+    alone = rollout_stats(env, steps=300, seed=4)
+    assert {**to_jsonable(stats), "steps_per_second": 0} == {
+        **to_jsonable(alone),
+        "steps_per_second": 0,
+    }
+
+
+def test_arguments_checked() -> None:
+    env = _make("InvertedPendulum-v5")
+    with pytest.raises(ValueError, match="steps"):
+        reward_report(env, steps=0)
+    with pytest.raises(ValueError, match="episodes"):
+        reward_report(env, episodes=0)
+    with pytest.raises(TypeError, match="MujocoEnv"):
+        reward_report(gym.make("CartPole-v1"))
+
+
+def test_decomposition_preferences() -> None:
+    rng = np.random.default_rng(0)
+    a, b = rng.normal(size=200), rng.normal(size=200)
+    ones, zeros = np.ones(200), np.zeros(200)
+    keys = ("reward_a", "bonus_always_one", "reward_b", "a_reward", "reward_zero")
+    values = np.column_stack((a, ones, b, a, zeros))
+    # A fit without a constant beats a larger one that needs -1; the zero term belongs to the
+    # sum; reward_a beats its duplicate a_reward.
+    assert _decompose(a + b, values, keys) == ((0, 2, 4), 0.0, 0.0, True)
+    columns, constant, residual, ok = _decompose(a + b + 1.0, values[:, [0, 2]], keys[::2][:2])
+    assert (columns, constant, ok) == ((0, 1), 1.0, True) and residual < 1e-12
+    columns, constant, residual, ok = _decompose(a + 2 * b, values, keys)
+    assert not ok and constant == 0.0 and residual > 0.1
+
+
+def test_name_rules() -> None:
+    assert all(
+        map(is_reward_like, ["reward_linvel", "forward_reward", "distance_penalty", "reward_fwd"])
+    )
+    assert not any(map(is_reward_like, ["x_velocity", "distance_from_origin", "rewardless"]))
+    assert is_weight_kwarg("healthy_reward", 1.0) and is_weight_kwarg("reward_near_weight", 0.5)
+    assert not is_weight_kwarg("use_contact_forces", True)
+    assert not is_weight_kwarg("healthy_z_range", (0.2, 1.0))
+
+
+# --------------------------------------------------------------------------- a user's own env
+
+TINY_XML = """
+<mujoco model="tiny">
+  <option timestep="0.01"/>
+  <worldbody>
+    <body name="cart">
+      <joint name="slide" type="slide" axis="1 0 0"/>
+      <geom type="box" size="0.1 0.1 0.1" mass="1"/>
+    </body>
+  </worldbody>
+  <actuator>
+    <motor name="push" joint="slide" ctrlrange="-1 1" ctrllimited="true" gear="5"/>
+  </actuator>
+</mujoco>
+"""
+
+
+class TinyEnv(MujocoEnv):
+    """A slider rewarded for moving right, with an alive bonus of 0.5 that info omits."""
+
+    metadata = {"render_modes": ["human", "rgb_array", "depth_array"], "render_fps": 50}
+
+    def __init__(
+        self,
+        xml_file: str,
+        move_weight: float = 2.0,
+        ctrl_cost_weight: float = 0.25,
+        terminate_when_unhealthy: bool = True,
+        healthy_x_range: tuple[float, float] = (-0.3, 0.3),
+        reset_noise_scale: float = 0.05,
+        **kwargs,
+    ) -> None:
+        self._move_weight = move_weight
+        self._ctrl_cost_weight = ctrl_cost_weight
+        self._terminate_when_unhealthy = terminate_when_unhealthy
+        self._healthy_x_range = healthy_x_range
+        self._reset_noise_scale = reset_noise_scale
+        space = Box(-np.inf, np.inf, shape=(2,), dtype=np.float64)
+        MujocoEnv.__init__(self, xml_file, 2, observation_space=space, **kwargs)
+
+    @property
+    def is_healthy(self) -> bool:
+        low, high = self._healthy_x_range
+        return bool(low < self.data.qpos[0] < high)
+
+    def control_cost(self, action: np.ndarray) -> float:
+        return self._ctrl_cost_weight * float(np.sum(np.square(action)))
+
+    def _get_obs(self) -> np.ndarray:
+        return np.concatenate((self.data.qpos, self.data.qvel))
+
+    def step(self, action):
+        x_before = float(self.data.qpos[0])
+        self.do_simulation(action, self.frame_skip)
+        x_after = float(self.data.qpos[0])
+        reward_move = self._move_weight * (x_after - x_before) / self.dt
+        reward_ctrl = -self.control_cost(action)
+        terminated = self._terminate_when_unhealthy and not self.is_healthy
+        info = {"reward_move": reward_move, "reward_ctrl": reward_ctrl, "x_position": x_after}
+        return self._get_obs(), reward_move + reward_ctrl + 0.5, terminated, False, info
+
+    def reset_model(self) -> np.ndarray:
+        noise = self.np_random.uniform(-self._reset_noise_scale, self._reset_noise_scale, size=2)
+        self.set_state(self.init_qpos + noise[:1], self.init_qvel + noise[1:])
+        return self._get_obs()
+
+
+def test_custom_mujoco_env(tmp_path) -> None:
+    path = tmp_path / "tiny.xml"
+    path.write_text(TINY_XML)
+    env = TimeLimit(TinyEnv(str(path), ctrl_cost_weight=0.4), max_episode_steps=60)
+    report = reward_report(env, steps=600)
+    check = report.sum_check
+    assert check.ok, check.note
+    assert check.terms == ("reward_move", "reward_ctrl")
+    assert check.constant == 0.5
+    tied = {t.key: (t.weight_kwarg, t.weight) for t in report.terms}
+    assert tied == {"reward_move": ("move_weight", 2.0), "reward_ctrl": ("ctrl_cost_weight", 0.4)}
+    assert report.weights == {"move_weight": 2.0, "ctrl_cost_weight": 0.4}
+    term = report.termination
+    assert term.terminate_when_unhealthy is True
+    assert term.healthy_ranges == {"healthy_x_range": (-0.3, 0.3)}
+    assert term.reset_noise_scale == 0.05
+    assert term.max_episode_steps == 60
+    assert 0.0 < term.early_termination_fraction < 1.0
+    assert {"_get_obs", "step", "reset_model", "control_cost", "is_healthy"} <= set(report.source)
