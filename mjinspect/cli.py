@@ -181,6 +181,9 @@ def describe(
     model_only: Annotated[
         bool, typer.Option("--model-only", help="Only the model section (no rollouts).")
     ] = False,
+    source: Annotated[
+        bool, typer.Option("--source", help="Rich view: also print the env's obs/reward code.")
+    ] = False,
 ) -> None:
     """Describe a task: body tree, joints, actuators, tendons, sensors, options and, for an env,
     the verified observation layout, action layout, reward terms and rollout statistics."""
@@ -204,7 +207,7 @@ def describe(
         else:
             from mjinspect.render.terminal import render
 
-            _rich_text(lambda console: render(report, console), output)
+            _rich_text(lambda console: render(report, console, source=source), output)
 
 
 @app.command()

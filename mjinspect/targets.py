@@ -66,6 +66,8 @@ def _needs_mujoco_py(spec: EnvSpec) -> bool:
 
 def env_class(spec: EnvSpec) -> type | None:
     """The class a spec's entry point names, or None when it is not an importable class."""
+    if isinstance(spec.entry_point, type):
+        return spec.entry_point
     if not isinstance(spec.entry_point, str):
         return None
     try:
@@ -126,6 +128,8 @@ def resolve_spec(env_id: str) -> EnvSpec:
             f"'{env_id}' needs mujoco-py, which no longer builds; use {_suggest_versions(env_id)}."
         )
     cls = env_class(spec)
+    if cls is None and callable(spec.entry_point):
+        return spec  # a factory function: whether it makes a MujocoEnv shows once it is built
     if cls is None or not issubclass(cls, MujocoEnv):
         what = cls.__name__ if cls is not None else str(spec.entry_point)
         raise UserError(
@@ -281,8 +285,8 @@ def load_env(env_id: str, kwargs: dict[str, Any]) -> gym.Env:
     """``gymnasium.make(env_id, **kwargs)`` with every failure as one ``UserError`` line."""
     spec = resolve_spec(env_id)
     cls = env_class(spec)
-    assert cls is not None  # resolve_spec checked it
-    validate_kwargs(env_id, cls, kwargs)
+    if cls is not None:
+        validate_kwargs(env_id, cls, kwargs)
     try:
         with (
             warnings.catch_warnings(),
@@ -300,8 +304,12 @@ def load_env(env_id: str, kwargs: dict[str, Any]) -> gym.Env:
             f"{type(exc).__name__}: {_one_line(exc)}"
         ) from None
     if not isinstance(env.unwrapped, MujocoEnv):
+        what = type(env.unwrapped).__name__
         env.close()
-        raise UserError(f"'{env_id}' did not build a MujocoEnv")
+        raise UserError(
+            f"'{env_id}' is not a MuJoCo env (its env is {what}, not a "
+            "gymnasium.envs.mujoco.MujocoEnv); mjinspect describes MuJoCo envs and MJCF/URDF files."
+        )
     return env
 
 

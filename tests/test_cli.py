@@ -125,3 +125,77 @@ def test_help_for_every_command():
         result = run(command, "--help")
         assert result.exit_code == 0 and "Usage" in result.stdout
     assert run("--version").stdout.startswith("mjinspect ")
+
+
+def test_obs_explains_indices_in_one_line_each():
+    result = run("obs", "Ant-v5", "27", "0", "--steps", "300")
+    assert result.exit_code == 0, result.output
+    lines = result.stdout.splitlines()
+    assert lines[0].startswith("obs[27] = clip(cfrc_ext[1].torque_x, -1, 1) — body torso, N·m")
+    assert lines[1].startswith("obs[0] = qpos[2]") and "joint root, m" in lines[1]
+    table = run("obs", "Hopper-v5", "--steps", "300")
+    assert table.exit_code == 0 and "qvel[5]" in table.stdout and "clip [-10, 10]" in table.stdout
+    rows = json.loads(run("obs", "Reacher-v5", "--format", "json", "--steps", "100").stdout)
+    assert len(rows) == 10 and rows[8]["transform"] == "difference"
+    assert rows[8]["field"] == "xpos" and rows[8]["minus"]["entity"] == "target"
+
+
+def test_obs_of_a_model_file_is_refused(sink_path):
+    assert "has no observation" in one_error_line(run("obs", str(sink_path)))
+
+
+CUSTOM_MODULE = '''
+import numpy as np
+import gymnasium as gym
+from gymnasium.envs.mujoco import MujocoEnv
+from gymnasium.spaces import Box
+
+XML = """<mujoco><worldbody><body name="pole"><joint name="swing" type="hinge"/>
+<geom type="capsule" size=".05" fromto="0 0 0 0 0 1"/></body></worldbody>
+<actuator><motor name="push" joint="swing" gear="7" ctrlrange="-1 1"/></actuator></mujoco>"""
+
+
+class SwingEnv(MujocoEnv):
+    metadata = {"render_modes": ["human", "rgb_array", "depth_array", "rgbd_tuple"], "render_fps": 250}
+
+    def __init__(self, damping_scale: float = 1.0, **kwargs):
+        import tempfile, os
+        path = os.path.join(tempfile.mkdtemp(), "swing.xml")
+        open(path, "w").write(XML)
+        space = Box(-np.inf, np.inf, (3,), np.float64)
+        super().__init__(path, 2, observation_space=space, **kwargs)
+
+    def step(self, action):
+        self.do_simulation(action, self.frame_skip)
+        reward_up = float(np.cos(self.data.qpos[0]))
+        reward_ctrl = -0.1 * float(np.square(action).sum())
+        info = {"reward_up": reward_up, "reward_ctrl": reward_ctrl}
+        return self._get_obs(), reward_up + reward_ctrl, False, False, info
+
+    def _get_obs(self):
+        q = self.data.qpos[0]
+        return np.array([np.sin(q), np.cos(q), np.clip(self.data.qvel[0], -2, 2)])
+
+    def reset_model(self):
+        self.set_state(self.init_qpos, self.init_qvel)
+        return self._get_obs()
+
+
+gym.register("Swing-v0", entry_point=SwingEnv, max_episode_steps=100)
+'''
+
+
+def test_users_own_mujoco_env_via_import(tmp_path, monkeypatch):
+    (tmp_path / "swing_env_mod.py").write_text(CUSTOM_MODULE)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    result = run("describe", "Swing-v0", "--import", "swing_env_mod", "-f", "json", "--steps", "200")
+    assert result.exit_code == 0, result.output
+    data = json.loads(result.stdout)
+    rows = data["observation"]["rows"]
+    assert [r["transform"] for r in rows] == ["sin", "cos", "clip"]
+    assert rows[2]["clip"] == [-2, 2] and rows[2]["unit"] == "rad/s"
+    assert data["action"]["rows"][0]["gear"] == 7 and data["action"]["rows"][0]["target"] == "swing"
+    assert data["reward"]["sum_check"]["ok"]
+    assert {t["key"] for t in data["reward"]["terms"]} == {"reward_up", "reward_ctrl"}
+    bad = run("describe", "Swing-v0", "--import", "swing_env_mod", "--kw", "damping_scale=fast")
+    assert "expects float" in one_error_line(bad)

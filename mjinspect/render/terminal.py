@@ -7,6 +7,7 @@ from collections.abc import Callable
 from rich.console import Console, Group, RenderableType
 from rich.markup import escape
 from rich.panel import Panel
+from rich.syntax import Syntax
 from rich.table import Table
 from rich.tree import Tree
 
@@ -285,9 +286,10 @@ def _env_renderables(r: EnvReport) -> list[RenderableType]:
         sc = rw.sum_check
         ok = "[green]sum to the reward[/]" if sc.ok else "[red]do NOT sum to the reward[/]"
         const = f" plus a constant {num(sc.constant)}" if sc.constant else ""
+        note = f" {escape(sc.note)}" if sc.note else ""
         out.append(
             f"Terms {ok}{const} over {sc.steps} steps (largest residual "
-            f"{num(sc.max_abs_residual, 3)})."
+            f"{num(sc.max_abs_residual, 3)}).{note}"
         )
         term = rw.termination
         facts = [f"terminate_when_unhealthy {num(term.terminate_when_unhealthy)}"]
@@ -310,9 +312,28 @@ def _env_renderables(r: EnvReport) -> list[RenderableType]:
     return out
 
 
-def render(report: EnvReport, console: Console) -> None:
-    """Print the whole report to ``console``."""
-    console.print(Group(*_model_renderables(report), *_env_renderables(report)))
+def _source_renderables(r: EnvReport) -> list[RenderableType]:
+    if r.reward is None or not r.reward.source:
+        return []
+    return [
+        Panel(
+            Syntax(text, "python", theme="ansi_dark", word_wrap=True),
+            title=escape(name),
+            title_align="left",
+        )
+        for name, text in r.reward.source.items()
+    ]
+
+
+def render(report: EnvReport, console: Console, *, source: bool = False) -> None:
+    """Print the whole report to ``console``; ``source`` adds the env's observation/reward code."""
+    parts = [*_model_renderables(report), *_env_renderables(report)]
+    if source:
+        parts += _source_renderables(report)
+    elif report.reward is not None and report.reward.source:
+        names = ", ".join(report.reward.source)
+        parts.append(f"[dim]Source of {escape(names)}: add --source, or use --format markdown.[/]")
+    console.print(Group(*parts))
 
 
 def print_lines(
