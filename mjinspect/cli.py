@@ -184,6 +184,9 @@ def describe(
     source: Annotated[
         bool, typer.Option("--source", help="Rich view: also print the env's obs/reward code.")
     ] = False,
+    compile_timeout: Annotated[
+        float, typer.Option(min=0.1, help="Seconds a model file may take to compile.")
+    ] = 30.0,
 ) -> None:
     """Describe a task: body tree, joints, actuators, tendons, sensors, options and, for an env,
     the verified observation layout, action layout, reward terms and rollout statistics."""
@@ -194,7 +197,12 @@ def describe(
         _check_output(output)
         kwargs = _prepare(kw, imports)
         report = run_describe(
-            target, kwargs, steps=steps, seed=seed, sections=("model",) if model_only else SECTIONS
+            target,
+            kwargs,
+            steps=steps,
+            seed=seed,
+            sections=("model",) if model_only else SECTIONS,
+            compile_timeout=compile_timeout,
         )
         if fmt is Format.json:
             from mjinspect.render.jsonout import describe_json

@@ -13,7 +13,7 @@ from mjinspect import __version__
 from mjinspect.action import action_report
 from mjinspect.model import model_report
 from mjinspect.report import EnvReport
-from mjinspect.targets import Loaded, load
+from mjinspect.targets import COMPILE_TIMEOUT, Loaded, load
 
 SECTIONS = ("model", "observation", "action", "reward", "stats")
 
@@ -78,6 +78,7 @@ def describe(
     steps: int = 1_000,
     seed: int = 0,
     sections: Collection[str] = SECTIONS,
+    compile_timeout: float = COMPILE_TIMEOUT,
 ) -> EnvReport:
     """Describe a target: an env id (with constructor kwargs) or an MJCF/URDF path.
 
@@ -87,11 +88,12 @@ def describe(
         steps: seeded random-policy steps for rollout statistics and reward checks.
         seed: the seed of those rollouts.
         sections: which of ``SECTIONS`` to compute (the model is always described).
+        compile_timeout: seconds a model file may take to compile.
 
     Raises:
         UserError: a bad target or kwargs (one line).
     """
-    loaded = load(target, kwargs)
+    loaded = load(target, kwargs, compile_timeout=compile_timeout)
     try:
         return describe_loaded(loaded, steps=steps, seed=seed, sections=sections)
     finally:
