@@ -126,7 +126,7 @@ def test_foreign_model_tables(tmp_path):
         "user",
         "e_potential",
         "tendonlimitpos",
-        "jointactuatorfrc",
+        "jointactfrc",
     } <= types
     assert [(e.type, e.active) for e in m.equalities] == [("weld", True), ("joint", False)]
     assert m.counts.nkey == 2 and m.counts.nmesh == 1
