@@ -273,11 +273,67 @@ def obs(
 
 
 @app.command()
-def schema() -> None:
-    """Print the JSON Schema of `describe --format json`."""
-    from mjinspect.schema import schema_text
+def diff(
+    target_a: Annotated[str, typer.Argument(help="The first target (env id or model file).")],
+    target_b: Annotated[str, typer.Argument(help="The second target.")],
+    kw_a: Annotated[
+        list[str] | None, typer.Option("--kw-a", help="A kwarg of the first target; repeatable.")
+    ] = None,
+    kw_b: Annotated[
+        list[str] | None, typer.Option("--kw-b", help="A kwarg of the second target; repeatable.")
+    ] = None,
+    imports: ImportOpt = None,
+    fmt: Annotated[
+        Format, typer.Option("--format", "-f", help="rich, markdown or json.")
+    ] = Format.rich,
+    output: Annotated[
+        Path | None, typer.Option("--output", "-o", help="Write to this file (atomically).")
+    ] = None,
+    exit_code: Annotated[
+        bool, typer.Option("--exit-code", help="Exit with 1 when the targets differ.")
+    ] = False,
+) -> None:
+    """Compare two targets by meaning: observation indices added, removed or moved, action
+    order, actuators, reward terms and weights, constructor defaults, termination settings and
+    model parameters. Identical targets give an empty diff."""
+    with user_errors():
+        from mjinspect.diff import diff as run_diff
+        from mjinspect.targets import parse_kwargs
 
-    sys.stdout.write(schema_text())
+        _check_output(output)
+        _prepare(None, imports)
+        report = run_diff(
+            target_a, target_b, kwargs_a=parse_kwargs(kw_a or []), kwargs_b=parse_kwargs(kw_b or [])
+        )
+        if fmt is Format.json:
+            from mjinspect.report import to_jsonable
+
+            _emit(json.dumps(to_jsonable(report), indent=2, ensure_ascii=False) + "\n", output)
+        elif fmt is Format.markdown:
+            from mjinspect.render.markdown import render
+
+            _emit(render("diff.md.j2", d=report), output)
+        else:
+            from rich.console import Group
+
+            from mjinspect.render.terminal import diff_renderables
+
+            _rich_text(lambda console: console.print(Group(*diff_renderables(report))), output)
+    if exit_code and not report.identical:
+        raise typer.Exit(1)
+
+
+@app.command()
+def schema(
+    name: Annotated[str, typer.Argument(help="describe or diff.")] = "describe",
+) -> None:
+    """Print the JSON Schema of `describe --format json` (or of `diff`)."""
+    from mjinspect.schema import SCHEMAS, schema_text
+
+    with user_errors():
+        if name not in SCHEMAS:
+            raise UserError(f"no schema '{name}'; choose one of: {', '.join(SCHEMAS)}")
+        sys.stdout.write(schema_text(name))
 
 
 def _mount_subapps() -> None:

@@ -13,6 +13,7 @@ from mjinspect import __version__
 from mjinspect.action import action_report
 from mjinspect.model import model_report
 from mjinspect.report import EnvReport
+from mjinspect.reward import constructor_kwargs
 from mjinspect.targets import COMPILE_TIMEOUT, Loaded, load
 
 SECTIONS = ("model", "observation", "action", "reward", "stats")
@@ -68,6 +69,7 @@ def describe_loaded(
         action=action,
         reward=reward,
         stats=stats if "stats" in sections else None,
+        constructor=constructor_kwargs(env),
     )
 
 

@@ -380,6 +380,8 @@ class EnvReport:
     action: ActionReport | None = None
     reward: RewardReport | None = None
     stats: RolloutStats | None = None
+    # the env constructor's keyword arguments and the values in use (an env only)
+    constructor: dict[str, Any] = field(default_factory=dict)
 
 
 def _clean(value: Any) -> Any:
@@ -395,9 +397,11 @@ def _clean(value: Any) -> Any:
         return {str(k): _clean(v) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
         return [_clean(v) for v in value]
-    if hasattr(value, "item") and callable(value.item):  # numpy scalars
-        return _clean(value.item())
-    return value
+    if hasattr(value, "tolist") and callable(value.tolist):  # numpy arrays and scalars
+        return _clean(value.tolist())
+    if value is None or isinstance(value, (str, int, bool)):
+        return value
+    return repr(value)  # anything else a constructor may hold: shown, not serialised
 
 
 def to_jsonable(value: Any) -> Any:

@@ -1,8 +1,8 @@
 """The JSON Schema of ``mjinspect describe --format json``, generated from the report dataclasses.
 
 The shipped file ``mjinspect/schema/describe.schema.json`` is this module's output
-(``python -m mjinspect.schema > mjinspect/schema/describe.schema.json``); a test keeps the two
-equal, so the schema cannot drift from the code.
+(``python -m mjinspect.schema describe > mjinspect/schema/describe.schema.json``, the same for
+``diff``); a test keeps them equal, so the schemas cannot drift from the code.
 """
 
 from __future__ import annotations
@@ -15,8 +15,6 @@ from importlib import resources
 from typing import Any
 
 from mjinspect import report
-
-SCHEMA_ID = "https://mjinspect.invalid/schema/describe.schema.json"
 
 # Descriptions of the fields a reader most needs explained; the rest are described by their class.
 FIELD_DOCS: dict[str, str] = {
@@ -71,6 +69,8 @@ def _type_schema(hint: Any, defs: dict[str, Any]) -> dict[str, Any]:
         return {"type": "object"}
     if hint is Any:
         return {}
+    if hint is object:
+        return {}
     if dataclasses.is_dataclass(hint):
         _define(hint, defs)
         return {"$ref": f"#/$defs/{hint.__name__}"}
@@ -104,29 +104,45 @@ def _define(cls: type, defs: dict[str, Any]) -> None:
     }
 
 
-def describe_schema() -> dict[str, Any]:
-    """The JSON Schema (draft 2020-12) of one describe report."""
+def _schema(root_cls: type, name: str, title: str) -> dict[str, Any]:
     defs: dict[str, Any] = {}
-    _define(report.EnvReport, defs)
-    root = defs.pop("EnvReport")
+    _define(root_cls, defs)
+    root = defs.pop(root_cls.__name__)
     return {
         "$schema": "https://json-schema.org/draft/2020-12/schema",
-        "$id": SCHEMA_ID,
-        "title": "mjinspect describe report",
+        "$id": f"https://mjinspect.invalid/schema/{name}.schema.json",
+        "title": title,
         **root,
         "$defs": dict(sorted(defs.items())),
     }
 
 
-def schema_text() -> str:
-    return json.dumps(describe_schema(), indent=2, ensure_ascii=False) + "\n"
+def describe_schema() -> dict[str, Any]:
+    """The JSON Schema (draft 2020-12) of one describe report."""
+    return _schema(report.EnvReport, "describe", "mjinspect describe report")
 
 
-def shipped_schema() -> dict[str, Any]:
-    """The schema file shipped in the package."""
-    text = resources.files("mjinspect").joinpath("schema/describe.schema.json").read_text("utf-8")
-    return json.loads(text)
+def diff_schema() -> dict[str, Any]:
+    """The JSON Schema (draft 2020-12) of ``mjinspect diff --format json``."""
+    from mjinspect.diff import DiffReport
+
+    return _schema(DiffReport, "diff", "mjinspect diff report")
+
+
+SCHEMAS = {"describe": describe_schema, "diff": diff_schema}
+
+
+def schema_text(name: str = "describe") -> str:
+    return json.dumps(SCHEMAS[name](), indent=2, ensure_ascii=False) + "\n"
+
+
+def shipped_schema(name: str = "describe") -> dict[str, Any]:
+    """A schema file shipped in the package (``describe`` or ``diff``)."""
+    path = resources.files("mjinspect").joinpath(f"schema/{name}.schema.json")
+    return json.loads(path.read_text("utf-8"))
 
 
 if __name__ == "__main__":
-    print(schema_text(), end="")
+    import sys
+
+    print(schema_text(sys.argv[1] if len(sys.argv) > 1 else "describe"), end="")

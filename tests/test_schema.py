@@ -14,7 +14,7 @@ from mjinspect.schema import describe_schema, shipped_schema
 
 def test_shipped_schema_is_current():
     assert shipped_schema() == describe_schema(), (
-        "regenerate: python -m mjinspect.schema > mjinspect/schema/describe.schema.json"
+        "regenerate: python -m mjinspect.schema describe > mjinspect/schema/describe.schema.json"
     )
 
 

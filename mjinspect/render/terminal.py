@@ -383,3 +383,48 @@ def catalog_table(rows: list) -> Table:
                 f"[yellow]not buildable[/]: {escape(r.reason or '')}",
             )
     return t
+
+
+def diff_renderables(d) -> list[RenderableType]:
+    """The ``mjinspect diff`` view (``d`` is a ``DiffReport``)."""
+
+    def side(t) -> str:
+        kw = ", ".join(f"{k}={v!r}" for k, v in t.kwargs.items())
+        return escape(t.id + (f" ({kw})" if kw else ""))
+
+    out: list[RenderableType] = [f"[bold]{side(d.a)}[/] → [bold]{side(d.b)}[/]"]
+    if d.identical:
+        out.append("[green]No differences.[/]")
+        return out
+    out.append(
+        f"observation size {num(d.obs_size[0])} → {num(d.obs_size[1])}; "
+        f"action size {num(d.action_size[0])} → {num(d.action_size[1])}"
+    )
+    if d.observation:
+        t = _table(
+            "Observation", "status", "A", "B", "field", "entity", "component", "A how", "B how"
+        )
+        for o in d.observation:
+            t.add_row(
+                o.status,
+                num(o.a_index),
+                num(o.b_index),
+                escape(o.field or "unattributed"),
+                escape(o.entity or "-"),
+                escape(o.component or "-"),
+                escape(o.a_how or "-"),
+                escape(o.b_how or "-"),
+            )
+        out.append(t)
+    if d.changes:
+        t = _table("Other changes", "section", "item", "attribute", "A", "B")
+        for c in d.changes:
+            t.add_row(
+                c.section,
+                escape(str(c.item)),
+                escape(str(c.attribute)),
+                escape(repr(c.a)),
+                escape(repr(c.b)),
+            )
+        out.append(t)
+    return out
