@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from collections.abc import Callable
 
 from rich.console import Console, Group, RenderableType
@@ -24,6 +25,32 @@ def _table(title: str, *columns: str) -> Table:
     table = Table(title=title, title_justify="left", title_style="bold", header_style="bold cyan")
     for c in columns:
         table.add_column(c, overflow="fold")
+    return table
+
+
+_MARKUP = re.compile(r"(?<!\\)\[/?[a-z #0-9]*\]")
+
+
+def _plain_len(cell: object) -> int:
+    if not isinstance(cell, str):
+        return 0
+    return max(
+        (len(line) for line in _MARKUP.sub("", cell).replace("\\[", "[").split("\n")), default=0
+    )
+
+
+def fit_columns(table: Table, *, cap: int = 60) -> Table:
+    """Give every column a fixed width from its longest cell (at most ``cap``).
+
+    Rich otherwise measures every cell of every column, which for a 500-joint table costs more
+    than the whole report; widths from the plain text are the same for the markup used here.
+    """
+    for column in table.columns:
+        cells = getattr(column, "_cells", None)
+        if cells is None or any(not isinstance(c, str) for c in cells):
+            continue
+        width = max([_plain_len(column.header), *(_plain_len(c) for c in cells)])
+        column.width = max(1, min(width, cap))
     return table
 
 
@@ -328,6 +355,7 @@ def _source_renderables(r: EnvReport) -> list[RenderableType]:
 def render(report: EnvReport, console: Console, *, source: bool = False) -> None:
     """Print the whole report to ``console``; ``source`` adds the env's observation/reward code."""
     parts = [*_model_renderables(report), *_env_renderables(report)]
+    parts = [fit_columns(p) if isinstance(p, Table) else p for p in parts]
     if source:
         parts += _source_renderables(report)
     elif report.reward is not None and report.reward.source:
