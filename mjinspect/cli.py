@@ -188,8 +188,7 @@ def describe(
         float, typer.Option(min=0.1, help="Seconds a model file may take to compile.")
     ] = 30.0,
 ) -> None:
-    """Describe a task: body tree, joints, actuators, tendons, sensors, options and, for an env,
-    the verified observation layout, action layout, reward terms and rollout statistics."""
+    """Describe a task: body tree, joints, actuators, tendons, sensors, options and, for an env, the verified observation layout, action layout, reward terms and rollout statistics."""  # noqa: E501
     with user_errors():
         from mjinspect.describe import SECTIONS
         from mjinspect.describe import describe as run_describe
@@ -234,8 +233,7 @@ def obs(
     ] = 1_000,
     seed: Annotated[int, typer.Option(help="Seed of that rollout.")] = 0,
 ) -> None:
-    """Explain observation indices in one line each, e.g.
-    obs[27] = clip(cfrc_ext[1].torque_x, -1, 1) — body torso, N·m."""
+    """Explain observation indices in one line each, e.g. obs[27] = clip(cfrc_ext[1].torque_x, -1, 1) — body torso, N·m."""  # noqa: E501
     with user_errors():
         from mjinspect.observation import explain, observation_report
         from mjinspect.report import to_jsonable
@@ -293,9 +291,7 @@ def diff(
         bool, typer.Option("--exit-code", help="Exit with 1 when the targets differ.")
     ] = False,
 ) -> None:
-    """Compare two targets by meaning: observation indices added, removed or moved, action
-    order, actuators, reward terms and weights, constructor defaults, termination settings and
-    model parameters. Identical targets give an empty diff."""
+    """Compare two targets by meaning: observation indices added, removed or moved, action order, actuators, reward terms and weights, constructor defaults, termination settings and model parameters. Identical targets give an empty diff."""  # noqa: E501
     with user_errors():
         from mjinspect.diff import diff as run_diff
         from mjinspect.targets import parse_kwargs
@@ -337,10 +333,11 @@ def schema(
 
 
 def _mount_subapps() -> None:
-    with contextlib.suppress(ImportError):
-        from mjinspect.cli_bench import app as bench_app
+    from mjinspect.cli_bench import app as bench_app
+    from mjinspect.cli_site import app as site_app
 
-        app.add_typer(bench_app, name="bench")
+    app.add_typer(bench_app, name="bench")
+    app.add_typer(site_app, name="site")
 
 
 _mount_subapps()

@@ -1,0 +1,172 @@
+"""``mjinspect site``: write the MkDocs documentation site (``build``) and serve it (``serve``).
+
+Thin wrappers over `mjinspect.site`. A user mistake prints one line to stderr and exits with
+code 2; ``build --check`` on pages that are not current lists them and exits with code 1.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import warnings
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+from mjinspect.errors import UserError
+
+app = typer.Typer(
+    help="Write the documentation site (one page per task, v4-vs-v5 pages, benchmarks, the "
+    "paper's experiments) as a MkDocs-material project, and serve it locally.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+
+
+def _fail(message: str, code: int = 2) -> typer.Exit:
+    print(f"error: {message}", file=sys.stderr)
+    return typer.Exit(code)
+
+
+def _split(values: list[str] | None) -> list[str] | None:
+    if not values:
+        return None
+    out = [v.strip() for item in values for v in item.split(",") if v.strip()]
+    return out or None
+
+
+EnvsOpt = Annotated[
+    list[str] | None,
+    typer.Option(
+        "--envs",
+        help="Env ids or MJCF/URDF files to give pages (repeatable, or comma-separated); "
+        "default every buildable v5 id.",
+        show_default=False,
+    ),
+]
+OutOpt = Annotated[Path, typer.Option("--out", help="The MkDocs project directory.")]
+ResultsOpt = Annotated[
+    Path, typer.Option("--results", help="Directory of benchmark run records (may not exist).")
+]
+
+
+@app.command()
+def build(
+    envs: EnvsOpt = None,
+    v4: Annotated[bool, typer.Option("--v4", help="Also give the v4 ids pages.")] = False,
+    results: ResultsOpt = Path("results"),
+    out: OutOpt = Path("site"),
+    check: Annotated[
+        bool,
+        typer.Option(
+            "--check",
+            help="Write nothing; exit 1 if the pages, mkdocs.yml or manifest under --out are "
+            "not what a build would write now (measured env steps/s aside).",
+        ),
+    ] = False,
+    pictures: Annotated[
+        bool, typer.Option("--pictures/--no-pictures", help="Render pictures, animations, GLB.")
+    ] = True,
+    families: Annotated[
+        bool, typer.Option("--families/--no-families", help="Write the v4-vs-v5 family pages.")
+    ] = True,
+    jobs: Annotated[
+        int | None,
+        typer.Option("--jobs", help="Worker processes (default: the usable cores).", min=1),
+    ] = None,
+) -> None:
+    """Write (or --check) the MkDocs project: mkdocs.yml, pages, pictures, 3D views."""
+    from mjinspect import site
+
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    console = Console(stderr=True, highlight=False)
+    columns = (
+        TextColumn("[bold]{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeElapsedColumn(),
+        TextColumn("{task.fields[last]}"),
+    )
+    kwargs = {
+        "out": out,
+        "results": results,
+        "pictures": pictures,
+        "families": families,
+        "v4": v4,
+        "jobs": jobs,
+    }
+    try:
+        with (
+            warnings.catch_warnings(),
+            Progress(
+                *columns, console=console, transient=True, disable=not console.is_terminal
+            ) as bar,
+        ):
+            warnings.simplefilter("ignore")
+            task = bar.add_task("checking" if check else "describing", total=None, last="")
+
+            def progress(label: str, done: int, total: int) -> None:
+                bar.update(task, completed=done, total=total, last=label)
+
+            if check:
+                result = site.check_site(_split(envs), progress=progress, **kwargs)
+            else:
+                built = site.build_site(_split(envs), progress=progress, **kwargs)
+    except UserError as exc:
+        raise _fail(str(exc)) from None
+    if check:
+        if result.ok:
+            print(f"{out}: up to date")
+            return
+        for label, files in (
+            ("differs", result.stale),
+            ("missing", result.missing),
+            ("not generated", result.extra),
+        ):
+            for name in files:
+                print(f"{label}: {out / name}", file=sys.stderr)
+        print(
+            f"error: {out} is not current; rerun `mjinspect site build` with the same options",
+            file=sys.stderr,
+        )
+        raise typer.Exit(1)
+    print(
+        f"{out}: {len(built.tasks)} task pages; {built.described} reports described, "
+        f"{built.rendered} picture sets rendered, {len(built.written)} files written, "
+        f"{len(built.removed)} removed, in {built.seconds:.1f} s. "
+        f"Next: `mjinspect site serve --out {out}` or `mkdocs build --strict -f {out}/mkdocs.yml`."
+    )
+
+
+@app.command()
+def serve(
+    out: OutOpt = Path("site"),
+    addr: Annotated[
+        str, typer.Option("--addr", help="Address to serve on (host:port).")
+    ] = "127.0.0.1:8000",
+) -> None:
+    """Serve the built project locally with `mkdocs serve` (rebuilds pages on change)."""
+    config = out / "mkdocs.yml"
+    if not config.is_file():
+        raise _fail(f"no {config}: run `mjinspect site build --out {out}` first")
+    if not _has_module("mkdocs"):
+        raise _fail("mkdocs is not installed: pip install mkdocs-material")
+    command = [sys.executable, "-m", "mkdocs", "serve", "-f", str(config), "-a", addr]
+    print(f"serving {out} on http://{addr}/ (Ctrl-C to stop)", file=sys.stderr)
+    sys.stderr.flush()
+    # Replace this process, so that Ctrl-C and signals reach mkdocs itself.
+    os.execv(sys.executable, command)
+
+
+def _has_module(name: str) -> bool:
+    import importlib.util
+
+    return importlib.util.find_spec(name) is not None
+
+
+if __name__ == "__main__":
+    app()

@@ -1,0 +1,581 @@
+"""The documentation site: project layout, escaping, incremental rebuilds, --check, comparisons.
+
+One small site (InvertedPendulum-v5, its v4 family page, and an MJCF file whose names are markup)
+is built once per module with real pictures and real (tiny) benchmark records; the tests read it.
+"""
+
+from __future__ import annotations
+
+import html.parser
+import importlib.util
+import io
+import json
+import math
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from mjinspect import site
+from mjinspect.cli_site import app
+from mjinspect.compare import ONLY_A, ONLY_B, RENAMED, SAME, align_rows, compare_kwargs
+from mjinspect.report import ObsRow
+
+# Names that are HTML, Markdown emphasis, table pipes and links: they must render as text.
+EVIL_XML = """
+<mujoco model="&lt;script&gt;alert('model')&lt;/script&gt;">
+  <worldbody>
+    <light pos="0 0 3"/>
+    <camera name="&lt;b&gt;cam&lt;/b&gt;|*x*" pos="0 -2 1" xyaxes="1 0 0 0 0.5 1"/>
+    <geom name="floor" type="plane" size="0 0 0.1" rgba=".8 .8 .8 1"/>
+    <geom name="ghost" type="box" size=".1 .1 .1" rgba="1 0 0 0" pos="0 0 2"/>
+    <geom name="collider" type="sphere" size=".05" group="3" pos="0 0 1"/>
+    <body name="&lt;script&gt;alert(1)&lt;/script&gt;" pos="0 0 0.5">
+      <joint name="*bold*|pipe" type="hinge" axis="0 1 0"/>
+      <geom name="[link](javascript:alert(2))" type="capsule" size=".05 .2" rgba="0 .5 1 1"/>
+      <body name="b|2" pos="0 0 .4">
+        <joint name="&lt;img src=x onerror=alert(3)&gt;" type="slide" range="-0.1 0.1"/>
+        <geom type="box" size=".1 .05 .05"/>
+      </body>
+    </body>
+  </worldbody>
+  <actuator>
+    <motor name="`tick`|motor" joint="*bold*|pipe" gear="10" ctrlrange="-1 1"/>
+  </actuator>
+</mujoco>
+"""
+EVIL_NAMES = ("<script>alert(1)</script>", "*bold*|pipe", "<img src=x onerror=alert(3)>")
+ENV = "InvertedPendulum-v5"
+
+
+def _records(results: Path) -> list[dict]:
+    from mjinspect import bench
+
+    plan = bench.plan_sweep(
+        algo="qlearning",
+        env_id=ENV,
+        episodes=3,
+        seeds=(0, 1),
+        sets=["stats_steps=300", "eval_episodes=1"],
+        results_dir=results,
+    )
+    return bench.run_sweep(plan, command="test")
+
+
+@pytest.fixture(scope="module")
+def built(tmp_path_factory):
+    root = tmp_path_factory.mktemp("site")
+    evil = root / "evil.xml"
+    evil.write_text(EVIL_XML)
+    results = root / "results"
+    records = _records(results)
+    out = root / "site"
+    first = site.build_site([ENV, str(evil)], out=out, results=results)
+    second = site.build_site([ENV, str(evil)], out=out, results=results)
+    return {
+        "out": out,
+        "evil": evil,
+        "results": results,
+        "records": records,
+        "first": first,
+        "second": second,
+    }
+
+
+def _page(built, target: str) -> str:
+    return (built["out"] / "docs" / "tasks" / f"{site.task_for(target).slug}.md").read_text()
+
+
+# --------------------------------------------------------------------------- layout
+
+
+def test_project_layout(built):
+    out = built["out"]
+    for rel in (
+        "mkdocs.yml",
+        "manifest.json",
+        ".gitignore",
+        "docs/index.md",
+        "docs/tasks/InvertedPendulum-v5.md",
+        "docs/families/index.md",
+        "docs/families/InvertedPendulum.md",
+        "docs/benchmarks.md",
+        "docs/paper.md",
+        "docs/faq.md",
+        "docs/about.md",
+        "docs/assets/mjinspect/model-viewer.min.js",
+        "docs/assets/mjinspect/LICENSE-model-viewer.txt",
+    ):
+        assert (out / rel).is_file(), rel
+    manifest = json.loads((out / "manifest.json").read_text())
+    pictures = manifest["tasks"]["InvertedPendulum-v5"]["pictures"]
+    for rel in pictures["files"]:
+        assert (out / "docs" / rel).stat().st_size > 0, rel
+    # free camera + thumbnail + animation + GLB; InvertedPendulum has no camera of its own
+    assert len(pictures["files"]) == 4
+    assert len(pictures["inputs"]) == 64
+    config = (out / "mkdocs.yml").read_text()
+    assert "name: material" in config and "- search" in config
+    assert '"tasks/InvertedPendulum-v5.md"' in config
+    # nothing loads from a CDN: the viewer is bundled and web fonts are off
+    assert "font: false" in config
+    page = _page(built, ENV)
+    assert "http://" not in page.split("## Options")[0].replace("https://", "")
+
+
+def test_pictures_are_real_images(built):
+    from PIL import Image
+
+    docs = built["out"] / "docs"
+    base = docs / "assets" / "tasks" / "InvertedPendulum-v5"
+    still = np.asarray(Image.open(base / "free.png"))
+    assert still.shape == (360, 480, 3)
+    assert still.std() > 5  # not a blank frame
+    anim = Image.open(base / "rollout.webp")
+    assert anim.is_animated and anim.n_frames == 60
+    frames = []
+    for i in range(0, 60, 5):
+        anim.seek(i)
+        frames.append(np.asarray(anim.convert("RGB"), dtype=float))
+    moved = max((np.abs(f - frames[0]).max(axis=2) > 40).sum() for f in frames)
+    assert moved > 200  # pixels that changed a lot: the pole swung
+
+
+def test_task_page_has_every_section(built):
+    page = _page(built, ENV)
+    for heading in (
+        "## Pictures",
+        "## 3D view",
+        "## Body tree",
+        "## Joints",
+        "## Actuators (in action order)",
+        "## Observation layout (4 indices)",
+        "## Action layout (1 indices)",
+        "## Reward",
+        "### Termination and reset",
+        "### Source of the observation and reward code",
+        "## Rollout statistics",
+        "## Benchmarks",
+    ):
+        assert heading in page, heading
+    assert "<model-viewer" in page and "model.glb" in page
+    assert "def _get_obs(self)" in page
+    assert "**verified**" in page
+
+
+def test_mkdocs_build_strict(built, tmp_path):
+    out = built["out"]
+    dest = tmp_path / "html"
+    result = subprocess.run(
+        [sys.executable, "-m", "mkdocs", "build", "--strict", "-q", "-f", str(out / "mkdocs.yml")]
+        + ["-d", str(dest)],
+        capture_output=True,
+        text=True,
+        env={"NO_MKDOCS_2_WARNING": "1", "PATH": "/usr/bin:/bin"},
+        check=False,
+    )
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert (dest / "tasks" / "InvertedPendulum-v5.html").is_file()
+    _check_evil_html(dest / "tasks" / f"{site.task_for(str(built['evil'])).slug}.html")
+
+
+@pytest.mark.skipif(
+    shutil.which("zensical") is None and importlib.util.find_spec("zensical") is None,
+    reason="zensical is not installed (pip install zensical)",
+)
+def test_zensical_builds_the_same_project(built, tmp_path):
+    project = tmp_path / "project"
+    shutil.copytree(built["out"], project, ignore=shutil.ignore_patterns(".cache", "_build"))
+    result = subprocess.run(
+        [shutil.which("zensical") or "zensical", "build", "--strict", "--clean"],
+        cwd=project,
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert result.returncode == 0, result.stdout + result.stderr
+    evil = project / "_build" / "tasks" / f"{site.task_for(str(built['evil'])).slug}.html"
+    _check_evil_html(evil)
+
+
+# --------------------------------------------------------------------------- escaping
+
+
+class _Html(html.parser.HTMLParser):
+    """Script elements' sources and bodies, and the cells of every table row."""
+
+    def __init__(self) -> None:
+        super().__init__(convert_charrefs=True)
+        self.scripts: list[tuple[dict, str]] = []
+        self.handlers: list[str] = []
+        self.tables: list[list[list[str]]] = []
+        self._script: dict | None = None
+        self._cell: list[str] | None = None
+
+    def handle_starttag(self, tag, attrs):
+        attrs = dict(attrs)
+        self.handlers += [k for k in attrs if k.startswith("on")]
+        if tag == "script":
+            self._script = attrs
+            self.scripts.append((attrs, ""))
+        elif tag == "table":
+            self.tables.append([])
+        elif tag == "tr" and self.tables:
+            self.tables[-1].append([])
+        elif tag in ("td", "th"):
+            self._cell = []
+
+    def handle_endtag(self, tag):
+        if tag == "script":
+            self._script = None
+        elif tag in ("td", "th") and self._cell is not None and self.tables:
+            self.tables[-1][-1].append("".join(self._cell).strip())
+            self._cell = None
+
+    def handle_data(self, data):
+        if self._script is not None:
+            attrs, body = self.scripts[-1]
+            self.scripts[-1] = (attrs, body + data)
+        if self._cell is not None:
+            self._cell.append(data)
+
+
+def _check_evil_html(path: Path) -> None:
+    text = path.read_text()
+    parsed = _Html()
+    parsed.feed(text)
+    # No script element or event handler comes from the model: every script is the theme's
+    # or the bundled viewer, and none mentions the names.
+    for attrs, body in parsed.scripts:
+        assert "alert" not in body, body[:200]
+        assert attrs.get("src") is None or "alert" not in attrs["src"]
+    assert not parsed.handlers
+    assert "<script>alert" not in text and "<img src=x" not in text
+    assert "&lt;script&gt;alert(1)&lt;/script&gt;" in text
+    # The joint table kept its shape: two joints, 15 cells each, names shown literally.
+    joints = next(t for t in parsed.tables if t and t[0][:2] == ["id", "joint"])
+    assert len(joints) == 3 and all(len(row) == 15 for row in joints)
+    assert [row[1] for row in joints[1:]] == ["*bold*|pipe", "<img src=x onerror=alert(3)>"]
+    assert joints[1][3] == "<script>alert(1)</script>"
+
+
+def test_evil_names_are_escaped_in_markdown(built):
+    page = _page(built, str(built["evil"]))
+    for name in EVIL_NAMES:
+        assert name not in page
+    assert "\\*bold\\*\\|pipe" in page
+    assert "&lt;script&gt;alert(1)&lt;/script&gt;" in page
+    # the camera name appears inside raw HTML (a caption), HTML-escaped
+    assert "<code>&lt;b&gt;cam&lt;/b&gt;|*x*</code>" in page
+
+
+# --------------------------------------------------------------------------- rebuilds, --check
+
+
+def test_rebuild_with_nothing_changed_does_nothing(built):
+    first, second = built["first"], built["second"]
+    assert first.described == 3  # the two targets and InvertedPendulum-v4 for the family page
+    assert first.rendered == 2
+    assert (second.described, second.rendered, second.written) == (0, 0, ())
+
+
+def test_check_passes_then_fails_on_a_stale_page(built, tmp_path):
+    copy = tmp_path / "site"
+    shutil.copytree(built["out"], copy)
+    targets = [ENV, str(built["evil"])]
+    ok = site.check_site(targets, out=copy, results=built["results"])
+    assert ok.ok, (ok.stale, ok.missing, ok.extra)
+
+    # A measured value (env steps/s) may differ: the check masks it.
+    page = copy / "docs" / "tasks" / "InvertedPendulum-v5.md"
+    text = page.read_text()
+    measured = site.mask_measured(text)
+    assert measured != text and "<measured>" in measured
+    changed = text.replace('title="measured while building">', 'title="measured while building">9')
+    page.write_text(changed)
+    assert site.check_site(targets, out=copy, results=built["results"]).ok
+
+    # A real difference is caught, and so are missing and extra pages.
+    page.write_text(text.replace("| slider |", "| slide_r |", 1))
+    (copy / "docs" / "tasks" / "Old-v5.md").write_text("# old\n")
+    (copy / "docs" / "faq.md").unlink()
+    result = site.check_site(targets, out=copy, results=built["results"])
+    assert not result.ok
+    assert result.stale == ("docs/tasks/InvertedPendulum-v5.md",)
+    assert result.missing == ("docs/faq.md",)
+    assert result.extra == ("docs/tasks/Old-v5.md",)
+
+
+def test_check_notices_new_run_records(built, tmp_path):
+    copy = tmp_path / "site"
+    shutil.copytree(built["out"], copy)
+    results = tmp_path / "results"
+    shutil.copytree(built["results"], results)
+    rec = json.loads(next(results.rglob("*.json")).read_text())
+    rec["seed"], rec["key"] = 7, "0" * 16
+    (results / "InvertedPendulum-v5" / "qlearning" / ("0" * 16 + ".json")).write_text(
+        json.dumps(rec)
+    )
+    result = site.check_site([ENV, str(built["evil"])], out=copy, results=results)
+    assert "docs/tasks/InvertedPendulum-v5.md" in result.stale
+    assert "docs/benchmarks.md" in result.stale
+
+
+def test_removed_target_pages_are_deleted(built, tmp_path):
+    copy = tmp_path / "site"
+    shutil.copytree(built["out"], copy)
+    result = site.build_site([ENV], out=copy, results=built["results"], families=False)
+    evil_page = f"docs/tasks/{site.task_for(str(built['evil'])).slug}.md"
+    assert evil_page in result.removed and not (copy / evil_page).exists()
+    assert "docs/families/InvertedPendulum.md" in result.removed
+    assert result.described == 0 and result.rendered == 0
+
+
+# --------------------------------------------------------------------------- benchmarks
+
+
+def _stat_text(values: list[float]) -> str:
+    mean = float(np.mean(values))
+    std = float(np.std(values, ddof=1))
+    return f"{mean:.1f} ± {std:.1f}"
+
+
+def test_task_page_shows_recorded_runs(built):
+    records = built["records"]
+    finals = []
+    for rec in records:
+        returns = rec["episodes"]["returns"]
+        n = max(1, math.ceil(0.1 * len(returns)))
+        finals.append(float(np.mean(returns[-n:])))
+    page = _page(built, ENV)
+    bench = page.split("## Benchmarks", 1)[1]
+    assert "From 2 recorded runs" in bench
+    assert f"| {_stat_text(finals)} |" in bench
+    assert "3 episodes" in bench and "mujoco " in bench
+    curve = next(p for p in (built["out"] / "docs" / "assets" / "bench").glob("*qlearning*.png"))
+    assert f"(../assets/bench/{curve.name})" in bench
+    # the file target has no runs, and says why
+    assert "No recorded runs" in _page(built, str(built["evil"]))
+
+
+def test_pages_without_runs_say_so(tmp_path):
+    out = tmp_path / "site"
+    site.build_site([ENV], out=out, results=tmp_path / "no-results", pictures=False, families=False)
+    docs = out / "docs"
+    assert "No recorded runs yet" in (docs / "benchmarks.md").read_text()
+    assert (
+        "No recorded runs of this task yet"
+        in (docs / "tasks" / "InvertedPendulum-v5.md").read_text()
+    )
+    paper = (docs / "paper.md").read_text()
+    # both cells of every α row, and both DDPG architectures
+    assert paper.count(" no recorded run |") == 2 * 5 + 2
+    assert "-1200" in paper and "-0.401" in paper  # the paper's own numbers, quoted
+    assert "Pictures were not built" in (docs / "tasks" / "InvertedPendulum-v5.md").read_text()
+
+
+# --------------------------------------------------------------------------- family pages
+
+
+def test_family_page_compares_v4_and_v5(built):
+    text = (built["out"] / "docs" / "families" / "InvertedPendulum.md").read_text()
+    assert "| observation | 4 | 4 |" in text
+    # every one of the 4 observation rows reads the same field the same way in both versions
+    assert "4 indices read the same thing the same way" in text
+    assert "| xml\\_file |" in text or "| frame\\_skip |" in text  # v5's new kwargs
+
+
+def _row(index: int, field: str | None, entity: str | None, component: str | None, **kw):
+    return ObsRow(
+        index=index,
+        field=field,
+        element=None if field is None else index,
+        entity=entity,
+        entity_type=None if entity is None else "body",
+        component=component,
+        transform=kw.pop("transform", "identity"),
+        unit=kw.pop("unit", "m"),
+        dead=False,
+        **kw,
+    )
+
+
+def test_align_rows_matches_by_source_not_index():
+    a = [
+        _row(0, "qpos", "torso", "z"),
+        _row(1, "cinert", "world", "I_xx"),
+        _row(2, "cinert", "torso", "I_xx"),
+        _row(3, "qvel", "torso", "x"),
+        _row(4, None, None, None, transform="unattributed", unit="-"),
+    ]
+    b = [
+        _row(0, "qpos", "torso", "z"),
+        _row(1, "cinert", "torso", "I_xx"),
+        _row(2, "qvel", "torso", "x", transform="clip", clip=(-10.0, 10.0)),
+        _row(3, "cfrc_ext", "torso", "torque_x"),
+    ]
+    pairs = align_rows(a, b)
+    got = [(p.status, p.a.index if p.a else None, p.b.index if p.b else None) for p in pairs]
+    assert got == [
+        (SAME, 0, 0),
+        (ONLY_A, 1, None),
+        (SAME, 2, 1),
+        ("changed", 3, 2),
+        (ONLY_A, 4, None),
+        (ONLY_B, None, 3),
+    ]
+    from mjinspect.compare import summarize_pairs
+
+    blocks = summarize_pairs(pairs)
+    assert [(b.status, b.field, b.a_start, b.a_stop, b.b_start, b.b_stop) for b in blocks][:3] == [
+        (SAME, "qpos", 0, 1, 0, 1),
+        (ONLY_A, "cinert", 1, 2, None, None),
+        (SAME, "cinert", 2, 3, 1, 2),
+    ]
+
+
+def test_compare_reports_humanoid_drops_the_world_body(tmp_path):
+    """v5 dropped Humanoid's world-body rows (Gymnasium#204): 376 → 348, nothing else."""
+    from mjinspect.compare import compare
+    from mjinspect.describe import describe_loaded
+    from mjinspect.reward import constructor_kwargs
+    from mjinspect.targets import load
+
+    reports = {}
+    for env_id in ("Humanoid-v4", "Humanoid-v5"):
+        loaded = load(env_id, {})
+        try:
+            reports[env_id] = (
+                describe_loaded(loaded, steps=200, sections=("observation", "reward")),
+                constructor_kwargs(loaded.env),
+            )
+        finally:
+            loaded.close()
+    (a, ka), (b, kb) = reports["Humanoid-v4"], reports["Humanoid-v5"]
+    c = compare(a, b, kwargs_a=ka, kwargs_b=kb)
+    assert (c.obs_size_a, c.obs_size_b) == (376, 348)
+    only_v4 = [p.a for p in c.pairs if p.status == ONLY_A]
+    assert c.status_count(SAME) == 348 and c.status_count(ONLY_B) == 0
+    assert {r.entity for r in only_v4} == {"world", "root"}
+    assert {r.field for r in only_v4} == {"cinert", "cvel", "qfrc_actuator", "cfrc_ext"}
+    renamed = {(t.key_a, t.key_b) for t in c.terms if t.status == RENAMED}
+    assert ("reward_linvel", "reward_forward") in renamed
+    kw = {k.name: k for k in c.kwargs}
+    assert kw["include_cinert_in_observation"].status == ONLY_B
+    assert kw["ctrl_cost_weight"].status == SAME
+
+
+def test_compare_kwargs_by_repr():
+    diffs = {d.name: d for d in compare_kwargs({"a": 1, "b": (0, 1)}, {"a": 1.5, "c": None})}
+    assert (diffs["a"].status, diffs["a"].a, diffs["a"].b) == ("changed", "1", "1.5")
+    assert diffs["b"].status == ONLY_A and diffs["c"].status == ONLY_B
+
+
+# --------------------------------------------------------------------------- GLB, pictures
+
+
+def test_glb_export_skips_hidden_geoms_and_clips_planes(tmp_path):
+    import mujoco
+    import trimesh
+
+    from mjinspect.render.glb import export_glb
+    from mjinspect.render.images import framing
+
+    model = mujoco.MjModel.from_xml_string(EVIL_XML)
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    out = export_glb(model, data)
+    assert out.exported == 3  # floor, capsule, box; not the ghost (alpha 0) or group-3 sphere
+    assert out.skipped == {"group 3 hidden by default": 1, "transparent (alpha 0)": 1}
+    scene = trimesh.load(io.BytesIO(out.data), file_type="glb")
+    assert len(scene.geometry) == 3
+    _, radius = framing(model, data)
+    # The infinite floor became a square of 2 × 1.5 radii; glTF is Y-up, so it spans x and z.
+    extent = scene.bounds[1] - scene.bounds[0]
+    assert extent[0] == pytest.approx(3 * radius, rel=1e-6)
+    # MuJoCo's z is glTF's y: from the floor (z 0) to the top of the box (z 0.9 + 0.05)
+    assert scene.bounds[0][1] == pytest.approx(0.0, abs=1e-6)
+    assert scene.bounds[1][1] == pytest.approx(0.95, abs=1e-6)
+
+
+def test_stills_are_deterministic_and_frame_the_bodies():
+    import mujoco
+
+    from mjinspect.render.images import ImageSettings, framing, render_stills
+
+    model = mujoco.MjModel.from_xml_string(EVIL_XML)
+    data = mujoco.MjData(model)
+    settings = ImageSettings(still_width=96, still_height=72)
+    one = render_stills(model, data, settings)
+    two = render_stills(model, data, settings)
+    assert [s.key for s in one] == ["free", "camera-0"]
+    assert one[1].title == "<b>cam</b>|*x*"
+    assert all(np.array_equal(x.pixels, y.pixels) for x, y in zip(one, two, strict=True))
+    centre, radius = framing(model, data)
+    # the floor and the world's geoms are left out: the bodies span z 0.3 … 0.95
+    assert 0.4 < centre[2] < 0.8 and radius < 1.0
+
+
+# --------------------------------------------------------------------------- CLI
+
+
+def test_cli_check_exit_codes(built, tmp_path):
+    runner = CliRunner()
+    copy = tmp_path / "site"
+    shutil.copytree(built["out"], copy)
+    args = ["build", "--check", "--envs", f"{ENV},{built['evil']}", "--out", str(copy)]
+    args += ["--results", str(built["results"])]
+    ok = runner.invoke(app, args)
+    assert ok.exit_code == 0, ok.output
+    assert "up to date" in ok.output
+    (copy / "docs" / "index.md").write_text("stale\n")
+    stale = runner.invoke(app, args)
+    assert stale.exit_code == 1
+    assert "differs:" in stale.stderr and "index.md" in stale.stderr
+
+
+def test_cli_user_errors(tmp_path):
+    runner = CliRunner()
+    bad = runner.invoke(app, ["build", "--envs", "Antt-v5", "--out", str(tmp_path / "s")])
+    assert bad.exit_code == 2
+    assert (
+        bad.stderr.startswith("error: unknown env id 'Antt-v5'") and "Traceback" not in bad.output
+    )
+    served = runner.invoke(app, ["serve", "--out", str(tmp_path / "nothing")])
+    assert served.exit_code == 2 and "run `mjinspect site build" in served.stderr
+
+
+# --------------------------------------------------------------------------- failures
+
+
+def test_a_layout_that_fails_verification_is_left_out_and_said(tmp_path, monkeypatch):
+    from mjinspect import observation
+    from mjinspect.errors import LayoutError
+
+    def refuse(*args, **kwargs):
+        raise LayoutError("index 3 rebuilt with error 0.5")
+
+    monkeypatch.setattr(observation, "observation_report", refuse)
+    out = tmp_path / "site"
+    site.build_site([ENV], out=out, results=tmp_path, pictures=False, families=False, jobs=1)
+    page = (out / "docs" / "tasks" / "InvertedPendulum-v5.md").read_text()
+    assert '!!! failure "No observation layout"' in page
+    assert "index 3 rebuilt with error 0.5" in page
+    assert "## Observation layout" not in page
+    assert "## Action layout (1 indices)" in page and "## Reward" in page
+
+
+def test_a_rendering_failure_is_one_line(tmp_path, monkeypatch):
+    from mjinspect.render import images
+
+    def broken(*args, **kwargs):
+        raise RuntimeError("gladLoadGL error")
+
+    monkeypatch.setattr(images, "render_stills", broken)
+    with pytest.raises(site.RenderError, match="--no-pictures") as err:
+        site.build_site([ENV], out=tmp_path / "site", results=tmp_path, families=False, jobs=1)
+    assert "gladLoadGL error" in str(err.value) and "\n" not in str(err.value)

@@ -1,0 +1,236 @@
+"""End to end: build a small site, serve it on localhost, open its pages in headless Chromium.
+
+Needs Debian's ``chromium`` and ``chromium-driver`` (``.ci/browser-setup`` installs them) and the
+``selenium`` package; skipped with the reason when either is missing. Screenshots go to
+``test-artifacts/`` at the repository root.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import functools
+import http.server
+import importlib.util
+import shutil
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+
+from mjinspect import site
+
+CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
+CHROMEDRIVER = shutil.which("chromedriver") or "/usr/bin/chromedriver"
+ARTIFACTS = Path(__file__).resolve().parents[1] / "test-artifacts"
+ENV = "InvertedPendulum-v5"
+EVIL_XML = """
+<mujoco model="evil">
+  <worldbody>
+    <light pos="0 0 3"/>
+    <geom name="floor" type="plane" size="1 1 0.1" rgba=".8 .8 .8 1"/>
+    <body name="&lt;script&gt;alert(1)&lt;/script&gt;" pos="0 0 0.5">
+      <joint name="*bold*|pipe" type="hinge" axis="0 1 0"/>
+      <geom name="&lt;img src=x onerror=alert(2)&gt;" type="capsule" size=".05 .2" rgba="0 .5 1 1"/>
+    </body>
+  </worldbody>
+  <actuator><motor name="m|`x`" joint="*bold*|pipe" gear="10" ctrlrange="-1 1"/></actuator>
+</mujoco>
+"""
+
+pytestmark = [
+    pytest.mark.skipif(
+        not (Path(CHROMIUM).exists() and Path(CHROMEDRIVER).exists()),
+        reason="Debian's chromium and chromium-driver are not installed (.ci/browser-setup)",
+    ),
+    pytest.mark.skipif(
+        importlib.util.find_spec("selenium") is None, reason="selenium is not installed"
+    ),
+]
+
+
+class _Quiet(http.server.SimpleHTTPRequestHandler):
+    def log_message(self, format, *args):  # noqa: A002 - the base class's signature
+        pass
+
+
+@contextlib.contextmanager
+def _serve(root: Path) -> Iterator[str]:
+    """Serve ``root`` on 127.0.0.1 on a free port, in a thread."""
+    handler = functools.partial(_Quiet, directory=str(root))
+    server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), handler)
+    thread = threading.Thread(target=server.serve_forever, daemon=True)
+    thread.start()
+    try:
+        yield f"http://127.0.0.1:{server.server_address[1]}"
+    finally:
+        server.shutdown()
+        server.server_close()
+        thread.join(timeout=5)
+
+
+@pytest.fixture(scope="module")
+def served(tmp_path_factory) -> Iterator[tuple[str, Path]]:
+    root = tmp_path_factory.mktemp("browser")
+    evil = root / "evil.xml"
+    evil.write_text(EVIL_XML)
+    out = root / "site"
+    site.build_site([ENV, str(evil)], out=out, results=root / "no-results", families=False)
+    html = root / "html"
+    result = subprocess.run(
+        [sys.executable, "-m", "mkdocs", "build", "--strict", "-q", "-f", str(out / "mkdocs.yml")]
+        + ["-d", str(html)],
+        capture_output=True,
+        text=True,
+        env={"NO_MKDOCS_2_WARNING": "1", "PATH": "/usr/bin:/bin"},
+        check=False,
+    )
+    assert result.returncode == 0, result.stdout + result.stderr
+    with _serve(html) as url:
+        yield url, evil
+
+
+@pytest.fixture(scope="module")
+def driver():
+    from selenium import webdriver
+    from selenium.webdriver.chrome.service import Service
+
+    profile = tempfile.mkdtemp(prefix="mjinspect-chromium-")
+    options = webdriver.ChromeOptions()
+    options.binary_location = CHROMIUM
+    for flag in (
+        "--headless",
+        "--no-sandbox",
+        "--disable-gpu",
+        "--disable-background-networking",
+        "--disable-component-update",
+        "--no-first-run",
+        "--disable-sync",
+        # WebGL on the CPU for the 3D viewer (local, trusted pages only)
+        "--enable-unsafe-swiftshader",
+        "--window-size=1400,1000",
+        f"--user-data-dir={profile}",
+    ):
+        options.add_argument(flag)
+    options.set_capability("goog:loggingPrefs", {"browser": "ALL"})
+    drv = webdriver.Chrome(service=Service(CHROMEDRIVER), options=options)
+    drv.set_page_load_timeout(60)
+    try:
+        yield drv
+    finally:
+        drv.quit()
+        shutil.rmtree(profile, ignore_errors=True)
+
+
+def _errors(drv) -> list[dict]:
+    return [e for e in drv.get_log("browser") if e["level"] == "SEVERE"]
+
+
+def _wait(drv, script: str, timeout: float) -> bool:
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if drv.execute_script(script):
+            return True
+        time.sleep(0.2)
+    return False
+
+
+_IMAGES_DONE = "return [...document.images].every(i => i.complete)"
+_VIEWER_LOADED = "const v = document.querySelector('model-viewer'); return !!(v && v.loaded);"
+
+
+def test_task_page_in_chromium(served, driver):
+    url, _ = served
+    driver.get_log("browser")  # drop anything logged before this page
+    driver.get(f"{url}/tasks/{ENV}.html")
+    assert driver.title.startswith(ENV)
+
+    # its tables are there, with their rows
+    headings = driver.execute_script(
+        "return [...document.querySelectorAll('h2')].map(h => h.textContent.replace('¶', '').trim())"
+    )
+    for heading in ("Pictures", "3D view", "Joints", "Observation layout (4 indices)"):
+        assert heading in headings
+    rows = driver.execute_script(
+        "const h = [...document.querySelectorAll('h2')].find(h => h.id.startsWith('observation-layout'));"
+        "let t = h.nextElementSibling; while (t && !t.querySelector('table') && t.tagName !== 'TABLE')"
+        " t = t.nextElementSibling; return (t.tagName === 'TABLE' ? t : t.querySelector('table'))"
+        ".querySelectorAll('tbody tr').length;"
+    )
+    assert rows == 4
+
+    # every picture loaded (lazy images load when scrolled to)
+    driver.execute_script("document.querySelectorAll('img').forEach(i => i.loading = 'eager')")
+    assert _wait(driver, _IMAGES_DONE, 30)
+    sizes = driver.execute_script(
+        "return [...document.images].map(i => [i.getAttribute('src'), i.naturalWidth])"
+    )
+    assert len(sizes) >= 2 and all(w > 0 for _, w in sizes), sizes
+    assert any(src.endswith("rollout.webp") for src, _ in sizes)
+
+    # the bundled 3D viewer started and loaded the GLB
+    assert _wait(driver, _VIEWER_LOADED, 60), "model-viewer did not load its model"
+    driver.execute_script("document.querySelector('model-viewer').scrollIntoView()")
+    time.sleep(1.0)
+
+    # nothing came from outside this server
+    outside = driver.execute_script(
+        "return performance.getEntriesByType('resource').map(e => e.name)"
+        f".filter(n => !n.startsWith('{url}') && !n.startsWith('data:') && !n.startsWith('blob:'))"
+    )
+    assert outside == []
+
+    ARTIFACTS.mkdir(exist_ok=True)
+    driver.save_screenshot(str(ARTIFACTS / "site-task-page.png"))
+    assert _errors(driver) == []
+
+
+def test_evil_names_render_inert(served, driver):
+    url, evil = served
+    driver.get_log("browser")
+    driver.get(f"{url}/tasks/{site.task_for(str(evil)).slug}.html")
+    # An alert() from a model name would leave a dialog open; selenium raises on the next call.
+    joints = driver.execute_script(
+        "const h = document.getElementById('joints'); let t = h.nextElementSibling;"
+        "while (t && !t.querySelector('table') && t.tagName !== 'TABLE') t = t.nextElementSibling;"
+        "const table = t.tagName === 'TABLE' ? t : t.querySelector('table');"
+        "return [...table.querySelectorAll('tbody tr')].map(r => [...r.cells].map(c => c.textContent))"
+    )
+    assert len(joints) == 1 and len(joints[0]) == 15
+    assert joints[0][1] == "*bold*|pipe" and joints[0][3] == "<script>alert(1)</script>"
+    injected = driver.execute_script(
+        "return [...document.querySelectorAll('script')].filter(s => s.textContent.includes('alert'))"
+        ".length + document.querySelectorAll('img[onerror], [src=x]').length"
+    )
+    assert injected == 0
+    assert _wait(driver, _VIEWER_LOADED, 60)
+    ARTIFACTS.mkdir(exist_ok=True)
+    driver.save_screenshot(str(ARTIFACTS / "site-evil-names.png"))
+    assert _errors(driver) == []
+
+
+def test_index_page_in_chromium(served, driver):
+    url, _ = served
+    driver.get_log("browser")
+    driver.get(f"{url}/index.html")
+    links = driver.execute_script(
+        "return [...document.querySelectorAll('table a')].map(a => a.getAttribute('href'))"
+    )
+    assert f"tasks/{ENV}.html" in links
+    assert _wait(driver, _IMAGES_DONE, 30)
+    thumbs = driver.execute_script(
+        "return [...document.querySelectorAll('img.mji-thumb')].map(i => i.naturalWidth)"
+    )
+    assert thumbs and all(w == 160 for w in thumbs)
+    # search works offline: the index is local and finds the task
+    driver.get(f"{url}/index.html?q=InvertedPendulum")
+    assert _wait(
+        driver,
+        "return [...document.querySelectorAll('.md-search-result__item')].length > 0",
+        30,
+    )
+    assert _errors(driver) == []
