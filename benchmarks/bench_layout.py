@@ -20,19 +20,9 @@ import warnings
 import gymnasium as gym
 
 from mjinspect.observation import derive_layout
+from mjinspect.targets import stock_env_ids
 
 TARGET_SECONDS = 0.2
-
-
-def mujoco_ids() -> list[str]:
-    """Every registered v4/v5 id whose entry point is one of Gymnasium's MuJoCo envs."""
-    return sorted(
-        env_id
-        for env_id, spec in gym.registry.items()
-        if env_id.endswith(("-v4", "-v5"))
-        and isinstance(spec.entry_point, str)
-        and spec.entry_point.startswith("gymnasium.envs.mujoco")
-    )
 
 
 def time_layout(env: gym.Env, *, repeats: int) -> tuple[int, list[float]]:
@@ -55,7 +45,7 @@ def main(argv: list[str] | None = None) -> int:
 
     print(f"{'env':28s} {'obs':>5s} {'median ms':>10s} {'max ms':>8s}")
     medians: dict[str, float] = {}
-    for env_id in mujoco_ids():
+    for env_id in stock_env_ids():
         try:
             env = gym.make(env_id)
         except ImportError as exc:  # Pusher-v4 on mujoco >= 3

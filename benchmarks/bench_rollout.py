@@ -17,17 +17,7 @@ import gymnasium as gym
 
 from mjinspect.reward import reward_report, reward_report_and_stats
 from mjinspect.stats import rollout_stats
-
-
-def mujoco_ids() -> list[str]:
-    """Registered Gymnasium MuJoCo ids of versions v4 and v5, sorted."""
-    return sorted(
-        env_id
-        for env_id, spec in gym.registry.items()
-        if isinstance(spec.entry_point, str)
-        and spec.entry_point.startswith("gymnasium.envs.mujoco")
-        and env_id.endswith(("-v4", "-v5"))
-    )
+from mjinspect.targets import stock_env_ids
 
 
 def _timed(func, *args, **kwargs) -> tuple[object, float]:
@@ -49,7 +39,7 @@ def main() -> None:
     print(header)
     print("-" * len(header))
     totals = [0.0, 0.0, 0.0]
-    for env_id in args.ids or mujoco_ids():
+    for env_id in args.ids or stock_env_ids():
         try:
             env = gym.make(env_id)
         except Exception as exc:  # Pusher-v4 needs mujoco < 3, v2/v3 need mujoco-py

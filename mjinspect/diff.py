@@ -17,6 +17,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from mjinspect import compare as cmp
+from mjinspect.render.fmt import transform as transform_text
 from mjinspect.report import EnvReport, ObsRow, Target, to_jsonable
 
 
@@ -66,14 +67,7 @@ class DiffReport:
 
 
 def _how(row: ObsRow) -> str:
-    text = row.transform
-    if row.clip is not None:
-        text += f" [{row.clip[0]:g}, {row.clip[1]:g}]"
-    if row.scale is not None:
-        text += f" × {row.scale:g}"
-    if row.minus is not None:
-        text += f" − {row.minus.field}[{row.minus.element}] ({row.minus.entity})"
-    return f"{text}, {row.unit}"
+    return f"{transform_text(row)}, {row.unit}"
 
 
 def observation_changes(a: EnvReport, b: EnvReport) -> tuple[ObsChange, ...]:

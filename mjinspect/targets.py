@@ -93,6 +93,18 @@ def mujoco_env_ids() -> list[str]:
     return [env_id for env_id, spec in gym.registry.items() if is_mujoco_spec(spec)]
 
 
+def stock_env_ids(versions: tuple[str, ...] = ("v4", "v5")) -> list[str]:
+    """Gymnasium's own MuJoCo env ids of these versions, sorted (Pusher-v4 included, though it
+    does not build on mujoco >= 3)."""
+    return sorted(
+        env_id
+        for env_id, spec in gym.registry.items()
+        if env_id.endswith(tuple(f"-{v}" for v in versions))
+        and isinstance(spec.entry_point, str)
+        and spec.entry_point.startswith("gymnasium.envs.mujoco")
+    )
+
+
 def buildable_env_ids() -> list[str]:
     """The MuJoCo ids that build here (v2/v3 need mujoco-py; Pusher-v4 needs mujoco < 3)."""
     out = []

@@ -26,20 +26,11 @@ from mjinspect.observation import (
     verify_layout,
 )
 from mjinspect.report import Minus, ObsRow, RolloutStats
+from mjinspect.targets import stock_env_ids
 
 warnings.filterwarnings("ignore")
 
 # --------------------------------------------------------------------------- env cases
-
-
-def _mujoco_ids() -> list[str]:
-    return sorted(
-        env_id
-        for env_id, spec in gym.registry.items()
-        if env_id.endswith(("-v4", "-v5"))
-        and isinstance(spec.entry_point, str)
-        and spec.entry_point.startswith("gymnasium.envs.mujoco")
-    )
 
 
 def _constructor(env_id: str) -> inspect.Signature:
@@ -68,7 +59,7 @@ def _other_kwargs(env_id: str) -> list[dict]:
 
 def _cases() -> list[tuple[str, dict]]:
     cases: list[tuple[str, dict]] = []
-    for env_id in _mujoco_ids():
+    for env_id in stock_env_ids():
         cases.append((env_id, {}))
         flags = _obs_flags(env_id)
         flipped = {name: not default for name, default in flags.items()}
@@ -116,7 +107,7 @@ def test_layout_rebuilds_observation(case):
 
 def test_every_buildable_id_is_covered():
     tested = {env_id for env_id, _ in _cases()}
-    for env_id in _mujoco_ids():
+    for env_id in stock_env_ids():
         assert env_id in tested
     assert {"Ant-v4", "Humanoid-v5", "Reacher-v5", "Pusher-v5"} <= tested
 

@@ -22,16 +22,7 @@ from mjinspect.reward import (
     reward_report_and_stats,
 )
 from mjinspect.stats import rollout_stats
-
-
-def _mujoco_ids() -> list[str]:
-    return sorted(
-        env_id
-        for env_id, spec in gym.registry.items()
-        if isinstance(spec.entry_point, str)
-        and spec.entry_point.startswith("gymnasium.envs.mujoco")
-        and env_id.endswith(("-v4", "-v5"))
-    )
+from mjinspect.targets import stock_env_ids
 
 
 def _make(env_id: str, **kwargs) -> gym.Env:
@@ -58,12 +49,12 @@ def _independent_steps(env: gym.Env, steps: int, seed: int) -> list[tuple[np.nda
 
 
 def test_mujoco_ids_cover_both_versions() -> None:
-    ids = _mujoco_ids()
+    ids = stock_env_ids()
     assert sum(i.endswith("-v4") for i in ids) == 11
     assert sum(i.endswith("-v5") for i in ids) == 11
 
 
-@pytest.mark.parametrize("env_id", _mujoco_ids())
+@pytest.mark.parametrize("env_id", stock_env_ids())
 def test_sum_check(env_id: str) -> None:
     env = _make(env_id)
     report = reward_report(env)

@@ -30,6 +30,19 @@ def num(x: Any, digits: int = 4) -> str:
     return text
 
 
+def transform(row: Any) -> str:
+    """An observation row's transform with its parameters: ``clip [-1, 1]``, ``scale × 0.5``,
+    ``difference − xpos[12] (target)`` (``row`` is an ``ObsRow``)."""
+    text = row.transform
+    if row.clip is not None:
+        text += f" {rng(row.clip)}"
+    if row.scale is not None:
+        text += f" × {num(row.scale)}"
+    if row.minus is not None:
+        text += f" − {row.minus.field}[{row.minus.element}] ({row.minus.entity})"
+    return text
+
+
 def entity(entity_type: str | None, label: str | None) -> str:
     """``joint hip_1``; a label that already says its kind stays ``body 4 (child of aux_1)``."""
     if label is None:

@@ -30,6 +30,7 @@ def environment() -> jinja2.Environment:
         vec=fmt.vec,
         gear=fmt.gear,
         entity=fmt.entity,
+        transform=fmt.transform,
         uniform=fmt.uniform,
         md=fmt.md,
         code=fmt.code,

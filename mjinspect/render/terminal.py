@@ -14,6 +14,7 @@ from rich.tree import Tree
 
 from mjinspect.render.fmt import entity as fmt_entity
 from mjinspect.render.fmt import gear, num, rng, uniform, vec
+from mjinspect.render.fmt import transform as fmt_transform
 from mjinspect.report import EnvReport, ModelReport, ObsRow
 
 
@@ -232,19 +233,12 @@ def obs_table(
         else:
             src = f"{row.field}[{row.element}]"
             entity = escape(fmt_entity(row.entity_type, row.entity))
-        transform = row.transform
-        if row.clip is not None:
-            transform += f" {rng(row.clip)}"
-        if row.minus is not None:
-            transform += f" − {row.minus.field}[{row.minus.element}]"
-        if row.scale is not None:
-            transform += f" × {num(row.scale)}"
         cells = [
             str(row.index),
             src,
             entity,
             escape(row.component or "-"),
-            transform,
+            escape(fmt_transform(row)),
             escape(row.unit),
             "[yellow]dead[/]" if row.dead else "",
         ]
