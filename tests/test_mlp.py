@@ -1,0 +1,169 @@
+"""The numpy MLP's backward pass against finite differences, and Adam."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from mjinspect.agents.mlp import MLP, Adam
+
+
+def _numeric_grad(f, x: np.ndarray, eps: float = 1e-6) -> np.ndarray:
+    """Central differences of scalar f() w.r.t. every entry of x (modified in place, restored)."""
+    grad = np.zeros_like(x)
+    flat, gflat = x.reshape(-1), grad.reshape(-1)
+    for j in range(flat.size):
+        orig = flat[j]
+        flat[j] = orig + eps
+        plus = f()
+        flat[j] = orig - eps
+        minus = f()
+        flat[j] = orig
+        gflat[j] = (plus - minus) / (2 * eps)
+    return grad
+
+
+@pytest.mark.parametrize("activation", ["relu", "tanh"])
+@pytest.mark.parametrize("tanh_output", [False, True])
+@pytest.mark.parametrize("dropout", [0.0, 0.3])
+def test_gradients_match_finite_differences(activation, tanh_output, dropout):
+    rng = np.random.default_rng(0)
+    net = MLP(
+        5,
+        (7, 6),
+        3,
+        rng=rng,
+        activation=activation,
+        tanh_output=tanh_output,
+        dropout=dropout,
+        dtype=np.float64,
+    )
+    obs = rng.standard_normal((4, 3))
+    act = rng.standard_normal((4, 2))
+    weights = rng.standard_normal((4, 3))
+
+    def loss() -> float:
+        # A fresh generator with one seed: the same dropout mask on every evaluation.
+        drop_rng = np.random.default_rng(7) if dropout else None
+        return float(np.sum(net.forward(obs, act, dropout_rng=drop_rng) * weights))
+
+    loss()
+    grad_in = net.backward(weights, input_grad=True).copy()
+    grad_params = net.grads.copy()
+
+    np.testing.assert_allclose(grad_params, _numeric_grad(loss, net.params), atol=1e-7, rtol=1e-6)
+    np.testing.assert_allclose(grad_in[:, :3], _numeric_grad(loss, obs), atol=1e-7, rtol=1e-6)
+    np.testing.assert_allclose(grad_in[:, 3:], _numeric_grad(loss, act), atol=1e-7, rtol=1e-6)
+    # The gradients are not trivially zero (the check above would pass for a dead network).
+    assert np.abs(grad_params).max() > 1e-3
+    assert np.abs(grad_in).max() > 1e-3
+
+
+def test_input_gradient_only_leaves_param_grads_untouched():
+    rng = np.random.default_rng(1)
+    net = MLP(4, (8,), 1, rng=rng, dtype=np.float64)
+    x = rng.standard_normal((6, 4))
+    net.forward(x)
+    net.grads[...] = 123.0
+    grad_in = net.backward(np.ones((6, 1)), param_grads=False, input_grad=True)
+    assert np.all(net.grads == 123.0)
+    np.testing.assert_allclose(
+        grad_in, _numeric_grad(lambda: float(net.forward(x).sum()), x), atol=1e-7
+    )
+
+
+def test_layout_weights_and_biases_are_views_of_params():
+    net = MLP(3, (4,), 2, rng=np.random.default_rng(0))
+    assert net.params.size == (3 + 1) * 4 + (4 + 1) * 2
+    net.biases[1][...] = 0.5
+    net.weights[1][...] = 0.0
+    out = net.forward(np.ones((2, 3), dtype=np.float32))
+    np.testing.assert_array_equal(out, np.full((2, 2), 0.5, dtype=np.float32))
+    assert net.params.dtype == np.float32 and out.dtype == np.float32
+
+
+def test_float32_forward_agrees_with_float64():
+    net32 = MLP(6, (32, 16), 2, rng=np.random.default_rng(3), tanh_output=True)
+    net64 = MLP(6, (32, 16), 2, rng=np.random.default_rng(3), tanh_output=True, dtype=np.float64)
+    np.testing.assert_allclose(net32.params, net64.params, rtol=1e-6)
+    x = np.random.default_rng(4).standard_normal((10, 6))
+    np.testing.assert_allclose(net32.forward(x), net64.forward(x), atol=1e-5)
+
+
+@pytest.mark.parametrize("activation", ["relu", "tanh"])
+def test_predict_matches_forward(activation):
+    net = MLP(5, (16, 8), 2, rng=np.random.default_rng(0), activation=activation, tanh_output=True)
+    x = np.random.default_rng(1).standard_normal((3, 5))
+    np.testing.assert_allclose(net.predict(x), net.forward(x), rtol=1e-6, atol=1e-7)
+    with pytest.raises(ValueError, match="5"):
+        net.predict(np.ones((1, 4)))
+
+
+def test_clone_is_independent():
+    net = MLP(3, (5,), 2, rng=np.random.default_rng(0))
+    twin = net.clone()
+    x = np.ones((2, 3), dtype=np.float32)
+    np.testing.assert_array_equal(net.forward(x), twin.forward(x))
+    twin.params += 1.0
+    assert not np.shares_memory(twin.params, net.params)
+    assert np.all(twin.weights[0] == net.weights[0] + 1.0)  # views follow the clone's params
+    assert not np.allclose(net.forward(x), twin.forward(x))
+
+
+def test_dropout_training_vs_evaluation():
+    net = MLP(4, (2000,), 1, rng=np.random.default_rng(0), dropout=0.25, dtype=np.float64)
+    x = np.ones((1, 4))
+    a = net.forward(x).copy()
+    np.testing.assert_array_equal(net.forward(x), a)  # evaluation mode: deterministic, no mask
+    net.forward(x, dropout_rng=np.random.default_rng(0))
+    kept = net._workspaces[1].drop_masks[0][:, :-1]  # the last column is the bias input
+    assert abs(np.mean(kept == 0) - 0.25) < 0.03
+    np.testing.assert_allclose(kept[kept > 0], 1 / 0.75)  # inverted dropout keeps the mean
+
+
+def test_bad_input_width_is_rejected():
+    net = MLP(3, (4,), 1, rng=np.random.default_rng(0))
+    with pytest.raises(ValueError, match="3"):
+        net.forward(np.ones((2, 4), dtype=np.float32))
+    with pytest.raises(RuntimeError):
+        MLP(3, (4,), 1, rng=np.random.default_rng(0)).backward(np.ones((2, 1), np.float32))
+
+
+def test_adam_first_step_is_lr_times_sign():
+    # Bias correction makes the first step exactly lr * g / (|g| + eps) per coordinate; without it
+    # the step would be lr * 0.1 / sqrt(0.001) ≈ 3.2 lr.
+    params = np.array([1.0, -2.0, 3.0])
+    grads = np.array([0.5, -4.0, 1e-3])
+    opt = Adam(params, grads, lr=0.01)
+    opt.step()
+    np.testing.assert_allclose(params, [1.0 - 0.01, -2.0 + 0.01, 3.0 - 0.01], rtol=1e-4)
+
+
+def test_adam_minimises_a_quadratic():
+    rng = np.random.default_rng(0)
+    a = rng.standard_normal((8, 5))
+    target = rng.standard_normal(5)
+    b = a @ target
+    params = np.zeros(5)
+    grads = np.zeros(5)
+    opt = Adam(params, grads, lr=0.05)
+    for _ in range(3000):
+        grads[...] = a.T @ (a @ params - b)
+        opt.step()
+    np.testing.assert_allclose(params, target, atol=1e-3)
+
+
+def test_adam_trains_an_mlp_to_fit_a_function():
+    rng = np.random.default_rng(0)
+    net = MLP(1, (32,), 1, rng=rng)
+    opt = Adam(net.params, net.grads, lr=1e-2)
+    x = np.linspace(-2, 2, 64, dtype=np.float32).reshape(-1, 1)
+    y = np.sin(2 * x)
+    first = None
+    for _ in range(1500):
+        err = net.forward(x) - y
+        loss = float(np.mean(err**2))
+        first = loss if first is None else first
+        net.backward(2 * err / len(x))
+        opt.step()
+    assert loss < 0.01 < first
