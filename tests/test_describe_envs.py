@@ -6,9 +6,9 @@ import json
 
 import jsonschema
 import pytest
+from conftest import BUILDABLE
 from typer.testing import CliRunner
 
-from conftest import BUILDABLE
 from mjinspect.cli import app
 from mjinspect.describe import describe
 from mjinspect.render.jsonout import describe_json

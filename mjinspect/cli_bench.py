@@ -1,0 +1,212 @@
+"""``mjinspect bench``: train the reference agents, record runs, report them.
+
+Thin wrappers over `mjinspect.bench`: options are parsed here, everything else (checks, sweeps,
+records, tables, plots) happens in the library. A user mistake prints one line to stderr and exits
+with code 2.
+"""
+
+from __future__ import annotations
+
+import sys
+import warnings
+from collections import deque
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+from rich.console import Console
+from rich.progress import (
+    BarColumn,
+    MofNCompleteColumn,
+    Progress,
+    TaskID,
+    TextColumn,
+    TimeElapsedColumn,
+)
+from rich.table import Table
+
+from mjinspect import bench
+from mjinspect.errors import UserError
+
+app = typer.Typer(
+    help="Train Q-learning, SARSA or DDPG on a MuJoCo task and record every run "
+    "(`mjinspect bench --algo qlearning`), or report recorded runs (`mjinspect bench report`).",
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+
+
+def _fail(message: str) -> typer.Exit:
+    print(f"error: {message}", file=sys.stderr)
+    return typer.Exit(2)
+
+
+class RichProgress:
+    """A rich progress bar per run: episodes or steps done, env steps/s, recent return."""
+
+    def __init__(self, console: Console) -> None:
+        self.bar = Progress(
+            TextColumn("{task.description}"),
+            BarColumn(),
+            MofNCompleteColumn(),
+            TextColumn("{task.fields[unit]}"),
+            TextColumn("ep {task.fields[episode]}"),
+            TextColumn("{task.fields[sps]} steps/s"),
+            TextColumn("recent {task.fields[recent]}"),
+            TimeElapsedColumn(),
+            console=console,
+            transient=False,
+        )
+        self.tasks: dict[str, TaskID] = {}
+        self.recent: dict[str, deque[float]] = {}
+        self.units: dict[str, str] = {}
+
+    def __enter__(self) -> RichProgress:
+        self.bar.__enter__()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.bar.__exit__(*exc)
+
+    def run_started(self, run: bench.RunSpec, *, total: int, unit: str) -> None:
+        self.tasks[run.key] = self.bar.add_task(
+            run.label, total=total, unit=unit, episode=0, sps="-", recent="-"
+        )
+        self.recent[run.key] = deque(maxlen=10)
+        self.units[run.key] = unit
+
+    def episode(self, run: bench.RunSpec, *, episode: int, ret: float, env_steps: int) -> None:
+        task = self.tasks[run.key]
+        recent = self.recent[run.key]
+        recent.append(ret)
+        elapsed = self.bar.tasks[task].elapsed or 0.0
+        done = episode + 1 if self.units[run.key] == "episodes" else env_steps
+        self.bar.update(
+            task,
+            completed=done,
+            episode=episode + 1,
+            sps=f"{env_steps / elapsed:,.0f}" if elapsed > 0 else "-",
+            recent=f"{sum(recent) / len(recent):.1f}",
+        )
+
+    def run_finished(self, run: bench.RunSpec, record: dict[str, Any]) -> None:
+        task = self.tasks[run.key]
+        self.bar.update(task, completed=self.bar.tasks[task].total)
+
+
+def summary_table(groups: list[bench.GroupSummary], title: str) -> Table:
+    """Mean ± std over seeds of each configuration."""
+    table = Table(title=title)
+    table.add_column("env", no_wrap=True)
+    table.add_column("algo", no_wrap=True)
+    table.add_column("setting", overflow="fold")
+    table.add_column("seeds", justify="right")
+    for name in ("final train return", "final eval return", "wall time (s)", "env steps/s"):
+        table.add_column(name, justify="right", overflow="fold")
+    for g in groups:
+        table.add_row(
+            g.env_id,
+            g.algo,
+            g.setting,
+            str(len(g.seeds)),
+            bench.format_stat(g.final_train),
+            bench.format_stat(g.final_eval),
+            bench.format_stat(g.wall_time),
+            bench.format_stat(g.steps_per_s, 0),
+        )
+    return table
+
+
+@app.callback(invoke_without_command=True)
+def run(
+    ctx: typer.Context,
+    algo: Annotated[
+        str | None, typer.Option("--algo", help="qlearning, sarsa or ddpg.", show_default=False)
+    ] = None,
+    env: Annotated[
+        str | None,
+        typer.Option("--env", help="Env id; default HalfCheetah-v5 (the paper's task)."),
+    ] = None,
+    kw: Annotated[
+        list[str] | None, typer.Option("--kw", help="Env kwarg name=value (repeatable).")
+    ] = None,
+    preset: Annotated[
+        str, typer.Option("--preset", help="A preset of the algorithm: paper, default, …")
+    ] = "default",
+    seeds: Annotated[str, typer.Option("--seeds", help="Seeds: 0,1,2 or 0-4.")] = "0",
+    episodes: Annotated[
+        int | None, typer.Option("--episodes", help="Training episodes per run.")
+    ] = None,
+    steps: Annotated[int | None, typer.Option("--steps", help="Env steps per run.")] = None,
+    set_: Annotated[
+        list[str] | None,
+        typer.Option("--set", help="Config field name=value (repeatable)."),
+    ] = None,
+    grid: Annotated[
+        list[str] | None,
+        typer.Option("--grid", help="Sweep a config field: name=v1,v2,… (repeatable)."),
+    ] = None,
+    results: Annotated[Path, typer.Option("--results", help="Directory of run records.")] = Path(
+        "results"
+    ),
+    jobs: Annotated[int, typer.Option("--jobs", help="Parallel worker processes.")] = 1,
+    lockstep: Annotated[
+        int | None,
+        typer.Option("--lockstep", help="At most N runs trained together per process."),
+    ] = None,
+) -> None:
+    """Train every run of a sweep that has no record yet, then print mean ± std over seeds.
+
+    Example, the paper's tabular experiment:
+    `mjinspect bench --algo qlearning --preset paper --grid alpha=0.01,0.05,0.1,0.5,1`
+    """
+    if ctx.invoked_subcommand is not None:
+        return
+    console = Console(stderr=False)
+    try:
+        bench.check_execution(jobs=jobs, lockstep=lockstep)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            plan = bench.plan_sweep(
+                algo=algo,
+                env_id=env,
+                env_kwargs=bench.parse_env_kwargs(kw or []),
+                preset=preset,
+                seeds=bench.parse_seeds(seeds),
+                episodes=episodes,
+                steps=steps,
+                sets=set_ or [],
+                grid=grid or [],
+                results_dir=results,
+            )
+            if plan.done:
+                console.print(
+                    f"{len(plan.done)} of {len(plan.runs)} runs already recorded in "
+                    f"{results}: skipped"
+                )
+            with RichProgress(console) as progress:
+                records = bench.run_sweep(plan, jobs=jobs, lockstep=lockstep, progress=progress)
+    except UserError as exc:
+        raise _fail(str(exc)) from None
+    console.print(f"{len(records)} runs, records in {results}", soft_wrap=True)
+    console.print(summary_table(bench.summarize(records), "mean ± std over seeds"))
+
+
+@app.command("report")
+def report(
+    results: Annotated[Path, typer.Option("--results", help="Directory of run records.")] = Path(
+        "results"
+    ),
+    out: Annotated[
+        Path | None,
+        typer.Option("--out", help="Output directory (default: <results>/report)."),
+    ] = None,
+) -> None:
+    """Write Markdown tables and learning-curve plots of every recorded run."""
+    try:
+        files = bench.write_report(results, out)
+    except UserError as exc:
+        raise _fail(str(exc)) from None
+    print(files.markdown)
+    for path in files.images:
+        print(path)
