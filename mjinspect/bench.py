@@ -56,7 +56,7 @@ import types
 import typing
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any, Literal, Protocol
 
@@ -511,7 +511,7 @@ def build_record(
             "env_steps_per_s": result.env_steps / wall_time if wall_time > 0 else None,
             "peak_rss_bytes": peak_rss_bytes(),
             "lockstep_runs": lockstep_runs,
-            "finished_at": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+            "finished_at": datetime.now(UTC).isoformat(timespec="seconds"),
         },
     }
 
@@ -591,7 +591,19 @@ def train_chunk(
     """Train one chunk and write its records; returns their paths.
 
     Events ``("start" | "episode" | "finish", run key, …)`` go to ``events.put`` if given.
+    BLAS runs on one thread: the agents' matrices are small, extra BLAS threads only fight the
+    simulator (and other workers) for the cores, and a record is bit-identical only for one
+    thread count.
     """
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(limits=1, user_api="blas"):
+        return _train_chunk(chunk, results_dir, command, events)
+
+
+def _train_chunk(
+    chunk: Chunk, results_dir: str | os.PathLike[str], command: str, events: Any | None
+) -> list[str]:
     spec = registry.get(chunk.algo)
     runs = chunk.runs
     emit = events.put if events is not None else (lambda _event: None)

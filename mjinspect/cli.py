@@ -13,7 +13,7 @@ import os
 import sys
 import warnings
 from collections.abc import Callable, Iterator
-from enum import Enum
+from enum import StrEnum
 from pathlib import Path
 from typing import Annotated, Any, TypeVar
 
@@ -36,7 +36,7 @@ app = typer.Typer(
 T = TypeVar("T")
 
 
-class Format(str, Enum):
+class Format(StrEnum):
     rich = "rich"
     markdown = "markdown"
     json = "json"

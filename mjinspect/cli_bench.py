@@ -154,38 +154,94 @@ def run(
         int | None,
         typer.Option("--lockstep", help="At most N runs trained together per process."),
     ] = None,
+    backend: Annotated[
+        str, typer.Option("--backend", help="local (processes here) or ray (Ray tasks).")
+    ] = "local",
+    address: Annotated[
+        str | None,
+        typer.Option("--address", help="Ray cluster address (host:port); default: a local one."),
+    ] = None,
+    config: Annotated[
+        Path | None,
+        typer.Option("--config", help="A TOML sweep file ([[sweep]] tables) instead of options."),
+    ] = None,
+    only: Annotated[
+        list[str] | None, typer.Option("--only", help="With --config: only this sweep name.")
+    ] = None,
 ) -> None:
     """Train every run of a sweep that has no record yet, then print mean ± std over seeds.
 
     Example, the paper's tabular experiment:
-    `mjinspect bench --algo qlearning --preset paper --grid alpha=0.01,0.05,0.1,0.5,1`
+    `mjinspect bench --algo qlearning --preset paper --grid alpha=0.01,0.05,0.1,0.5,1`;
+    the reference sweep behind the site: `mjinspect bench --config benchmarks/reference.toml`.
     """
     if ctx.invoked_subcommand is not None:
         return
     console = Console(stderr=False)
     try:
         bench.check_execution(jobs=jobs, lockstep=lockstep)
+        if backend not in ("local", "ray"):
+            raise bench.BenchError(f"--backend {backend}: choose local or ray")
+        if address is not None and backend != "ray":
+            raise bench.BenchError("--address goes with --backend ray")
+        if config is not None:
+            from mjinspect.sweep_config import load_config
+
+            entries, config_results = load_config(config, only=only or [])
+            if config_results is not None and results == Path("results"):
+                results = Path(config_results)
+            calls = [
+                dict(
+                    algo=e.algo,
+                    env_id=e.env,
+                    env_kwargs=e.kwargs,
+                    preset=e.preset,
+                    seeds=e.seeds,
+                    episodes=e.episodes,
+                    steps=e.steps,
+                    sets=e.sets,
+                    grid=e.grid,
+                )
+                for e in entries
+            ]
+        else:
+            if only:
+                raise bench.BenchError("--only goes with --config")
+            calls = [
+                dict(
+                    algo=algo,
+                    env_id=env,
+                    env_kwargs=bench.parse_env_kwargs(kw or []),
+                    preset=preset,
+                    seeds=bench.parse_seeds(seeds),
+                    episodes=episodes,
+                    steps=steps,
+                    sets=set_ or [],
+                    grid=grid or [],
+                )
+            ]
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            plan = bench.plan_sweep(
-                algo=algo,
-                env_id=env,
-                env_kwargs=bench.parse_env_kwargs(kw or []),
-                preset=preset,
-                seeds=bench.parse_seeds(seeds),
-                episodes=episodes,
-                steps=steps,
-                sets=set_ or [],
-                grid=grid or [],
-                results_dir=results,
-            )
-            if plan.done:
-                console.print(
-                    f"{len(plan.done)} of {len(plan.runs)} runs already recorded in "
-                    f"{results}: skipped"
-                )
-            with RichProgress(console) as progress:
-                records = bench.run_sweep(plan, jobs=jobs, lockstep=lockstep, progress=progress)
+            # every sweep is checked before any trains: a typo in the last one costs nothing
+            plans = [bench.plan_sweep(**call, results_dir=results) for call in calls]
+            records = []
+            for plan in plans:
+                if plan.done:
+                    console.print(
+                        f"{plan.algo} on {plan.runs[0].env_id}: {len(plan.done)} of "
+                        f"{len(plan.runs)} runs already recorded in {results}: skipped"
+                    )
+                with RichProgress(console) as progress:
+                    if backend == "ray":
+                        from mjinspect.bench_ray import run_sweep_ray
+
+                        records += run_sweep_ray(
+                            plan, address=address, lockstep=lockstep, progress=progress
+                        )
+                    else:
+                        records += bench.run_sweep(
+                            plan, jobs=jobs, lockstep=lockstep, progress=progress
+                        )
     except UserError as exc:
         raise _fail(str(exc)) from None
     console.print(f"{len(records)} runs, records in {results}", soft_wrap=True)

@@ -1,0 +1,98 @@
+"""Sweep config files: the reference sweep parses, a tiny config runs, mistakes are one line."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from mjinspect.bench import BenchError, load_records, plan_sweep
+from mjinspect.cli import app
+from mjinspect.sweep_config import load_config
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_reference_sweep_parses_and_plans():
+    entries, results = load_config(ROOT / "benchmarks" / "reference.toml")
+    assert results == "results"
+    names = {e.name for e in entries}
+    assert names == {
+        "paper-tabular",
+        "paper-ddpg",
+        "paper-nets-default",
+        "tabular-all",
+        "ddpg-all",
+        "ddpg-long",
+    }
+    paper = [e for e in entries if e.name == "paper-tabular"]
+    assert [e.algo for e in paper] == ["qlearning", "sarsa"]
+    assert paper[0].grid == ("alpha=0.01,0.05,0.1,0.5,1.0",) and paper[0].episodes == 500
+    nets = next(e for e in entries if e.name == "paper-nets-default")
+    assert nets.grid == ("hidden=(32,16),(32,64,32,16)",)
+    assert len([e for e in entries if e.name == "tabular-all"]) == 22
+    # every entry is a valid sweep (checked without training), with the runs it says
+    points = {"paper-tabular": 5, "paper-ddpg": 1, "paper-nets-default": 2}
+    for e in entries[:4]:
+        plan = plan_sweep(
+            algo=e.algo,
+            env_id=e.env,
+            env_kwargs=e.kwargs,
+            preset=e.preset,
+            seeds=e.seeds,
+            episodes=e.episodes,
+            steps=e.steps,
+            sets=e.sets,
+            grid=e.grid,
+            results_dir=ROOT / "results",
+        )
+        assert len(plan.runs) == 3 * points[e.name]
+
+
+def test_tiny_config_runs_and_resumes(tmp_path):
+    cfg = tmp_path / "tiny.toml"
+    cfg.write_text(
+        f'results = "{tmp_path / "res"}"\n'
+        '[[sweep]]\nname = "a"\nalgo = ["qlearning", "sarsa"]\nenv = "InvertedPendulum-v5"\n'
+        "seeds = [0, 1]\nsteps = 300\ngrid = { alpha = [0.1, 0.5] }\n"
+        '[[sweep]]\nname = "b"\nalgo = "ddpg"\nenv = "InvertedPendulum-v5"\nsteps = 200\n'
+        "set = { learning_starts = 100, batch_size = 16, hidden = [8, 8] }\n"
+    )
+    runner = CliRunner()
+    first = runner.invoke(app, ["bench", "--config", str(cfg), "--only", "a"])
+    assert first.exit_code == 0, first.output
+    assert len(load_records(tmp_path / "res")) == 8
+    both = runner.invoke(app, ["bench", "--config", str(cfg)])
+    assert both.exit_code == 0, both.output
+    assert "8 of 8 runs already recorded" not in both.stdout  # per sweep: 4 of 4
+    assert both.stdout.count("4 of 4 runs already recorded") == 2
+    assert len(load_records(tmp_path / "res")) == 9
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("[[sweep]]\nalgo = 'qlearning'\nbogus = 1\n", "unknown key(s) bogus"),
+        ("[[sweep]]\nname = 'x'\n", "needs an algo"),
+        ("results = 'r'\n", "has no [[sweep]] tables"),
+        ("[[sweep\n", "cannot read sweep config"),
+    ],
+)
+def test_bad_configs(tmp_path, text, message):
+    cfg = tmp_path / "bad.toml"
+    cfg.write_text(text)
+    with pytest.raises(BenchError, match=re.escape(message)):
+        load_config(cfg)
+    result = CliRunner().invoke(app, ["bench", "--config", str(cfg)])
+    assert result.exit_code == 2 and result.stderr.startswith("error: ")
+
+
+def test_only_names_a_sweep(tmp_path):
+    with pytest.raises(BenchError, match="no such sweep"):
+        load_config(ROOT / "benchmarks" / "reference.toml", only=["nope"])
+    assert (
+        "no such sweep config"
+        in CliRunner().invoke(app, ["bench", "--config", str(tmp_path / "missing.toml")]).stderr
+    )
