@@ -811,6 +811,7 @@ def _pages(
 ) -> dict[str, str]:
     """Every text file of the project, by path relative to ``out``."""
     from mjinspect.describe import versions
+    from mjinspect.diff import diff_reports
 
     t = _templates()
     by_family = {m.env_id: f for f in families for m in f.members}
@@ -850,10 +851,15 @@ def _pages(
         )
     everything = {d.task.target: d for d in described} | dict(companions)
     for slug, fam in families_by_slug.items():
+        c = comparisons.get(fam.name)
+        d = None
+        if c is not None:  # what `mjinspect diff` says beyond the layout, terms and kwargs
+            d = diff_reports(everything[c.a_id].report, everything[c.b_id].report)
         out[f"{DOCS}/families/{slug}.md"] = t.render(
             "family.md.j2",
             family=fam,
-            c=comparisons.get(fam.name),
+            c=c,
+            d=d,
             reports={k: everything[k].report for k in everything},
             **common,
         )
