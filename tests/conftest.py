@@ -80,6 +80,16 @@ KITCHEN_SINK = """
 """
 
 
+def one_error_line(result) -> str:
+    """The single ``error: …`` line of a CLI result that exited with code 2, no traceback."""
+    assert result.exit_code == 2, result.output
+    assert "Traceback" not in result.output
+    lines = [line for line in result.stderr.splitlines() if line.strip()]
+    assert len(lines) == 1, result.stderr
+    assert lines[0].startswith("error: ")
+    return lines[0]
+
+
 @pytest.fixture
 def sink_path(tmp_path):
     path = tmp_path / "sink.xml"

@@ -11,6 +11,7 @@ import time
 from pathlib import Path
 
 import pytest
+from conftest import one_error_line
 from typer.testing import CliRunner
 
 from mjinspect import bench
@@ -196,15 +197,6 @@ def test_parsing_of_seeds_sizes_and_bracketed_grids():
         registry.get("ddpg"), ["critic_hidden=none"], ["hidden=[32,16],400x300"]
     )
     assert ddpg_points == [{"hidden": (32, 16)}, {"hidden": (400, 300)}]
-
-
-def one_error_line(result) -> str:
-    assert result.exit_code == 2, result.output
-    assert "Traceback" not in result.output
-    lines = [line for line in result.stderr.splitlines() if line.strip()]
-    assert len(lines) == 1, result.stderr
-    assert lines[0].startswith("error: ")
-    return lines[0]
 
 
 @pytest.mark.parametrize(

@@ -6,6 +6,7 @@ import json
 import os
 
 import pytest
+from conftest import one_error_line
 from typer.testing import CliRunner
 
 from mjinspect.cli import app
@@ -15,15 +16,6 @@ runner = CliRunner()
 
 def run(*args: str):
     return runner.invoke(app, list(args))
-
-
-def one_error_line(result) -> str:
-    assert result.exit_code == 2, result.output
-    assert "Traceback" not in result.output
-    lines = [line for line in result.stderr.splitlines() if line.strip()]
-    assert len(lines) == 1, result.stderr
-    assert lines[0].startswith("error: ")
-    return lines[0]
 
 
 @pytest.mark.parametrize(
@@ -188,7 +180,9 @@ gym.register("Swing-v0", entry_point=SwingEnv, max_episode_steps=100)
 def test_users_own_mujoco_env_via_import(tmp_path, monkeypatch):
     (tmp_path / "swing_env_mod.py").write_text(CUSTOM_MODULE)
     monkeypatch.syspath_prepend(str(tmp_path))
-    result = run("describe", "Swing-v0", "--import", "swing_env_mod", "-f", "json", "--steps", "200")
+    result = run(
+        "describe", "Swing-v0", "--import", "swing_env_mod", "-f", "json", "--steps", "200"
+    )
     assert result.exit_code == 0, result.output
     data = json.loads(result.stdout)
     rows = data["observation"]["rows"]
