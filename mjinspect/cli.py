@@ -108,6 +108,10 @@ ImportOpt = Annotated[
         help="Import this module first (one that registers your own MujocoEnv); repeatable.",
     ),
 ]
+FormatOpt = Annotated[Format, typer.Option("--format", "-f", help="rich, markdown or json.")]
+OutputOpt = Annotated[
+    Path | None, typer.Option("--output", "-o", help="Write to this file (atomically).")
+]
 TargetArg = Annotated[
     str, typer.Argument(help="A registered Gymnasium MuJoCo env id (Ant-v5) or an MJCF/URDF file.")
 ]
@@ -138,9 +142,7 @@ def _root(
 
 @app.command("list")
 def list_envs(
-    fmt: Annotated[
-        Format, typer.Option("--format", "-f", help="rich, markdown or json.")
-    ] = Format.rich,
+    fmt: FormatOpt = Format.rich,
     imports: ImportOpt = None,
 ) -> None:
     """Every registered MuJoCo env id: sizes, dt, time limit; ids that do not build, and why."""
@@ -168,12 +170,8 @@ def describe(
     target: TargetArg,
     kw: KwOpt = None,
     imports: ImportOpt = None,
-    fmt: Annotated[
-        Format, typer.Option("--format", "-f", help="rich, markdown or json.")
-    ] = Format.rich,
-    output: Annotated[
-        Path | None, typer.Option("--output", "-o", help="Write to this file (atomically).")
-    ] = None,
+    fmt: FormatOpt = Format.rich,
+    output: OutputOpt = None,
     steps: Annotated[
         int, typer.Option(min=1, help="Seeded random-policy steps for statistics and checks.")
     ] = 1_000,
@@ -225,9 +223,7 @@ def obs(
     ] = None,
     kw: KwOpt = None,
     imports: ImportOpt = None,
-    fmt: Annotated[
-        Format, typer.Option("--format", "-f", help="rich, markdown or json.")
-    ] = Format.rich,
+    fmt: FormatOpt = Format.rich,
     steps: Annotated[
         int, typer.Option(min=1, help="Random steps for the dead-index check.")
     ] = 1_000,
@@ -281,12 +277,8 @@ def diff(
         list[str] | None, typer.Option("--kw-b", help="A kwarg of the second target; repeatable.")
     ] = None,
     imports: ImportOpt = None,
-    fmt: Annotated[
-        Format, typer.Option("--format", "-f", help="rich, markdown or json.")
-    ] = Format.rich,
-    output: Annotated[
-        Path | None, typer.Option("--output", "-o", help="Write to this file (atomically).")
-    ] = None,
+    fmt: FormatOpt = Format.rich,
+    output: OutputOpt = None,
     exit_code: Annotated[
         bool, typer.Option("--exit-code", help="Exit with 1 when the targets differ.")
     ] = False,
