@@ -190,20 +190,7 @@ def run(
             entries, config_results = load_config(config, only=only or [])
             if config_results is not None and results == Path("results"):
                 results = Path(config_results)
-            calls = [
-                dict(
-                    algo=e.algo,
-                    env_id=e.env,
-                    env_kwargs=e.kwargs,
-                    preset=e.preset,
-                    seeds=e.seeds,
-                    episodes=e.episodes,
-                    steps=e.steps,
-                    sets=e.sets,
-                    grid=e.grid,
-                )
-                for e in entries
-            ]
+            calls = [e.plan_args() for e in entries]
         else:
             if only:
                 raise bench.BenchError("--only goes with --config")

@@ -49,6 +49,20 @@ class SweepEntry:
     grid: tuple[str, ...]
     kwargs: dict[str, Any] = field(default_factory=dict)
 
+    def plan_args(self) -> dict[str, Any]:
+        """The keyword arguments of ``mjinspect.bench.plan_sweep`` for this entry."""
+        return {
+            "algo": self.algo,
+            "env_id": self.env,
+            "env_kwargs": self.kwargs,
+            "preset": self.preset,
+            "seeds": self.seeds,
+            "episodes": self.episodes,
+            "steps": self.steps,
+            "sets": self.sets,
+            "grid": self.grid,
+        }
+
 
 def _text(value: Any) -> str:
     if isinstance(value, bool):

@@ -36,18 +36,7 @@ def test_reference_sweep_parses_and_plans():
     # every entry is a valid sweep (checked without training), with the runs it says
     points = {"paper-tabular": 5, "paper-ddpg": 1, "paper-nets-default": 2}
     for e in entries[:4]:
-        plan = plan_sweep(
-            algo=e.algo,
-            env_id=e.env,
-            env_kwargs=e.kwargs,
-            preset=e.preset,
-            seeds=e.seeds,
-            episodes=e.episodes,
-            steps=e.steps,
-            sets=e.sets,
-            grid=e.grid,
-            results_dir=ROOT / "results",
-        )
+        plan = plan_sweep(**e.plan_args(), results_dir=ROOT / "results")
         assert len(plan.runs) == 3 * points[e.name]
 
 
