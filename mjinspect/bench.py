@@ -472,6 +472,30 @@ def versions() -> dict[str, str]:
     return out
 
 
+# The libraries whose versions change what a run computes (python and mjinspect are kept in the
+# record too, but a run is reproducible across them as long as these stay the same).
+_PHYSICS_LIBRARIES = ("mujoco", "gymnasium", "numpy")
+
+
+def version_drift(plan: SweepPlan) -> dict[str, tuple[tuple[str, ...], str]]:
+    """Libraries whose installed version differs from that of a recorded run of ``plan``.
+
+    Maps each such library to (the versions found in the recorded runs, the installed version),
+    so a sweep resumed after an upgrade can say that its records would mix versions.
+    """
+    now = versions()
+    seen: dict[str, set[str]] = {}
+    for run in plan.done:
+        try:
+            recorded = json.loads(run.path(plan.results_dir).read_text()).get("versions", {})
+        except (OSError, ValueError):
+            continue
+        for lib in _PHYSICS_LIBRARIES:
+            if lib in recorded and recorded[lib] != now[lib]:
+                seen.setdefault(lib, set()).add(str(recorded[lib]))
+    return {lib: (tuple(sorted(v)), now[lib]) for lib, v in seen.items()}
+
+
 def machine() -> dict[str, Any]:
     """The CPU and the BLAS kernel a record was trained with.
 

@@ -228,6 +228,18 @@ def run(
                         f"{plan.algo} on {plan.runs[0].env_id}: {len(plan.done)} of "
                         f"{len(plan.runs)} runs already recorded in {results}: skipped"
                     )
+                    drift = bench.version_drift(plan)
+                    if drift:
+                        libs = ", ".join(
+                            f"{lib} {' / '.join(old)} (installed {now})"
+                            for lib, (old, now) in drift.items()
+                        )
+                        console.print(
+                            f"[yellow]note:[/] recorded runs of this sweep were made with {libs}; "
+                            "new runs would mix versions: install the recorded versions "
+                            "(`pip install -e . -c constraints.txt` for the reference records)",
+                            soft_wrap=True,
+                        )
                 with RichProgress(console) as progress:
                     if backend == "ray":
                         from mjinspect.bench_ray import run_sweep_ray

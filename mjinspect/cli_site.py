@@ -139,6 +139,16 @@ def build(
         ):
             for name in files:
                 print(f"{label}: {out / name}", file=sys.stderr)
+        if result.version_changes:
+            changes = ", ".join(
+                f"{lib} {then} (installed {now})"
+                for lib, (then, now) in result.version_changes.items()
+            )
+            print(
+                f"note: {out} was built with {changes}; install those versions "
+                "(`pip install -e . -c constraints.txt`) or rebuild with the installed ones",
+                file=sys.stderr,
+            )
         print(
             f"error: {out} is not current; rerun `mjinspect site build` with the same options",
             file=sys.stderr,

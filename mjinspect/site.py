@@ -184,10 +184,23 @@ class CheckResult:
     stale: tuple[str, ...]
     missing: tuple[str, ...]
     extra: tuple[str, ...]
+    built_with: Mapping[str, str] | None = None  # versions the manifest names (None: no manifest)
+    installed: Mapping[str, str] | None = None  # versions a build would name now
 
     @property
     def ok(self) -> bool:
         return not (self.stale or self.missing or self.extra)
+
+    @property
+    def version_changes(self) -> dict[str, tuple[str, str]]:
+        """Libraries whose version differs between the committed build and this install."""
+        if self.built_with is None or self.installed is None:
+            return {}
+        return {
+            lib: (self.built_with.get(lib, "unknown"), now)
+            for lib, now in self.installed.items()
+            if self.built_with.get(lib) != now
+        }
 
 
 Progress = Callable[[str, int, int], None]
@@ -1127,8 +1140,12 @@ def _pages(
 def _manifest(
     described: Sequence[Described], pages: Mapping[str, str], assets: Sequence[str]
 ) -> str:
+    from mjinspect.describe import versions
+
     data = {
         "generator": "mjinspect site build",
+        # A new MuJoCo changes every random-policy statistic, so the pages name what made them.
+        "versions": versions(),
         "tasks": {
             d.task.slug: {
                 "target": d.task.target,
@@ -1544,4 +1561,10 @@ def check_site(
         for p in (docs.rglob("*.md") if docs.is_dir() else ())
         if (rel := p.relative_to(root).as_posix()) not in texts
     )
-    return CheckResult(root, tuple(stale), tuple(missing), tuple(extra))
+    from mjinspect.describe import versions
+
+    try:
+        built_with = json.loads((root / MANIFEST).read_text(encoding="utf-8")).get("versions")
+    except (OSError, ValueError, AttributeError):
+        built_with = None
+    return CheckResult(root, tuple(stale), tuple(missing), tuple(extra), built_with, versions())

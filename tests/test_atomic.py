@@ -39,7 +39,9 @@ def test_killed_writer_leaves_old_or_new_file_never_a_torn_one(tmp_path):
             assert len(data) == 8 << 20, f"torn file of {len(data)} bytes"
             assert data == data[:1] * len(data), "mixed versions in one file"
     names = {p.name for p in tmp_path.iterdir()}
-    assert names <= {"record.json"} | {n for n in names if n.startswith(".record.json.") and n.endswith(".tmp")}
+    assert names <= {"record.json"} | {
+        n for n in names if n.startswith(".record.json.") and n.endswith(".tmp")
+    }
 
 
 def test_unwritable_directory_is_a_user_error(tmp_path):

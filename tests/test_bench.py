@@ -391,7 +391,9 @@ def test_status_reports_sweeps_checkpoints_and_targets(tmp_path):
           seeds=(0, 2), sets=["stats_steps=300", "eval_episodes=1"])  # fmt: skip
     (results / bench.PARTIAL_DIR).mkdir()
     (results / bench.PARTIAL_DIR / "0123456789abcdef.ckpt").write_bytes(b"x" * 2**20)
-    result = runner.invoke(app, ["bench", "status", "--config", str(config)], env={"COLUMNS": "200"})
+    result = runner.invoke(
+        app, ["bench", "status", "--config", str(config)], env={"COLUMNS": "200"}
+    )
     assert result.exit_code == 0, result.output
     out = result.output
     assert "tiny" in out and "2 of 3" in out

@@ -25,7 +25,10 @@ def test_describe_every_env_every_format(env_id):
     data = json.loads(describe_json(report))
     jsonschema.validate(data, SCHEMA)
     assert data["target"] == {
-        "kind": "env", "id": env_id, "kwargs": {}, "entry_point": report.target.entry_point,
+        "kind": "env",
+        "id": env_id,
+        "kwargs": {},
+        "entry_point": report.target.entry_point,
         "warnings": list(report.target.warnings),
     }
     assert set(data["versions"]) == {"mjinspect", "mujoco", "gymnasium", "numpy"}
@@ -45,7 +48,8 @@ def test_describe_every_env_every_format(env_id):
 
 def test_describe_cli_json_with_kwargs_validates():
     result = CliRunner().invoke(
-        app, ["describe", "Ant-v4", "--kw", "use_contact_forces=True", "-f", "json", "--steps", "200"]
+        app,
+        ["describe", "Ant-v4", "--kw", "use_contact_forces=True", "-f", "json", "--steps", "200"],
     )
     assert result.exit_code == 0, result.output
     data = json.loads(result.stdout)

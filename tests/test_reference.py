@@ -175,7 +175,7 @@ def test_sweep_progress_counts_recorded_runs(tmp_path):
     sweeps = tmp_path / "s.toml"
     sweeps.write_text(
         '[[sweep]]\nname = "tiny"\nalgo = "qlearning"\nenv = "InvertedPendulum-v5"\n'
-        'seeds = [0, 1, 2]\nepisodes = 2\nset = { stats_steps = 300, eval_episodes = 0 }\n'
+        "seeds = [0, 1, 2]\nepisodes = 2\nset = { stats_steps = 300, eval_episodes = 0 }\n"
     )
     results = tmp_path / "results"
     (before,) = reference.sweep_progress(sweeps, results)

@@ -20,7 +20,7 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from mjinspect import site
+from mjinspect import describe, site
 from mjinspect.cli_site import app
 from mjinspect.compare import ONLY_A, ONLY_B, RENAMED, SAME, align_rows, compare_kwargs
 from mjinspect.report import ObsRow
@@ -447,7 +447,9 @@ def test_tabular_runs_are_compared_with_the_random_policy(built):
     env = gym.make(ENV)
     stats = rollout_stats(env, steps=site.DESCRIBE_STEPS, seed=site.DESCRIBE_SEED)
     baseline = random_policy_return(stats)
-    final_eval = float(np.mean([np.mean(r["evaluations"][-1]["returns"]) for r in built["records"]]))
+    final_eval = float(
+        np.mean([np.mean(r["evaluations"][-1]["returns"]) for r in built["records"]])
+    )
     page = _page(built, ENV).split("### Tabular agents against a random policy", 1)[1]
     row = next(line for line in page.splitlines() if line.startswith(f"| {ENV} | qlearning"))
     cells = [c.strip() for c in row.strip("|").split("|")]
@@ -643,6 +645,16 @@ def test_cli_check_exit_codes(built, tmp_path):
     stale = runner.invoke(app, args)
     assert stale.exit_code == 1
     assert "differs:" in stale.stderr and "index.md" in stale.stderr
+    assert "was built with" not in stale.stderr  # same versions: nothing to say about them
+    manifest = json.loads((copy / "manifest.json").read_text())
+    assert manifest["versions"] == describe.versions()
+    manifest["versions"]["mujoco"] = "0.0.1"
+    (copy / "manifest.json").write_text(json.dumps(manifest))
+    older = runner.invoke(app, args)
+    assert older.exit_code == 1
+    installed = describe.versions()["mujoco"]
+    assert f"was built with mujoco 0.0.1 (installed {installed})" in older.stderr
+    assert "constraints.txt" in older.stderr
 
 
 def test_cli_user_errors(tmp_path):

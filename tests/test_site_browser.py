@@ -258,7 +258,8 @@ def test_records_page_links_load_and_curves_render(served, driver):
         links,
     )
     assert sorted(schemas, key=lambda x: x[2]) == [
-        ["mjinspect-bench-run/1", ENV, 0], ["mjinspect-bench-run/1", ENV, 1]
+        ["mjinspect-bench-run/1", ENV, 0],
+        ["mjinspect-bench-run/1", ENV, 1],
     ]
     driver.get(f"{url}/benchmarks.html")
     driver.execute_script("document.querySelectorAll('details').forEach(d => d.open = true)")

@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
+import json
 import re
 from pathlib import Path
 
 import pytest
 from typer.testing import CliRunner
 
-from mjinspect.bench import BenchError, load_records, plan_sweep
+from mjinspect.bench import BenchError, load_records, plan_sweep, version_drift, versions
 from mjinspect.cli import app
 from mjinspect.sweep_config import load_config
 
@@ -58,6 +59,32 @@ def test_tiny_config_runs_and_resumes(tmp_path):
     assert "8 of 8 runs already recorded" not in both.stdout  # per sweep: 4 of 4
     assert both.stdout.count("4 of 4 runs already recorded") == 2
     assert len(load_records(tmp_path / "res")) == 9
+
+
+def test_resuming_after_an_upgrade_says_the_records_would_mix_versions(tmp_path):
+    cfg = tmp_path / "tiny.toml"
+    cfg.write_text(
+        f'results = "{tmp_path / "res"}"\n'
+        '[[sweep]]\nname = "a"\nalgo = "qlearning"\nenv = "InvertedPendulum-v5"\n'
+        "seeds = [0, 1]\nsteps = 200\n"
+    )
+    runner = CliRunner()
+    assert runner.invoke(app, ["bench", "--config", str(cfg)]).exit_code == 0
+    args = dict(algo="qlearning", env_id="InvertedPendulum-v5", seeds=(0, 1), steps=200)
+    plan = plan_sweep(**args, results_dir=tmp_path / "res", check=False)
+    assert version_drift(plan) == {}  # same install, nothing to say
+    # one record as an older MuJoCo would have written it; the other seed is left to run
+    old = plan.done[0].path(tmp_path / "res")
+    record = json.loads(old.read_text())
+    record["versions"]["mujoco"] = "0.0.1"
+    old.write_text(json.dumps(record))
+    plan.done[1].path(tmp_path / "res").unlink()
+    plan = plan_sweep(**args, results_dir=tmp_path / "res", check=False)
+    assert version_drift(plan) == {"mujoco": (("0.0.1",), versions()["mujoco"])}
+    again = runner.invoke(app, ["bench", "--config", str(cfg)])
+    assert again.exit_code == 0, again.output
+    assert "made with mujoco 0.0.1" in again.stdout
+    assert "constraints.txt" in again.stdout
 
 
 @pytest.mark.parametrize(
