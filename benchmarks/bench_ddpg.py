@@ -24,7 +24,8 @@ core, so both see the same machine::
 SB3 is not a dependency of mjinspect; run from a scratch venv that has it::
 
     python -m venv /tmp/sb3venv
-    /tmp/sb3venv/bin/pip install torch==2.13.0 stable-baselines3 "gymnasium[mujoco]" -e /work/main
+    /tmp/sb3venv/bin/pip install torch==2.13.0 stable-baselines3 "gymnasium[mujoco]" \
+        -e /work/main -c /work/main/constraints.txt
     /tmp/sb3venv/bin/python benchmarks/bench_ddpg.py speed
     python benchmarks/bench_ddpg.py learn --seeds 0,1,2 --steps 30000
 """
