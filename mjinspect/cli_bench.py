@@ -307,11 +307,17 @@ def status(
     except UserError as exc:
         raise _fail(str(exc)) from None
     table = Table(title=f"{config}: runs recorded in {where}")
-    for col in ("sweep", "what", "recorded"):
-        table.add_column(col, justify="right" if col == "recorded" else "left")
+    for col in ("sweep", "what", "recorded", "core time recorded", "left (estimated)"):
+        table.add_column(col, justify="right" if col.startswith(("recorded", "core")) else "left")
     for p in progress:
         done = "green" if p.recorded == p.planned else "yellow"
-        table.add_row(p.name, p.what, f"[{done}]{p.recorded} of {p.planned}[/]")
+        table.add_row(
+            p.name,
+            p.what,
+            f"[{done}]{p.recorded} of {p.planned}[/]",
+            reference.core_time(p.recorded_wall_s),
+            p.left_text,
+        )
     console.print(table)
     partial = sorted((where / bench.PARTIAL_DIR).glob("*.ckpt"))
     if partial:

@@ -16,6 +16,7 @@ with their sources. Three kinds of input:
 
 from __future__ import annotations
 
+import json
 import math
 import tomllib
 from collections.abc import Iterable, Mapping, Sequence
@@ -426,6 +427,35 @@ class SweepProgress:
     planned: int
     recorded: int
     what: str  # algorithms, tasks, preset, budget in words
+    recorded_wall_s: float = 0.0  # summed core time of the recorded runs (see _wall_time)
+    # Estimated wall time of the runs left: each is given the mean wall time of the recorded runs
+    # of its own task in this sweep or, failing that, of the sweep's other tasks (rough: tasks
+    # differ in cost); runs with neither are counted in left_unknown.
+    left_wall_s: float = 0.0
+    left_same_task: int = 0
+    left_other_tasks: int = 0
+    left_unknown: int = 0
+
+    @property
+    def recorded_core_time(self) -> str:
+        return core_time(self.recorded_wall_s)
+
+    @property
+    def left_text(self) -> str:
+        """``≈ 9.0 core-h (7 from the same task, 20 from other tasks, roughly)``, or ``-``."""
+        left = self.planned - self.recorded
+        if left == 0:
+            return "-"
+        if self.left_unknown == left:
+            return "no recorded run to estimate from"
+        basis = []
+        if self.left_same_task:
+            basis.append(f"{self.left_same_task} from the same task")
+        if self.left_other_tasks:
+            basis.append(f"{self.left_other_tasks} from other tasks, roughly")
+        if self.left_unknown:
+            basis.append(f"{self.left_unknown} not estimated")
+        return f"≈ {core_time(self.left_wall_s)} ({', '.join(basis)})"
 
 
 def sweep_progress(path: str | Path, results: str | Path) -> list[SweepProgress]:
@@ -444,10 +474,28 @@ def sweep_progress(path: str | Path, results: str | Path) -> list[SweepProgress]
     out = []
     for name, group in by_name.items():
         planned = recorded = 0
+        walls: dict[str, list[float]] = {}  # env id -> wall times of this sweep's recorded runs
+        left: list[str] = []  # env ids of the runs still to do
         for e in group:
             plan = bench.plan_sweep(**e.plan_args(), results_dir=results, check=False)
             planned += len(plan.runs)
             recorded += len(plan.done)
+            for run in plan.done:
+                wall = _wall_time(run.path(plan.results_dir))
+                if wall is not None:
+                    walls.setdefault(run.env_id, []).append(wall)
+            left += [run.env_id for run in plan.runs if run not in plan.done]
+        every = [w for ws in walls.values() for w in ws]
+        estimate = dict(left_wall_s=0.0, left_same_task=0, left_other_tasks=0, left_unknown=0)
+        for env_id in left:
+            if env_id in walls:
+                estimate["left_same_task"] += 1
+                estimate["left_wall_s"] += sum(walls[env_id]) / len(walls[env_id])
+            elif every:
+                estimate["left_other_tasks"] += 1
+                estimate["left_wall_s"] += sum(every) / len(every)
+            else:
+                estimate["left_unknown"] += 1
         algos = sorted({e.algo for e in group})
         envs = sorted({e.env or "HalfCheetah-v5" for e in group})
         budget = (
@@ -462,5 +510,27 @@ def sweep_progress(path: str | Path, results: str | Path) -> list[SweepProgress]
             f"preset {', '.join(presets)} · {budget} · seeds "
             f"{', '.join(str(s) for s in group[0].seeds)}"
         )
-        out.append(SweepProgress(name, planned, recorded, what))
+        out.append(
+            SweepProgress(name, planned, recorded, what, recorded_wall_s=sum(every), **estimate)
+        )
     return out
+
+
+def _wall_time(path: Path) -> float | None:
+    """A run's share of a core: its wall time, divided among the runs that trained in lockstep
+    with it in one process (their records each hold the group's wall time)."""
+    try:
+        timing = json.loads(path.read_text()).get("timing", {})
+        wall, group = timing.get("wall_time_s"), timing.get("lockstep_runs") or 1
+    except (OSError, ValueError, AttributeError):
+        return None
+    if not isinstance(wall, (int, float)) or not isinstance(group, int) or group < 1:
+        return None
+    return float(wall) / group
+
+
+def core_time(seconds: float) -> str:
+    """``5.6 core-h``, ``42 core-min``."""
+    if seconds >= 3600:
+        return f"{seconds / 3600:.1f} core-h"
+    return f"{max(seconds / 60, 1):.0f} core-min" if seconds > 0 else "0 core-min"

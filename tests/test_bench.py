@@ -397,6 +397,7 @@ def test_status_reports_sweeps_checkpoints_and_targets(tmp_path):
     assert result.exit_code == 0, result.output
     out = result.output
     assert "tiny" in out and "2 of 3" in out
+    assert "core time recorded" in out and "(1 from the same task)" in out  # the run left
     assert "0123456789abcdef" in out and "1.0" in out  # the checkpoint and its size in MiB
     assert "greedy scores 1" in out and "pending" in out and "2 of 2 seeds reach 1" in out
     line = one_error_line(runner.invoke(app, ["bench", "status", "--config", str(tmp_path / "no")]))

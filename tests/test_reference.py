@@ -186,6 +186,36 @@ def test_sweep_progress_counts_recorded_runs(tmp_path):
     (after,) = reference.sweep_progress(sweeps, results)
     assert (after.planned, after.recorded) == (3, 1)
     assert "qlearning" in after.what and "2 episodes" in after.what
+    # core time: the record's wall time; the two runs left are estimated at it
+    (record,) = bench.load_records(results)
+    wall = record["timing"]["wall_time_s"]
+    assert before.recorded_wall_s == 0 and before.left_unknown == 3
+    assert before.left_text == "no recorded run to estimate from"
+    assert after.recorded_wall_s == pytest.approx(wall)
+    assert (after.left_same_task, after.left_other_tasks, after.left_unknown) == (2, 0, 0)
+    assert after.left_wall_s == pytest.approx(2 * wall)
+    assert after.left_text.startswith("≈ ") and "2 from the same task" in after.left_text
+
+
+def test_sweep_progress_shares_a_lockstep_groups_wall_time_and_estimates_other_tasks(tmp_path):
+    sweeps = tmp_path / "s.toml"
+    sweeps.write_text(
+        '[[sweep]]\nname = "two"\nalgo = "qlearning"\nenv = ["InvertedPendulum-v5", "Reacher-v5"]\n'
+        "seeds = [0, 1]\nepisodes = 2\nset = { stats_steps = 300, eval_episodes = 0 }\n"
+    )
+    results = tmp_path / "results"
+    plan = bench.plan_sweep(algo="qlearning", env_id="InvertedPendulum-v5", episodes=2, seeds=(0, 1),
+                            sets=["stats_steps=300", "eval_episodes=0"], results_dir=results)  # fmt: skip
+    bench.run_sweep(plan, command="test", lockstep=2)
+    records = bench.load_records(results)
+    assert [r["timing"]["lockstep_runs"] for r in records] == [2, 2]
+    group_wall = records[0]["timing"]["wall_time_s"]
+    (p,) = reference.sweep_progress(sweeps, results)
+    assert (p.planned, p.recorded) == (4, 2)
+    assert p.recorded_wall_s == pytest.approx(group_wall)  # two halves of one process's time
+    assert (p.left_same_task, p.left_other_tasks) == (0, 2)
+    assert p.left_wall_s == pytest.approx(group_wall)  # each Reacher run: the mean share
+    assert "2 from other tasks, roughly" in p.left_text
 
 
 def test_external_records_are_found_and_ours_are_not_mixed_in(tmp_path):
