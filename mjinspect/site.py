@@ -672,6 +672,9 @@ class OursVsPublished:
     row: BenchRow
     value: float  # max average evaluation return over the group's seeds
     at: int  # at this env step
+    # The runs' learning_starts when `at` comes before it: the best point is then the score of an
+    # actor no gradient step has touched yet (its initial weights), not of anything learned.
+    untrained_before: int | None = None
 
 
 @dataclass(frozen=True)
@@ -822,7 +825,10 @@ def _reference_facts(
                 continue
             best = reference.max_average_eval(row.group.records)
             if best is not None:
-                ours.append(OursVsPublished(row, best[0], best[1]))
+                starts = {r.get("config", {}).get("learning_starts") for r in row.group.records}
+                first = min((x for x in starts if isinstance(x, int)), default=None)
+                untrained = first if first is not None and best[1] < first else None
+                ours.append(OursVsPublished(row, best[0], best[1], untrained))
         published[env_id] = PublishedTask(env_id, theirs, tuple(ours))
     return ReferenceFacts(
         sweep_file=None if sweeps is None or not sweeps.is_file() else sweeps.as_posix(),

@@ -471,6 +471,33 @@ def test_published_numbers_and_other_libraries_sit_beside_ours(built):
     assert "No run of ours was trained at the same time as a otherlib run" in side  # no `beside`
 
 
+def test_a_best_point_before_the_first_update_is_marked_as_the_untrained_actor(tmp_path):
+    from mjinspect import bench
+
+    results = tmp_path / "results"
+    # learning_starts past the budget: no gradient step is taken, every evaluation is untrained
+    plan = bench.plan_sweep(algo="ddpg", env_id=ENV, steps=300, results_dir=results,
+                            sets=["learning_starts=1000", "batch_size=16", "hidden=(8,8)",
+                                  "eval_interval=100", "eval_episodes=1"])  # fmt: skip
+    bench.run_sweep(plan, command="test")
+    out = tmp_path / "site"
+    site.build_site([ENV], out=out, results=results, pictures=False, families=False)
+    page = (out / "docs" / "tasks" / f"{ENV}.md").read_text()
+    published = page.split("### Next to published numbers", 1)[1]
+    row = next(line for line in published.splitlines() if "mjinspect (recorded here)" in line)
+    assert "before the first update at 1000: the untrained actor)" in row
+    assert "says nothing about learning" in published
+    # updates from step 100 on, evaluations at 100, 200, 300: every point has had an update
+    trained = tmp_path / "trained"
+    plan = bench.plan_sweep(algo="ddpg", env_id=ENV, steps=300, results_dir=trained,
+                            sets=["learning_starts=100", "batch_size=16", "hidden=(8,8)",
+                                  "eval_interval=100", "eval_episodes=1"])  # fmt: skip
+    bench.run_sweep(plan, command="test")
+    site.build_site([ENV], out=out, results=trained, pictures=False, families=False)
+    page = (out / "docs" / "tasks" / f"{ENV}.md").read_text()
+    assert "mjinspect (recorded here) | ddpg" in page and "untrained actor" not in page
+
+
 def test_pages_without_runs_say_so(tmp_path):
     out = tmp_path / "site"
     site.build_site([ENV], out=out, results=tmp_path / "no-results", pictures=False, families=False)
