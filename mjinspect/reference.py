@@ -327,12 +327,24 @@ def _stat_text(point: AtSteps) -> str:
     return _num(point.mean) + ("" if sd is None else f" ± {_num(sd)}")
 
 
+@dataclass(frozen=True)
+class SidePair:
+    """One of our runs and another library's run trained beside it, at one env step."""
+
+    ours_seed: int | None
+    ours_wall_s: float
+    ours_return: float | None
+    their_seed: int | None
+    their_wall_s: float
+    their_return: float | None
+
+
 def side_by_side_pairs(
     external: Iterable[Mapping[str, Any]], ours: Iterable[Mapping[str, Any]], env_steps: int
-) -> list[tuple[float, float]]:
-    """``(our wall time, their wall time)`` at ``env_steps`` for each external run that names the
-    run of ours it ran beside (``beside``: our record's key; both at the same time, one core each),
-    when both recorded that point's time."""
+) -> list[SidePair]:
+    """Each external run that names the run of ours it ran beside (``beside``: our record's key;
+    both at the same time, one core each), with both runs' wall time and evaluation return at
+    ``env_steps``, when both recorded that point's time."""
     by_key = {r.get("key"): r for r in ours}
     pairs = []
     for ext in external:
@@ -341,7 +353,16 @@ def side_by_side_pairs(
             continue
         o, t = eval_wall_times(mine).get(env_steps), eval_wall_times(ext).get(env_steps)
         if o is not None and t is not None:
-            pairs.append((o, t))
+            pairs.append(
+                SidePair(
+                    mine.get("seed"),
+                    o,
+                    eval_means(mine).get(env_steps),
+                    ext.get("seed"),
+                    t,
+                    eval_means(ext).get(env_steps),
+                )
+            )
     return pairs
 
 
@@ -402,9 +423,9 @@ def judge(
             words += (
                 "; wall time to "
                 + f"{target.at // 1000}k steps, run side by side: "
-                + ", ".join(f"ours {o:.0f} s vs {t:.0f} s" for o, t in pairs)
+                + ", ".join(f"ours {p.ours_wall_s:.0f} s vs {p.their_wall_s:.0f} s" for p in pairs)
             )
-            faster = all(o < t for o, t in pairs)
+            faster = all(p.ours_wall_s < p.their_wall_s for p in pairs)
         else:
             words += (
                 f"; no run of ours was recorded side by side with a {target.against} run yet "

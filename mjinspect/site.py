@@ -706,7 +706,8 @@ class SideBySide:
     ours: int
     points: tuple[SidePoint, ...]
     # (env steps, our wall time, theirs) for runs trained at the same time, one core each
-    pairs: tuple[tuple[int, float, float], ...] = ()
+    pairs: tuple[Any, ...] = ()  # reference.SidePair at `pairs_at` env steps
+    pairs_at: int | None = None
 
 
 @dataclass(frozen=True)
@@ -750,11 +751,7 @@ def _side_by_side(bench: Benchmarks) -> dict[str, tuple[SideBySide, ...]]:
             t = reference.at_steps(theirs, steps)
             if t is not None:
                 points.append(SidePoint(steps, reference.at_steps(ours, steps), t))
-        pairs = (
-            tuple((last, o, t) for o, t in reference.side_by_side_pairs(theirs, ours, last))
-            if last is not None
-            else ()
-        )
+        pairs = tuple(reference.side_by_side_pairs(theirs, ours, last)) if last is not None else ()
         v = theirs[0].get("versions", {})
         out.setdefault(env_id, []).append(
             SideBySide(
@@ -769,6 +766,7 @@ def _side_by_side(bench: Benchmarks) -> dict[str, tuple[SideBySide, ...]]:
                 ours=len(ours),
                 points=tuple(points),
                 pairs=pairs,
+                pairs_at=last,
             )
         )
     return {k: tuple(v) for k, v in out.items()}

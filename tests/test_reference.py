@@ -107,6 +107,21 @@ def test_eval_at_compares_the_mean_over_seeds_with_the_bar():
     assert reference.judge(_target(at=30, at_least=1.0), runs).status == "pending"
 
 
+def test_side_by_side_pairs_name_both_seeds_times_and_returns():
+    ours = [rec(0, {20: [5000.0, 5100.0]}, times=[500.0]), rec(1, {20: [5200.0]}, times=[900.0])]
+    theirs = [
+        external(7, {20: [4000.0]}, [800.0], beside="k1"),
+        external(8, {20: [4100.0]}, [700.0]),  # not beside any run of ours
+        external(9, {20: [4200.0]}, [600.0], beside="k0"),
+    ]
+    pairs = reference.side_by_side_pairs(theirs, ours, 20)
+    assert pairs == [
+        reference.SidePair(1, 900.0, 5200.0, 7, 800.0, 4000.0),
+        reference.SidePair(0, 500.0, 5050.0, 9, 600.0, 4200.0),
+    ]
+    assert reference.side_by_side_pairs(theirs, ours, 40) == []  # no such point recorded
+
+
 def test_against_needs_a_higher_return_and_less_wall_time_side_by_side():
     ours = [rec(0, {20: [5000.0]}, times=[500.0]), rec(1, {20: [5200.0]}, times=[900.0])]
     t = _target(against="stable-baselines3")

@@ -428,7 +428,8 @@ def test_benchmark_page_checks_the_sweeps_and_targets(built):
     assert f"[`{built['sweeps'].as_posix()}`](assets/sweeps/sweeps.toml)" in page
     assert (built["out"] / "docs" / "assets" / "sweeps" / "sweeps.toml").read_text() == SWEEPS
     row = next(line for line in page.splitlines() if line.startswith("| tiny |"))
-    assert row.endswith("| 2 of 3 |")  # two seeds recorded, three planned
+    assert "| 2 of 3 |" in row  # two seeds recorded, three planned
+    assert row.endswith(" core-min (1 from the same task) |")  # the seed left, estimated
     row = next(line for line in page.splitlines() if line.startswith("| every seed"))
     assert "| **met** |" in row and "2 of 2 seeds reach 1" in row
     task = _page(built, ENV).split("### Reference targets", 1)[1]
