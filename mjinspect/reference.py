@@ -338,6 +338,16 @@ class SidePair:
     their_wall_s: float
     their_return: float | None
 
+    @property
+    def ours_faster(self) -> bool:
+        return self.ours_wall_s < self.their_wall_s
+
+    @property
+    def faster_by_percent(self) -> float:
+        """How much longer the slower run took than the faster one, in percent."""
+        fast, slow = sorted((self.ours_wall_s, self.their_wall_s))
+        return 100.0 * (slow / fast - 1.0)
+
 
 def side_by_side_pairs(
     external: Iterable[Mapping[str, Any]], ours: Iterable[Mapping[str, Any]], env_steps: int
@@ -425,7 +435,7 @@ def judge(
                 + f"{target.at // 1000}k steps, run side by side: "
                 + ", ".join(f"ours {p.ours_wall_s:.0f} s vs {p.their_wall_s:.0f} s" for p in pairs)
             )
-            faster = all(p.ours_wall_s < p.their_wall_s for p in pairs)
+            faster = all(p.ours_faster for p in pairs)
         else:
             words += (
                 f"; no run of ours was recorded side by side with a {target.against} run yet "
@@ -505,7 +515,7 @@ def sweep_progress(path: str | Path, results: str | Path) -> list[SweepProgress]
                 wall = _wall_time(run.path(plan.results_dir))
                 if wall is not None:
                     walls.setdefault(run.env_id, []).append(wall)
-            left += [run.env_id for run in plan.runs if run not in plan.done]
+            left += [run.env_id for run in plan.todo]
         every = [w for ws in walls.values() for w in ws]
         estimate = dict(left_wall_s=0.0, left_same_task=0, left_other_tasks=0, left_unknown=0)
         for env_id in left:

@@ -705,8 +705,8 @@ class SideBySide:
     theirs: int  # runs
     ours: int
     points: tuple[SidePoint, ...]
-    # (env steps, our wall time, theirs) for runs trained at the same time, one core each
-    pairs: tuple[Any, ...] = ()  # reference.SidePair at `pairs_at` env steps
+    # runs trained at the same time, one core each: reference.SidePair at `pairs_at` env steps
+    pairs: tuple[Any, ...] = ()
     pairs_at: int | None = None
 
 
