@@ -496,6 +496,15 @@ def version_drift(plan: SweepPlan) -> dict[str, tuple[tuple[str, ...], str]]:
     return {lib: (tuple(sorted(v)), now[lib]) for lib, v in seen.items()}
 
 
+def _is_numpys(filepath: str | None) -> bool:
+    """Whether a loaded library is numpy's own: inside its package, or its wheel's numpy.libs."""
+    if not filepath:
+        return False
+    here = Path(np.__file__).resolve().parent
+    lib = Path(filepath).resolve()
+    return lib.is_relative_to(here) or lib.parent == here.with_name(here.name + ".libs")
+
+
 def machine() -> dict[str, Any]:
     """The CPU and the BLAS kernel a record was trained with.
 
@@ -512,10 +521,13 @@ def machine() -> dict[str, Any]:
             if line.startswith("model name"):
                 cpu = line.split(":", 1)[1].strip()
                 break
+    loaded = [i for i in threadpool_info() if i.get("user_api") == "blas"]
+    # numpy's own BLAS is the one training uses; others (scipy's, loaded by an import elsewhere in
+    # the process) are not. Where numpy's cannot be told apart (a system BLAS), all are listed.
+    own = [i for i in loaded if _is_numpys(i.get("filepath"))]
     blas = [
         {k: i.get(k) for k in ("internal_api", "version", "architecture", "num_threads")}
-        for i in threadpool_info()
-        if i.get("user_api") == "blas"
+        for i in (own or loaded)
     ]
     return {"cpu": cpu, "cores": os.cpu_count(), "blas": blas}
 

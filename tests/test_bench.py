@@ -10,6 +10,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 from conftest import one_error_line
 from typer.testing import CliRunner
@@ -180,6 +181,23 @@ def test_a_killed_ddpg_run_resumes_from_its_checkpoint(tmp_path):
     (whole,) = [json.loads(p.read_text()) for p in (tmp_path / "fresh").rglob("*.json")]
     assert whole["timing"]["resumed_at_steps"] == []
     assert without_timing(resumed) == without_timing(whole)
+
+
+def test_the_machine_names_numpys_blas_not_another_loaded_one(monkeypatch):
+    # scipy's OpenBLAS, loaded by an import elsewhere in the process (trimesh does, when scipy is
+    # installed), is not the kernel training ran on: the record names numpy's only
+    import threadpoolctl
+
+    numpy_dir = Path(np.__file__).resolve().parent
+    ours = {"user_api": "blas", "internal_api": "openblas", "version": "1", "architecture": "A",
+            "num_threads": 1, "filepath": str(numpy_dir.with_name("numpy.libs") / "libblas.so")}
+    other = {**ours, "architecture": "B", "filepath": "/elsewhere/scipy.libs/libblas.so"}
+    monkeypatch.setattr(threadpoolctl, "threadpool_info", lambda: [other, ours])
+    assert [b["architecture"] for b in bench.machine()["blas"]] == ["A"]
+    # a system BLAS that numpy links from outside its package cannot be told apart: both listed
+    system = {**ours, "filepath": "/usr/lib/libopenblas.so"}
+    monkeypatch.setattr(threadpoolctl, "threadpool_info", lambda: [other, system])
+    assert [b["architecture"] for b in bench.machine()["blas"]] == ["B", "A"]
 
 
 def test_parallel_jobs_give_the_same_records(tmp_path):
