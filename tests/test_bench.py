@@ -189,8 +189,14 @@ def test_the_machine_names_numpys_blas_not_another_loaded_one(monkeypatch):
     import threadpoolctl
 
     numpy_dir = Path(np.__file__).resolve().parent
-    ours = {"user_api": "blas", "internal_api": "openblas", "version": "1", "architecture": "A",
-            "num_threads": 1, "filepath": str(numpy_dir.with_name("numpy.libs") / "libblas.so")}
+    ours = {
+        "user_api": "blas",
+        "internal_api": "openblas",
+        "version": "1",
+        "architecture": "A",
+        "num_threads": 1,
+        "filepath": str(numpy_dir.with_name("numpy.libs") / "libblas.so"),
+    }
     other = {**ours, "architecture": "B", "filepath": "/elsewhere/scipy.libs/libblas.so"}
     monkeypatch.setattr(threadpoolctl, "threadpool_info", lambda: [other, ours])
     assert [b["architecture"] for b in bench.machine()["blas"]] == ["A"]
