@@ -64,7 +64,7 @@ from typing import Any, Literal, Protocol
 import numpy as np
 
 from mjinspect.agents import registry
-from mjinspect.agents.common import TrainResult
+from mjinspect.agents.common import TrainResult, checkpoint_summary_path
 from mjinspect.agents.registry import AlgoSpec, Budget, Preflight
 from mjinspect.errors import UserError
 from mjinspect.report import to_jsonable
@@ -708,6 +708,45 @@ def checkpoint_path(results_dir: str | os.PathLike[str], run: RunSpec) -> Path:
     return Path(results_dir) / PARTIAL_DIR / f"{run.key}.ckpt"
 
 
+@dataclasses.dataclass(frozen=True)
+class Interrupted:
+    """A run's checkpoint under ``<results>/.partial/``: the run was stopped before its record."""
+
+    key: str
+    path: Path
+    size_bytes: int
+    saved: float  # POSIX time of the last save
+    env_steps: int | None  # how far it had got; None where the agent left no summary
+    episodes: int | None
+    elapsed_s: float | None  # seconds of training behind the checkpoint
+
+
+def interrupted_runs(results_dir: str | os.PathLike[str]) -> list[Interrupted]:
+    """The checkpoints a rerun of their sweep would resume from, oldest key first."""
+    out = []
+    for path in sorted((Path(results_dir) / PARTIAL_DIR).glob("*.ckpt")):
+        try:
+            st = path.stat()
+        except FileNotFoundError:  # its run finished just now
+            continue
+        summary: dict[str, Any] = {}
+        with contextlib.suppress(OSError, ValueError):
+            loaded = json.loads(checkpoint_summary_path(path).read_text())
+            summary = loaded if isinstance(loaded, dict) else {}
+        out.append(
+            Interrupted(
+                key=path.stem,
+                path=path,
+                size_bytes=st.st_size,
+                saved=st.st_mtime,
+                env_steps=summary.get("env_steps"),
+                episodes=summary.get("episodes"),
+                elapsed_s=summary.get("elapsed_s"),
+            )
+        )
+    return out
+
+
 def _train_chunk(
     chunk: Chunk,
     results_dir: str | os.PathLike[str],
@@ -766,8 +805,10 @@ def _train_chunk(
             record = build_record(r, res, wall_time=wall, lockstep_runs=len(runs), command=command)
             path = write_record(r.path(Path(results_dir)), record)
             paths.append(str(path))
-            with contextlib.suppress(FileNotFoundError):
-                checkpoint_path(results_dir, r).unlink()
+            ckpt = checkpoint_path(results_dir, r)
+            for done in (ckpt, checkpoint_summary_path(ckpt)):
+                with contextlib.suppress(FileNotFoundError):
+                    done.unlink()
             emit(("finish", r.key, str(path)))
         return paths
     finally:

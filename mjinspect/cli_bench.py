@@ -319,15 +319,21 @@ def status(
             p.left_text,
         )
     console.print(table)
-    partial = sorted((where / bench.PARTIAL_DIR).glob("*.ckpt"))
+    partial = bench.interrupted_runs(where)
     if partial:
+        todo = {r.key: (p.name, r) for p in progress for r in p.todo}
         t = Table(title="interrupted runs: a rerun of their sweep resumes from these checkpoints")
-        for col in ("run key", "size (MiB)", "saved"):
-            t.add_column(col)
-        for path in partial:
-            st = path.stat()
-            saved = datetime.fromtimestamp(st.st_mtime).isoformat(sep=" ", timespec="seconds")
-            t.add_row(path.stem, f"{st.st_size / 2**20:.1f}", saved)
+        for col in ("sweep", "run", "reached", "trained", "saved", "run key"):
+            t.add_column(col, justify="right" if col == "trained" else "left")
+        for it in partial:
+            name, run = todo.get(it.key, ("not in this file", None))
+            what = f"{run.env_id} {run.algo} {run.label}" if run is not None else "-"
+            reached = "-" if it.env_steps is None else f"{it.env_steps:,}"
+            if run is not None and it.env_steps is not None and run.budget.steps:
+                reached += f" of {run.budget.steps:,} steps"
+            trained = "-" if it.elapsed_s is None else f"{it.elapsed_s / 60:.0f} min"
+            saved = datetime.fromtimestamp(it.saved).strftime("%Y-%m-%d %H:%M")
+            t.add_row(name, what, reached, trained, saved, it.key)
         console.print(t)
     if targets:
         t = Table(title="targets")

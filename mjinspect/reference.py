@@ -466,6 +466,7 @@ class SweepProgress:
     left_same_task: int = 0
     left_other_tasks: int = 0
     left_unknown: int = 0
+    todo: tuple[Any, ...] = ()  # the bench.RunSpec of every run still to record
 
     @property
     def recorded_core_time(self) -> str:
@@ -506,7 +507,7 @@ def sweep_progress(path: str | Path, results: str | Path) -> list[SweepProgress]
     for name, group in by_name.items():
         planned = recorded = 0
         walls: dict[str, list[float]] = {}  # env id -> wall times of this sweep's recorded runs
-        left: list[str] = []  # env ids of the runs still to do
+        todo: list[Any] = []  # the runs still to do
         for e in group:
             plan = bench.plan_sweep(**e.plan_args(), results_dir=results, check=False)
             planned += len(plan.runs)
@@ -515,10 +516,10 @@ def sweep_progress(path: str | Path, results: str | Path) -> list[SweepProgress]
                 wall = _wall_time(run.path(plan.results_dir))
                 if wall is not None:
                     walls.setdefault(run.env_id, []).append(wall)
-            left += [run.env_id for run in plan.todo]
+            todo += plan.todo
         every = [w for ws in walls.values() for w in ws]
         estimate = dict(left_wall_s=0.0, left_same_task=0, left_other_tasks=0, left_unknown=0)
-        for env_id in left:
+        for env_id in (run.env_id for run in todo):
             if env_id in walls:
                 estimate["left_same_task"] += 1
                 estimate["left_wall_s"] += sum(walls[env_id]) / len(walls[env_id])
@@ -542,7 +543,15 @@ def sweep_progress(path: str | Path, results: str | Path) -> list[SweepProgress]
             f"{', '.join(str(s) for s in group[0].seeds)}"
         )
         out.append(
-            SweepProgress(name, planned, recorded, what, recorded_wall_s=sum(every), **estimate)
+            SweepProgress(
+                name,
+                planned,
+                recorded,
+                what,
+                recorded_wall_s=sum(every),
+                todo=tuple(todo),
+                **estimate,
+            )  # fmt: skip
         )
     return out
 

@@ -15,8 +15,9 @@ import pytest
 from conftest import one_error_line
 from typer.testing import CliRunner
 
-from mjinspect import bench
+from mjinspect import bench, reference
 from mjinspect.agents import registry
+from mjinspect.agents.common import checkpoint_summary_path
 from mjinspect.cli import app
 
 runner = CliRunner()
@@ -170,15 +171,15 @@ def test_a_killed_ddpg_run_resumes_from_its_checkpoint(tmp_path):
     finally:
         proc.send_signal(signal.SIGKILL)
         proc.wait()
-    assert not list(results.rglob("*.json")), "the run finished before it was killed"
+    assert not list(bench.load_records(results)), "the run finished before it was killed"
     result = runner.invoke(app, [*args, "--results", str(results)])
     assert result.exit_code == 0, result.output
-    (resumed,) = [json.loads(p.read_text()) for p in results.rglob("*.json")]
+    (resumed,) = bench.load_records(results)
     assert resumed["timing"]["resumed_at_steps"], "it started over instead of resuming"
     assert not list(partial.glob("*")), "the checkpoint outlived its record"
     fresh = runner.invoke(app, [*args, "--results", str(tmp_path / "fresh")])
     assert fresh.exit_code == 0, fresh.output
-    (whole,) = [json.loads(p.read_text()) for p in (tmp_path / "fresh").rglob("*.json")]
+    (whole,) = bench.load_records(tmp_path / "fresh")
     assert whole["timing"]["resumed_at_steps"] == []
     assert without_timing(resumed) == without_timing(whole)
 
@@ -413,8 +414,14 @@ def test_status_reports_sweeps_checkpoints_and_targets(tmp_path):
     )
     sweep(tmp_path / "results", algo="qlearning", env_id="InvertedPendulum-v5", episodes=2,
           seeds=(0, 2), sets=["stats_steps=300", "eval_episodes=1"])  # fmt: skip
-    (results / bench.PARTIAL_DIR).mkdir()
-    (results / bench.PARTIAL_DIR / "0123456789abcdef.ckpt").write_bytes(b"x" * 2**20)
+    (left,) = reference.sweep_progress(config, results)[0].todo
+    assert left.seed == 1
+    partial = results / bench.PARTIAL_DIR
+    partial.mkdir()
+    (partial / f"{left.key}.ckpt").write_bytes(b"x" * 2**20)  # the run left, stopped midway
+    summary = {"env_steps": 1234, "episodes": 7, "elapsed_s": 185.0}
+    checkpoint_summary_path(partial / f"{left.key}.ckpt").write_text(json.dumps(summary))
+    (partial / "0123456789abcdef.ckpt").write_bytes(b"x")  # another run's, with no summary
     result = runner.invoke(
         app, ["bench", "status", "--config", str(config)], env={"COLUMNS": "200"}
     )
@@ -422,7 +429,11 @@ def test_status_reports_sweeps_checkpoints_and_targets(tmp_path):
     out = result.output
     assert "tiny" in out and "2 of 3" in out
     assert "core time recorded" in out and "(1 from the same task)" in out  # the run left
-    assert "0123456789abcdef" in out and "1.0" in out  # the checkpoint and its size in MiB
+    (row,) = [line for line in out.splitlines() if left.key in line]
+    assert "InvertedPendulum-v5 qlearning default" in row and "seed 1" in row and "1,234" in row
+    assert "3 min" in row  # trained for 185 s
+    (row,) = [line for line in out.splitlines() if "0123456789abcdef" in line]
+    assert "not in this file" in row
     assert "greedy scores 1" in out and "pending" in out and "2 of 2 seeds reach 1" in out
     line = one_error_line(runner.invoke(app, ["bench", "status", "--config", str(tmp_path / "no")]))
     assert "no such sweep config" in line

@@ -15,6 +15,7 @@ import pytest
 
 from mjinspect.agents import ddpg
 from mjinspect.agents.buffer import Batch, ReplayBuffer
+from mjinspect.agents.common import checkpoint_summary_path
 from mjinspect.agents.noise import GaussianNoise, OrnsteinUhlenbeckNoise, ou_stationary_std
 
 # A small, quick configuration for runs inside tests.
@@ -443,8 +444,11 @@ def test_a_run_resumed_from_its_checkpoint_is_the_uninterrupted_run(tmp_path, en
         ddpg.train(gym.make(env_id, max_episode_steps=200), cfg, **kw,
                    on_episode=_kill_after(1700), checkpoint=ckpt)  # fmt: skip
     assert ckpt.path.exists()
+    summary = json.loads(checkpoint_summary_path(ckpt.path).read_text())
     resumed = ddpg.train(gym.make(env_id, max_episode_steps=200), cfg, **kw, checkpoint=ckpt)
     assert resumed.resumed_at_steps and 1000 <= resumed.resumed_at_steps[0] <= 1700
+    assert summary["env_steps"] == resumed.resumed_at_steps[0]  # says how far the state got
+    assert summary["elapsed_s"] == resumed.wall_offset_s and summary["episodes"] > 0
     assert resumed.wall_offset_s > 0
     assert resumed == full  # episodes, evaluations, notes (losses included), env steps
     times = [e.wall_time_s for e in resumed.evals]

@@ -5,8 +5,10 @@ Kept free of I/O: ``mjinspect.bench`` turns a ``TrainResult`` into a run record 
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 
@@ -48,3 +50,9 @@ class TrainResult:
 
 # Called after each training episode with (episode_index, log); used for progress bars.
 EpisodeHook = Callable[[int, EpisodeLog], None]
+
+
+def checkpoint_summary_path(checkpoint: str | os.PathLike[str]) -> Path:
+    """Where an agent that checkpoints says how far its run had got, readable without loading the
+    state: ``<checkpoint>.json`` holding ``env_steps``, ``episodes`` and ``elapsed_s``."""
+    return Path(f"{os.fspath(checkpoint)}.json")

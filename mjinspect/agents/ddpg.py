@@ -42,6 +42,7 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import json
 import math
 import os
 import pickle
@@ -54,10 +55,16 @@ import gymnasium
 import numpy as np
 
 from mjinspect.agents.buffer import Batch, ReplayBuffer
-from mjinspect.agents.common import EpisodeHook, EpisodeLog, EvalPoint, TrainResult
+from mjinspect.agents.common import (
+    EpisodeHook,
+    EpisodeLog,
+    EvalPoint,
+    TrainResult,
+    checkpoint_summary_path,
+)
 from mjinspect.agents.mlp import ACTIVATIONS, MLP, Activation, Adam
 from mjinspect.agents.noise import GaussianNoise, OrnsteinUhlenbeckNoise, ou_stationary_std
-from mjinspect.atomic import atomic_write_bytes
+from mjinspect.atomic import atomic_write_bytes, atomic_write_text
 
 NoiseKind = Literal["ou", "gaussian"]
 NOISE_KINDS: tuple[str, ...] = ("ou", "gaussian")
@@ -706,6 +713,10 @@ def train(
             "result": result,
         }
         atomic_write_bytes(checkpoint.path, pickle.dumps(state, protocol=pickle.HIGHEST_PROTOCOL))
+        # how far it got, readable without loading the state (written second: never ahead of it)
+        summary = {"env_steps": n_steps, "episodes": len(result.episodes),
+                   "elapsed_s": state["elapsed_s"]}  # fmt: skip
+        atomic_write_text(checkpoint_summary_path(checkpoint.path), json.dumps(summary) + "\n")
 
     saved = _load_checkpoint(checkpoint, fingerprint) if checkpoint else None
     if saved is not None:
