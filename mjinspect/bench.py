@@ -457,6 +457,8 @@ class Progress(Protocol):
 
     def run_finished(self, run: RunSpec, record: dict[str, Any]) -> None: ...
 
+    def run_skipped(self, run: RunSpec, *, reason: str) -> None: ...
+
 
 # --------------------------------------------------------------------------- records
 
@@ -686,7 +688,10 @@ def train_chunk(
 ) -> list[str]:
     """Train one chunk and write its records; returns their paths.
 
-    Events ``("start" | "episode" | "finish", run key, …)`` go to ``events.put`` if given.
+    Events ``("start" | "episode" | "finish" | "skipped", run key, …)`` go to ``events.put`` if
+    given. The chunk's runs are locked for this process while it trains them (see `_claim`): a
+    run another process is training, or has recorded since this sweep was planned, is skipped
+    (``"skipped"``), so two sweeps over one results directory never train a run twice.
     With ``checkpoint_every`` > 0, an agent that can checkpoint (DDPG) saves its state every that
     many env steps under ``<results>/.partial/`` and a rerun resumes from it; the checkpoint is
     deleted once the record is written.
@@ -747,6 +752,48 @@ def interrupted_runs(results_dir: str | os.PathLike[str]) -> list[Interrupted]:
     return out
 
 
+def lock_path(results_dir: str | os.PathLike[str], run: RunSpec) -> Path:
+    """The file a process holds a lock on while it trains ``run``."""
+    return Path(results_dir) / PARTIAL_DIR / f"{run.key}.lock"
+
+
+@contextlib.contextmanager
+def _claim(results_dir: str | os.PathLike[str], runs: Sequence[RunSpec]) -> Any:
+    """Lock every run of a chunk for this process, or none: yields None when all are held here,
+    else who holds one (``pid 123 on host``).
+
+    The locks are ``flock``s, so the kernel drops them when their process dies, however it dies:
+    a killed sweep never leaves a run claimed. A lock file is deleted only after its run's record
+    is written, so whoever takes a lock afterwards finds the record and skips the run.
+    """
+    import fcntl
+    import socket
+
+    held = []
+    holder = None
+    try:
+        for r in runs:
+            path = lock_path(results_dir, r)
+            path.parent.mkdir(parents=True, exist_ok=True)
+            f = path.open("a+", encoding="utf-8")
+            try:
+                fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                f.seek(0)
+                holder = f.read().strip() or "another process"
+                f.close()
+                break
+            f.seek(0)
+            f.truncate()
+            f.write(f"pid {os.getpid()} on {socket.gethostname()}\n")
+            f.flush()
+            held.append(f)
+        yield holder
+    finally:
+        for f in held:
+            f.close()
+
+
 def _train_chunk(
     chunk: Chunk,
     results_dir: str | os.PathLike[str],
@@ -755,9 +802,32 @@ def _train_chunk(
     *,
     checkpoint_every: int,
 ) -> list[str]:
-    spec = registry.get(chunk.algo)
-    runs = chunk.runs
+    """Claim the chunk's runs, skip those another process trains or has recorded since the sweep
+    was planned, train the rest."""
     emit = events.put if events is not None else (lambda _event: None)
+    with _claim(results_dir, chunk.runs) as holder:
+        if holder is not None:
+            for r in chunk.runs:
+                emit(("skipped", r.key, f"another process is training it ({holder})"))
+            return []
+        runs = [r for r in chunk.runs if not r.path(Path(results_dir)).exists()]
+        for r in chunk.runs:
+            if r not in runs:
+                emit(("skipped", r.key, "recorded by another process since this sweep started"))
+        if not runs:
+            return []
+        return _train_claimed(chunk, runs, results_dir, command, emit, checkpoint_every)
+
+
+def _train_claimed(
+    chunk: Chunk,
+    runs: list[RunSpec],
+    results_dir: str | os.PathLike[str],
+    command: str,
+    emit: Any,
+    checkpoint_every: int,
+) -> list[str]:
+    spec = registry.get(chunk.algo)
     envs = [make_env(r.env_id, r.env_kwargs) for r in runs]
     try:
         for r in runs:
@@ -806,7 +876,7 @@ def _train_chunk(
             path = write_record(r.path(Path(results_dir)), record)
             paths.append(str(path))
             ckpt = checkpoint_path(results_dir, r)
-            for done in (ckpt, checkpoint_summary_path(ckpt)):
+            for done in (ckpt, checkpoint_summary_path(ckpt), lock_path(results_dir, r)):
                 with contextlib.suppress(FileNotFoundError):
                     done.unlink()
             emit(("finish", r.key, str(path)))
@@ -834,6 +904,8 @@ class _Relay:
             self.progress.episode(run, episode=event[2], ret=event[3], env_steps=event[4])
         elif kind == "finish":
             self.progress.run_finished(run, json.loads(Path(event[2]).read_text()))
+        elif kind == "skipped":
+            self.progress.run_skipped(run, reason=event[2])
 
 
 def check_execution(*, jobs: int, lockstep: int | None) -> None:
@@ -866,7 +938,8 @@ def run_sweep(
             under ``<results>/.partial/`` and a rerun resumes from it (0: never).
 
     Returns:
-        The records of every run in ``plan.runs``, in order (new and pre-existing).
+        The records of every run in ``plan.runs``, in order (new and pre-existing); a run that
+        another process is still training has none yet and is left out.
     """
     check_execution(jobs=jobs, lockstep=lockstep)
     if command is None:
@@ -897,7 +970,8 @@ def run_sweep(
                     for fut in finished:
                         fut.result()  # re-raise a worker's exception here
                 _drain(events, relay)
-    return [json.loads(r.path(plan.results_dir).read_text()) for r in plan.runs]
+    paths = (r.path(plan.results_dir) for r in plan.runs)
+    return [json.loads(p.read_text()) for p in paths if p.exists()]
 
 
 def _drain(events: Any, relay: _Relay) -> None:

@@ -61,6 +61,7 @@ class RichProgress:
         self.tasks: dict[str, TaskID] = {}
         self.recent: dict[str, deque[float]] = {}
         self.units: dict[str, str] = {}
+        self.skipped = 0  # runs another process was training or had recorded
 
     def __enter__(self) -> RichProgress:
         self.bar.__enter__()
@@ -93,6 +94,12 @@ class RichProgress:
     def run_finished(self, run: bench.RunSpec, record: dict[str, Any]) -> None:
         task = self.tasks[run.key]
         self.bar.update(task, completed=self.bar.tasks[task].total)
+
+    def run_skipped(self, run: bench.RunSpec, *, reason: str) -> None:
+        self.skipped += 1
+        self.bar.console.print(
+            f"{run.env_id} {run.algo} {run.label}: skipped, {reason}", soft_wrap=True
+        )
 
 
 def summary_table(groups: list[bench.GroupSummary], title: str) -> Table:
@@ -222,6 +229,7 @@ def run(
             # every sweep is checked before any trains: a typo in the last one costs nothing
             plans = [bench.plan_sweep(**call, results_dir=results) for call in calls]
             records = []
+            skipped = 0
             for plan in plans:
                 if plan.done:
                     console.print(
@@ -240,7 +248,8 @@ def run(
                             "(`pip install -e . -c constraints.txt` for the reference records)",
                             soft_wrap=True,
                         )
-                with RichProgress(console) as progress:
+                progress = RichProgress(console)
+                with progress:
                     if backend == "ray":
                         from mjinspect.bench_ray import run_sweep_ray
 
@@ -255,9 +264,17 @@ def run(
                             progress=progress,
                             checkpoint_every=checkpoint_every,
                         )
+                skipped += progress.skipped
     except UserError as exc:
         raise _fail(str(exc)) from None
     console.print(f"{len(records)} runs, records in {results}", soft_wrap=True)
+    if skipped:
+        console.print(
+            f"[yellow]note:[/] {skipped} run(s) skipped: another `mjinspect bench` process is "
+            "training them (or just recorded them); rerun this sweep once it has stopped to "
+            "train any it left",
+            soft_wrap=True,
+        )
     console.print(summary_table(bench.summarize(records), "mean ± std over seeds"))
 
 

@@ -149,6 +149,81 @@ def test_resume_after_a_killed_sweep(tmp_path):
         assert path.read_bytes() == data  # untouched by the resumed sweep
 
 
+class Skips:
+    """A progress sink that keeps only the skipped runs."""
+
+    def __init__(self) -> None:
+        self.skipped: dict[int, str] = {}  # seed -> reason
+
+    def run_started(self, run, *, total, unit):
+        pass
+
+    def episode(self, run, *, episode, ret, env_steps):
+        pass
+
+    def run_finished(self, run, record):
+        pass
+
+    def run_skipped(self, run, *, reason):
+        self.skipped[run.seed] = reason
+
+
+TWO_RUNS = dict(algo="qlearning", env_id="InvertedPendulum-v5", seeds=(0, 1), episodes=2,
+                sets=["stats_steps=300", "eval_episodes=1"])  # fmt: skip
+
+
+def test_a_run_another_process_is_training_is_skipped_not_trained_twice(tmp_path):
+    import fcntl
+
+    plan = bench.plan_sweep(results_dir=tmp_path, **TWO_RUNS)
+    busy = plan.runs[1]
+    lock = bench.lock_path(tmp_path, busy)
+    lock.parent.mkdir(parents=True)
+    with lock.open("w") as held:  # what a second sweep over this directory holds while it trains
+        held.write("pid 4242 on elsewhere\n")
+        held.flush()
+        fcntl.flock(held, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        sink = Skips()
+        (rec,) = bench.run_sweep(plan, command="t", lockstep=1, progress=sink)
+        assert rec["seed"] == 0 and not busy.path(tmp_path).exists()
+        assert sink.skipped == {1: "another process is training it (pid 4242 on elsewhere)"}
+        assert not bench.lock_path(tmp_path, plan.runs[0]).exists()  # gone with its record
+    # the lock dies with its holder: a rerun trains what it left
+    sink = Skips()
+    again = bench.run_sweep(bench.plan_sweep(results_dir=tmp_path, **TWO_RUNS), progress=sink)
+    assert [r["seed"] for r in again] == [0, 1] and sink.skipped == {}
+    assert not list((tmp_path / bench.PARTIAL_DIR).iterdir())
+
+
+def test_a_run_recorded_after_the_sweep_was_planned_is_not_trained_again(tmp_path):
+    stale = bench.plan_sweep(results_dir=tmp_path, **TWO_RUNS)  # planned before the other ran
+    sweep(tmp_path, **{**TWO_RUNS, "seeds": (1,)})
+    theirs = stale.runs[1].path(tmp_path)
+    before = theirs.read_bytes()
+    sink = Skips()
+    records = bench.run_sweep(stale, command="t", lockstep=1, progress=sink)
+    assert [r["seed"] for r in records] == [0, 1]
+    assert sink.skipped == {1: "recorded by another process since this sweep started"}
+    assert theirs.read_bytes() == before  # not written twice
+
+
+def test_the_cli_says_which_runs_another_process_holds(tmp_path):
+    import fcntl
+
+    plan = bench.plan_sweep(results_dir=tmp_path, **TWO_RUNS)
+    lock = bench.lock_path(tmp_path, plan.runs[0])
+    lock.parent.mkdir(parents=True)
+    args = ["bench", "--algo", "qlearning", "--env", "InvertedPendulum-v5", "--seeds", "0,1",
+            "--episodes", "2", "--set", "stats_steps=300", "--set", "eval_episodes=1",
+            "--lockstep", "1", "--results", str(tmp_path)]  # fmt: skip
+    with lock.open("w") as held:
+        fcntl.flock(held, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        result = runner.invoke(app, args, env={"COLUMNS": "200"})
+    assert result.exit_code == 0, result.output
+    assert "seed 0: skipped, another process is training it" in result.output
+    assert "1 runs, records in" in result.output and "1 run(s) skipped" in result.output
+
+
 def test_a_killed_ddpg_run_resumes_from_its_checkpoint(tmp_path):
     results = tmp_path / "results"
     args = [
