@@ -109,6 +109,7 @@ def build(
         "v4": v4,
         "jobs": jobs,
     }
+    busy = None if check else site.busy_note()  # before the build's own workers load the cores
     try:
         with (
             warnings.catch_warnings(),
@@ -160,6 +161,8 @@ def build(
         f"{len(built.removed)} removed, in {built.seconds:.1f} s. "
         f"Next: `mjinspect site serve --out {out}` or `mkdocs build --strict -f {out}/mkdocs.yml`."
     )
+    if busy:
+        print(f"note: {busy}", file=sys.stderr)
 
 
 @app.command()

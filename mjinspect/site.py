@@ -1019,6 +1019,26 @@ def _yaml(value: Any) -> str:
     return json.dumps(value, ensure_ascii=False)
 
 
+def busy_note(load: float | None = None, cores: int | None = None) -> str | None:
+    """A warning when the machine is too busy for the env steps/s a build measures to be fair.
+
+    The pages show how fast each task steps on the building machine; other processes on its
+    cores (a benchmark sweep, say) make those figures several times too low. ``load`` is the
+    1-minute load average and ``cores`` the usable cores (both read from the OS if None).
+    """
+    if load is None:
+        load = os.getloadavg()[0]
+    if cores is None:
+        cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    cores = max(cores or 1, 1)
+    if load < 0.5 * cores:
+        return None
+    return (
+        f"the machine is busy (load average {load:.1f} on {cores} core{'s' if cores != 1 else ''})"
+        ": the env steps/s measured for the pages will be too low; build on a quiet machine"
+    )
+
+
 def _measured(value: Any, digits: int = 3) -> str:
     """A machine-dependent measurement, marked so that ``--check`` masks it."""
     text = fmt.num(value, digits)

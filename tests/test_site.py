@@ -726,3 +726,10 @@ def test_a_rendering_failure_is_one_line(tmp_path, monkeypatch):
     with pytest.raises(site.RenderError, match="--no-pictures") as err:
         site.build_site([ENV], out=tmp_path / "site", results=tmp_path, families=False, jobs=1)
     assert "gladLoadGL error" in str(err.value) and "\n" not in str(err.value)
+
+
+def test_a_build_on_a_busy_machine_says_its_speeds_are_low():
+    assert site.busy_note(load=0.4, cores=2) is None
+    note = site.busy_note(load=3.0, cores=2)
+    assert note is not None and "load average 3.0 on 2 cores" in note and "steps/s" in note
+    assert site.busy_note(load=1.0, cores=1) is not None
