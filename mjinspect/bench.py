@@ -727,7 +727,7 @@ class Interrupted:
 
 
 def interrupted_runs(results_dir: str | os.PathLike[str]) -> list[Interrupted]:
-    """The checkpoints a rerun of their sweep would resume from, oldest key first."""
+    """The checkpoints a rerun of their sweep would resume from, by run key."""
     out = []
     for path in sorted((Path(results_dir) / PARTIAL_DIR).glob("*.ckpt")):
         try:
@@ -783,6 +783,9 @@ def _claim(results_dir: str | os.PathLike[str], runs: Sequence[RunSpec]) -> Any:
                 holder = f.read().strip() or "another process"
                 f.close()
                 break
+            except OSError:  # a filesystem without locks: train unguarded, as before locks
+                f.close()
+                continue
             f.seek(0)
             f.truncate()
             f.write(f"pid {os.getpid()} on {socket.gethostname()}\n")
