@@ -492,7 +492,7 @@ def test_status_reports_sweeps_checkpoints_and_targets(tmp_path):
     (left,) = reference.sweep_progress(config, results)[0].todo
     assert left.seed == 1
     partial = results / bench.PARTIAL_DIR
-    partial.mkdir()
+    partial.mkdir(exist_ok=True)  # sweeps make it for their locks
     (partial / f"{left.key}.ckpt").write_bytes(b"x" * 2**20)  # the run left, stopped midway
     summary = {"env_steps": 1234, "episodes": 7, "elapsed_s": 185.0}
     checkpoint_summary_path(partial / f"{left.key}.ckpt").write_text(json.dumps(summary))
