@@ -757,6 +757,29 @@ def lock_path(results_dir: str | os.PathLike[str], run: RunSpec) -> Path:
     return Path(results_dir) / PARTIAL_DIR / f"{run.key}.lock"
 
 
+def training_now(results_dir: str | os.PathLike[str]) -> dict[str, str]:
+    """Runs some process is training on this results directory now: run key -> who
+    (``pid 123 on host``), from the locks that live processes hold (see `_claim`)."""
+    import fcntl
+
+    out = {}
+    for path in sorted((Path(results_dir) / PARTIAL_DIR).glob("*.lock")):
+        try:
+            f = path.open("r", encoding="utf-8")
+        except OSError:  # its run finished just now
+            continue
+        with f:
+            try:
+                fcntl.flock(f, fcntl.LOCK_SH | fcntl.LOCK_NB)
+            except BlockingIOError:
+                out[path.stem] = f.read().strip() or "another process"
+            except OSError:
+                continue
+            # taken: the process that made it is gone (the file outlives a failed run); closing
+            # the file releases the probe's lock again
+    return out
+
+
 @contextlib.contextmanager
 def _claim(results_dir: str | os.PathLike[str], runs: Sequence[RunSpec]) -> Any:
     """Lock every run of a chunk for this process, or none: yields None when all are held here,

@@ -336,21 +336,31 @@ def status(
             p.left_text,
         )
     console.print(table)
-    partial = bench.interrupted_runs(where)
-    if partial:
+    partial = {it.key: it for it in bench.interrupted_runs(where)}
+    running = bench.training_now(where)
+    if partial or running:
         todo = {r.key: (p.name, r) for p in progress for r in p.todo}
-        t = Table(title="interrupted runs: a rerun of their sweep resumes from these checkpoints")
-        for col in ("sweep", "run", "reached", "trained", "saved", "run key"):
+        t = Table(
+            title="runs in progress: training now, or interrupted (a rerun of their sweep "
+            "resumes from the checkpoint)"
+        )
+        for col in ("sweep", "run", "state", "checkpoint at", "trained", "saved", "run key"):
             t.add_column(col, justify="right" if col == "trained" else "left")
-        for it in partial:
-            name, run = todo.get(it.key, ("not in this file", None))
+        for key in sorted(partial.keys() | running.keys()):
+            name, run = todo.get(key, ("not in this file", None))
             what = f"{run.env_id} {run.algo} {run.label}" if run is not None else "-"
-            reached = "-" if it.env_steps is None else f"{it.env_steps:,}"
-            if run is not None and it.env_steps is not None and run.budget.steps:
-                reached += f" of {run.budget.steps:,} steps"
-            trained = "-" if it.elapsed_s is None else f"{it.elapsed_s / 60:.0f} min"
-            saved = datetime.fromtimestamp(it.saved).strftime("%Y-%m-%d %H:%M")
-            t.add_row(name, what, reached, trained, saved, it.key)
+            state = f"training now ({running[key]})" if key in running else "interrupted"
+            reached = trained = saved = "-"
+            it = partial.get(key)
+            if it is not None:
+                if it.env_steps is not None:
+                    reached = f"{it.env_steps:,}"
+                    if run is not None and run.budget.steps:
+                        reached += f" of {run.budget.steps:,} steps"
+                if it.elapsed_s is not None:
+                    trained = f"{it.elapsed_s / 60:.0f} min"
+                saved = datetime.fromtimestamp(it.saved).strftime("%Y-%m-%d %H:%M")
+            t.add_row(name, what, state, reached, trained, saved, key)
         console.print(t)
     if targets:
         t = Table(title="targets")

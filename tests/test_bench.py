@@ -497,18 +497,30 @@ def test_status_reports_sweeps_checkpoints_and_targets(tmp_path):
     summary = {"env_steps": 1234, "episodes": 7, "elapsed_s": 185.0}
     checkpoint_summary_path(partial / f"{left.key}.ckpt").write_text(json.dumps(summary))
     (partial / "0123456789abcdef.ckpt").write_bytes(b"x")  # another run's, with no summary
-    result = runner.invoke(
-        app, ["bench", "status", "--config", str(config)], env={"COLUMNS": "200"}
-    )
+    (partial / "fedcba9876543210.lock").write_text("pid 1 on gone\n")  # its process died
+    status = ["bench", "status", "--config", str(config)]
+    result = runner.invoke(app, status, env={"COLUMNS": "250"})
     assert result.exit_code == 0, result.output
     out = result.output
     assert "tiny" in out and "2 of 3" in out
     assert "core time recorded" in out and "(1 from the same task)" in out  # the run left
     (row,) = [line for line in out.splitlines() if left.key in line]
     assert "InvertedPendulum-v5 qlearning default" in row and "seed 1" in row and "1,234" in row
-    assert "3 min" in row  # trained for 185 s
+    assert "3 min" in row and "interrupted" in row  # trained for 185 s
     (row,) = [line for line in out.splitlines() if "0123456789abcdef" in line]
-    assert "not in this file" in row
+    assert "not in this file" in row and "interrupted" in row
+    assert "fedcba9876543210" not in out  # a lock nobody holds is no run in progress
+    import fcntl
+
+    with bench.lock_path(results, left).open("w") as held:  # a sweep resumed it: training now
+        held.write("pid 4242 on elsewhere\n")
+        held.flush()
+        fcntl.flock(held, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        assert bench.training_now(results) == {left.key: "pid 4242 on elsewhere"}
+        out = runner.invoke(app, status, env={"COLUMNS": "250"}).output
+    (row,) = [line for line in out.splitlines() if left.key in line]
+    assert "training now (pid 4242 on elsewhere)" in row and "1,234" in row
+    assert "interrupted" not in row
     assert "greedy scores 1" in out and "pending" in out and "2 of 2 seeds reach 1" in out
     line = one_error_line(runner.invoke(app, ["bench", "status", "--config", str(tmp_path / "no")]))
     assert "no such sweep config" in line
