@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -205,6 +206,27 @@ def test_a_run_recorded_after_the_sweep_was_planned_is_not_trained_again(tmp_pat
     assert [r["seed"] for r in records] == [0, 1]
     assert sink.skipped == {1: "recorded by another process since this sweep started"}
     assert theirs.read_bytes() == before  # not written twice
+
+
+def test_two_sweeps_over_one_directory_train_each_run_once(tmp_path):
+    # two real processes started together on the same sweep: however they interleave, every run
+    # is trained by exactly one of them (trained = planned - already recorded - skipped)
+    args = [sys.executable, "-m", "mjinspect", "bench", "--algo", "qlearning", "--env",
+            "InvertedPendulum-v5", "--seeds", "0-3", "--episodes", "3", "--set", "stats_steps=300",
+            "--set", "eval_episodes=1", "--lockstep", "1", "--results", str(tmp_path)]  # fmt: skip
+    procs = [
+        subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        for _ in range(2)
+    ]
+    outputs = [proc.communicate(timeout=300)[0] for proc in procs]
+    assert [proc.returncode for proc in procs] == [0, 0], outputs
+    trained = 0
+    for out in outputs:
+        done = re.search(r"(\d+) of 4 runs already recorded", out)
+        skipped = re.search(r"(\d+) run\(s\) skipped", out)
+        trained += 4 - int(done.group(1) if done else 0) - int(skipped.group(1) if skipped else 0)
+    assert trained == 4, outputs
+    assert sorted(r["seed"] for r in bench.load_records(tmp_path)) == [0, 1, 2, 3]
 
 
 def test_the_cli_says_which_runs_another_process_holds(tmp_path):
