@@ -836,10 +836,12 @@ def _train_chunk(
             for r in chunk.runs:
                 emit(("skipped", r.key, f"another process is training it ({holder})"))
             return []
-        runs = [r for r in chunk.runs if not r.path(Path(results_dir)).exists()]
+        runs = []
         for r in chunk.runs:
-            if r not in runs:
+            if r.path(Path(results_dir)).exists():
                 emit(("skipped", r.key, "recorded by another process since this sweep started"))
+            else:
+                runs.append(r)
         if not runs:
             return []
         return _train_claimed(chunk, runs, results_dir, command, emit, checkpoint_every)

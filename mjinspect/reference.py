@@ -551,7 +551,7 @@ def sweep_progress(path: str | Path, results: str | Path) -> list[SweepProgress]
                 recorded_wall_s=sum(every),
                 todo=tuple(todo),
                 **estimate,
-            )  # fmt: skip
+            )
         )
     return out
 

@@ -714,8 +714,11 @@ def train(
         }
         atomic_write_bytes(checkpoint.path, pickle.dumps(state, protocol=pickle.HIGHEST_PROTOCOL))
         # how far it got, readable without loading the state (written second: never ahead of it)
-        summary = {"env_steps": n_steps, "episodes": len(result.episodes),
-                   "elapsed_s": state["elapsed_s"]}  # fmt: skip
+        summary = {
+            "env_steps": n_steps,
+            "episodes": len(result.episodes),
+            "elapsed_s": state["elapsed_s"],
+        }
         atomic_write_text(checkpoint_summary_path(checkpoint.path), json.dumps(summary) + "\n")
 
     saved = _load_checkpoint(checkpoint, fingerprint) if checkpoint else None
