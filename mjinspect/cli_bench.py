@@ -323,9 +323,13 @@ def status(
         external = reference.load_external(where)
     except UserError as exc:
         raise _fail(str(exc)) from None
-    table = Table(title=f"{config}: runs recorded in {where}")
-    for col in ("sweep", "what", "recorded", "core time recorded", "left (estimated)"):
-        table.add_column(col, justify="right" if col.startswith(("recorded", "core")) else "left")
+    table = Table(title=f"{config}: runs recorded in {where}", show_lines=True)
+    for col in ("sweep", "what", "recorded", "core time", "left (estimated)"):
+        table.add_column(
+            col,
+            justify="right" if col.startswith(("recorded", "core")) else "left",
+            no_wrap=col == "sweep",  # a sweep's name is what `--only` takes: never cut
+        )
     for p in progress:
         done = "green" if p.recorded == p.planned else "yellow"
         table.add_row(
@@ -342,25 +346,36 @@ def status(
         todo = {r.key: (p.name, r) for p in progress for r in p.todo}
         t = Table(
             title="runs in progress: training now, or interrupted (a rerun of their sweep "
-            "resumes from the checkpoint)"
+            "resumes from the checkpoint)",
+            show_lines=True,
         )
-        for col in ("sweep", "run", "state", "checkpoint at", "trained", "saved", "run key"):
-            t.add_column(col, justify="right" if col == "trained" else "left")
-        for key in sorted(partial.keys() | running.keys()):
+        # Four columns fit an 80-column terminal. The env id is the one word that must never
+        # be cut ("Humanoid…" could be either Humanoid task), so it has a line of its own in a
+        # column wide enough for it.
+        keys = sorted(partial.keys() | running.keys())
+        runs = [todo.get(k, (None, None))[1] for k in keys]
+        widest = max((len(r.env_id) for r in runs if r is not None), default=1)
+        t.add_column("sweep", overflow="fold")
+        t.add_column("run", overflow="fold", min_width=max(widest, 16))
+        t.add_column("state", overflow="fold")
+        t.add_column("checkpoint", overflow="fold")
+        for key in keys:
             name, run = todo.get(key, ("not in this file", None))
-            what = f"{run.env_id} {run.algo} {run.label}" if run is not None else "-"
+            what = f"{run.env_id}\n{run.algo} {run.label}" if run is not None else "-"
             state = f"training now ({running[key]})" if key in running else "interrupted"
-            reached = trained = saved = "-"
+            saved = "none yet"
             it = partial.get(key)
             if it is not None:
+                lines = []
                 if it.env_steps is not None:
-                    reached = f"{it.env_steps:,}"
-                    if run is not None and run.budget.steps:
-                        reached += f" of {run.budget.steps:,} steps"
+                    of = run.budget.steps if run is not None else None
+                    lines.append(f"{it.env_steps:,}{f' of {of:,}' if of else ''} steps")
                 if it.elapsed_s is not None:
-                    trained = f"{it.elapsed_s / 60:.0f} min"
-                saved = datetime.fromtimestamp(it.saved).strftime("%Y-%m-%d %H:%M")
-            t.add_row(name, what, state, reached, trained, saved, key)
+                    lines.append(f"{it.elapsed_s / 60:.0f} min trained")
+                stamp = datetime.fromtimestamp(it.saved).strftime("%Y-%m-%d %H:%M")
+                lines.append(f"saved {stamp}")
+                saved = "\n".join(lines)
+            t.add_row(name, f"{what}\nkey {key}", state, saved)
         console.print(t)
     if targets:
         t = Table(title="targets")

@@ -498,6 +498,29 @@ def test_results_are_written_atomically(tmp_path, monkeypatch):
     assert list(target.parent.iterdir()) == []
 
 
+def table_rows(out, n=0):
+    """The rows of the ``n``-th rich table (one with lines between rows) in ``out``: column ->
+    its text, the cell's wrapped lines joined by spaces."""
+    lines = out.splitlines()
+    top = [i for i, line in enumerate(lines) if line.startswith("┏")][n]
+    bottom = next(i for i in range(top, len(lines)) if lines[i].startswith("└"))
+    blocks, block = [], []
+    for line in lines[top + 1 : bottom]:
+        if line.startswith(("┡", "├")):
+            blocks.append(block)
+            block = []
+        else:
+            bar = "┃" if "┃" in line else "│"
+            block.append([cell.strip() for cell in line.strip("┃│").split(bar)])
+    blocks.append(block)
+
+    def cells(block):
+        return [" ".join(filter(None, col)) for col in zip(*block, strict=True)]
+
+    header = cells(blocks[0])
+    return [dict(zip(header, cells(b), strict=True)) for b in blocks[1:]]
+
+
 def test_status_reports_sweeps_checkpoints_and_targets(tmp_path):
     config = tmp_path / "sweeps.toml"
     results = tmp_path / "results"
@@ -521,16 +544,20 @@ def test_status_reports_sweeps_checkpoints_and_targets(tmp_path):
     (partial / "0123456789abcdef.ckpt").write_bytes(b"x")  # another run's, with no summary
     (partial / "fedcba9876543210.lock").write_text("pid 1 on gone\n")  # its process died
     status = ["bench", "status", "--config", str(config)]
-    result = runner.invoke(app, status, env={"COLUMNS": "250"})
+    result = runner.invoke(app, status, env={"COLUMNS": "80"})  # a common terminal's width
     assert result.exit_code == 0, result.output
     out = result.output
-    assert "tiny" in out and "2 of 3" in out
-    assert "core time recorded" in out and "(1 from the same task)" in out  # the run left
-    (row,) = [line for line in out.splitlines() if left.key in line]
-    assert "InvertedPendulum-v5 qlearning default" in row and "seed 1" in row and "1,234" in row
-    assert "3 min" in row and "interrupted" in row  # trained for 185 s
-    (row,) = [line for line in out.splitlines() if "0123456789abcdef" in line]
-    assert "not in this file" in row and "interrupted" in row
+    (row,) = table_rows(out)
+    assert row["sweep"] == "tiny" and row["recorded"] == "2 of 3"
+    assert row["core time"].endswith("core-min")
+    assert row["left (estimated)"].endswith("(1 from the same task)")  # the run left
+    (row,) = [r for r in table_rows(out, 1) if left.key in r["run"]]
+    assert row["run"].startswith("InvertedPendulum-v5 qlearning default")  # the id is never cut
+    assert "seed 1" in row["run"]
+    assert row["checkpoint"].startswith("1,234 steps 3 min trained")  # trained for 185 s
+    assert row["state"] == "interrupted"
+    (row,) = [r for r in table_rows(out, 1) if "0123456789abcdef" in r["run"]]
+    assert row["sweep"] == "not in this file" and row["state"] == "interrupted"
     assert "fedcba9876543210" not in out  # a lock nobody holds is no run in progress
     import fcntl
 
@@ -539,10 +566,10 @@ def test_status_reports_sweeps_checkpoints_and_targets(tmp_path):
         held.flush()
         fcntl.flock(held, fcntl.LOCK_EX | fcntl.LOCK_NB)
         assert bench.training_now(results) == {left.key: "pid 4242 on elsewhere"}
-        out = runner.invoke(app, status, env={"COLUMNS": "250"}).output
-    (row,) = [line for line in out.splitlines() if left.key in line]
-    assert "training now (pid 4242 on elsewhere)" in row and "1,234" in row
-    assert "interrupted" not in row
+        out = runner.invoke(app, status, env={"COLUMNS": "80"}).output
+    (row,) = [r for r in table_rows(out, 1) if left.key in r["run"]]
+    assert row["state"] == "training now (pid 4242 on elsewhere)"
+    assert row["checkpoint"].startswith("1,234 steps")
     assert "greedy scores 1" in out and "pending" in out and "2 of 2 seeds reach 1" in out
     line = one_error_line(runner.invoke(app, ["bench", "status", "--config", str(tmp_path / "no")]))
     assert "no such sweep config" in line
