@@ -16,6 +16,7 @@ from typing import Annotated, Any
 
 import typer
 from rich.console import Console
+from rich.markup import escape
 from rich.progress import (
     BarColumn,
     MofNCompleteColumn,
@@ -180,7 +181,9 @@ def run(
     ] = None,
     config: Annotated[
         Path | None,
-        typer.Option("--config", help="A TOML sweep file ([[sweep]] tables) instead of options."),
+        typer.Option(
+            "--config", help=escape("A TOML sweep file ([[sweep]] tables) instead of options.")
+        ),
     ] = None,
     only: Annotated[
         list[str] | None, typer.Option("--only", help="With --config: only this sweep name.")
@@ -308,8 +311,10 @@ def status(
         typer.Option("--results", help="Directory of run records (default: the file's own)."),
     ] = None,
 ) -> None:
-    """How far a sweep file has got: runs recorded per sweep, runs interrupted with a checkpoint
-    to resume from, and its [[target]] tables checked against the records."""
+    r"""How far a sweep file has got.
+
+    Runs recorded per sweep, runs training now or interrupted with a checkpoint to resume from,
+    and the file's [\[target]] tables checked against the records."""
     from mjinspect import reference
     from mjinspect.sweep_config import load_config
 

@@ -14,6 +14,7 @@ from typing import Annotated
 
 import typer
 from rich.console import Console
+from rich.markup import escape
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
 from mjinspect.errors import UserError
@@ -52,8 +53,10 @@ SweepsOpt = Annotated[
     Path,
     typer.Option(
         "--sweeps",
-        help="Sweep file whose [[target]] tables and sweeps the benchmark page checks against "
-        "the records (skipped if it does not exist).",
+        help=escape(
+            "Sweep file whose [[target]] tables and sweeps the benchmark page checks against "
+            "the records (skipped if it does not exist)."
+        ),
     ),
 ]
 OutOpt = Annotated[Path, typer.Option("--out", help="The MkDocs project directory.")]

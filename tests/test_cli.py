@@ -119,6 +119,26 @@ def test_help_for_every_command():
     assert run("--version").stdout.startswith("mjinspect ")
 
 
+def test_help_texts_show_their_brackets():
+    # Help is rich markup: an unescaped "[[sweep]]" would print as "[]". Every command's and
+    # option's help must read as written once rich has rendered it.
+    import typer
+    from rich.text import Text
+
+    def walk(command, path):
+        yield path, command.help or ""
+        for param in command.params:
+            yield f"{path} {param.name}", getattr(param, "help", None) or ""
+        for name, sub in getattr(command, "commands", {}).items():
+            yield from walk(sub, f"{path} {name}")
+
+    texts = list(walk(typer.main.get_command(app), "mjinspect"))
+    assert "mjinspect bench status" in dict(texts)  # the walk reaches the subcommands
+    assert any("[sweep]]" in text for _, text in texts)  # the sweep tables are named somewhere
+    for where, text in texts:
+        assert Text.from_markup(text).plain == text.replace("\\[", "["), where
+
+
 def test_obs_explains_indices_in_one_line_each():
     result = run("obs", "Ant-v5", "27", "0", "--steps", "300")
     assert result.exit_code == 0, result.output
