@@ -104,24 +104,29 @@ class RichProgress:
 
 
 def summary_table(groups: list[bench.GroupSummary], title: str) -> Table:
-    """Mean ± std over seeds of each configuration."""
-    table = Table(title=title)
+    """Mean ± std over seeds of each configuration, one row each.
+
+    It fits an 80-column terminal without cutting an env id or a number: the std goes on a line
+    under its mean, and the algorithm, setting and seed count share one column that wraps.
+    """
+    table = Table(title=title, show_lines=True)
     table.add_column("env", no_wrap=True)
-    table.add_column("algo", no_wrap=True)
-    table.add_column("setting", overflow="fold")
-    table.add_column("seeds", justify="right")
+    table.add_column("run", overflow="fold")
     for name in ("final train return", "final eval return", "wall time (s)", "env steps/s"):
-        table.add_column(name, justify="right", overflow="fold")
+        table.add_column(name, justify="right", no_wrap=False)
+
+    def stat(value: bench.Stat | None, digits: int = 1) -> str:
+        return bench.format_stat(value, digits).replace(" ± ", "\n± ")
+
     for g in groups:
+        seeds = f"{len(g.seeds)} seed{'s' if len(g.seeds) != 1 else ''}"
         table.add_row(
             g.env_id,
-            g.algo,
-            g.setting,
-            str(len(g.seeds)),
-            bench.format_stat(g.final_train),
-            bench.format_stat(g.final_eval),
-            bench.format_stat(g.wall_time),
-            bench.format_stat(g.steps_per_s, 0),
+            f"{g.algo} {g.setting}\n{seeds}",
+            stat(g.final_train),
+            stat(g.final_eval),
+            stat(g.wall_time),
+            stat(g.steps_per_s, 0),
         )
     return table
 
@@ -270,7 +275,10 @@ def run(
                 skipped += progress.skipped
     except UserError as exc:
         raise _fail(str(exc)) from None
-    console.print(f"{len(records)} runs, records in {results}", soft_wrap=True)
+    console.print(
+        f"{len(records)} run{'s' if len(records) != 1 else ''}, records in {results}",
+        soft_wrap=True,
+    )
     if skipped:
         console.print(
             f"[yellow]note:[/] {skipped} run(s) skipped: another `mjinspect bench` process is "

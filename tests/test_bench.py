@@ -498,6 +498,25 @@ def test_results_are_written_atomically(tmp_path, monkeypatch):
     assert list(target.parent.iterdir()) == []
 
 
+def test_the_summary_table_fits_80_columns_without_cutting_ids_or_numbers(tmp_path):
+    from rich.console import Console
+
+    from mjinspect.cli_bench import summary_table
+
+    records = sweep(tmp_path, algo="qlearning", env_id="HumanoidStandup-v5", episodes=2,
+                    seeds=(0, 1), sets=["stats_steps=300", "eval_episodes=1"])  # fmt: skip
+    (group,) = bench.summarize(records)
+    console = Console(width=80, record=True, file=open(os.devnull, "w"))  # noqa: SIM115
+    console.print(summary_table([group], "mean ± std over seeds"))
+    out = console.export_text()
+    assert max(len(line) for line in out.splitlines()) <= 80
+    (row,) = table_rows(out)
+    assert row["env"] == "HumanoidStandup-v5"
+    assert row["run"].startswith("qlearning default") and row["run"].endswith("2 seeds")
+    mean, std = group.final_eval.mean, group.final_eval.std
+    assert row["final eval return"] == f"{mean:.1f} ± {std:.1f}"  # both whole, mean first
+
+
 def table_rows(out, n=0):
     """The rows of the ``n``-th rich table (one with lines between rows) in ``out``: column ->
     its text, the cell's wrapped lines joined by spaces."""
