@@ -25,7 +25,7 @@ from rich.progress import (
     TextColumn,
     TimeElapsedColumn,
 )
-from rich.table import Table
+from rich.table import Column, Table
 
 from mjinspect import bench
 from mjinspect.errors import UserError
@@ -47,15 +47,17 @@ class RichProgress:
     """A rich progress bar per run: episodes or steps done, env steps/s, recent return."""
 
     def __init__(self, console: Console) -> None:
+        # On a narrow terminal the run's name wraps onto more lines; the figures are never cut.
+        figures = Column(no_wrap=True)
         self.bar = Progress(
-            TextColumn("{task.description}"),
-            BarColumn(),
-            MofNCompleteColumn(),
-            TextColumn("{task.fields[unit]}"),
-            TextColumn("ep {task.fields[episode]}"),
-            TextColumn("{task.fields[sps]} steps/s"),
-            TextColumn("recent {task.fields[recent]}"),
-            TimeElapsedColumn(),
+            TextColumn("{task.description}", table_column=Column(ratio=1, overflow="fold")),
+            BarColumn(bar_width=12),
+            MofNCompleteColumn(table_column=figures),
+            TextColumn("{task.fields[unit]}", table_column=figures),
+            TextColumn("{task.fields[episode]}", table_column=figures),  # with a steps budget
+            TextColumn("{task.fields[sps]} steps/s", table_column=figures),
+            TextColumn("recent {task.fields[recent]}", table_column=figures),
+            TimeElapsedColumn(table_column=figures),
             console=console,
             transient=False,
         )
@@ -73,7 +75,7 @@ class RichProgress:
 
     def run_started(self, run: bench.RunSpec, *, total: int, unit: str) -> None:
         self.tasks[run.key] = self.bar.add_task(
-            run.label, total=total, unit=unit, episode=0, sps="-", recent="-"
+            run.label, total=total, unit=unit, episode="", sps="-", recent="-"
         )
         self.recent[run.key] = deque(maxlen=10)
         self.units[run.key] = unit
@@ -87,7 +89,7 @@ class RichProgress:
         self.bar.update(
             task,
             completed=done,
-            episode=episode + 1,
+            episode="" if self.units[run.key] == "episodes" else f"ep {episode + 1}",
             sps=f"{env_steps / elapsed:,.0f}" if elapsed > 0 else "-",
             recent=f"{sum(recent) / len(recent):.1f}",
         )
@@ -106,23 +108,24 @@ class RichProgress:
 def summary_table(groups: list[bench.GroupSummary], title: str) -> Table:
     """Mean ± std over seeds of each configuration, one row each.
 
-    It fits an 80-column terminal without cutting an env id or a number: the std goes on a line
-    under its mean, and the algorithm, setting and seed count share one column that wraps.
+    It fits an 80-column terminal without cutting an env id or a number: a run is described one
+    fact per line (env id, its kwargs, algorithm and preset, each changed setting, seeds), and
+    each std goes on a line under its mean.
     """
     table = Table(title=title, show_lines=True)
-    table.add_column("env", no_wrap=True)
-    table.add_column("run", overflow="fold")
+    table.add_column("run", no_wrap=True, overflow="fold")
     for name in ("final train return", "final eval return", "wall time (s)", "env steps/s"):
-        table.add_column(name, justify="right", no_wrap=False)
+        table.add_column(name, justify="right")
 
     def stat(value: bench.Stat | None, digits: int = 1) -> str:
         return bench.format_stat(value, digits).replace(" ± ", "\n± ")
 
     for g in groups:
-        seeds = f"{len(g.seeds)} seed{'s' if len(g.seeds) != 1 else ''}"
+        run = [g.env_id, *(f"  {k}={v!r}" for k, v in g.env_kwargs.items())]
+        run += [f"{g.algo} {g.preset}", *(f"  {k}={v}" for k, v in g.overrides.items())]
+        run.append(f"{len(g.seeds)} seed{'s' if len(g.seeds) != 1 else ''}")
         table.add_row(
-            g.env_id,
-            f"{g.algo} {g.setting}\n{seeds}",
+            "\n".join(run),
             stat(g.final_train),
             stat(g.final_eval),
             stat(g.wall_time),

@@ -511,8 +511,9 @@ def test_the_summary_table_fits_80_columns_without_cutting_ids_or_numbers(tmp_pa
     out = console.export_text()
     assert max(len(line) for line in out.splitlines()) <= 80
     (row,) = table_rows(out)
-    assert row["env"] == "HumanoidStandup-v5"
-    assert row["run"].startswith("qlearning default") and row["run"].endswith("2 seeds")
+    assert (
+        row["run"] == "HumanoidStandup-v5 qlearning default stats_steps=300 eval_episodes=1 2 seeds"
+    )
     mean, std = group.final_eval.mean, group.final_eval.std
     assert row["final eval return"] == f"{mean:.1f} ± {std:.1f}"  # both whole, mean first
 
