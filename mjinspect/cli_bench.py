@@ -105,6 +105,14 @@ class RichProgress:
         )
 
 
+def run_lines(
+    env_id: str, env_kwargs: dict[str, Any], algo: str, preset: str, overrides: dict[str, Any]
+) -> list[str]:
+    """A run described one fact per line, so a table column never has to cut an env id."""
+    lines = [env_id, *(f"  {k}={v!r}" for k, v in env_kwargs.items())]
+    return lines + [f"{algo} {preset}", *(f"  {k}={v}" for k, v in overrides.items())]
+
+
 def summary_table(groups: list[bench.GroupSummary], title: str) -> Table:
     """Mean ± std over seeds of each configuration, one row each.
 
@@ -121,8 +129,7 @@ def summary_table(groups: list[bench.GroupSummary], title: str) -> Table:
         return bench.format_stat(value, digits).replace(" ± ", "\n± ")
 
     for g in groups:
-        run = [g.env_id, *(f"  {k}={v!r}" for k, v in g.env_kwargs.items())]
-        run += [f"{g.algo} {g.preset}", *(f"  {k}={v}" for k, v in g.overrides.items())]
+        run = run_lines(g.env_id, g.env_kwargs, g.algo, g.preset, g.overrides)
         run.append(f"{len(g.seeds)} seed{'s' if len(g.seeds) != 1 else ''}")
         table.add_row(
             "\n".join(run),
@@ -365,19 +372,17 @@ def status(
             "resumes from the checkpoint)",
             show_lines=True,
         )
-        # Four columns fit an 80-column terminal. The env id is the one word that must never
-        # be cut ("Humanoid…" could be either Humanoid task), so it has a line of its own in a
-        # column wide enough for it.
-        keys = sorted(partial.keys() | running.keys())
-        runs = [todo.get(k, (None, None))[1] for k in keys]
-        widest = max((len(r.env_id) for r in runs if r is not None), default=1)
+        # Four columns fit an 80-column terminal; the run is told one fact per line.
         t.add_column("sweep", overflow="fold")
-        t.add_column("run", overflow="fold", min_width=max(widest, 16))
+        t.add_column("run", no_wrap=True, overflow="fold")
         t.add_column("state", overflow="fold")
         t.add_column("checkpoint", overflow="fold")
-        for key in keys:
+        for key in sorted(partial.keys() | running.keys()):
             name, run = todo.get(key, ("not in this file", None))
-            what = f"{run.env_id}\n{run.algo} {run.label}" if run is not None else "-"
+            what = ["-"]
+            if run is not None:
+                what = run_lines(run.env_id, run.env_kwargs, run.algo, run.preset, run.overrides)
+                what.append(f"seed {run.seed}")
             state = f"training now ({running[key]})" if key in running else "interrupted"
             saved = "none yet"
             it = partial.get(key)
@@ -391,7 +396,7 @@ def status(
                 stamp = datetime.fromtimestamp(it.saved).strftime("%Y-%m-%d %H:%M")
                 lines.append(f"saved {stamp}")
                 saved = "\n".join(lines)
-            t.add_row(name, f"{what}\nkey {key}", state, saved)
+            t.add_row(name, "\n".join([*what, f"key {key}"]), state, saved)
         console.print(t)
     if targets:
         t = Table(title="targets")

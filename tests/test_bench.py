@@ -572,8 +572,9 @@ def test_status_reports_sweeps_checkpoints_and_targets(tmp_path):
     assert row["core time"].endswith("core-min")
     assert row["left (estimated)"].endswith("(1 from the same task)")  # the run left
     (row,) = [r for r in table_rows(out, 1) if left.key in r["run"]]
-    assert row["run"].startswith("InvertedPendulum-v5 qlearning default")  # the id is never cut
-    assert "seed 1" in row["run"]
+    assert row["run"] == (
+        f"InvertedPendulum-v5 qlearning default stats_steps=300 eval_episodes=1 seed 1 key {left.key}"
+    )
     assert row["checkpoint"].startswith("1,234 steps 3 min trained")  # trained for 185 s
     assert row["state"] == "interrupted"
     (row,) = [r for r in table_rows(out, 1) if "0123456789abcdef" in r["run"]]
