@@ -839,6 +839,9 @@ def _train_chunk(
         runs = []
         for r in chunk.runs:
             if r.path(Path(results_dir)).exists():
+                # claiming made the lock file again after its trainer deleted it: tidy it up
+                with contextlib.suppress(FileNotFoundError):
+                    lock_path(results_dir, r).unlink()
                 emit(("skipped", r.key, "recorded by another process since this sweep started"))
             else:
                 runs.append(r)

@@ -206,6 +206,7 @@ def test_a_run_recorded_after_the_sweep_was_planned_is_not_trained_again(tmp_pat
     assert [r["seed"] for r in records] == [0, 1]
     assert sink.skipped == {1: "recorded by another process since this sweep started"}
     assert theirs.read_bytes() == before  # not written twice
+    assert list((tmp_path / bench.PARTIAL_DIR).glob("*.lock")) == []  # claiming left no litter
 
 
 def test_two_sweeps_over_one_directory_train_each_run_once(tmp_path):
