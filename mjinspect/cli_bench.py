@@ -291,7 +291,8 @@ def run(
     )
     if skipped:
         console.print(
-            f"[yellow]note:[/] {skipped} run(s) skipped: another `mjinspect bench` process is "
+            f"[yellow]note:[/] {skipped} run{'s' if skipped != 1 else ''} skipped: another "
+            "`mjinspect bench` process is "
             "training them (or just recorded them); rerun this sweep once it has stopped to "
             "train any it left",
             soft_wrap=True,

@@ -244,7 +244,7 @@ def test_the_cli_says_which_runs_another_process_holds(tmp_path):
         result = runner.invoke(app, args, env={"COLUMNS": "200"})
     assert result.exit_code == 0, result.output
     assert "seed 0: skipped, another process is training it" in result.output
-    assert "1 runs, records in" in result.output and "1 run(s) skipped" in result.output
+    assert "1 run, records in" in result.output and "1 run skipped" in result.output
 
 
 def test_a_killed_ddpg_run_resumes_from_its_checkpoint(tmp_path):
