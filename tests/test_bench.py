@@ -224,7 +224,7 @@ def test_two_sweeps_over_one_directory_train_each_run_once(tmp_path):
     trained = 0
     for out in outputs:
         done = re.search(r"(\d+) of 4 runs already recorded", out)
-        skipped = re.search(r"(\d+) run\(s\) skipped", out)
+        skipped = re.search(r"(\d+) runs? skipped", out)
         trained += 4 - int(done.group(1) if done else 0) - int(skipped.group(1) if skipped else 0)
     assert trained == 4, outputs
     assert sorted(r["seed"] for r in bench.load_records(tmp_path)) == [0, 1, 2, 3]
