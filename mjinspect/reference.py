@@ -376,11 +376,15 @@ def side_by_side_pairs(
     return pairs
 
 
+def _runs(n: int) -> str:
+    return f"{n} run{'s' if n != 1 else ''}"
+
+
 def _bounded_text(point: AtSteps) -> str:
     if not point.bounded:
         return ""
     return (
-        f" ({point.bounded} of {len(point.wall_times)} runs, recorded before evaluation times were "
+        f" ({point.bounded} of {_runs(len(point.wall_times))}, recorded before evaluation times were "
         "kept: their whole wall time, an upper bound)"
     )
 
@@ -412,7 +416,7 @@ def judge(
     point = at_steps(ours, target.at)
     if point is None:
         return Judged(target, "pending", f"no run has reached {target.at // 1000}k steps yet", 0)
-    words = f"{_stat_text(point)} at {target.at // 1000}k steps over {len(point.returns)} run(s)"
+    words = f"{_stat_text(point)} at {target.at // 1000}k steps over {_runs(len(point.returns))}"
     if point.wall_mean is not None:
         words += f", reached in {point.wall_mean:.0f} s on average" + _bounded_text(point)
     met = True
@@ -427,7 +431,7 @@ def judge(
         if theirs is None:
             return Judged(target, "pending", f"{words}; no {target.against} run recorded",
                           len(point.returns))  # fmt: skip
-        words += f"; {target.against}: {_stat_text(theirs)} over {len(theirs.returns)} run(s)"
+        words += f"; {target.against}: {_stat_text(theirs)} over {_runs(len(theirs.returns))}"
         pairs = side_by_side_pairs(runs, ours, target.at)
         if pairs:
             words += (

@@ -101,7 +101,9 @@ def test_reaches_is_met_only_when_every_seed_reaches_it():
 
 def test_eval_at_compares_the_mean_over_seeds_with_the_bar():
     runs = [rec(0, {20: [6000.0]}), rec(1, {20: [8100.0]})]
-    assert reference.judge(_target(at_least=7000.0, seeds=2), runs).status == "met"
+    j = reference.judge(_target(at_least=7000.0, seeds=2), runs)
+    assert j.status == "met" and "7050 ± 1485 at 0k steps over 2 runs" in j.measured
+    assert "over 1 run, reached" in reference.judge(_target(at_least=7000.0), runs[:1]).measured
     assert reference.judge(_target(at_least=7100.0, seeds=2), runs).status == "missed"
     assert reference.judge(_target(at_least=7000.0, seeds=3), runs).status == "pending"
     assert reference.judge(_target(at=30, at_least=1.0), runs).status == "pending"

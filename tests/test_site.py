@@ -398,6 +398,9 @@ def test_task_page_shows_recorded_runs(built):
         returns = rec["episodes"]["returns"]
         n = max(1, math.ceil(0.1 * len(returns)))
         finals.append(float(np.mean(returns[-n:])))
+    page = (built["out"] / "docs" / "benchmarks.md").read_text()
+    row = next(line for line in page.splitlines() if line.startswith(f"| [{ENV}]"))
+    assert row.endswith(f", 3 episodes: {_stat_text(finals)} (2 seeds) | ")  # budget in the cell
     page = _page(built, ENV)
     bench = page.split("## Benchmarks", 1)[1]
     assert "From 2 recorded runs" in bench
