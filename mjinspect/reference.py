@@ -471,6 +471,7 @@ class SweepProgress:
     left_other_tasks: int = 0
     left_unknown: int = 0
     todo: tuple[Any, ...] = ()  # the bench.RunSpec of every run still to record
+    done_keys: frozenset[str] = frozenset()  # the run keys of the recorded runs
 
     @property
     def recorded_core_time(self) -> str:
@@ -512,10 +513,12 @@ def sweep_progress(path: str | Path, results: str | Path) -> list[SweepProgress]
         planned = recorded = 0
         walls: dict[str, list[float]] = {}  # env id -> wall times of this sweep's recorded runs
         todo: list[Any] = []  # the runs still to do
+        done_keys: set[str] = set()
         for e in group:
             plan = bench.plan_sweep(**e.plan_args(), results_dir=results, check=False)
             planned += len(plan.runs)
             recorded += len(plan.done)
+            done_keys.update(run.key for run in plan.done)
             for run in plan.done:
                 wall = _wall_time(run.path(plan.results_dir))
                 if wall is not None:
@@ -554,6 +557,7 @@ def sweep_progress(path: str | Path, results: str | Path) -> list[SweepProgress]
                 what,
                 recorded_wall_s=sum(every),
                 todo=tuple(todo),
+                done_keys=frozenset(done_keys),
                 **estimate,
             )
         )

@@ -67,9 +67,22 @@ DESCRIBE_STEPS = 5_000
 SWEEPS = "benchmarks/reference.toml"
 DESCRIBE_SEED = 0
 
-# Modules whose code decides what a report contains (its cache key hashes their source).
-_NOT_INTROSPECTION = frozenset(
-    {"site.py", "compare.py", "cli.py", "cli_site.py", "cli_bench.py", "bench.py", "__main__.py"}
+# The modules whose code decides what a report contains: those `describe` imports (its cache key
+# hashes their source; tests/test_site.py checks this list against a real describe's imports).
+_INTROSPECTION_MODULES = (
+    "__init__.py",
+    "action.py",
+    "describe.py",
+    "errors.py",
+    "model.py",
+    "naming.py",
+    "observation.py",
+    "render/__init__.py",
+    "render/fmt.py",
+    "report.py",
+    "reward.py",
+    "stats.py",
+    "targets.py",
 )
 _PICTURE_MODULES = ("render/images.py", "render/glb.py")
 _MEASURED = (
@@ -256,8 +269,9 @@ def family_of(env_id: str) -> tuple[str, int] | None:
 
 def _source_digest(files: Iterable[Path]) -> str:
     h = hashlib.sha256()
+    root = _package_dir()
     for path in sorted(files):
-        h.update(path.name.encode())
+        h.update(path.relative_to(root).as_posix().encode())
         h.update(path.read_bytes())
     return h.hexdigest()
 
@@ -269,7 +283,7 @@ def _package_dir() -> Path:
 def introspection_digest() -> str:
     """Hash of the source of the modules that decide what a report contains."""
     root = _package_dir()
-    return _source_digest(p for p in root.glob("*.py") if p.name not in _NOT_INTROSPECTION)
+    return _source_digest(root / name for name in _INTROSPECTION_MODULES)
 
 
 def pictures_digest() -> str:
@@ -711,6 +725,31 @@ class SideBySide:
 
 
 @dataclass(frozen=True)
+class CommandRow:
+    """A command that recorded runs, and which sweeps of the sweep file plan the same runs."""
+
+    command: str
+    runs: int
+    sweeps: tuple[tuple[str, int], ...]  # (sweep name, how many of these runs it plans)
+
+
+def command_rows(listing: Sequence[RecordEntry], progress: Sequence[Any]) -> tuple[CommandRow, ...]:
+    """Each recording command, by name, with the sweeps (``reference.SweepProgress``) that plan
+    its runs: a run recorded by a one-off command or a config file outside the repository is
+    rerun by the sweep whose plan has its key."""
+    by_command: dict[str, list[str]] = {}
+    for e in listing:
+        by_command.setdefault(str(e.record.get("command", "-")), []).append(e.record["key"])
+    rows = []
+    for command, keys in sorted(by_command.items()):
+        sweeps = tuple(
+            (p.name, n) for p in progress if (n := sum(k in p.done_keys for k in keys))
+        )
+        rows.append(CommandRow(command, len(keys), sweeps))
+    return tuple(rows)
+
+
+@dataclass(frozen=True)
 class ReferenceFacts:
     sweep_file: str | None
     sweep_link: str | None  # its copy under docs/
@@ -720,6 +759,7 @@ class ReferenceFacts:
     vs_random: dict[str, tuple[VsRandom, ...]]
     published: dict[str, PublishedTask]
     side: dict[str, tuple[SideBySide, ...]]
+    commands: tuple[CommandRow, ...] = ()
 
 
 def sweep_asset(sweeps: Path) -> str:
@@ -837,6 +877,7 @@ def _reference_facts(
         vs_random=vs_random,
         published=published,
         side=_side_by_side(bench),
+        commands=command_rows(bench.listing, progress),
     )
 
 

@@ -328,6 +328,34 @@ def test_rebuild_with_nothing_changed_does_nothing(built):
     assert (second.described, second.rendered, second.written) == (0, 0, ())
 
 
+_IMPORTS_OF_DESCRIBE = """
+import pathlib, sys
+import mjinspect
+from mjinspect.describe import describe
+describe("InvertedPendulum-v5", steps=20)
+describe(sys.argv[1], steps=20)
+root = pathlib.Path(mjinspect.__file__).resolve().parent
+for name, module in sorted(sys.modules.items()):
+    if name.split(".")[0] == "mjinspect" and getattr(module, "__file__", None):
+        print(pathlib.Path(module.__file__).resolve().relative_to(root).as_posix())
+"""
+
+
+def test_the_report_cache_key_hashes_the_source_of_what_describe_imports(tmp_path):
+    # A module describe uses but the key leaves out would let a stale report be reused; a module
+    # it does not use (the benchmark layer) would throw every cached report away when it changes.
+    model = tmp_path / "arm.xml"
+    model.write_text(
+        "<mujoco><worldbody><body><joint name='j' type='hinge'/><geom size='.1'/></body>"
+        "</worldbody><actuator><motor joint='j'/></actuator></mujoco>"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", _IMPORTS_OF_DESCRIBE, str(model)],
+        check=True, capture_output=True, text=True,
+    ).stdout.split()  # fmt: skip
+    assert sorted(out) == sorted(site._INTROSPECTION_MODULES)
+
+
 def test_check_passes_then_fails_on_a_stale_page(built, tmp_path):
     copy = tmp_path / "site"
     shutil.copytree(built["out"], copy)
@@ -437,9 +465,27 @@ def test_benchmark_page_checks_the_sweeps_and_targets(built):
     assert "| **met** |" in row and "2 of 2 seeds reach 1" in row
     task = _page(built, ENV).split("### Reference targets", 1)[1]
     assert f"| {row.split('|', 2)[1].strip()} | **met** |" in task  # the same row on the task page
-    assert "| `test` | 2 |" in page  # the command that recorded both runs
+    # the command that recorded both runs, and the sweep that plans the same two runs
+    assert "| `test` | 2 | tiny (2) |" in page
     curve = next((built["out"] / "docs" / "assets" / "bench").glob("*qlearning*.png"))
     assert f'??? note "{ENV}"' in page and f"(assets/bench/{curve.name})" in page
+
+
+def test_each_command_names_the_sweeps_that_plan_its_runs():
+    from types import SimpleNamespace
+
+    def entry(command, key):
+        return site.RecordEntry({"command": command, "key": key}, "", "", None, None)
+
+    listing = [entry("b", "k1"), entry("a", "k3"), entry("b", "k2")]
+    progress = [
+        SimpleNamespace(name="s1", done_keys=frozenset({"k1"})),
+        SimpleNamespace(name="s2", done_keys=frozenset({"k1", "k2", "k9"})),
+    ]
+    assert site.command_rows(listing, progress) == (
+        site.CommandRow("a", 1, ()),  # a one-off run no sweep plans
+        site.CommandRow("b", 2, (("s1", 1), ("s2", 2))),
+    )
 
 
 def test_tabular_runs_are_compared_with_the_random_policy(built):
