@@ -742,9 +742,7 @@ def command_rows(listing: Sequence[RecordEntry], progress: Sequence[Any]) -> tup
         by_command.setdefault(str(e.record.get("command", "-")), []).append(e.record["key"])
     rows = []
     for command, keys in sorted(by_command.items()):
-        sweeps = tuple(
-            (p.name, n) for p in progress if (n := sum(k in p.done_keys for k in keys))
-        )
+        sweeps = tuple((p.name, n) for p in progress if (n := sum(k in p.done_keys for k in keys)))
         rows.append(CommandRow(command, len(keys), sweeps))
     return tuple(rows)
 
@@ -760,6 +758,11 @@ class ReferenceFacts:
     published: dict[str, PublishedTask]
     side: dict[str, tuple[SideBySide, ...]]
     commands: tuple[CommandRow, ...] = ()
+
+    def sweeps_of(self, records: Sequence[Mapping[str, Any]]) -> tuple[tuple[str, int], ...]:
+        """(sweep name, how many of ``records`` it plans), for each sweep planning any."""
+        keys = [r["key"] for r in records]
+        return tuple((p.name, n) for p in self.progress if (n := sum(k in p.done_keys for k in keys)))
 
 
 def sweep_asset(sweeps: Path) -> str:
