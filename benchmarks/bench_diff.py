@@ -41,8 +41,10 @@ def main() -> None:
         t = best_of(3, lambda: describe_markdown(describe(str(path))))
         tj = best_of(3, lambda: describe_json(describe(str(path))))
         tr = best_of(3, lambda: rich_text(describe(str(path))))
-        print(f"describe 500-body model: markdown {t:.3f} s, json {tj:.3f} s, rich {tr:.3f} s "
-              "(target ≤ 2 s)")
+        print(
+            f"describe 500-body model: markdown {t:.3f} s, json {tj:.3f} s, rich {tr:.3f} s "
+            "(target ≤ 2 s)"
+        )
 
 
 def rich_text(report) -> str:

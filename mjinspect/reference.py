@@ -384,8 +384,8 @@ def _bounded_text(point: AtSteps) -> str:
     if not point.bounded:
         return ""
     return (
-        f" ({point.bounded} of {_runs(len(point.wall_times))}, recorded before evaluation times were "
-        "kept: their whole wall time, an upper bound)"
+        f" ({point.bounded} of {_runs(len(point.wall_times))}, recorded before evaluation times "
+        "were kept: their whole wall time, an upper bound)"
     )
 
 

@@ -733,6 +733,11 @@ class CommandRow:
     sweeps: tuple[tuple[str, int], ...]  # (sweep name, how many of these runs it plans)
 
 
+def _sweeps_planning(keys: Sequence[str], progress: Sequence[Any]) -> tuple[tuple[str, int], ...]:
+    """(sweep name, how many of ``keys`` its plan has), for each sweep planning any of them."""
+    return tuple((p.name, n) for p in progress if (n := sum(k in p.done_keys for k in keys)))
+
+
 def command_rows(listing: Sequence[RecordEntry], progress: Sequence[Any]) -> tuple[CommandRow, ...]:
     """Each recording command, by name, with the sweeps (``reference.SweepProgress``) that plan
     its runs: a run recorded by a one-off command or a config file outside the repository is
@@ -742,8 +747,7 @@ def command_rows(listing: Sequence[RecordEntry], progress: Sequence[Any]) -> tup
         by_command.setdefault(str(e.record.get("command", "-")), []).append(e.record["key"])
     rows = []
     for command, keys in sorted(by_command.items()):
-        sweeps = tuple((p.name, n) for p in progress if (n := sum(k in p.done_keys for k in keys)))
-        rows.append(CommandRow(command, len(keys), sweeps))
+        rows.append(CommandRow(command, len(keys), _sweeps_planning(keys, progress)))
     return tuple(rows)
 
 
@@ -761,8 +765,7 @@ class ReferenceFacts:
 
     def sweeps_of(self, records: Sequence[Mapping[str, Any]]) -> tuple[tuple[str, int], ...]:
         """(sweep name, how many of ``records`` it plans), for each sweep planning any."""
-        keys = [r["key"] for r in records]
-        return tuple((p.name, n) for p in self.progress if (n := sum(k in p.done_keys for k in keys)))
+        return _sweeps_planning([r["key"] for r in records], self.progress)
 
 
 def sweep_asset(sweeps: Path) -> str:
