@@ -67,6 +67,7 @@ from mjinspect.agents import registry
 from mjinspect.agents.common import TrainResult, checkpoint_summary_path
 from mjinspect.agents.registry import AlgoSpec, Budget, Preflight
 from mjinspect.errors import UserError
+from mjinspect.render.fmt import count
 from mjinspect.report import to_jsonable
 
 RECORD_SCHEMA = "mjinspect-bench-run/1"
@@ -1148,7 +1149,7 @@ def _plot(groups: Sequence[GroupSummary], title: str, path: Path) -> None:
     fig = Figure(figsize=(10, 4), dpi=110)
     ax_train, ax_eval = fig.subplots(1, 2, sharey=True)
     for g in groups:
-        label = f"{g.setting} ({len(g.seeds)} seed{'s' if len(g.seeds) > 1 else ''})"
+        label = f"{g.setting} ({count(len(g.seeds), 'seed')})"
         train, evals = [], []
         for rec in g.records:
             ep = rec["episodes"]

@@ -29,6 +29,7 @@ from rich.table import Column, Table
 
 from mjinspect import bench
 from mjinspect.errors import UserError
+from mjinspect.render.fmt import count
 
 app = typer.Typer(
     help="Train Q-learning, SARSA or DDPG on a MuJoCo task and record every run "
@@ -130,7 +131,7 @@ def summary_table(groups: list[bench.GroupSummary], title: str) -> Table:
 
     for g in groups:
         run = run_lines(g.env_id, g.env_kwargs, g.algo, g.preset, g.overrides)
-        run.append(f"{len(g.seeds)} seed{'s' if len(g.seeds) != 1 else ''}")
+        run.append(count(len(g.seeds), "seed"))
         table.add_row(
             "\n".join(run),
             stat(g.final_train),
@@ -286,12 +287,12 @@ def run(
     except UserError as exc:
         raise _fail(str(exc)) from None
     console.print(
-        f"{len(records)} run{'s' if len(records) != 1 else ''}, records in {results}",
+        f"{count(len(records), 'run')}, records in {results}",
         soft_wrap=True,
     )
     if skipped:
         console.print(
-            f"[yellow]note:[/] {skipped} run{'s' if skipped != 1 else ''} skipped: another "
+            f"[yellow]note:[/] {count(skipped, 'run')} skipped: another "
             "`mjinspect bench` process is "
             "training them (or just recorded them); rerun this sweep once it has stopped to "
             "train any it left",

@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 
 from mjinspect.errors import UserError
+from mjinspect.render.fmt import count
 
 EXTERNAL_SCHEMA = "mjinspect-external-run/1"
 
@@ -376,16 +377,12 @@ def side_by_side_pairs(
     return pairs
 
 
-def _runs(n: int) -> str:
-    return f"{n} run{'s' if n != 1 else ''}"
-
-
 def _bounded_text(point: AtSteps) -> str:
     if not point.bounded:
         return ""
     return (
-        f" ({point.bounded} of {_runs(len(point.wall_times))}, recorded before evaluation times "
-        "were kept: their whole wall time, an upper bound)"
+        f" ({point.bounded} of {count(len(point.wall_times), 'run')}, recorded before evaluation "
+        "times were kept: their whole wall time, an upper bound)"
     )
 
 
@@ -416,7 +413,8 @@ def judge(
     point = at_steps(ours, target.at)
     if point is None:
         return Judged(target, "pending", f"no run has reached {target.at // 1000}k steps yet", 0)
-    words = f"{_stat_text(point)} at {target.at // 1000}k steps over {_runs(len(point.returns))}"
+    runs_ours = count(len(point.returns), "run")
+    words = f"{_stat_text(point)} at {target.at // 1000}k steps over {runs_ours}"
     if point.wall_mean is not None:
         words += f", reached in {point.wall_mean:.0f} s on average" + _bounded_text(point)
     met = True
@@ -431,7 +429,8 @@ def judge(
         if theirs is None:
             return Judged(target, "pending", f"{words}; no {target.against} run recorded",
                           len(point.returns))  # fmt: skip
-        words += f"; {target.against}: {_stat_text(theirs)} over {_runs(len(theirs.returns))}"
+        runs_theirs = count(len(theirs.returns), "run")
+        words += f"; {target.against}: {_stat_text(theirs)} over {runs_theirs}"
         pairs = side_by_side_pairs(runs, ours, target.at)
         if pairs:
             words += (
@@ -545,7 +544,7 @@ def sweep_progress(path: str | Path, results: str | Path) -> list[SweepProgress]
         )
         presets = sorted({e.preset for e in group})
         what = (
-            f"{', '.join(algos)} · {len(envs)} task{'s' if len(envs) != 1 else ''} · "
+            f"{', '.join(algos)} · {count(len(envs), 'task')} · "
             f"preset {', '.join(presets)} · {budget} · seeds "
             f"{', '.join(str(s) for s in group[0].seeds)}"
         )

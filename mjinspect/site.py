@@ -1081,7 +1081,7 @@ def busy_note(load: float | None = None, cores: int | None = None) -> str | None
     if load < 0.5 * cores:
         return None
     return (
-        f"the machine is busy (load average {load:.1f} on {cores} core{'s' if cores != 1 else ''})"
+        f"the machine is busy (load average {load:.1f} on {fmt.count(cores, 'core')})"
         ": the env steps/s measured for the pages will be too low; build on a quiet machine"
     )
 

@@ -9,6 +9,11 @@ from collections.abc import Sequence
 from typing import Any
 
 
+def count(n: int, noun: str) -> str:
+    """``1 run``, ``2 runs``: a count with its noun in the singular or the plural."""
+    return f"{n} {noun}{'s' if n != 1 else ''}"
+
+
 def num(x: Any, digits: int = 4) -> str:
     """A number in at most ``digits`` significant digits; ``-`` for None."""
     if x is None:
