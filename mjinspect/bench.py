@@ -1075,14 +1075,26 @@ def final_eval_return(record: Mapping[str, Any]) -> float | None:
     return float(np.mean(evals[-1]["returns"]))
 
 
+def setting_key(run: RunSpec | Mapping[str, Any]) -> str:
+    """What a run is, but for its seed: (env, kwargs, algorithm, config, budget), canonical. The
+    same for a planned ``RunSpec`` and for the record it writes, so the seeds of one setting are
+    grouped, and a sweep's runs still to do are matched to the recorded runs of their setting."""
+    if isinstance(run, RunSpec):
+        run = {
+            "env_id": run.env_id,
+            "env_kwargs": run.env_kwargs,
+            "algo": run.algo,
+            "config": run.config,
+            "budget": run.budget,
+        }
+    return _canonical([run[k] for k in ("env_id", "env_kwargs", "algo", "config", "budget")])
+
+
 def summarize(records: Iterable[Mapping[str, Any]]) -> list[GroupSummary]:
     """Group records by (env, kwargs, algorithm, config, budget) and summarize over seeds."""
     groups: dict[str, list[Mapping[str, Any]]] = {}
     for rec in records:
-        key = _canonical(
-            [rec["env_id"], rec["env_kwargs"], rec["algo"], rec["config"], rec["budget"]]
-        )
-        groups.setdefault(key, []).append(rec)
+        groups.setdefault(setting_key(rec), []).append(rec)
     out = []
     for recs in groups.values():
         recs = sorted(recs, key=lambda r: r["seed"])

@@ -472,6 +472,13 @@ class SweepProgress:
     todo: tuple[Any, ...] = ()  # the bench.RunSpec of every run still to record
     done_keys: frozenset[str] = frozenset()  # the run keys of the recorded runs
 
+    def left_like(self, records: Sequence[Mapping[str, Any]]) -> int:
+        """How many of the runs still to do share a setting (all but the seed) with ``records``."""
+        from mjinspect.bench import setting_key
+
+        settings = {setting_key(r) for r in records}
+        return sum(setting_key(run) in settings for run in self.todo)
+
     @property
     def recorded_core_time(self) -> str:
         return core_time(self.recorded_wall_s)

@@ -763,9 +763,14 @@ class ReferenceFacts:
     side: dict[str, tuple[SideBySide, ...]]
     commands: tuple[CommandRow, ...] = ()
 
-    def sweeps_of(self, records: Sequence[Mapping[str, Any]]) -> tuple[tuple[str, int], ...]:
-        """(sweep name, how many of ``records`` it plans), for each sweep planning any."""
-        return _sweeps_planning([r["key"] for r in records], self.progress)
+    def sweeps_of(self, records: Sequence[Mapping[str, Any]]) -> tuple[tuple[str, int, int], ...]:
+        """(sweep name, how many of ``records`` it plans, how many runs of their setting it has
+        still to do), for each sweep planning any of them."""
+        by_name = {p.name: p for p in self.progress}
+        return tuple(
+            (name, n, by_name[name].left_like(records))
+            for name, n in _sweeps_planning([r["key"] for r in records], self.progress)
+        )
 
 
 def sweep_asset(sweeps: Path) -> str:
@@ -1111,7 +1116,7 @@ def _templates() -> _Templates:
     from mjinspect.render.markdown import environment
 
     env = environment().overlay()
-    env.filters.update(yaml=_yaml, measured=_measured, stat=_stat)
+    env.filters.update(yaml=_yaml, measured=_measured, stat=_stat, count=fmt.count)
     return _Templates(env)
 
 

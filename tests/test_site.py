@@ -466,7 +466,8 @@ def test_benchmark_page_checks_the_sweeps_and_targets(built):
     task = _page(built, ENV).split("### Reference targets", 1)[1]
     assert f"| {row.split('|', 2)[1].strip()} | **met** |" in task  # the same row on the task page
     runs = _page(built, ENV).split("## Benchmarks", 1)[1].split("### ", 1)[0]
-    assert "`test`<br>2 of 2 planned by sweep `tiny` |" in runs  # and how to rerun them
+    # which sweep reruns them, and that it plans a third seed of the same setting
+    assert "`test`<br>sweep `tiny` plans 3 runs of this setting: 2 recorded, 1 to run |" in runs
     # the command that recorded both runs, and the sweep that plans the same two runs
     assert "| `test` | 2 | tiny (2) |" in page
     curve = next((built["out"] / "docs" / "assets" / "bench").glob("*qlearning*.png"))
