@@ -464,11 +464,13 @@ class SweepProgress:
     recorded_wall_s: float = 0.0  # summed core time of the recorded runs (see _wall_time)
     # Estimated wall time of the runs left: each is given the mean wall time of the recorded runs
     # of its own task in this sweep or, failing that, of the sweep's other tasks (rough: tasks
-    # differ in cost); runs with neither are counted in left_unknown.
+    # differ in cost), less the share of its steps a checkpoint already holds; runs with neither
+    # are counted in left_unknown.
     left_wall_s: float = 0.0
     left_same_task: int = 0
     left_other_tasks: int = 0
     left_unknown: int = 0
+    left_resumed: int = 0  # of the estimated runs, those a checkpoint has part of, counted in part
     todo: tuple[Any, ...] = ()  # the bench.RunSpec of every run still to record
     done_keys: frozenset[str] = frozenset()  # the run keys of the recorded runs
 
@@ -498,6 +500,8 @@ class SweepProgress:
             basis.append(f"{self.left_other_tasks} from other tasks, roughly")
         if self.left_unknown:
             basis.append(f"{self.left_unknown} not estimated")
+        if self.left_resumed:
+            basis.append(f"{self.left_resumed} less the steps already checkpointed")
         return f"≈ {core_time(self.left_wall_s)} ({', '.join(basis)})"
 
 
@@ -511,6 +515,7 @@ def sweep_progress(path: str | Path, results: str | Path) -> list[SweepProgress]
     from mjinspect.sweep_config import load_config
 
     entries, _ = load_config(path)
+    checkpoints = {c.key: c for c in bench.interrupted_runs(results)}
     by_name: dict[str, list[Any]] = {}
     for e in entries:
         by_name.setdefault(e.name, []).append(e)
@@ -531,16 +536,21 @@ def sweep_progress(path: str | Path, results: str | Path) -> list[SweepProgress]
                     walls.setdefault(run.env_id, []).append(wall)
             todo += plan.todo
         every = [w for ws in walls.values() for w in ws]
-        estimate = dict(left_wall_s=0.0, left_same_task=0, left_other_tasks=0, left_unknown=0)
-        for env_id in (run.env_id for run in todo):
-            if env_id in walls:
+        estimate = dict(left_wall_s=0.0, left_same_task=0, left_other_tasks=0, left_unknown=0,
+                        left_resumed=0)  # fmt: skip
+        for run in todo:
+            if run.env_id in walls:
                 estimate["left_same_task"] += 1
-                estimate["left_wall_s"] += sum(walls[env_id]) / len(walls[env_id])
+                whole = sum(walls[run.env_id]) / len(walls[run.env_id])
             elif every:
                 estimate["left_other_tasks"] += 1
-                estimate["left_wall_s"] += sum(every) / len(every)
+                whole = sum(every) / len(every)
             else:
                 estimate["left_unknown"] += 1
+                continue
+            share = _share_left(run, checkpoints.get(run.key))
+            estimate["left_resumed"] += share < 1
+            estimate["left_wall_s"] += whole * share
         algos = sorted({e.algo for e in group})
         envs = sorted({e.env or "HalfCheetah-v5" for e in group})
         budget = (
@@ -568,6 +578,16 @@ def sweep_progress(path: str | Path, results: str | Path) -> list[SweepProgress]
             )
         )
     return out
+
+
+def _share_left(run: Any, checkpoint: Any) -> float:
+    """The share of a step-budget run still to train: what its checkpoint (``bench.Interrupted``)
+    has not yet done. 1 without a checkpoint, or where the steps cannot be told."""
+    steps = run.budget.steps
+    done = checkpoint.env_steps if checkpoint is not None else None
+    if not steps or not isinstance(done, int):
+        return 1.0
+    return min(max(1 - done / steps, 0.0), 1.0)
 
 
 def _wall_time(path: Path) -> float | None:

@@ -7,6 +7,7 @@ import json
 import pytest
 
 from mjinspect import bench, reference
+from mjinspect.agents.common import checkpoint_summary_path
 from mjinspect.errors import UserError
 
 
@@ -212,6 +213,29 @@ def test_sweep_progress_counts_recorded_runs(tmp_path):
     assert (after.left_same_task, after.left_other_tasks, after.left_unknown) == (2, 0, 0)
     assert after.left_wall_s == pytest.approx(2 * wall)
     assert after.left_text.startswith("≈ ") and "2 from the same task" in after.left_text
+
+
+def test_sweep_progress_leaves_out_what_a_checkpoint_already_trained(tmp_path):
+    sweeps = tmp_path / "s.toml"
+    sweeps.write_text(
+        '[[sweep]]\nname = "tiny"\nalgo = "qlearning"\nenv = "InvertedPendulum-v5"\n'
+        "seeds = [0, 1, 2]\nsteps = 400\nset = { stats_steps = 300, eval_episodes = 0 }\n"
+    )
+    results = tmp_path / "results"
+    args = dict(algo="qlearning", env_id="InvertedPendulum-v5", steps=400,
+                sets=["stats_steps=300", "eval_episodes=0"], results_dir=results)  # fmt: skip
+    bench.run_sweep(bench.plan_sweep(**args, seeds=(0,)), command="test")
+    (wall,) = [r["timing"]["wall_time_s"] for r in bench.load_records(results)]
+    # seed 1 was stopped a quarter of the way through; seed 2 has not started
+    (run,) = bench.plan_sweep(**args, seeds=(1,)).runs
+    ckpt = bench.checkpoint_path(results, run)
+    ckpt.parent.mkdir(parents=True, exist_ok=True)
+    ckpt.write_bytes(b"state")
+    checkpoint_summary_path(ckpt).write_text('{"env_steps": 100, "elapsed_s": 1.0}')
+    (p,) = reference.sweep_progress(sweeps, results)
+    assert (p.planned, p.recorded, p.left_same_task, p.left_resumed) == (3, 1, 2, 1)
+    assert p.left_wall_s == pytest.approx(wall * 0.75 + wall)
+    assert "1 less the steps already checkpointed" in p.left_text
 
 
 def test_sweep_progress_shares_a_lockstep_groups_wall_time_and_estimates_other_tasks(tmp_path):
