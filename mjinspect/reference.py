@@ -470,7 +470,7 @@ class SweepProgress:
     left_same_task: int = 0
     left_other_tasks: int = 0
     left_unknown: int = 0
-    left_resumed: int = 0  # of the estimated runs, those a checkpoint has part of, counted in part
+    left_resumed: int = 0  # of the estimated runs, those estimated less what a checkpoint holds
     todo: tuple[Any, ...] = ()  # the bench.RunSpec of every run still to record
     done_keys: frozenset[str] = frozenset()  # the run keys of the recorded runs
 
