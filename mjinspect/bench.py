@@ -1079,15 +1079,10 @@ def setting_key(run: RunSpec | Mapping[str, Any]) -> str:
     """What a run is, but for its seed: (env, kwargs, algorithm, config, budget), canonical. The
     same for a planned ``RunSpec`` and for the record it writes, so the seeds of one setting are
     grouped, and a sweep's runs still to do are matched to the recorded runs of their setting."""
+    fields = ("env_id", "env_kwargs", "algo", "config", "budget")
     if isinstance(run, RunSpec):
-        run = {
-            "env_id": run.env_id,
-            "env_kwargs": run.env_kwargs,
-            "algo": run.algo,
-            "config": run.config,
-            "budget": run.budget,
-        }
-    return _canonical([run[k] for k in ("env_id", "env_kwargs", "algo", "config", "budget")])
+        return _canonical([getattr(run, k) for k in fields])
+    return _canonical([run[k] for k in fields])
 
 
 def summarize(records: Iterable[Mapping[str, Any]]) -> list[GroupSummary]:
