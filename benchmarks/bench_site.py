@@ -42,7 +42,7 @@ def main() -> None:
         shutil.rmtree(out)  # a clean cache: nothing to reuse
     env = dict(os.environ, MUJOCO_GL=os.environ.get("MUJOCO_GL", "egl"))
     # the sub-app itself, so the script does not depend on how `mjinspect` mounts it
-    build = [sys.executable, "-m", "mjinspect.cli_site", "build", "--out", str(out)]
+    build = [sys.executable, "-m", "mjinspect.cli.site", "build", "--out", str(out)]
     build += ["--results", str(args.results)]
     if args.jobs is not None:
         build += ["--jobs", str(args.jobs)]

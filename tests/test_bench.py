@@ -502,7 +502,7 @@ def test_results_are_written_atomically(tmp_path, monkeypatch):
 def test_the_summary_table_fits_80_columns_without_cutting_ids_or_numbers(tmp_path):
     from rich.console import Console
 
-    from mjinspect.cli_bench import summary_table
+    from mjinspect.cli.bench import summary_table
 
     records = sweep(tmp_path, algo="qlearning", env_id="HumanoidStandup-v5", episodes=2,
                     seeds=(0, 1), sets=["stats_steps=300", "eval_episodes=1"])  # fmt: skip

@@ -21,7 +21,7 @@ import pytest
 from typer.testing import CliRunner
 
 from mjinspect import describe, site
-from mjinspect.cli_site import app
+from mjinspect.cli.site import app
 from mjinspect.compare import ONLY_A, ONLY_B, RENAMED, SAME, align_rows, compare_kwargs
 from mjinspect.report import ObsRow
 

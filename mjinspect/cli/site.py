@@ -17,6 +17,7 @@ from rich.console import Console
 from rich.markup import escape
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
+from mjinspect.cli.common import fail
 from mjinspect.errors import UserError
 
 app = typer.Typer(
@@ -26,11 +27,6 @@ app = typer.Typer(
     add_completion=False,
     pretty_exceptions_enable=False,
 )
-
-
-def _fail(message: str, code: int = 2) -> typer.Exit:
-    print(f"error: {message}", file=sys.stderr)
-    return typer.Exit(code)
 
 
 def _split(values: list[str] | None) -> list[str] | None:
@@ -131,7 +127,7 @@ def build(
             else:
                 built = site.build_site(_split(envs), progress=progress, **kwargs)
     except UserError as exc:
-        raise _fail(str(exc)) from None
+        raise fail(str(exc)) from None
     if check:
         if result.ok:
             print(f"{out}: up to date")
@@ -178,9 +174,9 @@ def serve(
     """Serve the built project locally with `mkdocs serve` (rebuilds pages on change)."""
     config = out / "mkdocs.yml"
     if not config.is_file():
-        raise _fail(f"no {config}: run `mjinspect site build --out {out}` first")
+        raise fail(f"no {config}: run `mjinspect site build --out {out}` first")
     if not _has_module("mkdocs"):
-        raise _fail("mkdocs is not installed: pip install mkdocs-material")
+        raise fail("mkdocs is not installed: pip install mkdocs-material")
     command = [sys.executable, "-m", "mkdocs", "serve", "-f", str(config), "-a", addr]
     print(f"serving {out} on http://{addr}/ (Ctrl-C to stop)", file=sys.stderr)
     sys.stderr.flush()

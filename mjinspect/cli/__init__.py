@@ -1,0 +1,57 @@
+"""The ``mjinspect`` command line: a typer app of thin wrappers over the library.
+
+`commands` holds ``list``, ``describe``, ``obs``, ``diff`` and ``schema``; `bench` and `site` are
+sub-apps; `common` has the error helper and the output-format switch they share.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+import typer
+
+from mjinspect import __version__
+from mjinspect.cli import commands
+from mjinspect.cli.bench import app as bench_app
+from mjinspect.cli.site import app as site_app
+
+app = typer.Typer(
+    name="mjinspect",
+    help="Describe MuJoCo tasks exactly, from the live model and env: body tree, joints, "
+    "actuators, observation/action/reward layouts (verified), rollout statistics.",
+    no_args_is_help=True,
+    add_completion=False,
+    rich_markup_mode="rich",
+    pretty_exceptions_enable=False,
+)
+
+
+def version_callback(value: bool) -> None:
+    """``--version``: print the version and stop."""
+    if value:
+        print(f"mjinspect {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _root(
+    version: Annotated[
+        bool,
+        typer.Option("--version", callback=version_callback, is_eager=True, help="Show version."),
+    ] = False,
+) -> None:
+    """Describe MuJoCo tasks exactly, from the live model and env."""
+
+
+app.command("list")(commands.list_envs)
+app.command()(commands.describe)
+app.command()(commands.obs)
+app.command()(commands.diff)
+app.command()(commands.schema)
+app.add_typer(bench_app, name="bench")
+app.add_typer(site_app, name="site")
+
+
+def main() -> None:
+    """The console-script entry point."""
+    app()

@@ -1,0 +1,193 @@
+"""The inspecting commands: ``list``, ``describe``, ``obs``, ``diff`` and ``schema``.
+
+Each is a thin wrapper: it parses its options, calls the library and hands the result to
+`mjinspect.cli.common.emit_as`. `mjinspect.cli` registers them on the ``mjinspect`` app.
+"""
+
+from __future__ import annotations
+
+import sys
+from typing import Annotated
+
+import typer
+
+from mjinspect.cli.common import (
+    Format,
+    FormatOpt,
+    ImportOpt,
+    KwOpt,
+    OutputOpt,
+    TargetArg,
+    check_output,
+    emit_as,
+    prepare,
+    user_errors,
+)
+from mjinspect.errors import UserError
+
+
+def list_envs(
+    fmt: FormatOpt = Format.rich,
+    imports: ImportOpt = None,
+) -> None:
+    """Every registered MuJoCo env id: sizes, dt, time limit; ids that do not build, and why."""
+    with user_errors():
+        from mjinspect.catalog import env_catalog
+        from mjinspect.render.markdown import render
+        from mjinspect.render.terminal import catalog_table
+
+        prepare(None, imports)
+        rows = env_catalog()
+        emit_as(
+            fmt,
+            rows,
+            markdown=lambda: render("list.md.j2", rows=rows),
+            rich=lambda console: console.print(catalog_table(rows)),
+        )
+
+
+def describe(
+    target: TargetArg,
+    kw: KwOpt = None,
+    imports: ImportOpt = None,
+    fmt: FormatOpt = Format.rich,
+    output: OutputOpt = None,
+    steps: Annotated[
+        int, typer.Option(min=1, help="Seeded random-policy steps for statistics and checks.")
+    ] = 1_000,
+    seed: Annotated[int, typer.Option(help="Seed of the random-policy rollouts.")] = 0,
+    model_only: Annotated[
+        bool, typer.Option("--model-only", help="Only the model section (no rollouts).")
+    ] = False,
+    source: Annotated[
+        bool, typer.Option("--source", help="Rich view: also print the env's obs/reward code.")
+    ] = False,
+    compile_timeout: Annotated[
+        float, typer.Option(min=0.1, help="Seconds a model file may take to compile.")
+    ] = 30.0,
+) -> None:
+    """Describe a task: body tree, joints, actuators, tendons, sensors, options and, for an env, the verified observation layout, action layout, reward terms and rollout statistics."""  # noqa: E501
+    with user_errors():
+        from mjinspect.describe import SECTIONS
+        from mjinspect.describe import describe as run_describe
+        from mjinspect.render.markdown import describe_markdown
+        from mjinspect.render.terminal import render
+
+        check_output(output)
+        report = run_describe(
+            target,
+            prepare(kw, imports),
+            steps=steps,
+            seed=seed,
+            sections=("model",) if model_only else SECTIONS,
+            compile_timeout=compile_timeout,
+        )
+        emit_as(
+            fmt,
+            report,
+            markdown=lambda: describe_markdown(report),
+            rich=lambda console: render(report, console, source=source),
+            output=output,
+        )
+
+
+def obs(
+    target: TargetArg,
+    index: Annotated[
+        list[int] | None, typer.Argument(help="Observation indices to explain; none: all.")
+    ] = None,
+    kw: KwOpt = None,
+    imports: ImportOpt = None,
+    fmt: FormatOpt = Format.rich,
+    steps: Annotated[
+        int, typer.Option(min=1, help="Random steps for the dead-index check.")
+    ] = 1_000,
+    seed: Annotated[int, typer.Option(help="Seed of that rollout.")] = 0,
+) -> None:
+    """Explain observation indices in one line each, e.g. obs[27] = clip(cfrc_ext[1].torque_x, -1, 1) — body torso, N·m."""  # noqa: E501
+    with user_errors():
+        from mjinspect.observation import explain, observation_report
+        from mjinspect.render.terminal import obs_table
+        from mjinspect.stats import rollout_stats
+        from mjinspect.targets import load
+
+        loaded = load(target, prepare(kw, imports))
+        if loaded.env is None:
+            raise UserError(
+                f"'{target}' is a model file: it has no observation; give a registered env id"
+            )
+        try:
+            stats = rollout_stats(loaded.env, steps=steps, seed=seed)
+            report = observation_report(loaded.env, stats=stats, seed=seed)
+        finally:
+            loaded.close()
+        rows = list(report.rows)
+        if index:
+            bad = [i for i in index if not 0 <= i < report.size]
+            if bad:
+                raise UserError(
+                    f"observation index {bad[0]} is out of range: '{target}' has indices "
+                    f"0..{report.size - 1}"
+                )
+            rows = [report.rows[i] for i in index]
+        title = f"{target}: observation layout ({report.size})"
+        emit_as(
+            # the one-line explanations are what a list of indices asks for, in any text format
+            Format.markdown if index and fmt is Format.rich else fmt,
+            rows,
+            markdown=lambda: "".join(explain(r) + "\n" for r in rows),
+            rich=lambda console: console.print(obs_table(rows, title=title)),
+        )
+
+
+def diff(
+    target_a: Annotated[str, typer.Argument(help="The first target (env id or model file).")],
+    target_b: Annotated[str, typer.Argument(help="The second target.")],
+    kw_a: Annotated[
+        list[str] | None, typer.Option("--kw-a", help="A kwarg of the first target; repeatable.")
+    ] = None,
+    kw_b: Annotated[
+        list[str] | None, typer.Option("--kw-b", help="A kwarg of the second target; repeatable.")
+    ] = None,
+    imports: ImportOpt = None,
+    fmt: FormatOpt = Format.rich,
+    output: OutputOpt = None,
+    exit_code: Annotated[
+        bool, typer.Option("--exit-code", help="Exit with 1 when the targets differ.")
+    ] = False,
+) -> None:
+    """Compare two targets by meaning: observation indices added, removed or moved, action order, actuators, reward terms and weights, constructor defaults, termination settings and model parameters. Identical targets give an empty diff."""  # noqa: E501
+    with user_errors():
+        from rich.console import Group
+
+        from mjinspect.diff import diff as run_diff
+        from mjinspect.render.markdown import render
+        from mjinspect.render.terminal import diff_renderables
+        from mjinspect.targets import parse_kwargs
+
+        check_output(output)
+        prepare(None, imports)
+        report = run_diff(
+            target_a, target_b, kwargs_a=parse_kwargs(kw_a or []), kwargs_b=parse_kwargs(kw_b or [])
+        )
+        emit_as(
+            fmt,
+            report,
+            markdown=lambda: render("diff.md.j2", d=report),
+            rich=lambda console: console.print(Group(*diff_renderables(report))),
+            output=output,
+        )
+    if exit_code and not report.identical:
+        raise typer.Exit(1)
+
+
+def schema(
+    name: Annotated[str, typer.Argument(help="describe or diff.")] = "describe",
+) -> None:
+    """Print the JSON Schema of `describe --format json` (or of `diff`)."""
+    from mjinspect.schema import SCHEMAS, schema_text
+
+    with user_errors():
+        if name not in SCHEMAS:
+            raise UserError(f"no schema '{name}'; choose one of: {', '.join(SCHEMAS)}")
+        sys.stdout.write(schema_text(name))
