@@ -6,28 +6,40 @@ This is the library entry point behind ``mjinspect describe``; renderers take it
 from __future__ import annotations
 
 from collections.abc import Collection
-from importlib import metadata
+from enum import StrEnum
 from typing import Any
 
-from mjinspect import __version__
 from mjinspect.action import action_report
 from mjinspect.model import model_report
 from mjinspect.report import EnvReport
 from mjinspect.reward import constructor_kwargs
 from mjinspect.targets import COMPILE_TIMEOUT, Loaded, load
+from mjinspect.versions import versions
 
-SECTIONS = ("model", "observation", "action", "reward", "stats")
+
+class Section(StrEnum):
+    """A part of the report ``describe`` can compute (the model is always described)."""
+
+    MODEL = "model"
+    OBSERVATION = "observation"
+    ACTION = "action"
+    REWARD = "reward"
+    STATS = "stats"
 
 
-def versions() -> dict[str, str]:
-    """Versions of the packages whose behaviour a report depends on."""
-    out = {"mjinspect": __version__}
-    for pkg in ("mujoco", "gymnasium", "numpy"):
-        try:
-            out[pkg] = metadata.version(pkg)
-        except metadata.PackageNotFoundError:
-            out[pkg] = "not installed"
-    return out
+SECTIONS: tuple[Section, ...] = tuple(Section)
+
+
+def _sections(sections: Collection[str]) -> frozenset[Section]:
+    """``sections`` as `Section` members; a name that is none of them raises."""
+    try:
+        return frozenset(Section(s) for s in sections)
+    except ValueError:
+        unknown = sorted(str(s) for s in sections if s not in SECTIONS)
+        raise ValueError(
+            f"unknown report section {', '.join(map(repr, unknown))}; "
+            f"choose from {', '.join(SECTIONS)}"
+        ) from None
 
 
 def describe_loaded(
@@ -38,6 +50,7 @@ def describe_loaded(
     sections: Collection[str] = SECTIONS,
 ) -> EnvReport:
     """Describe an already loaded target (see ``describe``)."""
+    sections = _sections(sections)
     model = model_report(
         loaded.model, frame_skip=loaded.frame_skip, max_episode_steps=loaded.max_episode_steps
     )
@@ -47,20 +60,20 @@ def describe_loaded(
 
     # Imported where needed so that the model section alone does not pay for them.
     stats = observation = reward = None
-    if "reward" in sections:
+    if Section.REWARD in sections:
         from mjinspect.reward import reward_report_and_stats
 
         # one seeded rollout serves the reward check and the per-index statistics
         reward, stats = reward_report_and_stats(env, steps=steps, seed=seed)
-    elif "stats" in sections or "observation" in sections:
+    elif Section.STATS in sections or Section.OBSERVATION in sections:
         from mjinspect.stats import rollout_stats
 
         stats = rollout_stats(env, steps=steps, seed=seed)
-    if "observation" in sections:
+    if Section.OBSERVATION in sections:
         from mjinspect.observation import observation_report
 
         observation = observation_report(env, stats=stats, seed=seed)
-    action = action_report(env, model) if "action" in sections else None
+    action = action_report(env, model) if Section.ACTION in sections else None
     return EnvReport(
         target=loaded.target,
         versions=versions(),
@@ -68,7 +81,7 @@ def describe_loaded(
         observation=observation,
         action=action,
         reward=reward,
-        stats=stats if "stats" in sections else None,
+        stats=stats if Section.STATS in sections else None,
         constructor=constructor_kwargs(env),
     )
 
@@ -89,11 +102,12 @@ def describe(
         kwargs: env constructor kwargs.
         steps: seeded random-policy steps for rollout statistics and reward checks.
         seed: the seed of those rollouts.
-        sections: which of ``SECTIONS`` to compute (the model is always described).
+        sections: which `Section` values to compute (the model is always described).
         compile_timeout: seconds a model file may take to compile.
 
     Raises:
         UserError: a bad target or kwargs (one line).
+        ValueError: a section that is not a `Section`.
     """
     loaded = load(target, kwargs, compile_timeout=compile_timeout)
     try:

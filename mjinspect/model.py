@@ -404,3 +404,12 @@ def model_report(
         contacts=_contacts(model, labels),
         options=_options(model, frame_skip=frame_skip, max_episode_steps=max_episode_steps),
     )
+
+
+def model_digest(model: mujoco.MjModel) -> str:
+    """SHA-256 of the compiled model (its ``mj_saveModel`` bytes): equal models, equal digests."""
+    from mjinspect.digest import sha256_hex
+
+    buf = np.zeros(mujoco.mj_sizeModel(model), dtype=np.uint8)
+    mujoco.mj_saveModel(model, None, buf)
+    return sha256_hex(buf.tobytes())

@@ -54,6 +54,14 @@ class Loaded:
             return None
         return self.env.spec.max_episode_steps
 
+    def reset(self, seed: int) -> None:
+        """The seeded reset state (env) or the model's default state (file), forward-computed."""
+        if self.env is not None:
+            self.env.reset(seed=seed)
+        else:
+            mujoco.mj_resetData(self.model, self.data)
+        mujoco.mj_forward(self.model, self.data)
+
     def close(self) -> None:
         if self.env is not None:
             self.env.close()

@@ -20,10 +20,12 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from mjinspect import describe, site
+from mjinspect import site
 from mjinspect.cli.site import app
 from mjinspect.compare import ONLY_A, ONLY_B, RENAMED, SAME, align_rows, compare_kwargs
 from mjinspect.report import ObsRow
+from mjinspect.site.cache import INTROSPECTION_MODULES
+from mjinspect.versions import versions
 
 # Names that are HTML, Markdown emphasis, table pipes and links: they must render as text.
 EVIL_XML = """
@@ -353,7 +355,7 @@ def test_the_report_cache_key_hashes_the_source_of_what_describe_imports(tmp_pat
         [sys.executable, "-c", _IMPORTS_OF_DESCRIBE, str(model)],
         check=True, capture_output=True, text=True,
     ).stdout.split()  # fmt: skip
-    assert sorted(out) == sorted(site._INTROSPECTION_MODULES)
+    assert sorted(out) == sorted(INTROSPECTION_MODULES)
 
 
 def test_check_passes_then_fails_on_a_stale_page(built, tmp_path):
@@ -727,12 +729,12 @@ def test_cli_check_exit_codes(built, tmp_path):
     assert "differs:" in stale.stderr and "index.md" in stale.stderr
     assert "was built with" not in stale.stderr  # same versions: nothing to say about them
     manifest = json.loads((copy / "manifest.json").read_text())
-    assert manifest["versions"] == describe.versions()
+    assert manifest["versions"] == versions()
     manifest["versions"]["mujoco"] = "0.0.1"
     (copy / "manifest.json").write_text(json.dumps(manifest))
     older = runner.invoke(app, args)
     assert older.exit_code == 1
-    installed = describe.versions()["mujoco"]
+    installed = versions()["mujoco"]
     assert f"was built with mujoco 0.0.1 (installed {installed})" in older.stderr
     assert "constraints.txt" in older.stderr
 

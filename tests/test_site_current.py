@@ -6,7 +6,7 @@ import re
 from pathlib import Path
 
 from mjinspect import site
-from mjinspect.describe import versions
+from mjinspect.versions import versions
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -68,7 +68,7 @@ def describe(
 ) -> None:
     """Describe a task: body tree, joints, actuators, tendons, sensors, options and, for an env, the verified observation layout, action layout, reward terms and rollout statistics."""  # noqa: E501
     with user_errors():
-        from mjinspect.describe import SECTIONS
+        from mjinspect.describe import SECTIONS, Section
         from mjinspect.describe import describe as run_describe
         from mjinspect.render.markdown import describe_markdown
         from mjinspect.render.terminal import render
@@ -79,7 +79,7 @@ def describe(
             prepare(kw, imports),
             steps=steps,
             seed=seed,
-            sections=("model",) if model_only else SECTIONS,
+            sections=(Section.MODEL,) if model_only else SECTIONS,
             compile_timeout=compile_timeout,
         )
         emit_as(

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import html
+import json
 import math
 import re
 from collections.abc import Sequence
@@ -33,6 +34,28 @@ def num(x: Any, digits: int = 4) -> str:
     if "e+" in text and abs(x) < 1e9:  # 23000, not 2.3e+04
         return f"{x:.0f}"
     return text
+
+
+def stat(value: Any, digits: int = 1) -> str:
+    """A mean ± std over seeds: ``-133.2 ± 12.0``; the mean alone for one seed; ``n/a`` for None.
+
+    ``value`` is anything with ``mean`` and ``std`` (None for one seed), e.g. a bench ``Stat``.
+    """
+    if value is None:
+        return "n/a"
+    if value.std is None:
+        return f"{value.mean:.{digits}f}"
+    return f"{value.mean:.{digits}f} ± {value.std:.{digits}f}"
+
+
+def measured(value: Any, digits: int = 3) -> str:
+    """A machine-dependent measurement, marked so that ``site build --check`` masks it."""
+    return f'<span class="mji-measured" title="measured while building">{num(value, digits)}</span>'
+
+
+def yaml(value: Any) -> str:
+    """A YAML scalar for ``value`` (JSON strings are YAML)."""
+    return json.dumps(value, ensure_ascii=False)
 
 
 def transform(row: Any) -> str:

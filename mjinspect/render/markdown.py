@@ -35,6 +35,10 @@ def environment() -> jinja2.Environment:
         uniform=fmt.uniform,
         md=fmt.md,
         code=fmt.code,
+        count=fmt.count,
+        stat=fmt.stat,
+        measured=fmt.measured,
+        yaml=fmt.yaml,
     )
     return env
 

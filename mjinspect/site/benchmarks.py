@@ -1,0 +1,401 @@
+"""The benchmark pages' data: recorded runs summarised per task and algorithm, their learning
+curves, and the reference benchmark's facts (sweep progress, targets, random baselines, published
+numbers, other libraries trained side by side).
+
+Everything here comes from the run records under ``results/`` and the sweep file; nothing is
+typed in but the published numbers (``mjinspect/data/published.toml``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Collection, Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from mjinspect.digest import canonical_json, digest
+from mjinspect.errors import UserError
+from mjinspect.site.tasks import Described, safe_name
+
+
+@dataclass(frozen=True)
+class BenchRow:
+    """One configuration (over seeds) of one task and algorithm, from recorded runs."""
+
+    group: Any  # mjinspect.bench.GroupSummary
+    first_return: Any  # Stat of the first training episode's return
+    tenth_return: Any  # Stat of the 10th training episode's return (None if fewer)
+    versions: tuple[str, ...]  # distinct "mujoco X, gymnasium Y, mjinspect Z" of its records
+    budget: str
+
+
+@dataclass(frozen=True)
+class BenchTask:
+    """The recorded runs of one env id: table rows and a learning-curve picture per algorithm."""
+
+    env_id: str
+    rows: tuple[BenchRow, ...]
+    curves: tuple[tuple[str, str], ...]  # (algo, path relative to docs/)
+
+
+@dataclass(frozen=True)
+class RecordEntry:
+    """One run record, for the page that lists them all."""
+
+    record: dict[str, Any]
+    link: str  # its JSON under docs/, relative to docs/
+    setting: str  # preset and overrides
+    final_train: float | None
+    final_eval: float | None
+
+
+@dataclass(frozen=True)
+class Benchmarks:
+    records: int
+    tasks: dict[str, BenchTask]  # env id → runs (kwargs-free runs and runs with kwargs alike)
+    algos: tuple[str, ...]
+    problem: str | None  # why no records could be read, if so
+    listing: tuple[RecordEntry, ...] = ()  # every record (ours), by env, algo, setting, seed
+    external: tuple[RecordEntry, ...] = ()  # other libraries' runs (schema external-run)
+    files: tuple[tuple[str, bytes], ...] = ()  # (path under docs/, JSON bytes) to publish
+
+
+def _budget_text(budget: Mapping[str, Any]) -> str:
+    parts = [f"{v} {k}" for k, v in budget.items() if v is not None]
+    return ", ".join(parts) or "-"
+
+
+def _versions_text(record: Mapping[str, Any]) -> str:
+    v = record.get("versions", {})
+    return ", ".join(f"{k} {v[k]}" for k in ("mujoco", "gymnasium", "mjinspect") if k in v)
+
+
+def _episode_stat(records: Sequence[Mapping[str, Any]], index: int) -> Any:
+    from mjinspect.bench import Stat
+
+    if any(len(r["episodes"]["returns"]) <= index for r in records):
+        return None
+    return Stat.of([r["episodes"]["returns"][index] for r in records])
+
+
+def load_benchmarks(
+    results: Path, docs: Path | None, *, curves_for: Collection[str] = ()
+) -> Benchmarks:
+    """Summaries of the run records under ``results`` and their learning-curve pictures.
+
+    Args:
+        results: the results directory (a missing one means no runs).
+        docs: where to write learning curves (``assets/bench/``); None writes nothing.
+        curves_for: the env ids that get learning curves (those with task pages).
+    """
+    try:
+        from mjinspect import bench, reference
+    except ImportError as exc:  # the bench layer needs the agents; say so on the pages
+        return Benchmarks(0, {}, (), f"the benchmark layer cannot be imported here ({exc})")
+    if not Path(results).is_dir():
+        return Benchmarks(0, {}, (), None)
+    try:
+        found = bench.load_record_files(results)
+        found_external = bench.load_record_files(results, schema=reference.EXTERNAL_SCHEMA)
+    except UserError as exc:
+        return Benchmarks(0, {}, (), str(exc))
+    records = [r for _, r in found]
+    files = []
+    listing, external = [], []
+    for path, rec in found + found_external:
+        link = "assets/records/" + path.relative_to(results).as_posix()
+        files.append((link, path.read_bytes()))
+        ours = rec.get("schema") == bench.RECORD_SCHEMA
+        entry = RecordEntry(
+            record=rec,
+            link=link,
+            setting=" ".join(
+                [str(rec.get("preset", "-"))]
+                + [f"{k}={v}" for k, v in rec.get("overrides", {}).items()]
+            ),
+            final_train=bench.final_train_return(rec) if ours else None,
+            final_eval=bench.final_eval_return(rec),
+        )
+        (listing if ours else external).append(entry)
+    listing.sort(key=lambda e: (e.record["env_id"], e.record["algo"], e.setting,
+                                canonical_json(e.record["budget"]), e.record["seed"]))  # fmt: skip
+    groups = bench.summarize(records)
+    tasks: dict[str, list[BenchRow]] = {}
+    by_algo: dict[tuple[str, str], list[Any]] = {}
+    for g in groups:
+        recs = g.records
+        tasks.setdefault(g.env_id, []).append(
+            BenchRow(
+                group=g,
+                first_return=_episode_stat(recs, 0),
+                tenth_return=_episode_stat(recs, 9),
+                versions=tuple(dict.fromkeys(_versions_text(r) for r in recs)),
+                budget=_budget_text(g.budget),
+            )
+        )
+        by_algo.setdefault((g.env_id, g.algo), []).append(g)
+    curves: dict[str, list[tuple[str, str]]] = {}
+    for (env_id, algo), algo_groups in by_algo.items():
+        if env_id not in curves_for:
+            continue
+        key = digest([r for g in algo_groups for r in g.records])[:12]
+        path = f"assets/bench/{safe_name(env_id)}-{safe_name(algo)}-{key}.png"
+        if docs is not None and not (docs / path).is_file():
+            _learning_curves(algo_groups, f"{env_id} {algo}", docs / path)
+        curves.setdefault(env_id, []).append((algo, path))
+    algos = tuple(dict.fromkeys(g.algo for g in groups))
+    return Benchmarks(
+        records=len(records),
+        tasks={
+            env_id: BenchTask(env_id, tuple(rows), tuple(curves.get(env_id, ())))
+            for env_id, rows in tasks.items()
+        },
+        algos=algos,
+        problem=None,
+        listing=tuple(listing),
+        external=tuple(external),
+        files=tuple(files),
+    )
+
+
+def _learning_curves(groups: Sequence[Any], title: str, path: Path) -> None:
+    """The bench layer's learning-curve plot (mean ± std over seeds) of ``groups``."""
+    from mjinspect import bench
+
+    # bench draws the curves of its own report; the site reuses that one plot function.
+    bench._plot(groups, title, path)  # noqa: SLF001
+
+
+# --------------------------------------------------------------------------- reference benchmark
+
+
+@dataclass(frozen=True)
+class VsRandom:
+    """A tabular configuration's returns against a uniform random policy's on the same task."""
+
+    env_id: str
+    row: BenchRow
+    random: Any  # TermStats over the random policy's completed episodes, or None
+    random_episodes: int
+    random_steps: int
+
+    @property
+    def beats(self) -> bool | None:
+        """Whether the greedy policy's final evaluation return beats the random mean."""
+        ev = self.row.group.final_eval
+        if ev is None or self.random is None:
+            return None
+        return ev.mean > self.random.mean
+
+
+@dataclass(frozen=True)
+class OursVsPublished:
+    """Our DDPG configurations on a task, measured as the published source measures."""
+
+    row: BenchRow
+    value: float  # max average evaluation return over the group's seeds
+    at: int  # at this env step
+    # The runs' learning_starts when `at` comes before it: the best point is then the score of an
+    # actor no gradient step has touched yet (its initial weights), not of anything learned.
+    untrained_before: int | None = None
+
+
+@dataclass(frozen=True)
+class PublishedTask:
+    env_id: str
+    published: tuple[Any, ...]  # mjinspect.reference.Published
+    ours: tuple[OursVsPublished, ...]
+
+
+@dataclass(frozen=True)
+class SidePoint:
+    env_steps: int
+    ours: Any  # reference.AtSteps or None
+    theirs: Any  # reference.AtSteps
+
+
+@dataclass(frozen=True)
+class SideBySide:
+    """Another library trained with one of our presets' settings, against our runs of it."""
+
+    env_id: str
+    library: str
+    algo: str
+    preset: str
+    settings: dict[str, Any]
+    versions: str
+    commands: tuple[str, ...]
+    theirs: int  # runs
+    ours: int
+    points: tuple[SidePoint, ...]
+    # runs trained at the same time, one core each: reference.SidePair at `pairs_at` env steps
+    pairs: tuple[Any, ...] = ()
+    pairs_at: int | None = None
+
+
+@dataclass(frozen=True)
+class CommandRow:
+    """A command that recorded runs, and which sweeps of the sweep file plan the same runs."""
+
+    command: str
+    runs: int
+    sweeps: tuple[tuple[str, int], ...]  # (sweep name, how many of these runs it plans)
+
+
+def _sweeps_planning(keys: Sequence[str], progress: Sequence[Any]) -> tuple[tuple[str, int], ...]:
+    """(sweep name, how many of ``keys`` its plan has), for each sweep planning any of them."""
+    return tuple((p.name, n) for p in progress if (n := sum(k in p.done_keys for k in keys)))
+
+
+def command_rows(listing: Sequence[RecordEntry], progress: Sequence[Any]) -> tuple[CommandRow, ...]:
+    """Each recording command, by name, with the sweeps (``reference.SweepProgress``) that plan
+    its runs: a run recorded by a one-off command or a config file outside the repository is
+    rerun by the sweep whose plan has its key."""
+    by_command: dict[str, list[str]] = {}
+    for e in listing:
+        by_command.setdefault(str(e.record.get("command", "-")), []).append(e.record["key"])
+    rows = []
+    for command, keys in sorted(by_command.items()):
+        rows.append(CommandRow(command, len(keys), _sweeps_planning(keys, progress)))
+    return tuple(rows)
+
+
+@dataclass(frozen=True)
+class ReferenceFacts:
+    sweep_file: str | None
+    sweep_link: str | None  # its copy under docs/
+    problem: str | None  # why the sweep file could not be read
+    progress: tuple[Any, ...]  # reference.SweepProgress
+    judged: tuple[Any, ...]  # reference.Judged
+    vs_random: dict[str, tuple[VsRandom, ...]]
+    published: dict[str, PublishedTask]
+    side: dict[str, tuple[SideBySide, ...]]
+    commands: tuple[CommandRow, ...] = ()
+
+    def sweeps_of(self, records: Sequence[Mapping[str, Any]]) -> tuple[tuple[str, int, int], ...]:
+        """(sweep name, how many of ``records`` it plans, how many runs of their setting it has
+        still to do), for each sweep planning any of them."""
+        by_name = {p.name: p for p in self.progress}
+        return tuple(
+            (name, n, by_name[name].left_like(records))
+            for name, n in _sweeps_planning([r["key"] for r in records], self.progress)
+        )
+
+
+def sweep_asset(sweeps: Path) -> str:
+    """Where the site publishes its copy of the sweep file, relative to docs/."""
+    return f"assets/sweeps/{safe_name(sweeps.name)}"
+
+
+_SIDE_EVERY = 20_000  # side-by-side tables show every 20k steps (and the last shared point)
+
+
+def _side_by_side(bench: Benchmarks) -> dict[str, tuple[SideBySide, ...]]:
+    from mjinspect import reference
+
+    ours_all = [e.record for e in bench.listing]
+    groups: dict[tuple[str, str, str, str], list[dict[str, Any]]] = {}
+    for e in bench.external:
+        r = e.record
+        key = (r["env_id"], str(r.get("library")), r["algo"], str(r.get("preset")))
+        groups.setdefault(key, []).append(r)
+    out: dict[str, list[SideBySide]] = {}
+    for (env_id, library, algo, preset), theirs in sorted(groups.items()):
+        ours = reference.matching(ours_all, env_id=env_id, algo=algo, preset=preset)
+        shared = sorted(set().union(*(reference.eval_means(r) for r in theirs)))
+        last = shared[-1] if shared else None
+        points = []
+        for steps in shared:
+            if steps % _SIDE_EVERY and steps != last:
+                continue
+            t = reference.at_steps(theirs, steps)
+            if t is not None:
+                points.append(SidePoint(steps, reference.at_steps(ours, steps), t))
+        pairs = tuple(reference.side_by_side_pairs(theirs, ours, last)) if last is not None else ()
+        v = theirs[0].get("versions", {})
+        out.setdefault(env_id, []).append(
+            SideBySide(
+                env_id=env_id,
+                library=library,
+                algo=algo,
+                preset=preset,
+                settings=dict(theirs[0].get("settings", {})),
+                versions=", ".join(f"{k} {x}" for k, x in v.items()),
+                commands=tuple(dict.fromkeys(str(r.get("command", "-")) for r in theirs)),
+                theirs=len(theirs),
+                ours=len(ours),
+                points=tuple(points),
+                pairs=pairs,
+                pairs_at=last,
+            )
+        )
+    return {k: tuple(v) for k, v in out.items()}
+
+
+def reference_facts(
+    bench: Benchmarks, described: Sequence[Described], sweeps: Path | None, results: Path
+) -> ReferenceFacts:
+    """Targets, sweep progress, random baselines, published numbers and other libraries."""
+    from mjinspect import reference
+    from mjinspect.stats import random_policy_return
+
+    judged: list[Any] = []
+    progress: list[Any] = []
+    problem = None
+    if sweeps is not None and sweeps.is_file():
+        try:
+            records = [e.record for e in bench.listing]
+            external = [e.record for e in bench.external]
+            judged = [reference.judge(t, records, external) for t in reference.load_targets(sweeps)]
+            progress = reference.sweep_progress(sweeps, results)
+        except UserError as exc:
+            problem = str(exc)
+    by_target = {d.task.target: d for d in described}
+    vs_random: dict[str, tuple[VsRandom, ...]] = {}
+    for env_id, bt in bench.tasks.items():
+        d = by_target.get(env_id)
+        stats = None if d is None else d.report.stats
+        rows = []
+        for row in bt.rows:
+            if row.group.algo == "ddpg" or row.group.env_kwargs:
+                continue
+            rows.append(
+                VsRandom(
+                    env_id=env_id,
+                    row=row,
+                    random=None if stats is None else random_policy_return(stats),
+                    random_episodes=0 if stats is None else len(stats.episode_returns),
+                    random_steps=0 if stats is None else stats.steps,
+                )
+            )
+        if rows:
+            vs_random[env_id] = tuple(rows)
+    pub = reference.published()
+    published: dict[str, PublishedTask] = {}
+    env_ids = sorted(set(bench.tasks) | {d.task.target for d in described if d.task.kind == "env"})
+    for env_id in env_ids:
+        theirs = tuple(p for p in pub if p.family == reference.family(env_id))
+        if not theirs:
+            continue
+        ours = []
+        for row in bench.tasks[env_id].rows if env_id in bench.tasks else ():
+            if row.group.algo not in {p.algo for p in theirs} or row.group.env_kwargs:
+                continue
+            best = reference.max_average_eval(row.group.records)
+            if best is not None:
+                starts = {r.get("config", {}).get("learning_starts") for r in row.group.records}
+                first = min((x for x in starts if isinstance(x, int)), default=None)
+                untrained = first if first is not None and best[1] < first else None
+                ours.append(OursVsPublished(row, best[0], best[1], untrained))
+        published[env_id] = PublishedTask(env_id, theirs, tuple(ours))
+    return ReferenceFacts(
+        sweep_file=None if sweeps is None or not sweeps.is_file() else sweeps.as_posix(),
+        sweep_link=None if sweeps is None else sweep_asset(sweeps),
+        problem=problem,
+        progress=tuple(progress),
+        judged=tuple(judged),
+        vs_random=vs_random,
+        published=published,
+        side=_side_by_side(bench),
+        commands=command_rows(bench.listing, progress),
+    )

@@ -1,0 +1,121 @@
+"""The site's build cache: what a described report and a picture set are keyed by, and the files
+that hold them.
+
+A task's report is cached under a key hashing the versions of mjinspect, mujoco, gymnasium and
+numpy, the source of mjinspect's introspection modules, the target and its kwargs, the describe
+settings, and the compiled model (`mjinspect.model.model_digest`). Its pictures are kept while
+their *inputs hash* (the same model hash and versions, the source of the picture writers, and the
+picture settings) is unchanged and every file exists.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import os
+import pickle
+from collections.abc import Iterable
+from pathlib import Path
+from typing import Any
+
+from mjinspect.digest import digest
+
+# The modules whose code decides what a report contains: those `describe` imports (its cache key
+# hashes their source; tests/test_site.py checks this list against a real describe's imports).
+INTROSPECTION_MODULES = (
+    "__init__.py",
+    "action.py",
+    "describe.py",
+    "errors.py",
+    "model.py",
+    "naming.py",
+    "observation.py",
+    "render/__init__.py",
+    "render/fmt.py",
+    "report.py",
+    "reward.py",
+    "stats.py",
+    "targets.py",
+    "versions.py",
+)
+PICTURE_MODULES = ("render/images.py", "render/glb.py")
+
+
+def _package_dir() -> Path:
+    return Path(__file__).resolve().parent.parent
+
+
+def source_digest(names: Iterable[str]) -> str:
+    """Hash of the source of the package's modules ``names`` (paths relative to the package)."""
+    h = hashlib.sha256()
+    root = _package_dir()
+    for name in sorted(names):
+        h.update(Path(name).as_posix().encode())
+        h.update((root / name).read_bytes())
+    return h.hexdigest()
+
+
+def introspection_digest() -> str:
+    """Hash of the source of the modules that decide what a report contains."""
+    return source_digest(INTROSPECTION_MODULES)
+
+
+def pictures_digest() -> str:
+    """Hash of the source of the picture and GLB writers."""
+    return source_digest(PICTURE_MODULES)
+
+
+def report_key(target: str, model_hash: str, code: str, steps: int, seed: int) -> str:
+    """The cache key of a target's described report."""
+    from mjinspect.describe import SECTIONS
+    from mjinspect.versions import versions
+
+    return digest(
+        {
+            "versions": versions(),
+            "code": code,
+            "target": target,
+            "kwargs": {},
+            "model": model_hash,
+            "steps": steps,
+            "seed": seed,
+            "sections": list(SECTIONS),
+        }
+    )
+
+
+def pictures_key(target: str, model_hash: str, code: str, settings: Any) -> str:
+    """The inputs hash of a target's pictures (``settings``: an ``ImageSettings``)."""
+    from mjinspect.versions import versions
+
+    return digest(
+        {
+            "versions": versions(),
+            "code": code,
+            "target": target,
+            "kwargs": {},
+            "model": model_hash,
+            "settings": dataclasses.asdict(settings),
+        }
+    )
+
+
+def write_file(path: Path, data: bytes) -> None:
+    """Write atomically, readable by all (a web server may run as another user)."""
+    from mjinspect.atomic import atomic_write_bytes
+
+    atomic_write_bytes(path, data)
+    os.chmod(path, 0o644)
+
+
+def write_pickle(path: Path, value: Any) -> None:
+    """Cache ``value`` at ``path``."""
+    write_file(path, pickle.dumps(value, protocol=pickle.HIGHEST_PROTOCOL))
+
+
+def read_pickle(path: Path) -> Any | None:
+    """The value cached at ``path``, or None when it is missing or from other code."""
+    try:
+        return pickle.loads(path.read_bytes())
+    except (OSError, pickle.UnpicklingError, EOFError, AttributeError, ImportError, TypeError):
+        return None

@@ -1,0 +1,121 @@
+"""The FAQ page's data: the answers to the questions users keep asking, found in the reports.
+
+Which observation indices are dead, which tasks reorder their actions, what ``cfrc_ext``'s six
+components are, which gears scale the actions, what a joint's addresses are, and how the
+observation sizes of v4 and v5 differ.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from mjinspect.report import Joint
+from mjinspect.site.tasks import Described, Task
+
+
+@dataclass(frozen=True)
+class DeadRow:
+    """A task's dead observation indices (constant over the seeded random rollout), by field."""
+
+    task: Task
+    size: int
+    dead: int
+    fields: tuple[tuple[str, int], ...]  # (field, dead indices of that field)
+
+
+@dataclass(frozen=True)
+class GearRow:
+    """The range of a task's actuator gears and the units their forces come in."""
+
+    task: Task
+    low: float
+    high: float
+    units: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class OrderRow:
+    """A task whose actuators act in another order than its joints, with the report's note."""
+
+    task: Task
+    note: str
+
+
+@dataclass(frozen=True)
+class CfrcExample:
+    """The ``cfrc_ext`` rows of one body of a task: their components, transform and clip."""
+
+    task: Task
+    components: tuple[str, ...]
+    transform: str
+    clip: tuple[float, float] | None
+
+
+@dataclass(frozen=True)
+class JointExample:
+    """A task and one of its named hinge/slide joints, to show addresses with."""
+
+    task: Task
+    joint: Joint
+
+
+@dataclass(frozen=True)
+class SizeRow:
+    """The observation sizes of a family's v4 and v5 ids."""
+
+    family: str
+    a_id: str
+    a_size: int | None
+    b_id: str
+    b_size: int | None
+
+
+@dataclass(frozen=True)
+class Faq:
+    """Everything the FAQ page shows."""
+
+    dead: tuple[DeadRow, ...]
+    order: tuple[OrderRow, ...]
+    cfrc: CfrcExample | None
+    gear: tuple[GearRow, ...]
+    joint: JointExample | None
+    sizes: tuple[SizeRow, ...]
+
+
+def faq(described: Sequence[Described], comparisons: Mapping[str, Any]) -> Faq:
+    """The FAQ's data from the described tasks and the v4-vs-v5 comparisons (family → compare)."""
+    dead, order, gear = [], [], []
+    cfrc = joint = None
+    for d in described:
+        r = d.report
+        if r.observation is not None:
+            by_field: dict[str, int] = {}
+            for row in r.observation.rows:
+                if row.dead:
+                    by_field[row.field or "unattributed"] = (
+                        by_field.get(row.field or "unattributed", 0) + 1
+                    )
+            dead.append(
+                DeadRow(d.task, r.observation.size, r.observation.dead, tuple(by_field.items()))
+            )
+            rows = [row for row in r.observation.rows if row.field == "cfrc_ext"]
+            if cfrc is None and rows:
+                first = [row for row in rows if row.entity == rows[0].entity]
+                components = tuple(row.component or "-" for row in first)
+                cfrc = CfrcExample(d.task, components, first[0].transform, first[0].clip)
+        if r.model.action_order_differs:
+            order.append(OrderRow(d.task, r.model.action_order_note or ""))
+        if r.action is not None and r.action.rows:
+            gears = [a.gear for a in r.action.rows]
+            units = tuple(dict.fromkeys(a.force_unit for a in r.action.rows))
+            gear.append(GearRow(d.task, min(gears), max(gears), units))
+        if joint is None:
+            hinge = [j for j in r.model.joints if j.type in ("hinge", "slide") and j.named]
+            if hinge:
+                joint = JointExample(d.task, hinge[len(hinge) // 2])
+    sizes = tuple(
+        SizeRow(name, c.a_id, c.obs_size_a, c.b_id, c.obs_size_b) for name, c in comparisons.items()
+    )
+    return Faq(tuple(dead), tuple(order), cfrc, tuple(gear), joint, sizes)

@@ -1,0 +1,155 @@
+"""Every text file of the site — mkdocs.yml, the task, family, benchmark, paper, FAQ and about
+pages, the manifest — rendered from the data of the other ``mjinspect.site`` modules through the
+one jinja2 environment of `mjinspect.render.markdown` (templates under ``templates/site/``).
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Mapping, Sequence
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+from mjinspect.site.benchmarks import Benchmarks, reference_facts
+from mjinspect.site.faq import faq
+from mjinspect.site.paper import paper, paper_rows
+from mjinspect.site.tasks import Described, Family
+from mjinspect.versions import versions
+
+DOCS = "docs"
+BUILD_DIR = "_build"
+TEMPLATES = "site"
+MANIFEST = "manifest.json"
+SITE_NAME = "mjinspect: MuJoCo tasks, exactly"
+
+
+def _render(name: str, **context: Any) -> str:
+    from mjinspect.render.markdown import render
+
+    return render(f"{TEMPLATES}/{name}", **context)
+
+
+def pages(
+    described: Sequence[Described],
+    companions: Mapping[str, Described],
+    families: Sequence[Family],
+    comparisons: Mapping[str, Any],
+    bench: Benchmarks,
+    *,
+    settings: Any,
+    pictures: bool,
+    results: Path,
+    sweeps: Path | None = None,
+) -> dict[str, str]:
+    """Every text file of the project, by path relative to the project directory."""
+    from mjinspect.diff import diff_reports
+
+    by_family = {m.env_id: f for f in families for m in f.members}
+    families_by_slug = {f.slug: f for f in families}
+    source = paper()
+    tabular, ddpg = paper_rows(bench, source)
+    common = {
+        "site": {
+            "name": SITE_NAME,
+            "description": "Every MuJoCo task described from the live model and env: body tree, "
+            "joints, actuators, observation/action/reward layouts (verified), pictures, 3D views, "
+            "benchmarks.",
+            "site_dir": BUILD_DIR,
+        },
+        "versions": versions(),
+        "tasks": [d.task for d in described],
+        "families": families,
+        "bench": bench,
+        "ref": reference_facts(bench, described, sweeps, results),
+    }
+    out: dict[str, str] = {}
+    out["mkdocs.yml"] = _render("mkdocs.yml.j2", **common)
+    out[".gitignore"] = _render("gitignore.j2")
+    out[f"{DOCS}/index.md"] = _render("index.md.j2", described=described, **common)
+    for d in described:
+        fam = by_family.get(d.task.target)
+        out[f"{DOCS}/tasks/{d.task.slug}.md"] = _render(
+            "task.md.j2",
+            r=d.report,
+            pictures=d.pictures,
+            layout_error=d.layout_error,
+            family=fam,
+            bench_task=bench.tasks.get(d.task.target),
+            **common,
+        )
+    if families:
+        out[f"{DOCS}/families/index.md"] = _render(
+            "families.md.j2", comparisons=comparisons, **common
+        )
+    everything = {d.task.target: d for d in described} | dict(companions)
+    for slug, fam in families_by_slug.items():
+        c = comparisons.get(fam.name)
+        d = None
+        if c is not None:  # what `mjinspect diff` says beyond the layout, terms and kwargs
+            d = diff_reports(everything[c.a_id].report, everything[c.b_id].report)
+        out[f"{DOCS}/families/{slug}.md"] = _render(
+            "family.md.j2",
+            family=fam,
+            c=c,
+            d=d,
+            reports={k: everything[k].report for k in everything},
+            **common,
+        )
+    out[f"{DOCS}/benchmarks.md"] = _render(
+        "benchmarks.md.j2", results=str(results), described=described, **common
+    )
+    out[f"{DOCS}/records.md"] = _render("records.md.j2", results=str(results), **common)
+    cheetah = next((d for d in described if d.task.target == "HalfCheetah-v5"), None)
+    out[f"{DOCS}/paper.md"] = _render(
+        "paper.md.j2",
+        cheetah=None if cheetah is None else {"report": cheetah.report, "slug": cheetah.task.slug},
+        tabular=tabular,
+        ddpg=ddpg,
+        quotes=source.tabular_quotes,
+        title=source.title,
+        **common,
+    )
+    out[f"{DOCS}/faq.md"] = _render("faq.md.j2", faq=faq(described, comparisons), **common)
+    out[f"{DOCS}/about.md"] = _render(
+        "about.md.j2",
+        settings=settings,
+        pictures=pictures,
+        described=described,
+        results=str(results),
+        **common,
+    )
+    return out
+
+
+def manifest(
+    described: Sequence[Described], texts: Mapping[str, str], assets: Sequence[str]
+) -> str:
+    """The manifest: the versions a build used, each task's picture inputs, every file."""
+    data = {
+        "generator": "mjinspect site build",
+        # A new MuJoCo changes every random-policy statistic, so the pages name what made them.
+        "versions": versions(),
+        "tasks": {
+            d.task.slug: {
+                "target": d.task.target,
+                "pictures": None
+                if d.pictures is None
+                else {"inputs": d.pictures.inputs, "files": list(d.pictures.files())},
+            }
+            for d in described
+        },
+        "files": sorted([*texts, MANIFEST]),
+        "assets": sorted(assets),
+    }
+    return json.dumps(data, indent=1, sort_keys=False) + "\n"
+
+
+def static_assets() -> dict[str, bytes]:
+    """The bundled viewer, its licence and the CSS, by path relative to docs/."""
+    root = resources.files("mjinspect") / "site_assets"
+    return {
+        f"assets/mjinspect/{item.name}": item.read_bytes()
+        for item in sorted(root.iterdir(), key=lambda p: p.name)
+        if item.is_file() and not item.name.startswith(".")
+    }

@@ -1,0 +1,99 @@
+"""What the site has pages for: tasks (a target and its page name), described tasks, families.
+
+Plain data; `mjinspect.site.build` fills it in.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Literal, NamedTuple
+
+from mjinspect.digest import sha256_hex
+from mjinspect.report import EnvReport
+
+if TYPE_CHECKING:
+    from mjinspect.site.pictures import PictureSet
+
+_UNSAFE = re.compile(r"[^A-Za-z0-9_.-]+")
+
+
+def safe_name(text: str) -> str:
+    """``text`` with every run of characters outside ``[A-Za-z0-9_.-]`` replaced by ``_``."""
+    return _UNSAFE.sub("_", text)
+
+
+@dataclass(frozen=True)
+class Task:
+    """One page of the site: a target and where its page lives."""
+
+    target: str  # env id or model file path, as given
+    slug: str  # file-name stem of its page and asset folder
+    title: str  # navigation title (safe characters only)
+    kind: Literal["env", "file"]
+
+
+@dataclass(frozen=True)
+class Described:
+    """A described target: its report and pictures (task pages only)."""
+
+    task: Task
+    report: EnvReport
+    pictures: PictureSet | None = None
+    # why the observation section is missing: the derived layout failed its verification
+    layout_error: str | None = None
+
+
+@dataclass(frozen=True)
+class FamilyMember:
+    """One version of a task family."""
+
+    env_id: str
+    slug: str | None  # its task page, if the site has one
+    error: str | None  # why it cannot be built here
+
+
+@dataclass(frozen=True)
+class Family:
+    """A task family (``Ant``) and its v4/v5 members."""
+
+    name: str
+    slug: str
+    members: tuple[FamilyMember, ...]
+
+
+class FamilyId(NamedTuple):
+    """An env id split into its family name and version: ``Ant-v5`` is ``("Ant", 5)``."""
+
+    name: str
+    version: int
+
+
+def default_targets(*, v4: bool = False) -> list[str]:
+    """Every buildable v5 MuJoCo env id, in registry order (and the v4 ids with ``v4``)."""
+    from mjinspect.targets import buildable_env_ids
+
+    versions = ("-v5", "-v4") if v4 else ("-v5",)
+    ids = buildable_env_ids()
+    return [i for v in versions for i in ids if i.endswith(v)]
+
+
+def task_for(target: str) -> Task:
+    """The page name of a target: the env id itself, or ``file-<stem>-<hash>`` for a file."""
+    from mjinspect.targets import looks_like_path
+
+    if looks_like_path(target):
+        stem = safe_name(Path(target).stem) or "model"
+        slug = f"file-{stem}-{sha256_hex(target)[:8]}"
+        return Task(target, slug, f"{stem} (file)", "file")
+    slug = safe_name(target)
+    return Task(target, slug, slug, "env")
+
+
+def family_of(env_id: str) -> FamilyId | None:
+    """``FamilyId("Ant", 5)`` for ``Ant-v5``; None when the id has no ``-vN`` suffix."""
+    name, sep, version = env_id.rpartition("-v")
+    if not sep or not version.isdigit() or not name:
+        return None
+    return FamilyId(name, int(version))
