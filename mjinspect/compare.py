@@ -8,8 +8,9 @@ Observation rows are matched by what they read — ``(field, entity type, entity
 not by index: the two layouts are aligned as sequences of those keys (``difflib``'s longest
 matching blocks, no junk heuristic), so an inserted or dropped block shifts the indices after it
 without breaking the match. A matched pair whose transform, clip bounds, scale, subtrahend or unit
-differ is ``changed``; rows on one side only are ``only_a``/``only_b``. Unattributed rows never
-match anything.
+differ is ``changed``; rows on one side only are ``removed`` (only in ``a``) or ``added`` (only in
+``b``). Unattributed rows never match anything. `Status` is the one vocabulary of every comparison:
+`mjinspect.diff` adds ``moved`` for a pair read the same way at another index.
 """
 
 from __future__ import annotations
@@ -17,15 +18,22 @@ from __future__ import annotations
 import difflib
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from enum import StrEnum
 from typing import Any
 
 from mjinspect.report import EnvReport, ObsRow
 
-SAME = "same"
-CHANGED = "changed"
-RENAMED = "renamed"
-ONLY_A = "only_a"
-ONLY_B = "only_b"
+
+class Status(StrEnum):
+    """How an item of ``a`` relates to its match in ``b``."""
+
+    SAME = "same"  # read (or weighted, or set) the same way
+    CHANGED = "changed"  # the same source read another way, another weight or value
+    MOVED = "moved"  # read the same way, at another index (observation entries only)
+    RENAMED = "renamed"  # reward terms: other info keys weighted by the same kwarg
+    REMOVED = "removed"  # only in ``a``
+    ADDED = "added"  # only in ``b``
+
 
 _MISSING = object()
 
@@ -34,7 +42,7 @@ _MISSING = object()
 class ObsPair:
     """One observation index of either side, matched to the other side's when they read the same."""
 
-    status: str  # same, changed, only_a, only_b
+    status: Status  # same, changed, removed, added
     a: ObsRow | None
     b: ObsRow | None
 
@@ -47,7 +55,7 @@ class ObsBlock:
     observation, None on the side where the rows do not exist.
     """
 
-    status: str
+    status: Status
     field: str | None
     entity_type: str | None
     entities: tuple[str, ...]  # distinct entities in the block, in order
@@ -74,7 +82,7 @@ class TermDiff:
     ``forward_reward_weight``) match as ``renamed``.
     """
 
-    status: str  # same, changed (weight or kwarg differs), renamed, only_a, only_b
+    status: Status  # same, changed (weight or kwarg differs), renamed, removed, added
     key_a: str | None
     key_b: str | None
     kwarg_a: str | None
@@ -88,7 +96,7 @@ class KwargDiff:
     """A constructor kwarg on either side and its value in use (``repr``), None where absent."""
 
     name: str
-    status: str  # same, changed, only_a, only_b
+    status: Status  # same, changed, removed, added
     a: str | None
     b: str | None
 
@@ -111,9 +119,10 @@ class Comparison:
     constant_b: float | None
     kwargs: tuple[KwargDiff, ...]
 
-    def status_count(self, status: str) -> int:
-        """Number of observation pairs with ``status``."""
-        return sum(p.status == status for p in self.pairs)
+    def status_count(self, status: Status | str) -> int:
+        """Number of observation pairs with ``status`` (a `Status` or its value; others raise)."""
+        wanted = Status(status)
+        return sum(p.status is wanted for p in self.pairs)
 
 
 def row_key(row: ObsRow) -> tuple[Any, ...]:
@@ -137,10 +146,12 @@ def align_rows(a: Sequence[ObsRow], b: Sequence[ObsRow]) -> tuple[ObsPair, ...]:
     for tag, i0, i1, j0, j1 in matcher.get_opcodes():
         if tag == "equal":
             for ra, rb in zip(a[i0:i1], b[j0:j1], strict=True):
-                pairs.append(ObsPair(SAME if _how(ra) == _how(rb) else CHANGED, ra, rb))
+                pairs.append(
+                    ObsPair(Status.SAME if _how(ra) == _how(rb) else Status.CHANGED, ra, rb)
+                )
             continue
-        pairs.extend(ObsPair(ONLY_A, r, None) for r in a[i0:i1])
-        pairs.extend(ObsPair(ONLY_B, None, r) for r in b[j0:j1])
+        pairs.extend(ObsPair(Status.REMOVED, r, None) for r in a[i0:i1])
+        pairs.extend(ObsPair(Status.ADDED, None, r) for r in b[j0:j1])
     return tuple(pairs)
 
 
@@ -205,12 +216,12 @@ def summarize_pairs(pairs: Sequence[ObsPair]) -> tuple[ObsBlock, ...]:
     return tuple(blocks)
 
 
-def _status(a: Any, b: Any) -> str:
+def _status(a: Any, b: Any) -> Status:
     if a is _MISSING:
-        return ONLY_B
+        return Status.ADDED
     if b is _MISSING:
-        return ONLY_A
-    return SAME if a == b else CHANGED
+        return Status.REMOVED
+    return Status.SAME if a == b else Status.CHANGED
 
 
 def compare_terms(a: EnvReport, b: EnvReport) -> tuple[TermDiff, ...]:
@@ -227,14 +238,14 @@ def compare_terms(a: EnvReport, b: EnvReport) -> tuple[TermDiff, ...]:
     used_b = set()
     for key, x in ta.items():
         y = tb.get(key)
-        status = SAME if y is not None else ONLY_A
+        status = Status.SAME if y is not None else Status.REMOVED
         if y is None and x.weight_kwarg is not None and by_kwarg.get(x.weight_kwarg):
             y = tb[by_kwarg[x.weight_kwarg]]
-            status = RENAMED
+            status = Status.RENAMED
         if y is not None:
             used_b.add(y.key)
-            if status == SAME and (x.weight_kwarg, x.weight) != (y.weight_kwarg, y.weight):
-                status = CHANGED
+            if status is Status.SAME and (x.weight_kwarg, x.weight) != (y.weight_kwarg, y.weight):
+                status = Status.CHANGED
         out.append(
             TermDiff(
                 status=status,
@@ -248,7 +259,7 @@ def compare_terms(a: EnvReport, b: EnvReport) -> tuple[TermDiff, ...]:
         )
     for key, y in tb.items():
         if key not in used_b:
-            out.append(TermDiff(ONLY_B, None, key, None, None, y.weight_kwarg, y.weight))
+            out.append(TermDiff(Status.ADDED, None, key, None, None, y.weight_kwarg, y.weight))
     return tuple(out)
 
 

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from mjinspect import compare as cmp
+from mjinspect.compare import Status
 from mjinspect.render.fmt import transform as transform_text
 from mjinspect.report import EnvReport, ObsRow, Target, to_jsonable
 
@@ -30,7 +31,7 @@ class ObsChange:
     (only in A) or ``added`` (only in B).
     """
 
-    status: str
+    status: Status
     a_index: int | None
     b_index: int | None
     field: str | None
@@ -79,14 +80,11 @@ def observation_changes(a: EnvReport, b: EnvReport) -> tuple[ObsChange, ...]:
         ra, rb = pair.a, pair.b
         row = ra if ra is not None else rb
         assert row is not None
-        if pair.status == cmp.SAME and ra is not None and rb is not None:
+        status = pair.status
+        if status is Status.SAME and ra is not None and rb is not None:
             if ra.index == rb.index:
                 continue
-            status = "moved"
-        else:
-            status = {cmp.CHANGED: "changed", cmp.ONLY_A: "removed", cmp.ONLY_B: "added"}[
-                pair.status
-            ]
+            status = Status.MOVED
         out.append(
             ObsChange(
                 status=status,
@@ -233,7 +231,7 @@ def reward_changes(a: EnvReport, b: EnvReport) -> list[Change]:
     """Reward terms (matched by info key, or renamed when the same kwarg weights them)."""
     out = []
     for t in cmp.compare_terms(a, b):
-        if t.status == cmp.SAME:
+        if t.status is Status.SAME:
             continue
         item = (
             t.key_a
@@ -244,7 +242,7 @@ def reward_changes(a: EnvReport, b: EnvReport) -> list[Change]:
             Change(
                 "reward",
                 item,
-                t.status,
+                t.status.value,
                 None if t.key_a is None else {"kwarg": t.kwarg_a, "weight": t.weight_a},
                 None if t.key_b is None else {"kwarg": t.kwarg_b, "weight": t.weight_b},
             )

@@ -8,6 +8,7 @@ The shipped file ``mjinspect/schema/describe.schema.json`` is this module's outp
 from __future__ import annotations
 
 import dataclasses
+import enum
 import json
 import types
 import typing
@@ -45,6 +46,8 @@ def _type_schema(hint: Any, defs: dict[str, Any]) -> dict[str, Any]:
         return {"anyOf": [_type_schema(a, defs) for a in args]}
     if hint is type(None):
         return {"type": "null"}
+    if isinstance(hint, type) and issubclass(hint, enum.Enum):
+        return {"enum": [m.value for m in hint]}
     if hint is bool:
         return {"type": "boolean"}
     if hint is int:

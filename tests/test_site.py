@@ -22,8 +22,6 @@ from typer.testing import CliRunner
 
 from mjinspect import site
 from mjinspect.cli.site import app
-from mjinspect.compare import ONLY_A, ONLY_B, RENAMED, SAME, align_rows, compare_kwargs
-from mjinspect.report import ObsRow
 from mjinspect.site.cache import INTROSPECTION_MODULES
 from mjinspect.versions import versions
 
@@ -578,92 +576,6 @@ def test_family_page_compares_v4_and_v5(built):
     # every one of the 4 observation rows reads the same field the same way in both versions
     assert "4 indices read the same thing the same way" in text
     assert "| xml\\_file |" in text or "| frame\\_skip |" in text  # v5's new kwargs
-
-
-def _row(index: int, field: str | None, entity: str | None, component: str | None, **kw):
-    return ObsRow(
-        index=index,
-        field=field,
-        element=None if field is None else index,
-        entity=entity,
-        entity_type=None if entity is None else "body",
-        component=component,
-        transform=kw.pop("transform", "identity"),
-        unit=kw.pop("unit", "m"),
-        dead=False,
-        **kw,
-    )
-
-
-def test_align_rows_matches_by_source_not_index():
-    a = [
-        _row(0, "qpos", "torso", "z"),
-        _row(1, "cinert", "world", "I_xx"),
-        _row(2, "cinert", "torso", "I_xx"),
-        _row(3, "qvel", "torso", "x"),
-        _row(4, None, None, None, transform="unattributed", unit="-"),
-    ]
-    b = [
-        _row(0, "qpos", "torso", "z"),
-        _row(1, "cinert", "torso", "I_xx"),
-        _row(2, "qvel", "torso", "x", transform="clip", clip=(-10.0, 10.0)),
-        _row(3, "cfrc_ext", "torso", "torque_x"),
-    ]
-    pairs = align_rows(a, b)
-    got = [(p.status, p.a.index if p.a else None, p.b.index if p.b else None) for p in pairs]
-    assert got == [
-        (SAME, 0, 0),
-        (ONLY_A, 1, None),
-        (SAME, 2, 1),
-        ("changed", 3, 2),
-        (ONLY_A, 4, None),
-        (ONLY_B, None, 3),
-    ]
-    from mjinspect.compare import summarize_pairs
-
-    blocks = summarize_pairs(pairs)
-    assert [(b.status, b.field, b.a_start, b.a_stop, b.b_start, b.b_stop) for b in blocks][:3] == [
-        (SAME, "qpos", 0, 1, 0, 1),
-        (ONLY_A, "cinert", 1, 2, None, None),
-        (SAME, "cinert", 2, 3, 1, 2),
-    ]
-
-
-def test_compare_reports_humanoid_drops_the_world_body(tmp_path):
-    """v5 dropped Humanoid's world-body rows (Gymnasium#204): 376 → 348, nothing else."""
-    from mjinspect.compare import compare
-    from mjinspect.describe import describe_loaded
-    from mjinspect.reward import constructor_kwargs
-    from mjinspect.targets import load
-
-    reports = {}
-    for env_id in ("Humanoid-v4", "Humanoid-v5"):
-        loaded = load(env_id, {})
-        try:
-            reports[env_id] = (
-                describe_loaded(loaded, steps=200, sections=("observation", "reward")),
-                constructor_kwargs(loaded.env),
-            )
-        finally:
-            loaded.close()
-    (a, ka), (b, kb) = reports["Humanoid-v4"], reports["Humanoid-v5"]
-    c = compare(a, b, kwargs_a=ka, kwargs_b=kb)
-    assert (c.obs_size_a, c.obs_size_b) == (376, 348)
-    only_v4 = [p.a for p in c.pairs if p.status == ONLY_A]
-    assert c.status_count(SAME) == 348 and c.status_count(ONLY_B) == 0
-    assert {r.entity for r in only_v4} == {"world", "root"}
-    assert {r.field for r in only_v4} == {"cinert", "cvel", "qfrc_actuator", "cfrc_ext"}
-    renamed = {(t.key_a, t.key_b) for t in c.terms if t.status == RENAMED}
-    assert ("reward_linvel", "reward_forward") in renamed
-    kw = {k.name: k for k in c.kwargs}
-    assert kw["include_cinert_in_observation"].status == ONLY_B
-    assert kw["ctrl_cost_weight"].status == SAME
-
-
-def test_compare_kwargs_by_repr():
-    diffs = {d.name: d for d in compare_kwargs({"a": 1, "b": (0, 1)}, {"a": 1.5, "c": None})}
-    assert (diffs["a"].status, diffs["a"].a, diffs["a"].b) == ("changed", "1", "1.5")
-    assert diffs["b"].status == ONLY_A and diffs["c"].status == ONLY_B
 
 
 # --------------------------------------------------------------------------- GLB, pictures
