@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import re
 from collections.abc import Callable
 
 from rich.console import Console, Group, RenderableType
@@ -10,6 +9,7 @@ from rich.markup import escape
 from rich.panel import Panel
 from rich.syntax import Syntax
 from rich.table import Table
+from rich.text import Text
 from rich.tree import Tree
 
 from mjinspect.render.fmt import entity as fmt_entity
@@ -25,33 +25,68 @@ def _name(label: str, named: bool) -> str:
 def _table(title: str, *columns: str) -> Table:
     table = Table(title=title, title_justify="left", title_style="bold", header_style="bold cyan")
     for c in columns:
-        table.add_column(c, overflow="fold")
+        table.add_column(escape(c), overflow="fold")  # "field[element]" is text, not markup
     return table
 
 
-_MARKUP = re.compile(r"(?<!\\)\[/?[a-z #0-9]*\]")
-
-
 def _plain_len(cell: object) -> int:
+    """Width of a cell's longest line as rich will print it (its markup rendered)."""
     if not isinstance(cell, str):
         return 0
-    return max(
-        (len(line) for line in _MARKUP.sub("", cell).replace("\\[", "[").split("\n")), default=0
-    )
+    return max((Text.from_markup(line).cell_len for line in cell.split("\n")), default=0)
 
 
-def fit_columns(table: Table, *, cap: int = 60) -> Table:
+# A column whose longest cell is at most this wide is never wrapped (``qpos[2]``, ``torque_x``,
+# ``[-1, 1]``): a narrow terminal shrinks the long columns (names, notes) instead.
+SHORT_CELL = 16
+HEADER_WORD = 8  # a header word longer than this may be cut to keep the cells below it whole
+
+
+def _shrink(widths: list[int], floors: list[int], excess: int) -> int:
+    """Take up to ``excess`` columns of room from ``widths``, none below its floor, each in
+    proportion to its room; returns the excess left."""
+    room = [max(0, w - f) for w, f in zip(widths, floors, strict=True)]
+    total = sum(room)
+    if excess <= 0 or total == 0:
+        return excess
+    cut = min(excess, total)
+    for i, r in enumerate(room):
+        take = min(r, -(-cut * r // total), excess)  # ceiling share, so the cut is met
+        widths[i] -= take
+        excess -= take
+    return excess
+
+
+def fit_columns(table: Table, *, width: int | None = None, cap: int = 60) -> Table:
     """Give every column a fixed width from its longest cell (at most ``cap``).
 
     Rich otherwise measures every cell of every column, which for a 500-joint table costs more
-    than the whole report; widths from the plain text are the same for the markup used here.
+    than the whole report. When the table is wider than ``width`` (the console's), room is taken
+    first from headers longer than their cells (the header wraps), then from columns of long cells
+    (names, notes) down to `SHORT_CELL`, and only then from every column, so that short cells —
+    addresses, components, units, numbers — stay whole as long as they can.
     """
+    headers, cells_w = [], []
     for column in table.columns:
         cells = getattr(column, "_cells", None)
         if cells is None or any(not isinstance(c, str) for c in cells):
-            continue
-        width = max([_plain_len(column.header), *(_plain_len(c) for c in cells)])
-        column.width = max(1, min(width, cap))
+            return table  # a renderable cell: leave the table to rich
+        header = Text.from_markup(str(column.header)).plain
+        headers.append((len(header), max((len(w) for w in header.split()), default=0)))
+        cells_w.append(max((_plain_len(c) for c in cells), default=0))
+    fitted = [max(1, min(max(h, c), cap)) for (h, _), c in zip(headers, cells_w, strict=True)]
+    if width is not None:
+        # one space of padding either side of each column and one rule after it, plus the first
+        excess = sum(fitted) + 3 * len(fitted) + 1 - width
+        # a header wraps at its spaces: its longest word and the cells below it stay whole
+        cell_floor = [
+            max(1, min(max(c, word), cap)) for (_, word), c in zip(headers, cells_w, strict=True)
+        ]
+        excess = _shrink(fitted, cell_floor, excess)
+        excess = _shrink(fitted, [min(w, SHORT_CELL) for w in cell_floor], excess)
+        _shrink(fitted, [1] * len(fitted), excess)
+    for column, w in zip(table.columns, fitted, strict=True):
+        column.width = w
     return table
 
 
@@ -349,7 +384,7 @@ def _source_renderables(r: EnvReport) -> list[RenderableType]:
 def render(report: EnvReport, console: Console, *, source: bool = False) -> None:
     """Print the whole report to ``console``; ``source`` adds the env's observation/reward code."""
     parts = [*_model_renderables(report), *_env_renderables(report)]
-    parts = [fit_columns(p) if isinstance(p, Table) else p for p in parts]
+    parts = [fit_columns(p, width=console.width) if isinstance(p, Table) else p for p in parts]
     if source:
         parts += _source_renderables(report)
     elif report.reward is not None and report.reward.source:

@@ -1,0 +1,48 @@
+"""`mjinspect.render.terminal`: the rich view keeps short cells whole and shows headers as text."""
+
+from __future__ import annotations
+
+import io
+import re
+
+import pytest
+from rich.console import Console
+
+from mjinspect.describe import describe
+from mjinspect.render.terminal import SHORT_CELL, fit_columns, obs_table, render
+
+
+@pytest.fixture(scope="module")
+def ant_v4():
+    return describe("Ant-v4", steps=100)
+
+
+def _text(report, width: int) -> str:
+    buf = io.StringIO()
+    render(report, Console(file=buf, width=width, highlight=False))
+    return buf.getvalue()
+
+
+@pytest.mark.parametrize("width", [160, 120, 100])
+def test_observation_addresses_are_never_cut(ant_v4, width):
+    text = _text(ant_v4, width)
+    cells = re.findall(r"│ (q(?:pos|vel)\S*)", text)
+    assert len(cells) == ant_v4.observation.size
+    assert all(re.fullmatch(r"q(pos|vel)\[\d+\]", c) for c in cells), cells
+
+
+def test_a_header_with_brackets_is_text_not_markup(ant_v4):
+    assert "field[element]" in _text(ant_v4, 160)
+
+
+def test_long_columns_give_up_room_before_short_ones(ant_v4):
+    table = obs_table(ant_v4.observation.rows, stats=(ant_v4.stats.mean, ant_v4.stats.std))
+    natural = [c.width for c in fit_columns(table).columns]
+    total = sum(natural) + 3 * len(natural) + 1
+    narrower = [c.width for c in fit_columns(table, width=total - 4).columns]
+    assert sum(narrower) == sum(natural) - 4
+    # the shorter columns kept their width: the room came from the widest
+    for before, after in zip(natural, narrower, strict=True):
+        if before <= min(natural):
+            assert after == before
+    assert max(natural) <= 60 and SHORT_CELL >= len("qpos[2]")
