@@ -88,9 +88,10 @@ def build(
     ] = None,
 ) -> None:
     """Write (or --check) the MkDocs project: mkdocs.yml, pages, pictures, 3D views."""
+    # mujoco picks its GL backend when first imported: before the site layer imports it
+    os.environ.setdefault("MUJOCO_GL", "egl")
     from mjinspect import site
 
-    os.environ.setdefault("MUJOCO_GL", "egl")
     console = Console(stderr=True, highlight=False)
     columns = (
         TextColumn("[bold]{task.description}"),

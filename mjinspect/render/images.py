@@ -1,8 +1,9 @@
 """Pictures and rollout animations of a model, rendered offscreen with ``mujoco.Renderer``.
 
 Rendering needs an OpenGL context without a display: set ``MUJOCO_GL=egl`` (Mesa's EGL works on
-the CPU; OSMesa does not) before ``mujoco`` is imported. ``ensure_gl_backend`` sets it when the
-variable is unset.
+the CPU; OSMesa does not) before ``mujoco`` is first imported — mujoco picks its GL backend at
+import. ``mjinspect site build`` sets it (`ensure_gl_backend`) when the variable is unset; this
+module has no import-time side effects.
 
 What is drawn:
 
@@ -31,19 +32,16 @@ import os
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
+import mujoco
 import numpy as np
+
+from mjinspect.naming import Labels
 
 
 def ensure_gl_backend() -> None:
-    """Default ``MUJOCO_GL`` to ``egl`` (call before ``import mujoco`` is first executed)."""
+    """Default ``MUJOCO_GL`` to ``egl``; it takes effect only before mujoco is first imported
+    (in this process, or in the worker processes it spawns later)."""
     os.environ.setdefault("MUJOCO_GL", "egl")
-
-
-ensure_gl_backend()
-
-import mujoco  # noqa: E402  - MUJOCO_GL must be set first
-
-from mjinspect.naming import Labels  # noqa: E402
 
 
 @dataclass(frozen=True)
