@@ -1,8 +1,9 @@
 """A mutation fuzzer for `describe`: malformed MJCF documents and kwarg strings.
 
 Every input must end in a parsed model (exit 0) or one `error:` line with exit code 2 — no
-traceback, no hang, no crash of the interpreter. The seed changes every run (set MJINSPECT_FUZZ_SEED
-to replay one); it is printed so a failure can be reproduced.
+traceback, no hang, no crash of the interpreter. The seed is fixed (`DEFAULT_SEED`), so a run of the
+suite is repeatable; set MJINSPECT_FUZZ_SEED to explore others (e.g. ``MJINSPECT_FUZZ_SEED=$RANDOM``).
+It is printed so a failure can be reproduced.
 """
 
 from __future__ import annotations
@@ -12,7 +13,6 @@ import os
 import random
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 from conftest import KITCHEN_SINK
@@ -177,6 +177,9 @@ KW_VALUES = [
 ]
 
 
+DEFAULT_SEED = 20261216
+
+
 def inputs(seed: int, tmp: Path) -> list[list[str]]:
     rng = random.Random(seed)
     out = []
@@ -208,7 +211,7 @@ def inputs(seed: int, tmp: Path) -> list[list[str]]:
 
 
 def test_describe_survives_mutated_mjcf_and_kwargs(tmp_path):
-    seed = int(os.environ.get("MJINSPECT_FUZZ_SEED", time.time_ns() % 2**31))
+    seed = int(os.environ.get("MJINSPECT_FUZZ_SEED", DEFAULT_SEED))
     print(f"fuzz seed {seed} (replay: MJINSPECT_FUZZ_SEED={seed})")
     cases = inputs(seed, tmp_path)
     assert len(cases) >= 1000

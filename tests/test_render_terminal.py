@@ -45,4 +45,4 @@ def test_long_columns_give_up_room_before_short_ones(ant_v4):
     for before, after in zip(natural, narrower, strict=True):
         if before <= min(natural):
             assert after == before
-    assert max(natural) <= 60 and SHORT_CELL >= len("qpos[2]")
+    assert max(natural) <= 60 and len("qpos[2]") <= SHORT_CELL
