@@ -102,6 +102,15 @@ class KwargDiff:
 
 
 @dataclass(frozen=True)
+class CountPair:
+    """One model count (``nbody``, ``nq`` …) on both sides."""
+
+    name: str
+    a: int
+    b: int
+
+
+@dataclass(frozen=True)
 class Comparison:
     """Everything that differs (and what does not) between two reports ``a`` and ``b``."""
 
@@ -111,7 +120,7 @@ class Comparison:
     obs_size_b: int | None
     action_size_a: int | None
     action_size_b: int | None
-    counts: tuple[tuple[str, int, int], ...]  # (count name, a, b) for the model counts
+    counts: tuple[CountPair, ...]  # the model counts of both sides
     pairs: tuple[ObsPair, ...]
     blocks: tuple[ObsBlock, ...]
     terms: tuple[TermDiff, ...]
@@ -300,7 +309,8 @@ def compare(
     if a.observation is not None and b.observation is not None:
         pairs = align_rows(a.observation.rows, b.observation.rows)
     counts = tuple(
-        (name, getattr(a.model.counts, name), getattr(b.model.counts, name)) for name in _COUNTS
+        CountPair(name, getattr(a.model.counts, name), getattr(b.model.counts, name))
+        for name in _COUNTS
     )
     return Comparison(
         a_id=a.target.id,
