@@ -65,9 +65,7 @@ def pictures_digest() -> str:
     return source_digest(PICTURE_MODULES)
 
 
-def report_key(target: str, model_hash: str, code: str, steps: int, seed: int) -> str:
-    """The cache key of a target's described report."""
-    from mjinspect.describe import SECTIONS
+def _key(target: str, model_hash: str, code: str, **settings: Any) -> str:
     from mjinspect.versions import versions
 
     return digest(
@@ -77,27 +75,21 @@ def report_key(target: str, model_hash: str, code: str, steps: int, seed: int) -
             "target": target,
             "kwargs": {},
             "model": model_hash,
-            "steps": steps,
-            "seed": seed,
-            "sections": list(SECTIONS),
+            **settings,
         }
     )
+
+
+def report_key(target: str, model_hash: str, code: str, steps: int, seed: int) -> str:
+    """The cache key of a target's described report."""
+    from mjinspect.describe import SECTIONS
+
+    return _key(target, model_hash, code, steps=steps, seed=seed, sections=list(SECTIONS))
 
 
 def pictures_key(target: str, model_hash: str, code: str, settings: Any) -> str:
     """The inputs hash of a target's pictures (``settings``: an ``ImageSettings``)."""
-    from mjinspect.versions import versions
-
-    return digest(
-        {
-            "versions": versions(),
-            "code": code,
-            "target": target,
-            "kwargs": {},
-            "model": model_hash,
-            "settings": dataclasses.asdict(settings),
-        }
-    )
+    return _key(target, model_hash, code, settings=dataclasses.asdict(settings))
 
 
 def write_file(path: Path, data: bytes) -> None:
