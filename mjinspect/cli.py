@@ -231,7 +231,8 @@ def obs(
 ) -> None:
     """Explain observation indices in one line each, e.g. obs[27] = clip(cfrc_ext[1].torque_x, -1, 1) — body torso, N·m."""  # noqa: E501
     with user_errors():
-        from mjinspect.observation import explain, observation_report
+        from mjinspect.observation import observation_report
+        from mjinspect.render.explain import explain
         from mjinspect.report import to_jsonable
         from mjinspect.stats import rollout_stats
         from mjinspect.targets import load

@@ -51,7 +51,6 @@ from gymnasium.envs.mujoco.mujoco_env import MujocoEnv
 
 from mjinspect.errors import LayoutError
 from mjinspect.naming import Labels
-from mjinspect.render.fmt import entity
 from mjinspect.report import Minus, ObservationReport, ObsRow, RolloutStats, Verification
 
 __all__ = [
@@ -61,7 +60,6 @@ __all__ = [
     "verify_layout",
     "mark_dead",
     "observation_report",
-    "explain",
 ]
 
 # --------------------------------------------------------------------------- MuJoCo semantics
@@ -94,8 +92,9 @@ _FORCE = ("torque_x", "torque_y", "torque_z", "force_x", "force_y", "force_z")
 _INERTIA = ("I_xx", "I_yy", "I_zz", "I_xy", "I_xz", "I_yz", "mcom_x", "mcom_y", "mcom_z", "mass")
 _INERTIA_UNITS = ("kg·m²",) * 6 + ("kg·m",) * 3 + ("kg",)
 
-# Fields with several numbers per entity: their components (MuJoCo's order) and units.
-_VECTOR_FIELDS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
+# Fields with several numbers per entity: their components (MuJoCo's order) and units. Public:
+# ``render.explain`` names a flat element by it (``cfrc_ext[1].torque_x``).
+VECTOR_FIELDS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
     **{
         f: (_XYZ, ("m",) * 3)
         for f in (
@@ -227,13 +226,15 @@ def _introspected_fields() -> dict[str, tuple[str, int]]:
     return out
 
 
-_FIELD_SIZES = _introspected_fields()
+# Public: ``render.explain`` needs each field's numbers per entity to turn a flat element into
+# an entity index, and a row does not carry it.
+FIELD_SIZES = _introspected_fields()
 
 
 def _catalogue(model: mujoco.MjModel, data: mujoco.MjData) -> tuple[_Field, ...]:
     """The float ``MjData`` arrays of this model that hold numbers per entity, in MuJoCo's order."""
     fields = []
-    for name, (size, width) in _FIELD_SIZES.items():
+    for name, (size, width) in FIELD_SIZES.items():
         count = int(getattr(model, "nu" if size == "nactuator" else size, 0))
         array = getattr(data, name, None)
         if count == 0 or not isinstance(array, np.ndarray) or array.dtype != np.float64:
@@ -278,8 +279,8 @@ class _Semantics:
             return self._dof(field, row, col)
         if size == "nsensordata":
             return self._sensor(element)
-        if field.name in _VECTOR_FIELDS:
-            components, units = _VECTOR_FIELDS[field.name]
+        if field.name in VECTOR_FIELDS:
+            components, units = VECTOR_FIELDS[field.name]
             component, unit = components[col], units[col]
         elif field.width == 1:
             component, unit = field.name.split("_")[-1], "-"
@@ -325,7 +326,7 @@ class _Semantics:
         j = int(m.dof_jntid[d])
         label = self.labels.joint(j)[0]
         if field.width > 1:  # cdof, cdof_dot: a spatial motion vector per dof
-            components, units = _VECTOR_FIELDS.get(field.name, (_MOTION, ("-",) * 6))
+            components, units = VECTOR_FIELDS.get(field.name, (_MOTION, ("-",) * 6))
             return _Meaning(label, "joint", components[col], units[col])
         kind = _DOF_KIND.get(field.name, "force" if field.name.startswith("qfrc_") else None)
         jtype = int(m.jnt_type[j])
@@ -898,64 +899,3 @@ def observation_report(
         unattributed=sum(r.transform == "unattributed" for r in rows),
         dead=sum(r.dead for r in rows),
     )
-
-
-# --------------------------------------------------------------------------- explaining
-
-_WIDTH = {name: width for name, (_, width) in _FIELD_SIZES.items()}
-
-
-def _num(value: float) -> str:
-    if math.isinf(value):
-        return "inf" if value > 0 else "-inf"
-    short = format(value, "g")
-    return short if float(short) == value else repr(float(value))
-
-
-def _ref(field: str, element: int, component: str | None) -> tuple[str, bool]:
-    """``cfrc_ext[1].torque_x`` for per-entity vectors, ``qvel[3]`` for scalars (then True)."""
-    width = _WIDTH.get(field, 1)
-    if width > 1 and component:
-        return f"{field}[{element // width}].{component}", False
-    return f"{field}[{element}]", True
-
-
-def _component_of(field: str, element: int, fallback: str | None) -> str | None:
-    """The component of a vector field's element from MuJoCo's order; ``fallback`` otherwise."""
-    width = _WIDTH.get(field, 1)
-    if field in _VECTOR_FIELDS and width == len(_VECTOR_FIELDS[field][0]):
-        return _VECTOR_FIELDS[field][0][element % width]
-    return fallback
-
-
-def explain(row: ObsRow) -> str:
-    """One line saying where an observation index comes from.
-
-    ``obs[27] = clip(cfrc_ext[1].torque_x, -1, 1) — body torso, N·m``,
-    ``obs[5] = qvel[3] (hip_1 angular velocity) — joint hip_1, rad/s``; ``[dead]`` at the end of a
-    dead index; ``obs[k] = unattributed`` where the source is unknown. Formats the row only.
-    """
-    dead = " [dead]" if row.dead else ""
-    if row.transform == "unattributed" or row.field is None or row.element is None:
-        return f"obs[{row.index}] = unattributed{dead}"
-    ref, scalar = _ref(row.field, row.element, row.component)
-    what = f"{row.entity} {row.component}" if row.entity else (row.component or "")
-    if row.transform in ("sin", "cos"):
-        expr = f"{row.transform}({ref})"
-    elif row.transform == "clip" and row.clip is not None:
-        expr = f"clip({ref}, {_num(row.clip[0])}, {_num(row.clip[1])})"
-    elif row.transform == "scale" and row.scale is not None:
-        expr = f"{_num(row.scale)} · {ref}"
-    elif row.transform == "difference" and row.minus is not None:
-        minus_component = _component_of(row.minus.field, row.minus.element, row.component)
-        minus_ref, _ = _ref(row.minus.field, row.minus.element, minus_component)
-        expr = f"{ref} − {minus_ref}"
-        what = f"{row.entity} {row.component} − {row.minus.entity} {minus_component}"
-    else:
-        expr = ref
-    note = f" ({what})" if scalar and row.entity else ""
-    owner = entity(row.entity_type, row.entity) if row.entity_type else ""
-    if row.transform == "difference" and row.minus is not None and row.entity_type:
-        owner = f"{owner} − {entity(row.entity_type, row.minus.entity)}"
-    tail = f"{owner}, {row.unit}" if owner else row.unit
-    return f"obs[{row.index}] = {expr}{note} — {tail}{dead}"

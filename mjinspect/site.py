@@ -77,8 +77,6 @@ _INTROSPECTION_MODULES = (
     "model.py",
     "naming.py",
     "observation.py",
-    "render/__init__.py",
-    "render/fmt.py",
     "report.py",
     "reward.py",
     "stats.py",

@@ -19,12 +19,12 @@ from gymnasium.spaces import Box
 from mjinspect.observation import (
     LayoutError,
     derive_layout,
-    explain,
     mark_dead,
     observation_report,
     rebuild,
     verify_layout,
 )
+from mjinspect.render.explain import explain
 from mjinspect.report import Minus, ObsRow, RolloutStats
 from mjinspect.targets import stock_env_ids
 

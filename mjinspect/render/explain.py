@@ -1,0 +1,83 @@
+"""One line of text per observation index: what ``mjinspect obs`` prints for a layout row.
+
+``obs[27] = clip(cfrc_ext[1].torque_x, -1, 1) — body torso, N·m``. This formats an ``ObsRow``
+that the introspection layer derived; it reads nothing from a model or an env. The only thing it
+takes from the introspection layer is MuJoCo's field catalogue (numbers per entity and component
+order of each ``MjData`` array), which a row does not carry: ``element`` is a flat index.
+"""
+
+from __future__ import annotations
+
+import math
+
+from mjinspect.observation import FIELD_SIZES, VECTOR_FIELDS
+from mjinspect.render.fmt import entity
+from mjinspect.report import ObsRow
+
+__all__ = ["explain"]
+
+_WIDTH = {name: width for name, (_, width) in FIELD_SIZES.items()}
+
+
+def _num(value: float) -> str:
+    """The shortest text that reads back as ``value`` exactly: a clip bound or factor as the env
+    wrote it (``-1``, ``0.25``), not rounded to a few digits as ``fmt.num`` does."""
+    if math.isinf(value):
+        return "inf" if value > 0 else "-inf"
+    short = format(value, "g")
+    return short if float(short) == value else repr(float(value))
+
+
+def _ref(field: str, element: int, component: str | None) -> tuple[str, bool]:
+    """``cfrc_ext[1].torque_x`` for per-entity vectors, ``qvel[3]`` for scalars (then True)."""
+    width = _WIDTH.get(field, 1)
+    if width > 1 and component:
+        return f"{field}[{element // width}].{component}", False
+    return f"{field}[{element}]", True
+
+
+def _component_of(field: str, element: int, fallback: str | None) -> str | None:
+    """The component of a vector field's element from MuJoCo's order; ``fallback`` otherwise."""
+    width = _WIDTH.get(field, 1)
+    if field in VECTOR_FIELDS and width == len(VECTOR_FIELDS[field][0]):
+        return VECTOR_FIELDS[field][0][element % width]
+    return fallback
+
+
+def explain(row: ObsRow) -> str:
+    """One line saying where an observation index comes from.
+
+    ``obs[27] = clip(cfrc_ext[1].torque_x, -1, 1) — body torso, N·m``,
+    ``obs[5] = qvel[3] (hip_1 angular velocity) — joint hip_1, rad/s``; ``[dead]`` at the end of a
+    dead index; ``obs[k] = unattributed`` where the source is unknown. Formats the row only.
+
+    Args:
+        row: one row of a layout (as from ``mjinspect.observation.derive_layout``).
+
+    Returns:
+        The line, without a newline.
+    """
+    dead = " [dead]" if row.dead else ""
+    if row.transform == "unattributed" or row.field is None or row.element is None:
+        return f"obs[{row.index}] = unattributed{dead}"
+    ref, scalar = _ref(row.field, row.element, row.component)
+    what = f"{row.entity} {row.component}" if row.entity else (row.component or "")
+    if row.transform in ("sin", "cos"):
+        expr = f"{row.transform}({ref})"
+    elif row.transform == "clip" and row.clip is not None:
+        expr = f"clip({ref}, {_num(row.clip[0])}, {_num(row.clip[1])})"
+    elif row.transform == "scale" and row.scale is not None:
+        expr = f"{_num(row.scale)} · {ref}"
+    elif row.transform == "difference" and row.minus is not None:
+        minus_component = _component_of(row.minus.field, row.minus.element, row.component)
+        minus_ref, _ = _ref(row.minus.field, row.minus.element, minus_component)
+        expr = f"{ref} − {minus_ref}"
+        what = f"{row.entity} {row.component} − {row.minus.entity} {minus_component}"
+    else:
+        expr = ref
+    note = f" ({what})" if scalar and row.entity else ""
+    owner = entity(row.entity_type, row.entity) if row.entity_type else ""
+    if row.transform == "difference" and row.minus is not None and row.entity_type:
+        owner = f"{owner} − {entity(row.entity_type, row.minus.entity)}"
+    tail = f"{owner}, {row.unit}" if owner else row.unit
+    return f"obs[{row.index}] = {expr}{note} — {tail}{dead}"
