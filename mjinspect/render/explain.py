@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 
-from mjinspect.observation import FIELD_SIZES, VECTOR_FIELDS
+from mjinspect.observation.fields import FIELD_SIZES, VECTOR_FIELDS
 from mjinspect.render.fmt import entity
 from mjinspect.report import ObsRow
 
