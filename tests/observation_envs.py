@@ -1,0 +1,151 @@
+"""Envs and helpers the observation tests share (``test_observation_*.py``, ``test_explain.py``).
+
+``ProbeEnv`` is a custom MujocoEnv whose ``_get_obs()`` mixes every transform the probes fit, and a
+few they must leave unattributed (``tests/test_observation_probe.py`` has its expected layout).
+"""
+
+from __future__ import annotations
+
+import time
+import warnings
+from pathlib import Path
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+import pytest
+from gymnasium.envs.mujoco.mujoco_env import MujocoEnv
+from gymnasium.spaces import Box
+
+from mjinspect.report import ObsRow, RolloutStats
+
+warnings.filterwarnings("ignore")
+
+
+def make(env_id: str, **kwargs) -> gym.Env:
+    """``gym.make`` and a seeded reset; skips Pusher-v4, which refuses mujoco >= 3."""
+    try:
+        env = gym.make(env_id, **kwargs)
+    except ImportError as exc:
+        if env_id == "Pusher-v4" and "mujoco<3" in str(exc):
+            pytest.skip(f"Pusher-v4 refuses mujoco {mujoco.__version__}: {exc}")
+        raise
+    env.reset(seed=0)
+    return env
+
+
+def by(rows, field: str) -> list[ObsRow]:
+    """The rows that read ``field``, in index order."""
+    return [r for r in rows if r.field == field]
+
+
+def body_id(env, name: str) -> int:
+    return mujoco.mj_name2id(env.unwrapped.model, mujoco.mjtObj.mjOBJ_BODY, name)
+
+
+def tiny_stats(env: gym.Env, *, steps: int, seed: int) -> RolloutStats:
+    """A seeded random rollout, standing in for ``mjinspect.stats.rollout_stats`` in these tests."""
+    rng = np.random.default_rng(seed)
+    env.action_space.seed(seed)
+    obs, _ = env.reset(seed=seed)
+    seen = [obs]
+    start = time.perf_counter()
+    for _ in range(steps):
+        low, high = env.action_space.low, env.action_space.high
+        obs, _, terminated, truncated, _ = env.step(rng.uniform(low, high).astype(np.float32))
+        seen.append(obs)
+        if terminated or truncated:
+            obs, _ = env.reset()
+    elapsed = time.perf_counter() - start
+    table = np.array(seen)
+    return RolloutStats(
+        steps=steps,
+        seed=seed,
+        mean=tuple(table.mean(axis=0)),
+        std=tuple(table.std(axis=0)),
+        min=tuple(table.min(axis=0)),
+        max=tuple(table.max(axis=0)),
+        episode_lengths=(),
+        episode_returns=(),
+        steps_per_second=steps / elapsed,
+    )
+
+
+# --------------------------------------------------------------------------- a custom env
+
+PROBE_XML = """
+<mujoco model="probe">
+  <option timestep="0.01"/>
+  <worldbody>
+    <geom name="floor" type="plane" size="5 5 0.1"/>
+    <body name="cart" pos="0 0 1">
+      <joint name="slider" type="slide" axis="1 0 0" range="-1 1" limited="true"/>
+      <geom type="box" size="0.1 0.1 0.1" mass="1"/>
+      <site name="tip" pos="0 0 0.2"/>
+      <body name="pole" pos="0 0 0.1">
+        <joint name="hinge" type="hinge" axis="0 1 0"/>
+        <geom type="capsule" fromto="0 0 0 0 0 0.5" size="0.05" mass="0.5"/>
+      </body>
+    </body>
+    <body name="ball" pos="1 0 1">
+      <freejoint name="free"/>
+      <geom type="sphere" size="0.1" mass="0.3"/>
+    </body>
+  </worldbody>
+  <actuator>
+    <motor name="push" joint="slider" gear="10" ctrlrange="-1 1" ctrllimited="true"/>
+  </actuator>
+  <sensor>
+    <jointpos name="hinge_pos" joint="hinge"/>
+    <framepos name="tip_pos" objtype="site" objname="tip"/>
+  </sensor>
+</mujoco>
+"""
+
+
+def write_probe_xml(directory: Path) -> str:
+    """``PROBE_XML`` written into ``directory``; its path (a MujocoEnv loads a file)."""
+    path = directory / "probe.xml"
+    path.write_text(PROBE_XML)
+    return str(path)
+
+
+class ProbeEnv(MujocoEnv):
+    """qpos: slider 0, hinge 1, free 2..8; qvel: slider 0, hinge 1, free 2..7; bodies: world,
+    cart, pole, ball."""
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 50}
+
+    def __init__(self, xml_path: str, *, dtype: type = np.float64) -> None:
+        self.dtype = dtype
+        space = Box(-np.inf, np.inf, shape=(17,), dtype=dtype)
+        super().__init__(xml_path, 2, observation_space=space)
+
+    def _get_obs(self) -> np.ndarray:
+        d = self.data
+        return np.array(
+            [
+                d.qpos[0],  # 0 identity
+                np.sin(d.qpos[1]),  # 1
+                np.cos(d.qpos[1]),  # 2
+                np.clip(d.qvel[0], -2.0, 3.0),  # 3 asymmetric clip
+                0.25 * d.qvel[1],  # 4 scale
+                d.xpos[1, 0] - d.site_xpos[0, 0],  # 5 difference across two fields
+                d.sensordata[0],  # 6 jointpos sensor
+                d.sensordata[3],  # 7 framepos z
+                d.qpos[5],  # 8 free-joint qw
+                d.qvel[5],  # 9 free-joint ang_x
+                d.cfrc_ext[3, 4],  # 10 ball force_y
+                d.cinert[2, 9],  # 11 pole mass
+                1.0,  # 12 a constant
+                np.linalg.norm(d.qvel[2:5]),  # 13 three elements
+                d.qpos[2] * d.qpos[3],  # 14 two elements, not a difference
+                d.qpos[0] + 0.5,  # 15 an offset
+                -d.qvel[4],  # 16 scale by -1
+            ],
+            dtype=self.dtype,
+        )
+
+    def reset_model(self) -> np.ndarray:
+        self.set_state(self.init_qpos, self.init_qvel)
+        return self._get_obs()
