@@ -103,13 +103,6 @@ PROBE_XML = """
 """
 
 
-def write_probe_xml(directory: Path) -> str:
-    """``PROBE_XML`` written into ``directory``; its path (a MujocoEnv loads a file)."""
-    path = directory / "probe.xml"
-    path.write_text(PROBE_XML)
-    return str(path)
-
-
 class ProbeEnv(MujocoEnv):
     """qpos: slider 0, hinge 1, free 2..8; qvel: slider 0, hinge 1, free 2..7; bodies: world,
     cart, pole, ball."""
@@ -149,3 +142,15 @@ class ProbeEnv(MujocoEnv):
     def reset_model(self) -> np.ndarray:
         self.set_state(self.init_qpos, self.init_qvel)
         return self._get_obs()
+
+
+def probe_env(
+    directory: Path, *, dtype: type = np.float64, kind: type[ProbeEnv] = ProbeEnv
+) -> ProbeEnv:
+    """A reset ``kind`` (``ProbeEnv`` or a subclass) on ``PROBE_XML`` written into ``directory``
+    (a MujocoEnv loads its model from a file)."""
+    path = directory / "probe.xml"
+    path.write_text(PROBE_XML)
+    env = kind(str(path), dtype=dtype)
+    env.reset(seed=0)
+    return env

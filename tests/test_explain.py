@@ -6,7 +6,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 import pytest
-from observation_envs import ProbeEnv, body_id, make, tiny_stats, write_probe_xml
+from observation_envs import body_id, make, probe_env, tiny_stats
 
 from mjinspect.observation import derive_layout, observation_report
 from mjinspect.render.explain import explain
@@ -42,16 +42,9 @@ def test_humanoid_v4_dead_world_row():
     assert explain(world[0]).endswith(" [dead]")
 
 
-@pytest.fixture(scope="module")
-def probe_xml(tmp_path_factory) -> str:
-    return write_probe_xml(tmp_path_factory.mktemp("probe"))
-
-
 @pytest.mark.parametrize("dtype", [np.float64, np.float32])
-def test_custom_env_rows(probe_xml, dtype):
-    env = ProbeEnv(probe_xml, dtype=dtype)
-    env.reset(seed=0)
-    report = observation_report(env, states=20)
+def test_custom_env_rows(tmp_path, dtype):
+    report = observation_report(probe_env(tmp_path, dtype=dtype), states=20)
     assert explain(report.rows[12]) == "obs[12] = unattributed"
     assert explain(report.rows[3]) == (
         "obs[3] = clip(qvel[0], -2, 3) (slider velocity) — joint slider, m/s"

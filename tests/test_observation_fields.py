@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import mujoco
 import numpy as np
-import pytest
 from conftest import KITCHEN_SINK
 
 from mjinspect.observation.fields import (
@@ -21,14 +20,13 @@ from mjinspect.observation.fields import (
 # --------------------------------------------------------------------------- the catalogue
 
 
-@pytest.fixture
-def sink():
-    model = mujoco.MjModel.from_xml_string(KITCHEN_SINK)
+def _compiled(xml: str) -> tuple[mujoco.MjModel, mujoco.MjData]:
+    model = mujoco.MjModel.from_xml_string(xml)
     return model, mujoco.MjData(model)
 
 
-def test_catalogue_lists_the_float_arrays_per_entity_in_mujocos_order(sink):
-    model, data = sink
+def test_catalogue_lists_the_float_arrays_per_entity_in_mujocos_order():
+    model, data = _compiled(KITCHEN_SINK)
     fields = {f.name: f for f in catalogue(model, data)}
     assert fields["qpos"] == Field("qpos", "nq", 1, model.nq)
     assert fields["qvel"] == Field("qvel", "nv", 1, model.nv)
@@ -55,8 +53,8 @@ def test_vector_fields_have_one_component_and_unit_per_number():
     assert VECTOR_FIELDS["xfrc_applied"][0][:4] == ("force_x", "force_y", "force_z", "torque_x")
 
 
-def test_flat_is_a_writable_view(sink):
-    model, data = sink
+def test_flat_is_a_writable_view():
+    model, data = _compiled(KITCHEN_SINK)
     flat(data, "xpos")[3 * 2 + 1] = 7.5
     assert data.xpos[2, 1] == 7.5
 
@@ -70,8 +68,8 @@ def _meanings(model, data, name: str) -> list[tuple]:
     return [tuple(vars(semantics.of(field, e)).values()) for e in range(field.count * field.width)]
 
 
-def test_joint_fields_by_joint_type(sink):
-    model, data = sink
+def test_joint_fields_by_joint_type():
+    model, data = _compiled(KITCHEN_SINK)
     ball = "joint 1 (in body 2)"  # unnamed: a label, never an invented name
     assert _meanings(model, data, "qpos") == [
         *[("root", "joint", c, "m") for c in "xyz"],
@@ -100,8 +98,8 @@ def test_joint_fields_by_joint_type(sink):
     ]
 
 
-def test_tendon_actuator_and_sensor_units_follow_what_they_act_on(sink):
-    model, data = sink
+def test_tendon_actuator_and_sensor_units_follow_what_they_act_on():
+    model, data = _compiled(KITCHEN_SINK)
     # coupler couples a slide and a hinge: no one unit; rope is spatial: metres
     assert _meanings(model, data, "ten_length") == [
         ("coupler", "tendon", "length", "-"),
@@ -129,8 +127,8 @@ def test_tendon_actuator_and_sensor_units_follow_what_they_act_on(sink):
     ]
 
 
-def test_body_site_and_geom_vectors(sink):
-    model, data = sink
+def test_body_site_geom_and_joint_vectors():
+    model, data = _compiled(KITCHEN_SINK)
     ext = _meanings(model, data, "cfrc_ext")
     assert ext[6:12] == [
         *[("base", "body", f"torque_{c}", "N·m") for c in "xyz"],
@@ -144,6 +142,9 @@ def test_body_site_and_geom_vectors(sink):
     ]
     assert _meanings(model, data, "site_xpos")[6:] == [("tip_site", "site", c, "m") for c in "xyz"]
     assert _meanings(model, data, "geom_xpos")[12] == ("tip_geom", "geom", "x", "m")
+    elbow = 3  # root, the ball joint, slide_x, elbow
+    assert _meanings(model, data, "xanchor")[3 * elbow + 2] == ("elbow", "joint", "z", "m")
+    assert _meanings(model, data, "xaxis")[3 * elbow] == ("elbow", "joint", "x", "unitless")
     assert [m[2:] for m in _meanings(model, data, "cinert")[10:20]] == [
         *[(c, "kg·m²") for c in ("I_xx", "I_yy", "I_zz", "I_xy", "I_xz", "I_yz")],
         *[(c, "kg·m") for c in ("mcom_x", "mcom_y", "mcom_z")],
@@ -164,8 +165,7 @@ MOCAP = """
 
 
 def test_mocap_camera_and_light_fields_name_their_entity():
-    model = mujoco.MjModel.from_xml_string(MOCAP)
-    data = mujoco.MjData(model)
+    model, data = _compiled(MOCAP)
     assert _meanings(model, data, "mocap_pos") == [("target", "body", c, "m") for c in "xyz"]
     assert _meanings(model, data, "mocap_quat")[0] == ("target", "body", "qw", "unitless")
     assert _meanings(model, data, "cam_xpos")[0] == ("eye", "camera", "x", "m")
@@ -191,14 +191,8 @@ FREE_BODY = """
 """
 
 
-@pytest.fixture
-def free_body():
-    model = mujoco.MjModel.from_xml_string(FREE_BODY)
-    return model, mujoco.MjData(model)
-
-
-def test_free_joint_qvel_is_linear_world_then_angular_body(free_body):
-    model, data = free_body
+def test_free_joint_qvel_is_linear_world_then_angular_body():
+    model, data = _compiled(FREE_BODY)
     qpos = model.qpos0.copy()
     quarter_z = np.array([np.cos(np.pi / 4), 0, 0, np.sin(np.pi / 4)])
     qpos[3:7] = quarter_z
@@ -213,8 +207,8 @@ def test_free_joint_qvel_is_linear_world_then_angular_body(free_body):
     np.testing.assert_allclose(turned[3:7], expected, atol=1e-12)
 
 
-def test_cvel_is_rotation_first_and_cfrc_ext_torque_first(free_body):
-    model, data = free_body
+def test_cvel_is_rotation_first_and_cfrc_ext_torque_first():
+    model, data = _compiled(FREE_BODY)
     b = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "b")
     data.qvel[6] = 0.7  # slide along y: pure translation of b relative to a
     data.xfrc_applied[b] = [0, 0, 5.0, 0, 0, 0]  # xfrc_applied is force first
@@ -225,8 +219,8 @@ def test_cvel_is_rotation_first_and_cfrc_ext_torque_first(free_body):
     np.testing.assert_allclose(data.cfrc_ext[b, 3:], [0, 0, 5.0], atol=1e-12)
 
 
-def test_cinert_layout(free_body):
-    model, data = free_body
+def test_cinert_layout():
+    model, data = _compiled(FREE_BODY)
     mujoco.mj_forward(model, data)
     a, b = 1, 2
     np.testing.assert_allclose(data.cinert[:, 9], model.body_mass)

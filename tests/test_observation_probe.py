@@ -8,7 +8,7 @@ import gymnasium as gym
 import mujoco
 import numpy as np
 import pytest
-from observation_envs import ProbeEnv, body_id, by, make, write_probe_xml
+from observation_envs import body_id, by, make, probe_env
 
 from mjinspect.observation import (
     LayoutError,
@@ -196,16 +196,9 @@ EXPECTED = [
 ]
 
 
-@pytest.fixture(scope="module")
-def probe_xml(tmp_path_factory) -> str:
-    return write_probe_xml(tmp_path_factory.mktemp("probe"))
-
-
 @pytest.mark.parametrize("dtype", [np.float64, np.float32])
-def test_custom_env_mixed_transforms(probe_xml, dtype):
-    env = ProbeEnv(probe_xml, dtype=dtype)
-    env.reset(seed=0)
-    report = observation_report(env, states=20)
+def test_custom_env_mixed_transforms(tmp_path, dtype):
+    report = observation_report(probe_env(tmp_path, dtype=dtype), states=20)
     got = []
     for row in report.rows:
         if row.transform == "unattributed":
@@ -224,9 +217,8 @@ def test_custom_env_mixed_transforms(probe_xml, dtype):
 # --------------------------------------------------------------------------- finding the env
 
 
-def test_mujoco_env_unwraps_and_observer_reads_float64(probe_xml):
-    env = gym.wrappers.TimeLimit(ProbeEnv(probe_xml, dtype=np.float32), max_episode_steps=5)
-    env.reset(seed=0)
+def test_mujoco_env_unwraps_and_observer_reads_float64(tmp_path):
+    env = gym.wrappers.TimeLimit(probe_env(tmp_path, dtype=np.float32), max_episode_steps=5)
     unwrapped = mujoco_env(env)
     assert unwrapped is env.unwrapped
     obs = observer(unwrapped._get_obs)()

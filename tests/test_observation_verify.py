@@ -9,7 +9,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium.envs.registration import load_env_creator
-from observation_envs import ProbeEnv, by, make, tiny_stats, write_probe_xml
+from observation_envs import ProbeEnv, by, make, probe_env, tiny_stats
 
 from mjinspect.observation import (
     LayoutError,
@@ -157,14 +157,8 @@ class ClockEnv(ProbeEnv):
         return np.array([self.data.qpos[0] * (1.0 + self.data.time)])
 
 
-@pytest.fixture(scope="module")
-def probe_xml(tmp_path_factory) -> str:
-    return write_probe_xml(tmp_path_factory.mktemp("probe"))
-
-
-def test_time_dependent_observation_is_refused(probe_xml):
-    env = ClockEnv(probe_xml)
-    env.reset(seed=0)
+def test_time_dependent_observation_is_refused(tmp_path):
+    env = probe_env(tmp_path, kind=ClockEnv)
     rows = derive_layout(env)
     assert rows[0].transform == "identity"  # all the probes can see at time 0
     with pytest.raises(LayoutError, match="missed"):

@@ -161,6 +161,15 @@ _ACTUATOR_QUANTITY = {
     "actuator_velocity": "velocity",
     "actuator_force": "force",
 }
+# Sizes whose row r is entity r of one kind, with nothing more to work out; the kind is also the
+# name of the `Labels` method that labels it.
+_ONE_ENTITY_PER_ROW = {
+    "njnt": "joint",
+    "ngeom": "geom",
+    "nsite": "site",
+    "ncam": "camera",
+    "nlight": "light",
+}
 # What a hinge's or a slide's one number is called, per quantity.
 _HINGE_COMPONENT = {
     "velocity": "angular velocity",
@@ -286,16 +295,9 @@ class Semantics:
         if size in ("nbody", "nmocap"):
             body = row if size == "nbody" else int(np.flatnonzero(m.body_mocapid == row)[0])
             return Meaning(self.labels.body(body)[0], "body", component, unit)
-        if size == "njnt":
-            return Meaning(self.labels.joint(row)[0], "joint", component, unit)
-        if size == "ngeom":
-            return Meaning(self.labels.geom(row)[0], "geom", component, unit)
-        if size == "nsite":
-            return Meaning(self.labels.site(row)[0], "site", component, unit)
-        if size == "ncam":
-            return Meaning(self.labels.camera(row)[0], "camera", component, unit)
-        if size == "nlight":
-            return Meaning(self.labels.light(row)[0], "light", component, unit)
+        if size in _ONE_ENTITY_PER_ROW:
+            kind = _ONE_ENTITY_PER_ROW[size]
+            return Meaning(getattr(self.labels, kind)(row)[0], kind, component, unit)
         if size == "ntendon":
             quantity = {"ten_length": "position", "ten_velocity": "velocity"}.get(field.name)
             unit = self._tendon_unit(row, quantity) if quantity else "-"
