@@ -287,13 +287,13 @@ def _checkpoint(args: argparse.Namespace) -> None:
 
     import gymnasium as gym
 
-    from mjinspect.agents import ddpg
+    from mjinspect.agents import checkpoint, ddpg
 
     cfg = dataclasses.replace(
         ddpg.PRESETS["default"], hidden=(64, 64), learning_starts=1000, eval_episodes=0
     )
     saves: list[float] = []
-    real = ddpg.atomic_write_bytes
+    real = checkpoint.atomic_write_bytes
 
     def timed(path, data):  # the save as train does it, timed
         t = time.perf_counter()
@@ -302,17 +302,17 @@ def _checkpoint(args: argparse.Namespace) -> None:
         return out
 
     with tempfile.TemporaryDirectory() as tmp:
-        ckpt = ddpg.Checkpoint(Path(tmp) / "run.ckpt", every=args.every)
+        ckpt = checkpoint.Checkpoint(Path(tmp) / "run.ckpt", every=args.every)
         t0 = time.perf_counter()
         plain = ddpg.train(gym.make(args.env), cfg, seed=0, steps=args.steps)
         t1 = time.perf_counter()
-        ddpg.atomic_write_bytes = timed
+        checkpoint.atomic_write_bytes = timed
         try:
             with_ckpt = ddpg.train(
                 gym.make(args.env), cfg, seed=0, steps=args.steps, checkpoint=ckpt
             )
         finally:
-            ddpg.atomic_write_bytes = real
+            checkpoint.atomic_write_bytes = real
         t2 = time.perf_counter()
         size = ckpt.path.stat().st_size
     assert plain == with_ckpt

@@ -15,7 +15,6 @@ import pytest
 
 from mjinspect.agents import ddpg
 from mjinspect.agents.buffer import Batch, ReplayBuffer
-from mjinspect.agents.common import checkpoint_summary_path
 from mjinspect.agents.noise import GaussianNoise, OrnsteinUhlenbeckNoise, ou_stationary_std
 
 # A small, quick configuration for runs inside tests.
@@ -419,51 +418,3 @@ def test_learns_inverted_pendulum_quickly():
     assert len(means) == 10
     assert means[0] < 100
     assert max(means) >= 500
-
-
-class _Killed(Exception):
-    pass
-
-
-def _kill_after(env_steps):
-    def hook(_i, log):
-        if log.env_steps > env_steps:
-            raise _Killed
-
-    return hook
-
-
-@pytest.mark.parametrize("env_id", ["Hopper-v5", "HalfCheetah-v5"])
-def test_a_run_resumed_from_its_checkpoint_is_the_uninterrupted_run(tmp_path, env_id):
-    # OU noise (state across steps) and dropout (draws from the run's generator) included
-    cfg = dataclasses.replace(SMALL, noise="ou", dropout=0.1, eval_interval=300, eval_episodes=1)
-    kw = dict(seed=3, steps=2500)
-    full = ddpg.train(gym.make(env_id, max_episode_steps=200), cfg, **kw)
-    ckpt = ddpg.Checkpoint(tmp_path / "run.ckpt", every=500)
-    with pytest.raises(_Killed):
-        ddpg.train(gym.make(env_id, max_episode_steps=200), cfg, **kw,
-                   on_episode=_kill_after(1700), checkpoint=ckpt)  # fmt: skip
-    assert ckpt.path.exists()
-    summary = json.loads(checkpoint_summary_path(ckpt.path).read_text())
-    resumed = ddpg.train(gym.make(env_id, max_episode_steps=200), cfg, **kw, checkpoint=ckpt)
-    assert resumed.resumed_at_steps and 1000 <= resumed.resumed_at_steps[0] <= 1700
-    assert summary["env_steps"] == resumed.resumed_at_steps[0]  # says how far the state got
-    assert summary["elapsed_s"] == resumed.wall_offset_s and summary["episodes"] > 0
-    assert resumed.wall_offset_s > 0
-    assert resumed == full  # episodes, evaluations, notes (losses included), env steps
-    times = [e.wall_time_s for e in resumed.evals]
-    assert times == sorted(times)  # the evaluation clock continues across the resume
-
-
-def test_a_checkpoint_of_another_run_or_a_torn_one_is_ignored(tmp_path):
-    cfg = dataclasses.replace(SMALL, eval_episodes=0)
-    env = lambda: gym.make("Hopper-v5")  # noqa: E731
-    ckpt = ddpg.Checkpoint(tmp_path / "run.ckpt", every=200)
-    ddpg.train(env(), cfg, seed=1, steps=600, checkpoint=ckpt)  # leaves its last checkpoint
-    assert ckpt.path.exists()
-    other = ddpg.train(env(), cfg, seed=2, steps=600, checkpoint=ckpt)
-    assert other.resumed_at_steps == []
-    assert other == ddpg.train(env(), cfg, seed=2, steps=600)
-    ckpt.path.write_bytes(ckpt.path.read_bytes()[:1000])  # torn
-    torn = ddpg.train(env(), cfg, seed=2, steps=600, checkpoint=ckpt)
-    assert torn.resumed_at_steps == [] and torn == other

@@ -31,23 +31,16 @@ differently, and OpenBLAS picks its kernels per CPU model. Measured: the default
 HalfCheetah-v5, with the same versions of every library, evaluated 4731 at 100k steps on one
 machine and 4564 on another. Run records name the CPU and BLAS kernel (``machine``).
 
-A long run can checkpoint (``train(..., checkpoint=Checkpoint(path, every))``): at the first episode
-end after every ``every`` env steps it writes everything the rest of the run depends on (weights,
-Adam moments, the replay buffer, the generator, the envs' generators, the logs so far) to ``path``
-atomically; a later ``train`` with the same arguments and checkpoint resumes from it and returns
-the same ``TrainResult`` as an uninterrupted run.
+A long run can checkpoint (``train(..., checkpoint=Checkpoint(path, every))``) and, once killed,
+resume from its last checkpoint to the same ``TrainResult`` as an uninterrupted run: see
+`mjinspect.agents.checkpoint`.
 """
 
 from __future__ import annotations
 
 import copy
 import dataclasses
-import json
 import math
-import os
-import pickle
-import time
-from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any, Literal
 
@@ -55,16 +48,10 @@ import gymnasium
 import numpy as np
 
 from mjinspect.agents.buffer import Batch, ReplayBuffer
-from mjinspect.agents.common import (
-    EpisodeHook,
-    EpisodeLog,
-    EvalPoint,
-    TrainResult,
-    checkpoint_summary_path,
-)
+from mjinspect.agents.checkpoint import Checkpoint, Checkpointer, Progress, fingerprint
+from mjinspect.agents.common import EpisodeHook, EpisodeLog, EvalPoint, TrainResult
 from mjinspect.agents.mlp import ACTIVATIONS, MLP, Activation, Adam
 from mjinspect.agents.noise import GaussianNoise, OrnsteinUhlenbeckNoise, ou_stationary_std
-from mjinspect.atomic import atomic_write_bytes, atomic_write_text
 
 NoiseKind = Literal["ou", "gaussian"]
 NOISE_KINDS: tuple[str, ...] = ("ou", "gaussian")
@@ -546,50 +533,20 @@ def evaluate(
     return EvalPoint(env_steps=env_steps, returns=returns, lengths=lengths)
 
 
-@dataclasses.dataclass(frozen=True)
-class Checkpoint:
-    """Where and how often ``train`` saves its state, so that a killed run can resume."""
-
-    path: str | os.PathLike[str]
-    every: int = 25_000  # env steps between checkpoints (taken at the next episode end)
-
-
-_CHECKPOINT_FORMAT = "mjinspect-ddpg-checkpoint/1"
-
-
-def _rng_state(env: gymnasium.Env) -> dict[str, Any]:
-    return copy.deepcopy(env.unwrapped.np_random.bit_generator.state)
-
-
-def _set_rng_state(env: gymnasium.Env, state: Mapping[str, Any]) -> None:
-    rng = np.random.default_rng()
-    rng.bit_generator.state = dict(state)
-    env.unwrapped.np_random = rng
-
-
-def _fingerprint(
-    env: gymnasium.Env, cfg: DDPGConfig, seed: int, steps: int | None, episodes: int | None
-) -> dict[str, Any]:
-    spec = env.spec
-    return {
-        "config": dataclasses.asdict(cfg),
-        "seed": seed,
-        "steps": steps,
-        "episodes": episodes,
-        "env": None if spec is None else [spec.id, repr(sorted(spec.kwargs.items()))],
-    }
-
-
-def _load_checkpoint(ckpt: Checkpoint, fingerprint: dict[str, Any]) -> dict[str, Any] | None:
-    """The saved state if ``ckpt.path`` holds one of this very run, else None."""
-    try:
-        with open(ckpt.path, "rb") as f:
-            state = pickle.load(f)
-    except (OSError, EOFError, pickle.UnpicklingError, AttributeError, ValueError):
-        return None
-    if not isinstance(state, dict) or state.get("format") != _CHECKPOINT_FORMAT:
-        return None
-    return state if state.get("fingerprint") == fingerprint else None
+def _noise(
+    cfg: DDPGConfig, act_dim: int, rng: np.random.Generator
+) -> OrnsteinUhlenbeckNoise | GaussianNoise:
+    """The exploration noise ``cfg.noise`` names, drawing from the run's generator."""
+    if cfg.noise == "ou":
+        return OrnsteinUhlenbeckNoise(
+            act_dim,
+            theta=cfg.noise_theta,
+            mu=cfg.noise_mu,
+            sigma=cfg.noise_sigma,
+            dt=cfg.noise_dt,
+            rng=rng,
+        )
+    return GaussianNoise(act_dim, mu=cfg.noise_mu, sigma=cfg.noise_sigma, rng=rng)
 
 
 def train(
@@ -639,133 +596,69 @@ def train(
     agent = DDPGAgent(obs_dim, act_dim, cfg, rng=rng)
     capacity = cfg.buffer_size if steps is None else max(1, min(cfg.buffer_size, steps))
     buffer = ReplayBuffer(capacity, obs_dim, act_dim)
-    noise: OrnsteinUhlenbeckNoise | GaussianNoise
-    if cfg.noise == "ou":
-        noise = OrnsteinUhlenbeckNoise(
-            act_dim,
-            theta=cfg.noise_theta,
-            mu=cfg.noise_mu,
-            sigma=cfg.noise_sigma,
-            dt=cfg.noise_dt,
-            rng=rng,
-        )
-    else:
-        noise = GaussianNoise(act_dim, mu=cfg.noise_mu, sigma=cfg.noise_sigma, rng=rng)
+    noise = _noise(cfg, act_dim, rng)
     do_eval = cfg.eval_episodes > 0
     eval_seed = int(rng.integers(2**31 - 1))
     eval_env, eval_env_how = _evaluation_env(env) if do_eval else (None, "no evaluation")
 
-    result = TrainResult()
     env.action_space.seed(seed)
     obs, _ = env.reset(seed=seed)
     obs32 = np.asarray(obs, dtype=np.float32)
     noise.reset()
-    n_steps = 0
-    n_updates = 0
-    critic_loss: float | None = None  # of the last update; None if there was none
-    mean_q: float | None = None
+    run = Progress()
     ep_return, ep_length = 0.0, 0
     ep_terms: dict[str, float] = {}
-    eval_seeded = False
-    started = time.perf_counter()
-    fingerprint = _fingerprint(env, cfg, seed, steps, episodes) if checkpoint else {}
-    next_checkpoint = checkpoint.every if checkpoint else None
 
     def run_eval() -> None:
-        nonlocal eval_seeded
         assert eval_env is not None
-        reached = time.perf_counter() - started
+        reached = run.elapsed()
         point = evaluate(
             agent,
             eval_env,
             episodes=cfg.eval_episodes,
             scale=scale,
-            env_steps=n_steps,
-            seed=None if eval_seeded else eval_seed,
+            env_steps=run.n_steps,
+            seed=None if run.eval_seeded else eval_seed,
         )
         point.wall_time_s = reached
-        result.evals.append(point)
-        eval_seeded = True
+        run.result.evals.append(point)
+        run.eval_seeded = True
 
-    def save_checkpoint() -> None:
-        """Everything the rest of the run depends on, taken before the env's next reset."""
-        assert checkpoint is not None
-        n = buffer.size
-        state = {
-            "format": _CHECKPOINT_FORMAT,
-            "fingerprint": fingerprint,
-            "n_steps": n_steps,
-            "n_updates": n_updates,
-            "critic_loss": critic_loss,
-            "mean_q": mean_q,
-            "eval_seeded": eval_seeded,
-            "elapsed_s": time.perf_counter() - started,
-            "rng": copy.deepcopy(rng.bit_generator.state),
-            "env_rng": _rng_state(env),
-            "eval_env_rng": _rng_state(eval_env) if eval_env is not None and eval_seeded else None,
-            "nets": [
-                net.params.copy()
-                for net in (agent.actor, agent.critic, agent.target_actor, agent.target_critic)
-            ],
-            "adam": [(o.m.copy(), o.v.copy(), o.t) for o in (agent.actor_opt, agent.critic_opt)],
-            "buffer": (buffer.data[:n].copy(), buffer.pos, n),
-            "noise": None if not isinstance(noise, OrnsteinUhlenbeckNoise) else noise.state.copy(),
-            "result": result,
-        }
-        atomic_write_bytes(checkpoint.path, pickle.dumps(state, protocol=pickle.HIGHEST_PROTOCOL))
-        # how far it got, readable without loading the state (written second: never ahead of it)
-        summary = {
-            "env_steps": n_steps,
-            "episodes": len(result.episodes),
-            "elapsed_s": state["elapsed_s"],
-        }
-        atomic_write_text(checkpoint_summary_path(checkpoint.path), json.dumps(summary) + "\n")
-
-    saved = _load_checkpoint(checkpoint, fingerprint) if checkpoint else None
-    if saved is not None:
-        n_steps, n_updates = saved["n_steps"], saved["n_updates"]
-        critic_loss, mean_q = saved["critic_loss"], saved["mean_q"]
-        eval_seeded = saved["eval_seeded"]
-        started = time.perf_counter() - saved["elapsed_s"]
-        rng.bit_generator.state = saved["rng"]
-        _set_rng_state(env, saved["env_rng"])
-        if saved["eval_env_rng"] is not None and eval_env is not None:
-            _set_rng_state(eval_env, saved["eval_env_rng"])
-        nets = (agent.actor, agent.critic, agent.target_actor, agent.target_critic)
-        for net, params in zip(nets, saved["nets"], strict=True):
-            net.params[:] = params
-        for opt, (m, v, t) in zip((agent.actor_opt, agent.critic_opt), saved["adam"], strict=True):
-            opt.m[:], opt.v[:], opt.t = m, v, t
-        data, pos, n = saved["buffer"]
-        buffer.data[:n] = data
-        buffer.pos, buffer.size = pos, n
-        if saved["noise"] is not None:
-            noise.state[:] = saved["noise"]
-        result = saved["result"]
-        result.resumed_at_steps.append(n_steps)
-        result.wall_offset_s = saved["elapsed_s"]
-        assert checkpoint is not None
-        next_checkpoint = (n_steps // checkpoint.every + 1) * checkpoint.every
+    saver = None
+    if checkpoint is not None:
+        saver = Checkpointer(
+            checkpoint,
+            fingerprint(env, cfg, seed=seed, steps=steps, episodes=episodes),
+            agent=agent,
+            buffer=buffer,
+            noise=noise,
+            rng=rng,
+            env=env,
+            eval_env=eval_env,
+        )
+    if saver is not None and saver.restore(run):
         # the checkpoint was taken at an episode end, before the reset: carry on from there
         obs, _ = env.reset()
         obs32 = np.asarray(obs, dtype=np.float32)
         noise.reset()
-        due = do_eval and cfg.eval_interval > 0 and n_steps % cfg.eval_interval == 0
-        if due and (not result.evals or result.evals[-1].env_steps != n_steps):
+        due = do_eval and cfg.eval_interval > 0 and run.n_steps % cfg.eval_interval == 0
+        if due and (not run.result.evals or run.result.evals[-1].env_steps != run.n_steps):
             run_eval()
 
     try:
-        while (steps is None or n_steps < steps) and (
-            episodes is None or len(result.episodes) < episodes
+        while (steps is None or run.n_steps < steps) and (
+            episodes is None or len(run.result.episodes) < episodes
         ):
-            if n_steps < cfg.learning_starts:
+            # collect: uniform random actions first, then the actor's plus noise
+            if run.n_steps < cfg.learning_starts:
                 action = rng.uniform(-1.0, 1.0, size=act_dim).astype(np.float32)
             else:
                 action = agent.act(obs32)
                 action += noise.sample()
                 np.clip(action, -1.0, 1.0, out=action)
             next_obs, reward, terminated, truncated, info = env.step(scale(action))
-            n_steps += 1
+            run.n_steps += 1
+            # store
             next32 = np.asarray(next_obs, dtype=np.float32)
             buffer.add(obs32, action, float(reward), next32, bool(terminated))
             ep_return += float(reward)
@@ -774,10 +667,12 @@ def train(
                 if key.startswith("reward_"):
                     ep_terms[key] = ep_terms.get(key, 0.0) + float(value)
 
-            if n_steps >= cfg.learning_starts and n_steps % cfg.train_freq == 0:
+            # sample and update
+            if run.n_steps >= cfg.learning_starts and run.n_steps % cfg.train_freq == 0:
                 for _ in range(cfg.gradient_steps):
-                    critic_loss, mean_q = agent.update(buffer.sample(cfg.batch_size, rng), rng=rng)
-                    n_updates += 1
+                    batch = buffer.sample(cfg.batch_size, rng)
+                    run.critic_loss, run.mean_q = agent.update(batch, rng=rng)
+                    run.n_updates += 1
 
             if terminated or truncated:
                 log = EpisodeLog(
@@ -785,36 +680,43 @@ def train(
                     length=ep_length,
                     terminated=bool(terminated),
                     reward_terms=ep_terms,
-                    env_steps=n_steps,
+                    env_steps=run.n_steps,
                 )
-                result.episodes.append(log)
+                run.result.episodes.append(log)
                 if on_episode is not None:
-                    on_episode(len(result.episodes) - 1, log)
+                    on_episode(len(run.result.episodes) - 1, log)
                 ep_return, ep_length, ep_terms = 0.0, 0, {}
-                if next_checkpoint is not None and n_steps >= next_checkpoint:
-                    save_checkpoint()
-                    next_checkpoint = (n_steps // checkpoint.every + 1) * checkpoint.every
+                if saver is not None and saver.due(run.n_steps):
+                    saver.save(run)
                 obs, _ = env.reset()
                 obs32 = np.asarray(obs, dtype=np.float32)
                 noise.reset()
             else:
                 obs32 = next32
 
-            if do_eval and cfg.eval_interval > 0 and n_steps % cfg.eval_interval == 0:
+            # evaluate
+            if do_eval and cfg.eval_interval > 0 and run.n_steps % cfg.eval_interval == 0:
                 run_eval()
-        if do_eval and (not result.evals or result.evals[-1].env_steps != n_steps):
+        if do_eval and (not run.result.evals or run.result.evals[-1].env_steps != run.n_steps):
             run_eval()
     finally:
         if eval_env is not None:
             eval_env.close()
 
-    result.env_steps = n_steps
+    result = run.result
+    result.env_steps = run.n_steps
+    result.notes = _notes(cfg, run, eval_seed=eval_seed, eval_env_how=eval_env_how)
+    return result
+
+
+def _notes(cfg: DDPGConfig, run: Progress, *, eval_seed: int, eval_env_how: str) -> dict[str, Any]:
+    """What the run record says about how this run was trained."""
     ou_std = (
         ou_stationary_std(theta=cfg.noise_theta, sigma=cfg.noise_sigma, dt=cfg.noise_dt)
         if cfg.noise == "ou"
         else math.nan
     )
-    result.notes = {
+    return {
         "algorithm": "DDPG",
         "config": dataclasses.asdict(cfg),
         "config_note": cfg.note,
@@ -832,11 +734,10 @@ def train(
         "dropout": "in the critic's and the actor's own update passes only"
         if cfg.dropout > 0
         else "none",
-        "random_steps": min(cfg.learning_starts, n_steps),
-        "gradient_steps": n_updates,
-        "last_critic_loss": critic_loss,
-        "last_actor_mean_q": mean_q,
+        "random_steps": min(cfg.learning_starts, run.n_steps),
+        "gradient_steps": run.n_updates,
+        "last_critic_loss": run.critic_loss,
+        "last_actor_mean_q": run.mean_q,
         "eval_seed": eval_seed,
         "eval_env": eval_env_how,
     }
-    return result

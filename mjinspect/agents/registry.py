@@ -106,6 +106,7 @@ _DDPG_BUDGET = Budget(steps=100_000)
 
 def _ddpg(name: str) -> AlgoSpec:
     ddpg = importlib.import_module("mjinspect.agents.ddpg")
+    checkpoint = importlib.import_module("mjinspect.agents.checkpoint")
     own = getattr(ddpg, "DEFAULT_BUDGETS", None) or {}
     return AlgoSpec(
         name=name,
@@ -113,7 +114,7 @@ def _ddpg(name: str) -> AlgoSpec:
         presets=dict(ddpg.PRESETS),
         budgets={k: Budget(**own[k]) if k in own else _DDPG_BUDGET for k in ddpg.PRESETS},
         train=ddpg.train,
-        checkpoint=ddpg.Checkpoint,
+        checkpoint=checkpoint.Checkpoint,
     )
 
 

@@ -1,0 +1,102 @@
+"""DDPG checkpoints: a killed run resumes to the uninterrupted run; other runs' and torn files are
+ignored; the file keeps its format."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import pickle
+
+import gymnasium as gym
+import pytest
+
+from mjinspect.agents import ddpg
+from mjinspect.agents.checkpoint import CHECKPOINT_FORMAT, Checkpoint, fingerprint
+from mjinspect.agents.common import checkpoint_summary_path
+
+# Small nets, so that the runs are quick (the values of test_ddpg.SMALL).
+SMALL = dataclasses.replace(
+    ddpg.PRESETS["default"], hidden=(32, 32), batch_size=32, buffer_size=10_000, learning_starts=100
+)
+
+
+class _Killed(Exception):
+    pass
+
+
+def _kill_after(env_steps):
+    def hook(_i, log):
+        if log.env_steps > env_steps:
+            raise _Killed
+
+    return hook
+
+
+@pytest.mark.parametrize("env_id", ["Hopper-v5", "HalfCheetah-v5"])
+def test_a_run_resumed_from_its_checkpoint_is_the_uninterrupted_run(tmp_path, env_id):
+    # OU noise (state across steps) and dropout (draws from the run's generator) included
+    cfg = dataclasses.replace(SMALL, noise="ou", dropout=0.1, eval_interval=300, eval_episodes=1)
+    kw = dict(seed=3, steps=2500)
+    full = ddpg.train(gym.make(env_id, max_episode_steps=200), cfg, **kw)
+    ckpt = Checkpoint(tmp_path / "run.ckpt", every=500)
+    with pytest.raises(_Killed):
+        ddpg.train(gym.make(env_id, max_episode_steps=200), cfg, **kw,
+                   on_episode=_kill_after(1700), checkpoint=ckpt)  # fmt: skip
+    assert ckpt.path.exists()
+    summary = json.loads(checkpoint_summary_path(ckpt.path).read_text())
+    resumed = ddpg.train(gym.make(env_id, max_episode_steps=200), cfg, **kw, checkpoint=ckpt)
+    assert resumed.resumed_at_steps and 1000 <= resumed.resumed_at_steps[0] <= 1700
+    assert summary["env_steps"] == resumed.resumed_at_steps[0]  # says how far the state got
+    assert summary["elapsed_s"] == resumed.wall_offset_s and summary["episodes"] > 0
+    assert resumed.wall_offset_s > 0
+    assert resumed == full  # episodes, evaluations, notes (losses included), env steps
+    times = [e.wall_time_s for e in resumed.evals]
+    assert times == sorted(times)  # the evaluation clock continues across the resume
+
+
+def test_a_checkpoint_of_another_run_or_a_torn_one_is_ignored(tmp_path):
+    cfg = dataclasses.replace(SMALL, eval_interval=200, eval_episodes=0)
+    env = lambda: gym.make("Hopper-v5")  # noqa: E731
+    ckpt = Checkpoint(tmp_path / "run.ckpt", every=200)
+    ddpg.train(env(), cfg, seed=1, steps=600, checkpoint=ckpt)  # leaves its last checkpoint
+    assert ckpt.path.exists()
+    other = ddpg.train(env(), cfg, seed=2, steps=600, checkpoint=ckpt)
+    assert other.resumed_at_steps == []
+    assert other == ddpg.train(env(), cfg, seed=2, steps=600)
+    ckpt.path.write_bytes(ckpt.path.read_bytes()[:1000])  # torn
+    torn = ddpg.train(env(), cfg, seed=2, steps=600, checkpoint=ckpt)
+    assert torn.resumed_at_steps == [] and torn == other
+
+
+def test_the_file_keeps_its_format_and_the_summary_says_how_far_it_got(tmp_path):
+    """Checkpoints of runs in progress (under ``results/.partial/``) must load after an upgrade."""
+    assert CHECKPOINT_FORMAT == "mjinspect-ddpg-checkpoint/1"
+    cfg = dataclasses.replace(SMALL, noise="ou", eval_interval=200, eval_episodes=1)
+    env = gym.make("Hopper-v5")
+    ckpt = Checkpoint(tmp_path / "run.ckpt", every=200)
+    result = ddpg.train(env, cfg, seed=1, steps=600, checkpoint=ckpt)
+    state = pickle.loads(ckpt.path.read_bytes())
+    assert list(state) == [
+        "format", "fingerprint", "n_steps", "n_updates", "critic_loss", "mean_q", "eval_seeded",
+        "elapsed_s", "rng", "env_rng", "eval_env_rng", "nets", "adam", "buffer", "noise", "result",
+    ]  # fmt: skip
+    assert state["format"] == CHECKPOINT_FORMAT
+    assert state["fingerprint"] == fingerprint(env, cfg, seed=1, steps=600, episodes=None)
+    assert state["fingerprint"]["env"][0] == "Hopper-v5" and state["fingerprint"]["seed"] == 1
+    assert len(state["nets"]) == 4 and len(state["adam"]) == 2
+    rows, _pos, size = state["buffer"]
+    assert size == state["n_steps"] == len(rows) and state["noise"] is not None
+    summary = json.loads(checkpoint_summary_path(ckpt.path).read_text())
+    assert summary == {
+        "env_steps": state["n_steps"],
+        "episodes": len(state["result"].episodes),
+        "elapsed_s": state["elapsed_s"],
+    }
+    # the last checkpoint came at an episode end: its logs are the finished run's up to there
+    assert state["result"].episodes == result.episodes[: summary["episodes"]]
+    assert state["n_steps"] == state["result"].episodes[-1].env_steps
+
+
+def test_checkpoints_are_due_at_the_first_episode_end_past_each_multiple():
+    ckpt = Checkpoint("unused", every=500)
+    assert [ckpt.due_after(n) for n in (0, 499, 500, 1021, 1500)] == [500, 500, 1000, 1500, 2000]
