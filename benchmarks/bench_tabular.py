@@ -11,11 +11,11 @@ which filters out other processes' load on a shared machine), as process CPU tim
   state the policy drives the env into (contacts), so this is the env cost of the same
   trajectories, the fair baseline for "what the agent adds". For the sweep the runs' envs are
   stepped round-robin, as the sweep does;
-* **lone**: one tabular run (`mjinspect.agents.tabular.Lockstep` of one run), evaluation off;
+* **lone**: one tabular run (`mjinspect.agents.lockstep.Lockstep` of one run), evaluation off;
 * **lone, batch path**: the same run forced through the batched path (why a lone run takes the
   scalar path);
 * **sweep**: ``--alphas`` × ``--seeds`` runs in lockstep in one process
-  (`mjinspect.agents.tabular.train_lockstep`), 5 α × 2 seeds by default.
+  (`mjinspect.agents.lockstep.train_lockstep`), 5 α × 2 seeds by default.
 
 Prints µs per env step and the ratios lone / raw and sweep / raw (targets: ≤ 1.30 and ≤ 1.10).
 The rollout statistics for the bounds are computed once, outside the clock, and so is building
@@ -35,7 +35,7 @@ from collections.abc import Callable
 import gymnasium as gym
 import numpy as np
 
-from mjinspect.agents import tabular
+from mjinspect.agents import lockstep, tabular
 from mjinspect.stats import rollout_stats
 
 
@@ -112,7 +112,7 @@ def tabular_runs(
     if record:
         envs = [Recorder(e) for e in envs]
     start = time.process_time()
-    group = tabular.Lockstep(envs, cfgs, seeds, stats=stats)
+    group = lockstep.Lockstep(envs, cfgs, seeds, stats=stats)
     SETUP[len(cfgs)] = min(SETUP.get(len(cfgs), float("inf")), time.process_time() - start)
 
     def loop() -> int:

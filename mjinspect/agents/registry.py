@@ -80,7 +80,7 @@ class AlgoSpec:
 
 
 def _tabular(name: str) -> AlgoSpec:
-    from mjinspect.agents import tabular
+    from mjinspect.agents import lockstep, tabular
 
     def preflight(env: Env, cfg: tabular.TabularConfig) -> Preflight:
         disc = tabular.discretization(env, cfg)
@@ -92,11 +92,11 @@ def _tabular(name: str) -> AlgoSpec:
         presets={k: dataclasses.replace(v, algo=name) for k, v in tabular.PRESETS.items()},
         budgets={k: Budget(**v) for k, v in tabular.DEFAULT_BUDGETS.items()},
         train=tabular.train,
-        train_lockstep=tabular.train_lockstep,
-        lockstep_fields=tabular.LOCKSTEP_FIELDS,
+        train_lockstep=lockstep.train_lockstep,
+        lockstep_fields=lockstep.LOCKSTEP_FIELDS,
         fixed={"algo": name},
         preflight=preflight,
-        group_key=tabular.group_key,
+        group_key=lockstep.group_key,
     )
 
 

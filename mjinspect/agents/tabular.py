@@ -30,26 +30,23 @@ block of uniforms (explore when below ε) and random actions, the action after e
 using entry ``t mod 256``. A run's numbers therefore depend only on its seed and config, never on
 which runs share its process, and the same seed gives the same run.
 
-**Vectorized lockstep.** `train_lockstep` trains several runs of one env and algorithm together
-(seeds and grid points of a sweep): each run steps its own env, and the agents' work is a few
-numpy calls across runs on stacked tables ``(n_runs * n_rows x n_cols)``: the observations'
-table rows in one comparison and one product, the next rows' values in one gather, the greedy
-actions in one ``argmax``. A lone run with a joint action table takes a scalar path instead
-(numpy's per-call overhead would cost more than the arithmetic). The paths do the same float
-operations in the same order, so they give bit-identical tables and records; the tests check it.
-Episode returns and reward-term sums are added in step order in both.
-
 **Evaluation.** Every ``eval_interval`` training env steps (at the first episode end after each
 multiple) and once at the end, ``eval_episodes`` greedy episodes (ε = 0) on the run's env, recorded
 apart from the training returns.
 
 **Budget.** ``episodes=N`` trains N whole episodes; ``steps=N`` stops after exactly N env steps
 (the unfinished last episode is not logged; its steps count).
+
+**Code.** `train` trains one run: `discretization` sets up the buckets and the table layout,
+`RunState` holds the run's generator, logs and evaluations, `Tables` its Q table, and
+`scalar_loop` steps the env and makes the TD step on Python scalars. Several runs of one env are
+trained together by `mjinspect.agents.lockstep`, whose batch loop also trains a lone run with a
+factored table; the loops do the same float operations in the same order, so a run's record does
+not depend on the path or the group that trained it.
 """
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import time
 from collections.abc import Callable, Sequence
@@ -67,17 +64,12 @@ from mjinspect.agents.discretize import (
     ObsStats,
     StateEncoder,
     TableLayout,
-    TableTooLarge,
     choose_layout,
-    format_bytes,
     obs_bounds,
 )
-from mjinspect.report import RolloutStats
 
 Algo = Literal["qlearning", "sarsa"]
 ALGOS: tuple[str, ...] = ("qlearning", "sarsa")
-# Called after each training episode with (run position in the lockstep group, episode, log).
-LockstepHook = Callable[[int, int, EpisodeLog], None]
 # Each run draws its ε-greedy uniforms and random actions in blocks of BLOCK of its own env
 # steps (the action after env step t uses entry t mod BLOCK), plus one draw per episode for the
 # episode's first action.
@@ -169,20 +161,6 @@ DEFAULT_BUDGETS: dict[str, dict[str, int | None]] = {
     "paper": {"episodes": 500, "steps": None},
     "default": {"episodes": 500, "steps": None},
 }
-# Config fields that may differ between the runs of one lockstep group.
-LOCKSTEP_FIELDS: frozenset[str] = frozenset(
-    {
-        "alpha",
-        "gamma",
-        "epsilon_schedule",
-        "epsilon_start",
-        "epsilon_min",
-        "epsilon_divisor",
-        "q_init",
-        "eval_interval",
-        "eval_episodes",
-    }
-)
 
 
 def epsilon(cfg: TabularConfig, episode: int) -> float:
@@ -396,8 +374,19 @@ def discretization(
 # --------------------------------------------------------------------------- one run's state
 
 
-class _Run:
-    """Per-run bookkeeping shared by the scalar and the batch loop."""
+class RunState:
+    """One run's generator, episode counters, logs and evaluations, for either training loop.
+
+    The loops set ``ret``, ``length``, ``terms`` and ``env_steps`` before `end_episode`; the
+    rest is kept here.
+
+    Args:
+        env: the run's env.
+        cfg: its config.
+        seed: seeds its one generator.
+        disc: the discretization (shared by the runs of a lockstep group).
+        longest: where evaluation episodes stop (the env's time limit, `longest_episode`).
+    """
 
     def __init__(
         self, env: Env, cfg: TabularConfig, seed: int, disc: Discretization, longest: int
@@ -419,6 +408,7 @@ class _Run:
         self.started = time.perf_counter()
 
     def reset(self, *, seeded: bool) -> np.ndarray:
+        """Reset the env (with a seed drawn from the run's generator if ``seeded``), flat obs."""
         seed = int(self.rng.integers(2**31 - 1)) if seeded else None
         obs, _ = self.env.reset(seed=seed)
         return np.asarray(obs, dtype=np.float64).reshape(-1)
@@ -440,6 +430,7 @@ class _Run:
         return obs, epsilon(self.cfg, self.episode), u0, r0
 
     def first_info(self, info: dict[str, Any]) -> None:
+        """Learn the ``reward_*`` terms to sum from the first step's ``info``."""
         self.term_keys = tuple(k for k in info if k.startswith("reward_"))
         self.terms = dict.fromkeys(self.term_keys, 0.0)
 
@@ -450,6 +441,7 @@ class _Run:
             self.key_chunks = [np.unique(np.concatenate(self.key_chunks))]
 
     def end_episode(self, terminated: bool, hook: Callable[[EpisodeLog], None] | None) -> None:
+        """Log the episode that just ended (and hand it to ``hook``); count it."""
         log = EpisodeLog(
             ret=float(self.ret),
             length=self.length,
@@ -463,6 +455,7 @@ class _Run:
         self.episode += 1
 
     def eval_due(self) -> bool:
+        """Whether ``env_steps`` has reached the next evaluation point."""
         return self.next_eval is not None and self.env_steps >= self.next_eval
 
     def evaluate(self, greedy: Callable[[int], np.ndarray]) -> None:
@@ -491,6 +484,7 @@ class _Run:
                 self.next_eval += self.cfg.eval_interval
 
     def finish(self, greedy: Callable[[int], np.ndarray]) -> TrainResult:
+        """The final evaluation (unless one was just made), then the result with its notes."""
         evals = self.result.evals
         if self.cfg.eval_episodes and (not evals or evals[-1].env_steps != self.env_steps):
             self.evaluate(greedy)
@@ -520,8 +514,13 @@ class _Run:
 # --------------------------------------------------------------------------- tables
 
 
-class _Tables:
-    """Stacked float32 tables of a lockstep group, joint or factored."""
+class Tables:
+    """Stacked float32 Q tables, joint or factored: run ``i`` owns rows ``i * n_rows …``.
+
+    Args:
+        disc: the discretization (its layout gives the shape).
+        cfgs: one config per run (``q_init`` fills each run's rows; ``algo`` is shared).
+    """
 
     def __init__(self, disc: Discretization, cfgs: Sequence[TabularConfig]) -> None:
         self.disc = disc
@@ -561,6 +560,7 @@ class _Tables:
         return lambda row: grid.values[dims, q[base + row].argmax(axis=1)]
 
     def select(self, rows: np.ndarray, explore: np.ndarray, rand: np.ndarray) -> np.ndarray:
+        """`joint_select` or `factored_select` on these tables."""
         if self.joint:
             return joint_select(self.q, rows, explore, rand)
         return factored_select(self.q, rows, explore, rand)
@@ -574,15 +574,37 @@ class _Tables:
 # --------------------------------------------------------------------------- training loops
 
 
-def _longest_episode(env: Env) -> int:
+def longest_episode(env: Env) -> int:
+    """The env's time limit (1000 steps without one): where evaluation episodes stop."""
     spec = env.spec
     return int(spec.max_episode_steps if spec is not None and spec.max_episode_steps else 1000)
 
 
-def _loop_scalar(
-    run: _Run, tables: _Tables, steps: int | None, episodes: int | None, hook: LockstepHook | None
+def check_budget(steps: int | None, episodes: int | None) -> None:
+    """Raise ``ValueError`` unless exactly one of ``steps`` and ``episodes`` is given, and >= 1."""
+    if (steps is None) == (episodes is None):
+        raise ValueError("give exactly one budget: steps=N or episodes=N")
+    budget = steps if steps is not None else episodes
+    if budget is None or budget < 1:
+        raise ValueError(f"the budget must be at least 1, got {budget}")
+
+
+def scalar_loop(
+    run: RunState,
+    tables: Tables,
+    *,
+    steps: int | None,
+    episodes: int | None,
+    on_episode: EpisodeHook | None,
 ) -> None:
-    """A lone run with a joint table: the TD step of `joint_td_step` on Python scalars."""
+    """A lone run with a joint table: the TD step of `joint_td_step` on Python scalars.
+
+    Args:
+        run: the run (its env, config, generator and logs).
+        tables: its table (a joint one, of one run).
+        steps, episodes: the budget (exactly one).
+        on_episode: called after each training episode with ``(episode, log)``.
+    """
     enc = run.disc.encoder
     key_one, row_one = enc.key_function(), enc.row_one
     mixed = enc.mode == "mixed_radix"
@@ -592,7 +614,7 @@ def _loop_scalar(
     sarsa = tables.sarsa
     alpha, gamma = run.cfg.alpha, run.cfg.gamma
     env_step = run.env.step
-    on_end = None if hook is None else (lambda log: hook(0, run.episode, log))
+    on_end = None if on_episode is None else (lambda log: on_episode(run.episode, log))
     greedy = tables.greedy_of(0)
     max_steps = -1 if steps is None else steps
 
@@ -632,6 +654,7 @@ def _loop_scalar(
         key = key_one(obs)
         keys.append(key)
         next_row = key if mixed else row_one(key)
+        # choose a' ε-greedily, then move Q(s, a) toward r + γ B (`joint_td_step` on floats)
         nrow = q[next_row]
         g = int(nrow.argmax())
         next_a = rj[p] if u[p] < eps else g
@@ -658,348 +681,7 @@ def _loop_scalar(
             ret, started, terms = 0.0, env_steps, run.terms
 
 
-def _ordered_sum(values: list[Any]) -> float:
-    """``0.0 + v0 + v1 + …`` in order (what ``+=`` step by step gives), in one numpy call."""
-    if not values:
-        return 0.0
-    kind = np.result_type(values[0])  # as the scalar loop's sum takes the values' own type
-    array = np.fromiter(values, dtype=kind, count=len(values))
-    return float(np.add.accumulate(array)[-1])
-
-
-class _BatchRows:
-    """Observations of the active runs → their table rows, in few numpy calls.
-
-    Mixed radix: one comparison into ``above`` (whose right block is the identity) and one
-    product with ``[weights, base]`` give ``key + base`` at once. Hashed: keys, then
-    ``fmix64(key) mod rows + base``.
-    """
-
-    def __init__(self, enc: StateEncoder, base: np.ndarray) -> None:
-        self.enc = enc
-        self.base = base
-        n, b = base.size, enc.buckets
-        self.width = b.dim * (b.k - 1)
-        self.mixed = enc.mode == "mixed_radix"
-        self.edges = b.edges.reshape(-1) if b.k == 2 else b.edges
-        self.above = np.zeros((n, self.width + (n if self.mixed else 0)), dtype=bool)
-        if self.mixed:
-            self.above[:, self.width :] = np.eye(n, dtype=bool)
-            self.weights = np.concatenate((enc.weights, base.astype(np.int64)))
-        else:
-            self.weights = enc.weights
-        view = self.above[:, : self.width]
-        self.out = view if b.k == 2 else view.reshape(n, b.dim, b.k - 1)
-
-    def rows(self, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """``(n,)`` rows of the stacked tables and ``(n,)`` keys to log (rows, for mixed radix)."""
-        if self.enc.buckets.k == 2:
-            np.greater_equal(obs, self.edges, out=self.out)
-        else:
-            np.greater_equal(obs[:, :, None], self.edges, out=self.out)
-        if self.mixed:
-            rows = self.above.dot(self.weights)
-            return rows, rows
-        keys = self.above.dot(self.weights)
-        return self.enc.rows(keys) + self.base, keys
-
-    def logged_keys(self, logged: np.ndarray, j: int) -> np.ndarray:
-        """Run ``j``'s logged values → its state keys."""
-        return logged - self.base[j] if self.mixed else logged
-
-
-def _loop_batch(
-    runs: list[_Run],
-    tables: _Tables,
-    steps: int | None,
-    episodes: int | None,
-    hook: LockstepHook | None,
-) -> None:
-    """Runs in lockstep: each steps its env, the TD arithmetic is one numpy call across runs.
-
-    Every active run steps once per iteration, so one counter ``t`` is the env-step count of all
-    of them and the draw blocks of all runs turn over together; per-run state lives in arrays
-    indexed by the run's position among the active runs, compacted when a run finishes.
-    """
-    disc = runs[0].disc
-    enc = disc.encoder
-    n, m = len(runs), disc.grid.dim
-    key_one, row_one = enc.key_one, enc.row_one
-    select, td_step, env_actions_of = tables.select, tables.td_step, tables.env_actions
-    q, sarsa = tables.q, tables.sarsa
-    origin = list(range(n))  # position in the group, for table offsets and hooks
-    base = np.arange(n, dtype=np.intp) * tables.n_rows
-    alpha: Any = [r.cfg.alpha for r in runs]
-    gamma = [r.cfg.gamma for r in runs]
-    discount: Any = list(gamma)
-    if not tables.joint:  # the factored step is numpy throughout
-        alpha, discount = np.array(alpha), np.array(discount)
-    eps = np.zeros(n, dtype=np.float64)
-    uniforms = np.zeros((n, BLOCK), dtype=np.float64)
-    explore = np.zeros((n, BLOCK), dtype=bool)  # uniforms < ε of the run's current episode
-    rand = np.zeros((n, BLOCK) if tables.joint else (n, BLOCK, m), dtype=np.int64)
-    logged = np.zeros((n, BLOCK), dtype=np.intp if enc.mode == "mixed_radix" else np.uint64)
-    rows = np.zeros(n, dtype=np.intp)
-    actions = np.zeros(n if tables.joint else (n, m), dtype=np.int64)
-    greedy = [tables.greedy_of(j * tables.n_rows) for j in range(n)]
-    started = [0] * n  # t at the episode's start
-    max_steps = -1 if steps is None else steps
-    step_fns = [run.env.step for run in runs]
-    obs_list: list[Any] = [None] * n
-    obs_now = np.zeros((n, enc.buckets.dim), dtype=np.float64)
-    obs_flat = obs_now.reshape(-1)
-    reward_list: list[float] = [0.0] * n
-    # this episode's rewards and infos per run, summed in order when it ends (as the scalar
-    # loop sums them step by step), which keeps the per-step Python work to two appends
-    ep_rewards: list[list[float]] = [[] for _ in range(n)]
-    ep_infos: list[list[dict[str, Any]]] = [[] for _ in range(n)]
-    joint_rows = list(tables.action_table) if tables.joint else []  # one array per joint action
-    batch_rows = _BatchRows(enc, base)
-    run_index = np.arange(n)
-    t = 0
-    first = 1  # column 0 of the first block is never written (t starts at 1)
-
-    def refill(j: int) -> None:
-        u, rb = runs[j].new_block()
-        uniforms[j] = u
-        np.less(u, eps[j], out=explore[j])
-        rand[j] = tables.rand_actions(rb)
-
-    def flush(j: int, upto: int) -> None:
-        runs[j].log_keys(batch_rows.logged_keys(logged[j, first:upto], j))
-
-    def begin(j: int) -> None:
-        run = runs[j]
-        obs, eps[j], u0, r0 = run.start_episode()
-        p = t % BLOCK  # the episode's ε applies from the next block entry on
-        np.less(uniforms[j, p + 1 :], eps[j], out=explore[j, p + 1 :])
-        discount[j] = gamma[j]
-        key = key_one(obs)
-        run.key_chunks.append(np.array([key], dtype=enc.key_dtype))
-        rows[j] = base[j] + row_one(key)
-        actions[j] = select(
-            rows[j : j + 1], np.array([u0 < eps[j]]), tables.rand_actions(r0[None])
-        )[0]
-        ep_rewards[j] = []
-        ep_infos[j] = []
-        started[j] = t
-
-    def settle(j: int) -> None:
-        """Sum run ``j``'s episode so far into its return and reward terms.
-
-        ``np.add.accumulate`` adds strictly in step order, as the scalar loop's ``+=`` does, so
-        both give the same floats.
-        """
-        run = runs[j]
-        infos = ep_infos[j]
-        if run.term_keys is None and infos:
-            run.first_info(infos[0])
-        run.ret = _ordered_sum(ep_rewards[j])
-        run.terms = {k: _ordered_sum([i[k] for i in infos]) for k in run.term_keys or ()}
-        run.env_steps, run.length = t, t - started[j]
-
-    for j in range(n):
-        refill(j)
-        begin(j)
-    while runs:
-        if tables.joint:
-            env_actions = [joint_rows[a] for a in actions.tolist()]
-        else:
-            env_actions = env_actions_of(actions)
-        ended: list[tuple[int, bool, bool]] = []
-        t += 1
-        for j in range(len(step_fns)):
-            obs_list[j], r, te, tr, info = step_fns[j](env_actions[j])
-            reward_list[j] = r = float(r)  # a Python float: cheap arithmetic in the TD step
-            ep_rewards[j].append(r)
-            ep_infos[j].append(info)
-            if te or tr:
-                ended.append((j, te, tr))
-                if te:
-                    discount[j] = 0.0
-        p = t % BLOCK
-        if p == 0:
-            for j in range(len(runs)):
-                flush(j, BLOCK)
-                refill(j)
-            first = 0
-        np.concatenate(obs_list, out=obs_flat)
-        next_rows, keys = batch_rows.rows(obs_now)
-        logged[:, p] = keys
-        actions = td_step(
-            q, rows, actions, reward_list, discount, next_rows, explore[:, p], rand[:, p], alpha,
-            sarsa=sarsa, run_index=run_index,
-        )  # fmt: skip
-        rows = next_rows
-        if not ended and t != max_steps:
-            continue
-        finished = []
-        for j, te, _ in ended:
-            run = runs[j]
-            settle(j)
-            p_ = origin[j]
-            run.end_episode(
-                te, None if hook is None else (lambda log, p_=p_, r=run: hook(p_, r.episode, log))
-            )
-            if run.eval_due():
-                run.evaluate(greedy[j])
-            if run.episode == episodes or t == max_steps:
-                finished.append(j)
-            else:
-                begin(j)
-        if t == max_steps:  # the step budget ends every run here, mid-episode or not
-            for j in range(len(runs)):
-                if j not in finished:
-                    settle(j)
-                flush(j, p + 1)
-            return
-        if finished:
-            for j in finished:
-                flush(j, p + 1)
-            keep = [j for j in range(len(runs)) if j not in finished]
-            idx = np.array(keep, dtype=np.intp)
-            runs = [runs[j] for j in keep]
-            step_fns = [step_fns[j] for j in keep]
-            obs_list = [obs_list[j] for j in keep]
-            obs_now = obs_now[idx]
-            obs_flat = obs_now.reshape(-1)
-            reward_list = [reward_list[j] for j in keep]
-            ep_rewards = [ep_rewards[j] for j in keep]
-            ep_infos = [ep_infos[j] for j in keep]
-            origin = [origin[j] for j in keep]
-            greedy = [greedy[j] for j in keep]
-            gamma = [gamma[j] for j in keep]
-            started = [started[j] for j in keep]
-            base, eps = base[idx], eps[idx]
-            alpha = [alpha[j] for j in keep] if tables.joint else alpha[idx]
-            discount = [discount[j] for j in keep] if tables.joint else discount[idx]
-            rows, actions = rows[idx], actions[idx]
-            uniforms, explore, rand, logged = uniforms[idx], explore[idx], rand[idx], logged[idx]
-            batch_rows = _BatchRows(enc, base)
-            run_index = np.arange(len(keep))
-
-
-# --------------------------------------------------------------------------- public entry points
-
-
-def _check_budget(steps: int | None, episodes: int | None) -> None:
-    if (steps is None) == (episodes is None):
-        raise ValueError("give exactly one budget: steps=N or episodes=N")
-    budget = steps if steps is not None else episodes
-    if budget is None or budget < 1:
-        raise ValueError(f"the budget must be at least 1, got {budget}")
-
-
-def group_key(cfg: TabularConfig) -> tuple[Any, ...]:
-    """Config values that all runs of one lockstep group must share."""
-    return tuple(
-        (f.name, getattr(cfg, f.name))
-        for f in dataclasses.fields(cfg)
-        if f.name not in LOCKSTEP_FIELDS
-    )
-
-
-class Lockstep:
-    """Several runs of one env id and algorithm, trained together (see the module docstring).
-
-    Args:
-        envs: one env per run, all built from the same id and kwargs.
-        cfgs: one config per run; they may differ only in `LOCKSTEP_FIELDS`.
-        seeds: one seed per run.
-        stats: observation statistics for the bounds (default: a rollout of ``envs[0]`` with
-            the config's ``stats_steps``/``stats_seed``).
-
-    Raises:
-        TableTooLarge: the group's tables do not fit ``max_table_bytes``.
-        ValueError: mismatched arguments or configs.
-    """
-
-    def __init__(
-        self,
-        envs: Sequence[Env],
-        cfgs: Sequence[TabularConfig],
-        seeds: Sequence[int],
-        *,
-        stats: RolloutStats | ObsStats | None = None,
-    ) -> None:
-        n = len(envs)
-        if n == 0 or len(cfgs) != n or len(seeds) != n:
-            raise ValueError("give one env, one config and one seed per run")
-        key = group_key(cfgs[0])
-        for cfg in cfgs[1:]:
-            if group_key(cfg) != key:
-                raise ValueError(
-                    "runs of one lockstep group may differ only in "
-                    + ", ".join(sorted(LOCKSTEP_FIELDS))
-                )
-        self.discretization = discretization(envs[0], cfgs[0], stats=stats)
-        layout = self.discretization.layout
-        total = n * layout.table_bytes
-        if total > cfgs[0].max_table_bytes:
-            raise TableTooLarge(
-                f"{n} runs in one process need {format_bytes(total)} of Q tables "
-                f"({format_bytes(layout.table_bytes)} each) but max_table_bytes is "
-                f"{format_bytes(cfgs[0].max_table_bytes)}; run fewer runs per process or raise it"
-            )
-        longest = _longest_episode(envs[0])
-        self._runs = [
-            _Run(env, cfg, seed, self.discretization, longest)
-            for env, cfg, seed in zip(envs, cfgs, seeds, strict=True)
-        ]
-        self._tables = _Tables(self.discretization, cfgs)
-        self._trained = False
-
-    def table(self, run: int) -> np.ndarray:
-        """Run ``run``'s Q table: ``(n_rows x k**m)`` (joint) or ``(n_rows x m x k)``, a view."""
-        rows = self._tables.n_rows
-        return self._tables.q[run * rows : (run + 1) * rows]
-
-    def train(
-        self,
-        *,
-        steps: int | None = None,
-        episodes: int | None = None,
-        on_episode: LockstepHook | None = None,
-        batch: bool | None = None,
-    ) -> list[TrainResult]:
-        """Train every run for the budget (once).
-
-        Args:
-            steps, episodes: the budget of every run (exactly one of them).
-            on_episode: called after each training episode with ``(run, episode, log)``.
-            batch: True forces the batch path even for a lone run (for comparisons); by default
-                a lone run with a joint table takes the scalar path.
-
-        Returns:
-            One `TrainResult` per run, in order; ``notes`` holds the discretization and visits.
-        """
-        _check_budget(steps, episodes)
-        if self._trained:
-            raise RuntimeError("a Lockstep group trains once; build a new one")
-        self._trained = True
-        runs, tables = self._runs, self._tables
-        if len(runs) == 1 and tables.joint and not batch:
-            _loop_scalar(runs[0], tables, steps, episodes, on_episode)
-        else:
-            _loop_batch(list(runs), tables, steps, episodes, on_episode)
-        return [run.finish(tables.greedy_of(j * tables.n_rows)) for j, run in enumerate(runs)]
-
-
-def train_lockstep(
-    envs: Sequence[Env],
-    cfgs: Sequence[TabularConfig],
-    seeds: Sequence[int],
-    *,
-    steps: int | None = None,
-    episodes: int | None = None,
-    on_episode: LockstepHook | None = None,
-    stats: RolloutStats | ObsStats | None = None,
-    batch: bool | None = None,
-) -> list[TrainResult]:
-    """``Lockstep(envs, cfgs, seeds, stats=stats).train(...)``: see `Lockstep`."""
-    _check_budget(steps, episodes)
-    group = Lockstep(envs, cfgs, seeds, stats=stats)
-    return group.train(steps=steps, episodes=episodes, on_episode=on_episode, batch=batch)
+# --------------------------------------------------------------------------- the entry point
 
 
 def train(
@@ -1011,7 +693,7 @@ def train(
     episodes: int | None = None,
     on_episode: EpisodeHook | None = None,
 ) -> TrainResult:
-    """Train one run (the ``n_runs = 1`` case of `train_lockstep`).
+    """Train one run.
 
     Args:
         env: the env.
@@ -1021,7 +703,19 @@ def train(
         on_episode: called after each training episode with ``(episode, log)``.
 
     Returns:
-        The `TrainResult`.
+        The `TrainResult`; ``notes`` holds the discretization and visits.
     """
-    hook = None if on_episode is None else (lambda _run, ep, log: on_episode(ep, log))
-    return train_lockstep([env], [cfg], [seed], steps=steps, episodes=episodes, on_episode=hook)[0]
+    check_budget(steps, episodes)
+    disc = discretization(env, cfg)
+    run = RunState(env, cfg, seed, disc, longest_episode(env))
+    tables = Tables(disc, [cfg])
+    if tables.joint:
+        scalar_loop(run, tables, steps=steps, episodes=episodes, on_episode=on_episode)
+    else:
+        # factored tables take the numpy batch loop, as a lockstep group of one (that module
+        # builds on this one, hence the import here)
+        from mjinspect.agents.lockstep import BatchLoop
+
+        hook = None if on_episode is None else (lambda _run, ep, log: on_episode(ep, log))
+        BatchLoop([run], tables, steps=steps, episodes=episodes, on_episode=hook).run()
+    return run.finish(tables.greedy_of(0))
