@@ -232,12 +232,12 @@ def test_soft_update_math():
 
 def test_action_scaling_maps_unit_box_to_bounds():
     space = gym.spaces.Box(low=np.array([-3.0, 0.0]), high=np.array([3.0, 2.0]), dtype=np.float32)
-    scale = ddpg._ActionScale(space)
+    scale = ddpg.ActionScale(space)
     np.testing.assert_allclose(scale(np.array([-1.0, -1.0])), [-3.0, 0.0])
     np.testing.assert_allclose(scale(np.array([1.0, 1.0])), [3.0, 2.0])
     np.testing.assert_allclose(scale(np.array([0.0, 0.5])), [0.0, 1.5])
     with pytest.raises(ValueError, match="bounded"):
-        ddpg._ActionScale(gym.spaces.Box(-np.inf, np.inf, (1,)))
+        ddpg.ActionScale(gym.spaces.Box(-np.inf, np.inf, (1,)))
 
 
 # --- config and presets --------------------------------------------------------------------------

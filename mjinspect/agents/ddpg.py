@@ -463,8 +463,15 @@ class DDPGAgent:
         return critic_loss, mean_q
 
 
-class _ActionScale:
-    """Maps [-1, 1] actions to a Box's bounds: ``low + (a + 1)(high − low)/2``."""
+class ActionScale:
+    """Maps [-1, 1] actions to a Box's bounds: ``low + (a + 1)(high − low)/2``.
+
+    Args:
+        space: a bounded Box action space.
+
+    Raises:
+        ValueError: a bound is infinite.
+    """
 
     def __init__(self, space: gymnasium.spaces.Box) -> None:
         low = np.asarray(space.low, dtype=np.float64)
@@ -476,6 +483,7 @@ class _ActionScale:
         self.dtype = space.dtype
 
     def __call__(self, a: np.ndarray) -> np.ndarray:
+        """The env action for ``a`` in [-1, 1], in the space's dtype."""
         return (self.low + (a + 1.0) * self.half_range).astype(self.dtype)
 
 
@@ -504,7 +512,7 @@ def evaluate(
     env: gymnasium.Env,
     *,
     episodes: int,
-    scale: _ActionScale,
+    scale: ActionScale,
     env_steps: int,
     seed: int | None = None,
 ) -> EvalPoint:
@@ -590,7 +598,7 @@ def train(
     if not isinstance(act_space, gymnasium.spaces.Box) or len(act_space.shape) != 1:
         raise ValueError(f"DDPG needs a 1-D Box action space, got {act_space}")
     obs_dim, act_dim = obs_space.shape[0], act_space.shape[0]
-    scale = _ActionScale(act_space)
+    scale = ActionScale(act_space)
 
     rng = np.random.default_rng(seed)
     agent = DDPGAgent(obs_dim, act_dim, cfg, rng=rng)
