@@ -657,7 +657,7 @@ def train(
         while (steps is None or run.n_steps < steps) and (
             episodes is None or len(run.result.episodes) < episodes
         ):
-            # collect: uniform random actions first, then the actor's plus noise
+            # random actions until learning starts, so the first batches sample a broad spread
             if run.n_steps < cfg.learning_starts:
                 action = rng.uniform(-1.0, 1.0, size=act_dim).astype(np.float32)
             else:
@@ -666,7 +666,6 @@ def train(
                 np.clip(action, -1.0, 1.0, out=action)
             next_obs, reward, terminated, truncated, info = env.step(scale(action))
             run.n_steps += 1
-            # store
             next32 = np.asarray(next_obs, dtype=np.float32)
             buffer.add(obs32, action, float(reward), next32, bool(terminated))
             ep_return += float(reward)
@@ -675,7 +674,6 @@ def train(
                 if key.startswith("reward_"):
                     ep_terms[key] = ep_terms.get(key, 0.0) + float(value)
 
-            # sample and update
             if run.n_steps >= cfg.learning_starts and run.n_steps % cfg.train_freq == 0:
                 for _ in range(cfg.gradient_steps):
                     batch = buffer.sample(cfg.batch_size, rng)
@@ -702,7 +700,6 @@ def train(
             else:
                 obs32 = next32
 
-            # evaluate
             if do_eval and cfg.eval_interval > 0 and run.n_steps % cfg.eval_interval == 0:
                 run_eval()
         if do_eval and (not run.result.evals or run.result.evals[-1].env_steps != run.n_steps):
