@@ -18,18 +18,15 @@ def run(*args: str):
     return runner.invoke(app, list(args))
 
 
+# One case per kind of UserError; what each message says is tested where it is raised
+# (test_targets.py for ids, kwargs, files and --import).
 @pytest.mark.parametrize(
     ("args", "expected"),
     [
         (["describe", "Antt-v5"], "Did you mean Ant-v5"),
         (["describe", "Ant-v2"], "needs mujoco-py"),
-        (["describe", "HalfCheetah-v3"], "use HalfCheetah-v4 or HalfCheetah-v5"),
-        (["describe", "CartPole-v1"], "is not a MuJoCo env"),
-        (["describe", "Pusher-v4"], "mujoco<3"),
         (["describe", "Ant-v5", "--kw", "ctrl_cost_weigt=1"], "Did you mean 'ctrl_cost_weight'"),
         (["describe", "Ant-v5", "--kw", "ctrl_cost_weight=abc"], "expects float, got str"),
-        (["describe", "Ant-v5", "--kw", "healthy_z_range=0.5"], "expects tuple[float, float]"),
-        (["describe", "Ant-v5", "--kw", "terminate_when_unhealthy=1"], "expects bool"),
         (["describe", "Ant-v5", "--kw", "novalue"], "write name=value"),
         (["describe", "missing/model.xml"], "no such file"),
         (["describe", "Ant-v5", "--import", "no_such_module_xyz"], "could not import"),
@@ -41,14 +38,10 @@ def test_bad_input_is_one_line_exit_2(args, expected):
     assert expected in line
 
 
-def test_malformed_mjcf_reports_mujoco_message_with_line(tmp_path):
+def test_malformed_mjcf_is_one_line(tmp_path):
     bad = tmp_path / "bad.xml"
     bad.write_text("<mujoco>\n<worldbody>\n<geom size='x'/>\n</worldbody>\n</mujoco>\n")
-    line = one_error_line(run("describe", str(bad)))
-    assert "bad format in attribute 'size'" in line and "line 3" in line
-    broken = tmp_path / "broken.xml"
-    broken.write_text("<mujoco><worldbody><body>")
-    assert "XML" in one_error_line(run("describe", str(broken)))
+    assert "bad format in attribute 'size'" in one_error_line(run("describe", str(bad)))
 
 
 def test_unwritable_output(tmp_path):

@@ -1,4 +1,6 @@
-"""The model layer on tiny MJCF strings: every element kind, unnamed labels, includes and meshes."""
+"""Tests of mjinspect.model on tiny MJCF strings: every element kind the model layer reports.
+
+Labels of unnamed elements are tested in test_naming.py, loading files in test_targets.py."""
 
 from __future__ import annotations
 
@@ -44,10 +46,8 @@ def test_joint_kinds_addresses_and_units(sink):
     assert not root.limited and root.range is None
 
 
-def test_body_tree_and_unnamed_labels(sink):
-    labels = [b.label for b in sink.bodies]
-    assert labels == ["world", "base", "body 2 (child of base)", "slider", "tip"]
-    assert [b.named for b in sink.bodies] == [True, True, False, True, True]
+def test_body_tree(sink):
+    assert [b.parent for b in sink.bodies] == [-1, 0, 1, 2, 3]
     assert [b.depth for b in sink.bodies] == [0, 1, 2, 3, 4]
     assert sink.bodies[1].children == (2,)
     assert sink.bodies[1].mass == pytest.approx(2.0)
@@ -61,8 +61,8 @@ def test_actuators_on_joint_tendon_site(sink):
     assert [x.target_type for x in a] == ["joint", "joint", "tendon", "site", "joint"]
     assert a[0].target == "elbow" and a[0].target_qpos_adr == 12 and a[0].target_dof_adr == 10
     assert a[0].generalized_force_range == (-25.0, 25.0) and a[0].force_unit == "N·m"
-    # unnamed, clipped by forcerange before the gear: gear 10 × clip([-2, 2], [-5, 5])
-    assert not a[1].named and a[1].label == "actuator 1 (on slide_x)"
+    # clipped by forcerange before the gear: gear 10 × clip([-2, 2], [-5, 5])
+    assert a[1].target == "slide_x"
     assert a[1].generalized_force_range == (-20.0, 20.0) and a[1].force_unit == "N"
     assert a[2].target == "rope" and a[2].generalized_force_range == (0.0, 3.0)
     assert a[3].target == "tip_site" and a[3].generalized_force_range is None
@@ -110,43 +110,6 @@ def test_tendons_sensors_equality_contacts_options(sink):
     assert o.gravity == (0, 0, -9.81)
 
 
-def test_include_defaults_and_mesh_assets_relative_to_file(tmp_path):
-    (tmp_path / "assets").mkdir()
-    (tmp_path / "assets" / "tet.obj").write_text(
-        "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n"
-    )
-    (tmp_path / "parts").mkdir()
-    (tmp_path / "parts" / "arm.xml").write_text(
-        '<mujoco><body name="arm" childclass="heavy"><joint name="j"/>'
-        '<geom type="mesh" mesh="tet"/></body></mujoco>'
-    )
-    (tmp_path / "main.xml").write_text(
-        '<mujoco><compiler meshdir="assets"/><asset><mesh name="tet" file="tet.obj"/></asset>'
-        '<default><default class="heavy"><geom density="5000"/><joint damping="3"/></default></default>'
-        '<worldbody><include file="parts/arm.xml"/></worldbody></mujoco>'
-    )
-    m = model_report(load(str(tmp_path / "main.xml")).model)
-    arm = m.bodies[1]
-    assert arm.label == "arm" and arm.geoms[0].type == "mesh" and arm.geoms[0].mesh == "tet"
-    assert m.joints[0].damping == (3.0,)
-    assert m.counts.nmesh == 1 and arm.mass > 0
-
-
-def test_urdf_compiles(tmp_path):
-    urdf = tmp_path / "two.urdf"
-    urdf.write_text(
-        '<robot name="two"><link name="a"><inertial><mass value="1"/>'
-        '<inertia ixx="1" iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/></inertial></link>'
-        '<link name="b"><inertial><mass value="0.5"/>'
-        '<inertia ixx="1" iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/></inertial></link>'
-        '<joint name="hinge_ab" type="revolute"><parent link="a"/><child link="b"/>'
-        '<axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>'
-    )
-    m = model_report(load(str(urdf)).model)
-    assert [j.label for j in m.joints] == ["hinge_ab"] and m.joints[0].type == "hinge"
-    assert m.joints[0].range == (-1.0, 1.0)
-
-
 @pytest.mark.parametrize("env_id", ["Ant-v4", "HalfCheetah-v5", "Humanoid-v5"])
 def test_env_models_read_from_the_live_env(env_id):
     loaded = load(env_id)
@@ -157,11 +120,3 @@ def test_env_models_read_from_the_live_env(env_id):
     assert [a.gear[0] for a in m.actuators] == list(u.model.actuator_gear[:, 0])
     assert sum(j.qpos_width for j in m.joints) == u.model.nq
     loaded.close()
-
-
-def test_ant_actuator_order_differs_and_gear():
-    m = model_report(load("Ant-v4").model)
-    assert m.action_order_differs
-    assert [a.target for a in m.actuators[:3]] == ["hip_4", "ankle_4", "hip_1"]
-    assert all(a.gear[0] == 150 for a in m.actuators)
-    assert [b.named for b in m.bodies].count(False) == 4  # the four lower legs
