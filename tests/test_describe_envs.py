@@ -15,6 +15,7 @@ from mjinspect.render.jsonout import describe_json
 from mjinspect.render.markdown import describe_markdown
 from mjinspect.render.terminal import render
 from mjinspect.schema import shipped_schema
+from mjinspect.versions import versions
 
 SCHEMA = shipped_schema()
 
@@ -31,7 +32,7 @@ def test_describe_every_env_every_format(env_id):
         "entry_point": report.target.entry_point,
         "warnings": list(report.target.warnings),
     }
-    assert set(data["versions"]) == {"mjinspect", "mujoco", "gymnasium", "numpy"}
+    assert data["versions"] == versions()  # which keys: test_describe.py
     obs, act = data["observation"], data["action"]
     assert obs["size"] == len(obs["rows"]) and obs["verification"]["ok"]
     assert act["size"] == len(act["rows"]) == len(data["model"]["actuators"])
