@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import warnings
+from html.parser import HTMLParser
 
 import pytest
 
@@ -95,3 +96,61 @@ def sink_path(tmp_path):
     path = tmp_path / "sink.xml"
     path.write_text(KITCHEN_SINK)
     return path
+
+
+# --------------------------------------------------------------------------- Markdown → HTML
+
+
+def site_markdown_extensions() -> list[str]:
+    """The Markdown extensions the generated site's mkdocs.yml enables (read from its template)."""
+    from importlib import resources
+
+    text = (resources.files("mjinspect.templates") / "site" / "mkdocs.yml.j2").read_text()
+    block = text.split("markdown_extensions:\n", 1)[1].split("\n\n", 1)[0]
+    return [line.split("- ", 1)[1].rstrip(":") for line in block.splitlines() if "  - " in line]
+
+
+def to_html(text: str, renderer: str) -> str:
+    """``text`` as HTML: ``site`` is Python-Markdown as the site builds it, ``commonmark`` is
+    markdown-it's CommonMark with GFM tables (what GitHub shows)."""
+    if renderer == "site":
+        import markdown
+
+        return markdown.markdown(text, extensions=site_markdown_extensions())
+    from markdown_it import MarkdownIt
+
+    return MarkdownIt("commonmark").enable("table").render(text)
+
+
+class HtmlTables(HTMLParser):
+    """The tables of an HTML text, each a list of rows of its cells' texts; and every tag seen."""
+
+    def __init__(self, html: str) -> None:
+        super().__init__(convert_charrefs=True)
+        self.tables: list[list[list[str]]] = []
+        self.tags: list[str] = []
+        self._cell: list[str] | None = None
+        self.feed(html)
+        self.close()
+
+    @property
+    def rows(self) -> list[list[str]]:
+        return [row for table in self.tables for row in table]
+
+    def handle_starttag(self, tag, attrs):
+        self.tags.append(tag)
+        if tag == "table":
+            self.tables.append([])
+        elif tag == "tr":
+            self.tables[-1].append([])
+        elif tag in ("td", "th"):
+            self._cell = []
+
+    def handle_endtag(self, tag):
+        if tag in ("td", "th") and self._cell is not None:
+            self.tables[-1][-1].append("".join(self._cell).strip())
+            self._cell = None
+
+    def handle_data(self, data):
+        if self._cell is not None:
+            self._cell.append(data)
