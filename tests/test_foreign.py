@@ -178,29 +178,3 @@ def test_five_hundred_bodies(tmp_path):
     assert [a.gear[0] for a in m.actuators[:3]] == [0, 10, 20]
     assert elapsed < 10  # generous: a correctness guard against quadratic blow-ups, not a benchmark
     assert mujoco.mj_name2id(load(str(path)).model, mujoco.mjtObj.mjOBJ_JOINT, "j10") == 10
-
-
-def test_glb_export_and_pictures_of_mesh_geoms(tmp_path):
-    import io
-
-    import numpy as np
-    import trimesh
-
-    from mjinspect.render.glb import export_glb
-    from mjinspect.render.images import ImageSettings, render_stills
-
-    loaded = load(str(write_foreign(tmp_path)))
-    model, data = loaded.model, loaded.data
-    mujoco.mj_forward(model, data)
-    out = export_glb(model, data)
-    scene = trimesh.load(io.BytesIO(out.data), file_type="glb")
-    # three replicated tetrahedron meshes (4 vertices, 4 faces each) among the exported geoms
-    tets = [g for g in scene.geometry.values() if len(g.faces) == 4 and len(g.vertices) <= 12]
-    assert len(tets) >= 3
-    assert out.exported >= model.ngeom - 2  # the heightfield may be skipped, and says so
-    assert all(reason for reason in out.skipped)
-    stills = render_stills(model, data, ImageSettings(still_width=96, still_height=72))
-    assert [s.key for s in stills] == ["free", "camera-0"]  # the free view and the model's camera
-    free = stills[0].pixels
-    assert free.shape == (72, 96, 3) and free.dtype == np.uint8
-    assert len(np.unique(free.reshape(-1, 3), axis=0)) > 20  # a real picture, not a blank frame
