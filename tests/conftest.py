@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import warnings
 from html.parser import HTMLParser
@@ -96,6 +97,15 @@ def sink_path(tmp_path):
     path = tmp_path / "sink.xml"
     path.write_text(KITCHEN_SINK)
     return path
+
+
+def obs_row(transform: str = "identity", **fields):
+    """A hand-made observation row: obs[0] = qpos[2], the root joint's z, in m (and ``fields``)."""
+    from mjinspect.report import ObsRow  # after MUJOCO_GL is set above
+
+    return dataclasses.replace(
+        ObsRow(0, "qpos", 2, "root", "joint", "z", transform, "m", False), **fields
+    )
 
 
 # --------------------------------------------------------------------------- Markdown → HTML

@@ -41,21 +41,20 @@ UNNAMED = """
 </mujoco>
 """
 
-# kind -> (MuJoCo object type, count attribute of MjModel)
-KINDS = {
-    "body": (_OBJ.mjOBJ_BODY, "nbody"),
-    "joint": (_OBJ.mjOBJ_JOINT, "njnt"),
-    "geom": (_OBJ.mjOBJ_GEOM, "ngeom"),
-    "site": (_OBJ.mjOBJ_SITE, "nsite"),
-    "camera": (_OBJ.mjOBJ_CAMERA, "ncam"),
-    "light": (_OBJ.mjOBJ_LIGHT, "nlight"),
-    "tendon": (_OBJ.mjOBJ_TENDON, "ntendon"),
-    "actuator": (_OBJ.mjOBJ_ACTUATOR, "nu"),
-    "sensor": (_OBJ.mjOBJ_SENSOR, "nsensor"),
-    "equality": (_OBJ.mjOBJ_EQUALITY, "neq"),
-    "mesh": (_OBJ.mjOBJ_MESH, "nmesh"),
-    "material": (_OBJ.mjOBJ_MATERIAL, "nmat"),
-}
+KINDS = ("body", "joint", "geom", "site", "camera", "light") + (
+    "tendon",
+    "actuator",
+    "sensor",
+    "equality",
+    "mesh",
+    "material",
+)
+_COUNTS = {"joint": "njnt", "camera": "ncam", "equality": "neq", "material": "nmat"}
+
+
+def obj_and_count(model: mujoco.MjModel, kind: str) -> tuple[mujoco.mjtObj, int]:
+    """The MuJoCo object type of a kind of element and how many the model has."""
+    return getattr(_OBJ, f"mjOBJ_{kind.upper()}"), getattr(model, _COUNTS.get(kind, f"n{kind}"))
 
 
 @pytest.fixture(scope="module")
@@ -98,8 +97,8 @@ def unnamed():
     ],
 )
 def test_labels_of_unnamed_elements_say_what_and_where(unnamed, kind, expected):
-    obj, count = KINDS[kind]
-    labels = [getattr(Labels(unnamed), kind)(i) for i in range(getattr(unnamed, count))]
+    obj, count = obj_and_count(unnamed, kind)
+    labels = [getattr(Labels(unnamed), kind)(i) for i in range(count)]
     assert [label for label, _ in labels] == expected
     # named exactly when MuJoCo has a name, and then the label is that name
     for i, (label, named) in enumerate(labels):
@@ -121,8 +120,9 @@ def ant_model():
 def test_every_label_is_the_name_when_there_is_one(make):
     model = make()
     labels = Labels(model)
-    for kind, (obj, count) in KINDS.items():
-        seen = [getattr(labels, kind)(i) for i in range(getattr(model, count))]
+    for kind in KINDS:
+        obj, count = obj_and_count(model, kind)
+        seen = [getattr(labels, kind)(i) for i in range(count)]
         for i, (label, named) in enumerate(seen):
             name = mujoco.mj_id2name(model, obj, i)
             assert named == bool(name), (kind, i)

@@ -12,10 +12,10 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 import yaml
-from conftest import HtmlTables, to_html
+from conftest import HtmlTables, obs_row, to_html
 
 from mjinspect.render import fmt
-from mjinspect.report import Minus, ObsRow
+from mjinspect.report import Minus
 
 
 @pytest.mark.parametrize(
@@ -81,20 +81,6 @@ def test_num(x, digits, text):
 )
 def test_ranges_vectors_and_labels(call, text):
     assert call() == text
-
-
-def obs_row(transform: str, **extra) -> ObsRow:
-    fields = dict(
-        index=0,
-        field="qpos",
-        element=2,
-        entity="root",
-        entity_type="joint",
-        component="z",
-        unit="m",
-        dead=False,
-    )
-    return ObsRow(transform=transform, **fields, **extra)
 
 
 @pytest.mark.parametrize(

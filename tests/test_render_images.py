@@ -54,13 +54,12 @@ SMALL = ImageSettings(still_width=48, still_height=36, anim_width=32, anim_heigh
 
 
 @pytest.fixture
-def pictures():
-    model = mujoco.MjModel.from_xml_string(PICTURES)
-    return model, mujoco.MjData(model)
+def model():
+    return mujoco.MjModel.from_xml_string(PICTURES)
 
 
-def test_stills_of_the_free_camera_and_each_model_camera(pictures):
-    model, data = pictures
+def test_stills_of_the_free_camera_and_each_model_camera(model):
+    data = mujoco.MjData(model)
     shadow = int(model.vis.quality.shadowsize)
     stills = render_stills(model, data, SMALL)
     assert [s.key for s in stills] == ["free", *(f"camera-{i}" for i in range(model.ncam))]
@@ -113,8 +112,8 @@ def test_framing_of_a_plane_alone_is_the_models_own_extent():
     assert radius == model.stat.extent
 
 
-def test_the_free_camera_fits_the_framed_sphere_in_the_field_of_view(pictures):
-    model, data = pictures
+def test_the_free_camera_fits_the_framed_sphere_in_the_field_of_view(model):
+    data = mujoco.MjData(model)
     mujoco.mj_forward(model, data)
     centre, radius = framing(model, data)
     cam = framed_free_camera(model, data, margin=1.5)
@@ -131,8 +130,8 @@ def test_frame_stride(dt, fps, stride):
     assert frame_stride(dt, fps) == stride
 
 
-def test_an_animation_covers_the_simulated_time_it_says(pictures):
-    model, data = pictures
+def test_an_animation_covers_the_simulated_time_it_says(model):
+    data = mujoco.MjData(model)
     samples = int(model.vis.quality.offsamples)
     settings = ImageSettings(anim_width=32, anim_height=24, frames=3, fps=50)
     step = model_stepper(model, data, np.random.default_rng(0), substeps=2)
@@ -144,8 +143,8 @@ def test_an_animation_covers_the_simulated_time_it_says(pictures):
     assert anim.resets == 0 and model.vis.quality.offsamples == samples
 
 
-def test_the_model_stepper_draws_controls_within_ctrlrange(pictures):
-    model, data = pictures
+def test_the_model_stepper_draws_controls_within_ctrlrange(model):
+    data = mujoco.MjData(model)
     step = model_stepper(model, data, np.random.default_rng(1), substeps=3)
     seen = []
     for _ in range(50):

@@ -10,11 +10,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import obs_row
 
 from mjinspect import report
 from mjinspect.describe import describe
 from mjinspect.render.jsonout import describe_json
-from mjinspect.report import Minus, ObsRow, Target, TermStats, to_jsonable
+from mjinspect.report import Minus, Target, TermStats, to_jsonable
 
 REPORT_CLASSES = [
     cls
@@ -78,26 +79,15 @@ def test_to_jsonable(value, expected):
 
 
 def test_to_jsonable_nests_dataclasses_field_by_field():
-    row = ObsRow(
-        index=4,
-        field="xpos",
-        element=np.int64(12),
-        entity="fingertip",
-        entity_type="body",
-        component="x",
-        transform="difference",
-        unit="m",
-        dead=False,
-        minus=Minus(field="xpos", element=15, entity="target"),
-        clip=(-math.inf, 10.0),
-    )
+    minus = Minus(field="xpos", element=15, entity="target")
+    row = obs_row("difference", element=np.int64(12), minus=minus, clip=(-math.inf, 10.0))
     assert to_jsonable(row) == {
-        "index": 4,
-        "field": "xpos",
+        "index": 0,
+        "field": "qpos",
         "element": 12,
-        "entity": "fingertip",
-        "entity_type": "body",
-        "component": "x",
+        "entity": "root",
+        "entity_type": "joint",
+        "component": "z",
         "transform": "difference",
         "unit": "m",
         "dead": False,
@@ -105,6 +95,7 @@ def test_to_jsonable_nests_dataclasses_field_by_field():
         "minus": {"field": "xpos", "element": 15, "entity": "target"},
         "scale": None,
     }
+    assert type(to_jsonable(row)["element"]) is int
 
 
 @pytest.fixture(scope="module")
