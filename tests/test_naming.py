@@ -17,7 +17,7 @@ from mjinspect.targets import load
 _OBJ = mujoco.mjtObj
 _TRN = mujoco.mjtTrn
 
-# Almost nothing named: a camera, a light, a site and a geom in the world, a chain of bodies.
+# Almost nothing named: a camera, a light, a site and a geom in the world, a tree of bodies.
 UNNAMED = """
 <mujoco>
   <asset><material name="red" rgba="1 0 0 1"/></asset>
@@ -31,6 +31,7 @@ UNNAMED = """
           <body><joint type="slide"/><geom size=".05"/></body>
         </body>
       </body>
+      <body pos="0 .3 0"><geom size=".05"/></body>
     </body>
   </worldbody>
   <tendon><fixed><joint joint="knee" coef="1"/></fixed></tendon>
@@ -73,6 +74,7 @@ def unnamed():
                 "named_child",
                 "body 3 (child of named_child)",
                 "body 4 (child of body 3)",
+                "body 5 (child of body 1)",
             ],
         ),
         ("joint", ["joint 0 (in body 1)", "knee", "joint 2 (in body 4)"]),
@@ -84,6 +86,7 @@ def unnamed():
                 "geom 2 (in named_child)",
                 "geom 3 (in body 3)",
                 "geom 4 (in body 4)",
+                "geom 5 (in body 5)",
             ],
         ),
         ("site", ["site 0 (in world)", "site 1 (in body 3)"]),
