@@ -148,17 +148,10 @@ HOSTILE = [
     "line\nbreak",
     "x~y~",
 ]
-TILDE_ON_THE_SITE = pytest.mark.xfail(
-    strict=True,
-    reason="md escapes '~' as '\\~', which Python-Markdown (the site's renderer) does not treat "
-    "as an escape: a name with '~' shows a stray backslash on the site",
-)
-
-
 @pytest.mark.parametrize(
     ("renderer", "name"),
     [
-        pytest.param(r, n, marks=TILDE_ON_THE_SITE if (r, n) == ("site", "x~y~") else ())
+        (r, n)
         for r in ("site", "commonmark")
         for n in HOSTILE
     ],

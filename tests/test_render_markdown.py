@@ -179,11 +179,6 @@ def kwarg_target(tmp_path: Path) -> str:
     return describe_markdown(report)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="describe.md.j2 writes the model file path and the env kwargs into hand-made `…` "
-    "spans without the code filter: a backtick in them ends the span and HTML after it is live",
-)
 @pytest.mark.parametrize("make", [file_target, kwarg_target])
 def test_a_hostile_target_path_stays_text(tmp_path, make):
     html = to_html(make(tmp_path), "site")

@@ -109,7 +109,7 @@ def uniform(values: Sequence[float], digits: int = 4) -> str:
     return vec(values, digits)
 
 
-_MD_SPECIAL = re.compile(r"([\\`*_{}\[\]|#~!])")
+_MD_SPECIAL = re.compile(r"([\\`*_{}\[\]|#!])")
 
 
 def md(text: Any) -> str:
@@ -119,7 +119,8 @@ def md(text: Any) -> str:
     punctuation is backslash-escaped (so ``*bold*`` or a ``|`` stays literal).
     """
     escaped = html.escape(str(text), quote=False)
-    return _MD_SPECIAL.sub(r"\\\1", escaped).replace("\n", " ")
+    # "~" (strikethrough) as an entity: Python-Markdown, unlike CommonMark, keeps a "\~" as is
+    return _MD_SPECIAL.sub(r"\\\1", escaped).replace("~", "&#126;").replace("\n", " ")
 
 
 def code(text: Any) -> str:
