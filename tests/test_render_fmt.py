@@ -148,13 +148,11 @@ HOSTILE = [
     "line\nbreak",
     "x~y~",
 ]
+
+
 @pytest.mark.parametrize(
     ("renderer", "name"),
-    [
-        (r, n)
-        for r in ("site", "commonmark")
-        for n in HOSTILE
-    ],
+    [(r, n) for r in ("site", "commonmark") for n in HOSTILE],
 )
 def test_md_cell_reads_as_the_text_in_one_cell(renderer, name):
     html = to_html(f"| name | next |\n|---|---|\n| {fmt.md(name)} | end |\n", renderer)
