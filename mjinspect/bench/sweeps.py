@@ -1,13 +1,12 @@
-"""Sweep config files: ``mjinspect bench --config bench.toml``.
+"""Sweep files: TOML ``[[sweep]]`` tables, each one `mjinspect.bench.plan_sweep` call.
 
-A TOML file of ``[[sweep]]`` tables, each one ``mjinspect bench`` call (lists of algorithms or
-envs expand into one call each), so the reference sweep behind the site is a file anyone can
-rerun::
+Lists of algorithms or envs expand into one call each, so the reference sweep behind the site is
+a file anyone can rerun (``mjinspect bench --config benchmarks/reference.toml``)::
 
-    results = "results"            # optional; --results overrides it
+    results = "results"            # optional; the command line's results directory overrides it
 
     [[sweep]]
-    name = "paper-tabular"         # for --only
+    name = "paper-tabular"         # to run only some sweeps of a file
     algo = ["qlearning", "sarsa"]
     env = "HalfCheetah-v5"
     preset = "paper"
@@ -17,26 +16,27 @@ rerun::
     set = { gamma = 0.99 }         # optional overrides
     kw = { ctrl_cost_weight = 0.1 }  # optional env kwargs
 
-A list value in ``grid`` sweeps it; a list inside a list (``hidden = [[32, 16], [400, 300]]``)
-is one tuple-valued setting.
+Values are TOML's own types, checked against the config fields (`plan.coerce_setting`): a list
+value in ``grid`` sweeps it; a list inside a list (``hidden = [[32, 16], [400, 300]]``) is one
+tuple-valued setting. The same file's ``[[target]]`` tables are read by `mjinspect.bench.judge`.
 """
 
 from __future__ import annotations
 
 import tomllib
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from mjinspect.bench import BenchError
+from mjinspect.bench.errors import BenchError, NoSuchSweep
 
 _KEYS = {"name", "algo", "env", "preset", "seeds", "episodes", "steps", "grid", "set", "kw"}
 
 
 @dataclass(frozen=True)
 class SweepEntry:
-    """One ``mjinspect bench`` call of a config file, in the string forms the CLI takes."""
+    """One `plan_sweep` call of a sweep file."""
 
     name: str
     algo: str
@@ -45,12 +45,12 @@ class SweepEntry:
     seeds: tuple[int, ...]
     episodes: int | None
     steps: int | None
-    sets: tuple[str, ...]
-    grid: tuple[str, ...]
+    overrides: dict[str, Any] = field(default_factory=dict)
+    grid: dict[str, tuple[Any, ...]] = field(default_factory=dict)
     kwargs: dict[str, Any] = field(default_factory=dict)
 
     def plan_args(self) -> dict[str, Any]:
-        """The keyword arguments of ``mjinspect.bench.plan_sweep`` for this entry."""
+        """The keyword arguments of `mjinspect.bench.plan_sweep` for this entry."""
         return {
             "algo": self.algo,
             "env_id": self.env,
@@ -59,21 +59,32 @@ class SweepEntry:
             "seeds": self.seeds,
             "episodes": self.episodes,
             "steps": self.steps,
-            "sets": self.sets,
+            "overrides": self.overrides,
             "grid": self.grid,
         }
 
 
-def _text(value: Any) -> str:
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, (list, tuple)):
-        return "(" + ",".join(_text(v) for v in value) + ")"
-    return str(value)
+@dataclass(frozen=True)
+class SweepFile:
+    """A sweep file's entries and its own results directory (None if it names none)."""
+
+    entries: tuple[SweepEntry, ...]
+    results: str | None
+
+    def results_dir(self, given: Path | None) -> Path:
+        """Where its records go: ``given`` if any, else the file's own, else ``results``."""
+        if given is not None:
+            return given
+        return Path(self.results) if self.results is not None else Path("results")
 
 
 def _as_list(value: Any) -> list[Any]:
     return list(value) if isinstance(value, list) else [value]
+
+
+def _as_tuple(value: Any) -> Any:
+    """TOML arrays as tuples (the type of a tuple-valued config field), recursively."""
+    return tuple(_as_tuple(v) for v in value) if isinstance(value, list) else value
 
 
 def read_toml(path: Path, what: str) -> dict[str, Any]:
@@ -90,16 +101,22 @@ def read_toml(path: Path, what: str) -> dict[str, Any]:
         raise BenchError(f"cannot read {what} '{path}': {exc}") from None
 
 
-def load_config(
-    path: str | Path, *, only: Sequence[str] = ()
-) -> tuple[list[SweepEntry], str | None]:
+def _table(value: Any, what: str) -> Mapping[str, Any]:
+    if not isinstance(value, Mapping):
+        raise BenchError(f"{what} must be a table like {{ name = value }}")
+    return value
+
+
+def load_sweeps(path: str | Path, *, only: Sequence[str] = ()) -> SweepFile:
     """Read a sweep file.
 
-    Returns:
-        The entries (restricted to the names in ``only`` if given) and the file's ``results``.
+    Args:
+        path: the TOML file.
+        only: keep only the sweeps of these names (all if empty).
 
     Raises:
-        BenchError: a missing or malformed file, an unknown key, or an unknown ``--only`` name.
+        BenchError: a missing or malformed file, an unknown key, or an unknown name in ``only``
+            (`NoSuchSweep`).
     """
     p = Path(path)
     data = read_toml(p, "sweep config")
@@ -117,11 +134,12 @@ def load_config(
         name = str(table.get("name", f"sweep-{i + 1}"))
         if "algo" not in table:
             raise BenchError(f"[[sweep]] '{name}' of '{p}' needs an algo")
-        grid = tuple(
-            f"{k}={','.join(_text(v) for v in _as_list(vs))}"
-            for k, vs in dict(table.get("grid", {})).items()
-        )
-        sets = tuple(f"{k}={_text(v)}" for k, v in dict(table.get("set", {})).items())
+        where = f"[[sweep]] '{name}' of '{p}'"
+        grid = {
+            k: tuple(_as_tuple(v) for v in _as_list(vs))
+            for k, vs in _table(table.get("grid", {}), f"grid of {where}").items()
+        }
+        sets = {k: _as_tuple(v) for k, v in _table(table.get("set", {}), f"set of {where}").items()}
         for algo in _as_list(table["algo"]):
             for env in _as_list(table.get("env")):
                 entries.append(
@@ -133,19 +151,16 @@ def load_config(
                         seeds=tuple(int(s) for s in _as_list(table.get("seeds", [0]))),
                         episodes=table.get("episodes"),
                         steps=table.get("steps"),
-                        sets=sets,
+                        overrides=sets,
                         grid=grid,
-                        kwargs=dict(table.get("kw", {})),
+                        kwargs=dict(_table(table.get("kw", {}), f"kw of {where}")),
                     )
                 )
     if only:
-        names = {e.name for e in entries}
+        names = sorted({e.name for e in entries})
         missing = [n for n in only if n not in names]
         if missing:
-            raise BenchError(
-                f"--only {missing[0]}: no such sweep in '{p}'; "
-                f"its sweeps: {', '.join(sorted(names))}"
-            )
+            raise NoSuchSweep(missing[0], p, names)
         entries = [e for e in entries if e.name in only]
     results = data.get("results")
-    return entries, None if results is None else str(results)
+    return SweepFile(tuple(entries), None if results is None else str(results))

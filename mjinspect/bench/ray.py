@@ -1,12 +1,13 @@
-"""Sweeps past one machine: each chunk of a sweep becomes a Ray task (``--backend ray``).
+"""Sweeps past one machine: each chunk of a sweep becomes a Ray task (the ``ray`` backend).
 
-The chunks are the same as for local execution (``mjinspect.bench``): a lockstep group of tabular
-runs, or a single DDPG run. A task trains its chunk on whatever Ray worker gets it, writing the
-records to a scratch directory there, and returns them; the driver writes each one atomically into
-its own results directory, skipping a record that already exists. So the results directory has
-the same layout as a local sweep, needs no shared filesystem, and a resumed sweep skips finished
-runs exactly as locally. A worker that dies mid-task (a lost node, a killed process) makes Ray
-retry the task (``max_retries``); nothing of it was written, so nothing is lost or written twice.
+The chunks are the same as for local execution (`mjinspect.bench.execute`): a lockstep group of
+tabular runs, or a single DDPG run. A task trains its chunk on whatever Ray worker gets it,
+writing the records to a scratch directory there, and returns them; the driver writes each one
+atomically into its own results directory, skipping a record that already exists. So the results
+directory has the same layout as a local sweep, needs no shared filesystem, and a resumed sweep
+skips finished runs exactly as locally. A worker that dies mid-task (a lost node, a killed
+process) makes Ray retry the task (``max_retries``); nothing of it was written, so nothing is lost
+or written twice.
 
 Ray is an optional extra (``pip install "mjinspect[ray]"``). Workers need mjinspect installed in
 the same version (or a ``runtime_env``); ``address`` is that of an existing cluster (``ray start
@@ -16,22 +17,32 @@ the same version (or a ``runtime_env``); ``address`` is that of an existing clus
 from __future__ import annotations
 
 import json
-import shlex
-import sys
 import tempfile
 from pathlib import Path
 from typing import Any
 
-from mjinspect import bench
-from mjinspect.bench import BenchError, SweepPlan
+from mjinspect.agents import registry
+from mjinspect.bench.errors import RayMissing, RayUnreachable
+from mjinspect.bench.execute import (
+    Chunk,
+    Progress,
+    budget_progress,
+    check_execution,
+    default_command,
+    make_chunks,
+    recorded,
+    train_chunk,
+)
+from mjinspect.bench.plan import SweepPlan
+from mjinspect.bench.record import RunRecord, write_record
 
 MAX_RETRIES = 3
 
 
-def _train_remote(chunk: bench.Chunk, command: str) -> list[tuple[str, str]]:
+def _train_remote(chunk: Chunk, command: str) -> list[tuple[str, str]]:
     """Ray task body: train ``chunk`` into a scratch directory, return (relative path, text)."""
     with tempfile.TemporaryDirectory(prefix="mjinspect-ray-") as scratch:
-        paths = bench.train_chunk(chunk, scratch, command, None)
+        paths = train_chunk(chunk, scratch, command, None)
         return [(Path(p).relative_to(scratch).as_posix(), Path(p).read_text()) for p in paths]
 
 
@@ -39,9 +50,7 @@ def _ray() -> Any:
     try:
         import ray
     except ImportError:
-        raise BenchError(
-            "--backend ray needs Ray: pip install 'mjinspect[ray]' (or use --backend local)"
-        ) from None
+        raise RayMissing() from None
     return ray
 
 
@@ -50,14 +59,14 @@ def run_sweep_ray(
     *,
     address: str | None = None,
     lockstep: int | None = None,
-    progress: bench.Progress | None = None,
+    progress: Progress | None = None,
     command: str | None = None,
     max_retries: int = MAX_RETRIES,
-) -> list[dict[str, Any]]:
+) -> list[RunRecord]:
     """Train every run of ``plan`` without a record as Ray tasks; return all the sweep's records.
 
     Args:
-        plan: from ``bench.plan_sweep``.
+        plan: from `mjinspect.bench.plan_sweep`.
         address: a running cluster's address (``host:port``, or ``auto``); None starts a local one.
         lockstep: at most this many runs per task (default: a whole group, within the memory cap).
         progress: receives ``run_finished`` for each run as its task returns.
@@ -65,14 +74,15 @@ def run_sweep_ray(
         max_retries: times Ray reruns a task whose worker died.
 
     Raises:
-        BenchError: Ray is missing or the cluster cannot be reached.
+        BenchError: Ray is missing (`RayMissing`) or the cluster cannot be reached
+            (`RayUnreachable`).
     """
     ray = _ray()
-    bench.check_execution(jobs=1, lockstep=lockstep)
+    check_execution(jobs=1, lockstep=lockstep)
     if command is None:
-        command = shlex.join([Path(sys.argv[0]).name, *sys.argv[1:]])
-    spec = bench.registry.get(plan.algo)
-    chunks = bench.make_chunks(plan, spec, jobs=1, lockstep=lockstep)
+        command = default_command()
+    spec = registry.get(plan.algo)
+    chunks = make_chunks(plan, spec, jobs=1, lockstep=lockstep)
     started_here = not ray.is_initialized()
     if started_here:
         try:
@@ -83,11 +93,7 @@ def run_sweep_ray(
                 configure_logging=False,
             )
         except (ConnectionError, RuntimeError, ValueError) as exc:
-            raise BenchError(
-                f"cannot reach the Ray cluster at '{address}': {exc}; start one with "
-                "`ray start --head` (Ray >= 2.61 also needs the cluster's token here, in "
-                "RAY_AUTH_TOKEN or ~/.ray/auth_token) or drop --address to run a local one"
-            ) from None
+            raise RayUnreachable(address, str(exc)) from None
     try:
         task = ray.remote(num_cpus=1, max_retries=max_retries, retry_exceptions=False)(
             _train_remote
@@ -96,8 +102,7 @@ def run_sweep_ray(
         by_key = {r.key: r for r in plan.runs}
         if progress is not None:  # per-episode progress stays on the workers; runs show here
             for run in plan.todo:
-                total = run.budget.episodes if run.budget.episodes is not None else run.budget.steps
-                unit = "episodes" if run.budget.episodes is not None else "steps"
+                total, unit = budget_progress(run)
                 progress.run_started(run, total=total, unit=unit)
         while pending:
             done, _ = ray.wait(list(pending), num_returns=1)
@@ -105,13 +110,13 @@ def run_sweep_ray(
                 pending.pop(ref)
                 for rel, text in ray.get(ref):
                     path = plan.results_dir / rel
-                    record = json.loads(text)
+                    record = RunRecord.from_json(json.loads(text))
                     if not path.exists():  # a record is written once, by the driver
-                        bench.write_record(path, record)
-                    run = by_key.get(record.get("key", ""))
+                        write_record(path, record)
+                    run = by_key.get(record.key)
                     if progress is not None and run is not None:
                         progress.run_finished(run, record)
     finally:
         if started_here:
             ray.shutdown()
-    return [json.loads(r.path(plan.results_dir).read_text()) for r in plan.runs]
+    return recorded(plan)

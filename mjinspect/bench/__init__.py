@@ -1,0 +1,122 @@
+"""Benchmark sweeps of the reference agents: plan, train, resume, record, summarize, report.
+
+The modules, each one concept:
+
+- `plan`: a sweep checked before any training (`plan_sweep` → `SweepPlan` of `RunSpec`).
+- `execute`: training a plan in chunks, locally or (`ray`) on a Ray cluster, with locks and
+  checkpoints, writing one `RunRecord` per run.
+- `record`: the typed run record, its JSON file and its schema.
+- `summary`: mean ± std over the seeds of one setting.
+- `report`: ``mjinspect bench report``'s Markdown and learning curves.
+- `sweeps`: TOML sweep files; `status`: how far one has got.
+- `evals`, `judge`, `published`, `external`: the reference benchmark judged from the records.
+
+Errors are `BenchError`s (`errors`) that name settings; the CLI names its flags.
+"""
+
+from __future__ import annotations
+
+from mjinspect.bench.errors import BenchError
+from mjinspect.bench.execute import (
+    BACKENDS,
+    Backend,
+    Chunk,
+    Drift,
+    Interrupted,
+    Progress,
+    build_record,
+    check_execution,
+    checkpoint_path,
+    execute,
+    interrupted_runs,
+    lock_path,
+    make_chunks,
+    run_sweep,
+    train_chunk,
+    training_now,
+    version_drift,
+)
+from mjinspect.bench.plan import (
+    DEFAULT_ENV,
+    RunSpec,
+    SweepPlan,
+    canonical_json,
+    coerce_setting,
+    digest,
+    make_env,
+    plan_sweep,
+    settable_hints,
+    type_name,
+)
+from mjinspect.bench.record import (
+    PARTIAL_DIR,
+    RECORD_SCHEMA,
+    RunRecord,
+    load_record_files,
+    load_records,
+    read_record,
+    setting_label,
+    write_record,
+)
+from mjinspect.bench.report import ReportFiles, write_report
+from mjinspect.bench.summary import (
+    FINAL_FRACTION,
+    GroupSummary,
+    Stat,
+    curve_set,
+    final_eval_return,
+    final_train_return,
+    format_stat,
+    setting_key,
+    summarize,
+)
+
+__all__ = [
+    "BACKENDS",
+    "DEFAULT_ENV",
+    "FINAL_FRACTION",
+    "PARTIAL_DIR",
+    "RECORD_SCHEMA",
+    "Backend",
+    "BenchError",
+    "Chunk",
+    "Drift",
+    "GroupSummary",
+    "Interrupted",
+    "Progress",
+    "ReportFiles",
+    "RunRecord",
+    "RunSpec",
+    "Stat",
+    "SweepPlan",
+    "build_record",
+    "canonical_json",
+    "check_execution",
+    "checkpoint_path",
+    "coerce_setting",
+    "curve_set",
+    "digest",
+    "execute",
+    "final_eval_return",
+    "final_train_return",
+    "format_stat",
+    "interrupted_runs",
+    "load_record_files",
+    "load_records",
+    "lock_path",
+    "make_chunks",
+    "make_env",
+    "plan_sweep",
+    "read_record",
+    "run_sweep",
+    "settable_hints",
+    "setting_key",
+    "setting_label",
+    "summarize",
+    "train_chunk",
+    "training_now",
+    "type_name",
+    "version_drift",
+    "write_record",
+    "write_report",
+]
