@@ -248,8 +248,9 @@ def _from_json(d: Mapping[str, Any]) -> RunRecord:
             reward_terms={k: tuple(v) for k, v in ep["reward_terms"].items()},
         ),
         evaluations=tuple(
-            Evaluation(env_steps=p["env_steps"], returns=tuple(p["returns"]),
-                       lengths=tuple(p["lengths"]))
+            Evaluation(
+                env_steps=p["env_steps"], returns=tuple(p["returns"]), lengths=tuple(p["lengths"])
+            )
             for p in d["evaluations"]
         ),  # fmt: skip
         notes=dict(d["notes"]),

@@ -7,9 +7,9 @@ now, or interrupted with a checkpoint) come from `mjinspect.bench.execute`.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 from mjinspect.bench.errors import BenchError
 from mjinspect.bench.execute import Interrupted, interrupted_runs

@@ -1,14 +1,12 @@
 """``mjinspect bench``: train the reference agents, record runs, report them.
 
-Thin wrappers over `mjinspect.bench`: options are parsed here, everything else (checks, sweeps,
-records, tables, plots) happens in the library. A user mistake prints one line to stderr and exits
-with code 2.
+Thin wrappers over `mjinspect.bench`: options are parsed (`mjinspect.cli.bench_args`) and drawn
+here, everything else (checks, sweeps, records, tables, plots) happens in the library. A user
+mistake prints one line to stderr, in the words of the options, and exits with code 2.
 """
 
 from __future__ import annotations
 
-import sys
-import warnings
 from collections import deque
 from datetime import datetime
 from pathlib import Path
@@ -28,6 +26,8 @@ from rich.progress import (
 from rich.table import Column, Table
 
 from mjinspect import bench
+from mjinspect.bench.judge import Verdict
+from mjinspect.cli.bench_args import bench_errors, drift_note, parse_overrides, parse_seeds
 from mjinspect.errors import UserError
 from mjinspect.render.fmt import count
 
@@ -37,11 +37,6 @@ app = typer.Typer(
     add_completion=False,
     pretty_exceptions_enable=False,
 )
-
-
-def _fail(message: str) -> typer.Exit:
-    print(f"error: {message}", file=sys.stderr)
-    return typer.Exit(2)
 
 
 class RichProgress:
@@ -95,7 +90,7 @@ class RichProgress:
             recent=f"{sum(recent) / len(recent):.1f}",
         )
 
-    def run_finished(self, run: bench.RunSpec, record: dict[str, Any]) -> None:
+    def run_finished(self, run: bench.RunSpec, record: bench.RunRecord) -> None:
         task = self.tasks[run.key]
         self.bar.update(task, completed=self.bar.tasks[task].total)
 
@@ -140,6 +135,51 @@ def summary_table(groups: list[bench.GroupSummary], title: str) -> Table:
             stat(g.steps_per_s, 0),
         )
     return table
+
+
+def sweep_calls(
+    *,
+    config: Path | None,
+    only: list[str],
+    results: Path,
+    algo: str | None,
+    env: str | None,
+    kw: list[str],
+    preset: str,
+    seeds: str,
+    episodes: int | None,
+    steps: int | None,
+    sets: list[str],
+    grid: list[str],
+) -> tuple[list[dict[str, Any]], Path]:
+    """The `mjinspect.bench.plan_sweep` calls the options ask for (those of a ``--config`` file,
+    or one from the other options), and the results directory.
+
+    Raises:
+        UserError: an option that cannot be parsed; ``--only`` without ``--config``.
+    """
+    if config is not None:
+        from mjinspect.bench.sweeps import load_sweeps
+
+        sweeps = load_sweeps(config, only=only)
+        # the file's own results directory, unless --results names another
+        where = sweeps.results_dir(None if results == Path("results") else results)
+        return [e.plan_args() for e in sweeps.entries], where
+    if only:
+        raise UserError("--only goes with --config")
+    from mjinspect.targets import parse_kwargs
+
+    env_kwargs = parse_kwargs(kw)
+    seed_list = parse_seeds(seeds)
+    overrides: dict[str, Any] = {}
+    axes: dict[str, list[Any]] = {}
+    if sets or grid:
+        overrides, axes = parse_overrides(algo or "", bench.settable_hints(algo), sets, grid)
+    call = dict(
+        algo=algo, env_id=env, env_kwargs=env_kwargs, preset=preset, seeds=seed_list,
+        episodes=episodes, steps=steps, overrides=overrides, grid=axes,
+    )  # fmt: skip
+    return [call], results
 
 
 @app.callback(invoke_without_command=True)
@@ -214,82 +254,34 @@ def run(
     if ctx.invoked_subcommand is not None:
         return
     console = Console(stderr=False)
-    try:
-        bench.check_execution(jobs=jobs, lockstep=lockstep)
-        if backend not in ("local", "ray"):
-            raise bench.BenchError(f"--backend {backend}: choose local or ray")
-        if address is not None and backend != "ray":
-            raise bench.BenchError("--address goes with --backend ray")
-        if config is not None:
-            from mjinspect.sweep_config import load_config
-
-            entries, config_results = load_config(config, only=only or [])
-            if config_results is not None and results == Path("results"):
-                results = Path(config_results)
-            calls = [e.plan_args() for e in entries]
-        else:
-            if only:
-                raise bench.BenchError("--only goes with --config")
-            calls = [
-                dict(
-                    algo=algo,
-                    env_id=env,
-                    env_kwargs=bench.parse_env_kwargs(kw or []),
-                    preset=preset,
-                    seeds=bench.parse_seeds(seeds),
-                    episodes=episodes,
-                    steps=steps,
-                    sets=set_ or [],
-                    grid=grid or [],
+    with bench_errors():
+        bench.check_execution(jobs=jobs, lockstep=lockstep, backend=backend, address=address)
+        calls, results = sweep_calls(
+            config=config, only=only or [], results=results, algo=algo, env=env, kw=kw or [],
+            preset=preset, seeds=seeds, episodes=episodes, steps=steps, sets=set_ or [],
+            grid=grid or [],
+        )  # fmt: skip
+        # every sweep is checked before any trains: a typo in the last one costs nothing
+        plans = [bench.plan_sweep(**call, results_dir=results) for call in calls]
+        records: list[bench.RunRecord] = []
+        skipped = 0
+        for plan in plans:
+            if plan.done:
+                console.print(
+                    f"{plan.algo} on {plan.runs[0].env_id}: {len(plan.done)} of "
+                    f"{len(plan.runs)} runs already recorded in {results}: skipped"
                 )
-            ]
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            # every sweep is checked before any trains: a typo in the last one costs nothing
-            plans = [bench.plan_sweep(**call, results_dir=results) for call in calls]
-            records = []
-            skipped = 0
-            for plan in plans:
-                if plan.done:
-                    console.print(
-                        f"{plan.algo} on {plan.runs[0].env_id}: {len(plan.done)} of "
-                        f"{len(plan.runs)} runs already recorded in {results}: skipped"
-                    )
-                    drift = bench.version_drift(plan)
-                    if drift:
-                        libs = ", ".join(
-                            f"{lib} {' / '.join(old)} (installed {now})"
-                            for lib, (old, now) in drift.items()
-                        )
-                        console.print(
-                            f"[yellow]note:[/] recorded runs of this sweep were made with {libs}; "
-                            "new runs would mix versions: install the recorded versions "
-                            "(`pip install -e . -c constraints.txt` for the reference records)",
-                            soft_wrap=True,
-                        )
-                progress = RichProgress(console)
-                with progress:
-                    if backend == "ray":
-                        from mjinspect.bench_ray import run_sweep_ray
-
-                        records += run_sweep_ray(
-                            plan, address=address, lockstep=lockstep, progress=progress
-                        )
-                    else:
-                        records += bench.run_sweep(
-                            plan,
-                            jobs=jobs,
-                            lockstep=lockstep,
-                            progress=progress,
-                            checkpoint_every=checkpoint_every,
-                        )
-                skipped += progress.skipped
-    except UserError as exc:
-        raise _fail(str(exc)) from None
-    console.print(
-        f"{count(len(records), 'run')}, records in {results}",
-        soft_wrap=True,
-    )
+                drift = bench.version_drift(plan)
+                if drift:
+                    console.print(drift_note(drift), soft_wrap=True)
+            progress = RichProgress(console)
+            with progress:
+                records += bench.execute(
+                    plan, backend=backend, address=address, jobs=jobs, lockstep=lockstep,
+                    progress=progress, checkpoint_every=checkpoint_every,
+                )  # fmt: skip
+            skipped += progress.skipped
+    console.print(f"{count(len(records), 'run')}, records in {results}", soft_wrap=True)
     if skipped:
         console.print(
             f"[yellow]note:[/] {count(skipped, 'run')} skipped: another "
@@ -312,13 +304,75 @@ def report(
     ] = None,
 ) -> None:
     """Write Markdown tables and learning-curve plots of every recorded run."""
-    try:
+    with bench_errors(out_option="--out"):
         files = bench.write_report(results, out)
-    except UserError as exc:
-        raise _fail(str(exc)) from None
     print(files.markdown)
     for path in files.images:
         print(path)
+
+
+VERDICT_COLOUR = {Verdict.MET: "green", Verdict.MISSED: "red", Verdict.PENDING: "yellow"}
+
+
+def progress_table(title: str, progress: list[Any]) -> Table:
+    """Runs recorded per sweep (`mjinspect.bench.status.SweepProgress`), core time, time left."""
+    from mjinspect.bench.status import core_time
+
+    table = Table(title=title, show_lines=True)
+    for col in ("sweep", "what", "recorded", "core time", "left (estimated)"):
+        table.add_column(
+            col,
+            justify="right" if col.startswith(("recorded", "core")) else "left",
+            no_wrap=col == "sweep",  # a sweep's name is what `--only` takes: never cut
+        )
+    for p in progress:
+        done = "green" if p.recorded == p.planned else "yellow"
+        table.add_row(
+            p.name,
+            p.what,
+            f"[{done}]{p.recorded} of {p.planned}[/]",
+            core_time(p.recorded_wall_s),
+            p.left_text,
+        )
+    return table
+
+
+def in_progress_table(
+    progress: list[Any], partial: dict[str, bench.Interrupted], running: dict[str, str]
+) -> Table:
+    """Runs training now or interrupted with a checkpoint: which sweep, how far, since when."""
+    todo = {r.key: (p.name, r) for p in progress for r in p.todo}
+    t = Table(
+        title="runs in progress: training now, or interrupted (a rerun of their sweep "
+        "resumes from the checkpoint)",
+        show_lines=True,
+    )
+    # Four columns fit an 80-column terminal; the run is told one fact per line.
+    t.add_column("sweep", overflow="fold")
+    t.add_column("run", no_wrap=True, overflow="fold")
+    t.add_column("state", overflow="fold")
+    t.add_column("checkpoint", overflow="fold")
+    for key in sorted(partial.keys() | running.keys()):
+        name, run = todo.get(key, ("not in this file", None))
+        what = ["-"]
+        if run is not None:
+            what = run_lines(run.env_id, run.env_kwargs, run.algo, run.preset, run.overrides)
+            what.append(f"seed {run.seed}")
+        state = f"training now ({running[key]})" if key in running else "interrupted"
+        saved = "none yet"
+        it = partial.get(key)
+        if it is not None:
+            lines = []
+            if it.env_steps is not None:
+                of = run.budget.steps if run is not None else None
+                lines.append(f"{it.env_steps:,}{f' of {of:,}' if of else ''} steps")
+            if it.elapsed_s is not None:
+                lines.append(f"{it.elapsed_s / 60:.0f} min trained")
+            stamp = datetime.fromtimestamp(it.saved).strftime("%Y-%m-%d %H:%M")
+            lines.append(f"saved {stamp}")
+            saved = "\n".join(lines)
+        t.add_row(name, "\n".join([*what, f"key {key}"]), state, saved)
+    return t
 
 
 @app.command("status")
@@ -335,77 +389,33 @@ def status(
 
     Runs recorded per sweep, runs training now or interrupted with a checkpoint to resume from,
     and the file's [\[target]] tables checked against the records."""
-    from mjinspect import reference
-    from mjinspect.sweep_config import load_config
+    from mjinspect.bench.external import load_external
+    from mjinspect.bench.judge import judge, load_targets
+    from mjinspect.bench.status import sweep_progress
+    from mjinspect.bench.sweeps import load_sweeps
+    from mjinspect.render.judgement import measured_text
 
     console = Console(highlight=False)
-    try:
-        _, own = load_config(config)
-        where = results if results is not None else Path(own or "results")
-        progress = reference.sweep_progress(config, where)
-        targets = reference.load_targets(config)
+    with bench_errors():
+        where = load_sweeps(config).results_dir(results)
+        progress = sweep_progress(config, where)
+        targets = load_targets(config)
         records = bench.load_records(where) if where.is_dir() else []
-        external = reference.load_external(where)
-    except UserError as exc:
-        raise _fail(str(exc)) from None
-    table = Table(title=f"{config}: runs recorded in {where}", show_lines=True)
-    for col in ("sweep", "what", "recorded", "core time", "left (estimated)"):
-        table.add_column(
-            col,
-            justify="right" if col.startswith(("recorded", "core")) else "left",
-            no_wrap=col == "sweep",  # a sweep's name is what `--only` takes: never cut
-        )
-    for p in progress:
-        done = "green" if p.recorded == p.planned else "yellow"
-        table.add_row(
-            p.name,
-            p.what,
-            f"[{done}]{p.recorded} of {p.planned}[/]",
-            reference.core_time(p.recorded_wall_s),
-            p.left_text,
-        )
-    console.print(table)
+        external = load_external(where)
+    console.print(progress_table(f"{config}: runs recorded in {where}", progress))
     partial = {it.key: it for it in bench.interrupted_runs(where)}
     running = bench.training_now(where)
     if partial or running:
-        todo = {r.key: (p.name, r) for p in progress for r in p.todo}
-        t = Table(
-            title="runs in progress: training now, or interrupted (a rerun of their sweep "
-            "resumes from the checkpoint)",
-            show_lines=True,
-        )
-        # Four columns fit an 80-column terminal; the run is told one fact per line.
-        t.add_column("sweep", overflow="fold")
-        t.add_column("run", no_wrap=True, overflow="fold")
-        t.add_column("state", overflow="fold")
-        t.add_column("checkpoint", overflow="fold")
-        for key in sorted(partial.keys() | running.keys()):
-            name, run = todo.get(key, ("not in this file", None))
-            what = ["-"]
-            if run is not None:
-                what = run_lines(run.env_id, run.env_kwargs, run.algo, run.preset, run.overrides)
-                what.append(f"seed {run.seed}")
-            state = f"training now ({running[key]})" if key in running else "interrupted"
-            saved = "none yet"
-            it = partial.get(key)
-            if it is not None:
-                lines = []
-                if it.env_steps is not None:
-                    of = run.budget.steps if run is not None else None
-                    lines.append(f"{it.env_steps:,}{f' of {of:,}' if of else ''} steps")
-                if it.elapsed_s is not None:
-                    lines.append(f"{it.elapsed_s / 60:.0f} min trained")
-                stamp = datetime.fromtimestamp(it.saved).strftime("%Y-%m-%d %H:%M")
-                lines.append(f"saved {stamp}")
-                saved = "\n".join(lines)
-            t.add_row(name, "\n".join([*what, f"key {key}"]), state, saved)
-        console.print(t)
+        console.print(in_progress_table(progress, partial, running))
     if targets:
         t = Table(title="targets")
         for col in ("target", "status", "what the records show"):
             t.add_column(col, overflow="fold")
-        colour = {"met": "green", "missed": "red", "pending": "yellow"}
         for target in targets:
-            j = reference.judge(target, records, external)
-            t.add_row(target.name, f"[{colour[j.status]}]{j.status}[/]", j.measured)
+            j = judge(target, records, external)
+            colour = VERDICT_COLOUR[j.verdict]
+            t.add_row(target.name, f"[{colour}]{j.verdict}[/]", measured_text(j))
         console.print(t)
+
+
+__all__ = ["RichProgress", "app", "run_lines", "summary_table", "sweep_calls"]
