@@ -6,10 +6,9 @@ This is the library entry point behind ``mjinspect describe``; renderers take it
 from __future__ import annotations
 
 from collections.abc import Collection
-from importlib import metadata
 from typing import Any
 
-from mjinspect import __version__
+from mjinspect import versions as _versions
 from mjinspect.action import action_report
 from mjinspect.model import model_report
 from mjinspect.report import EnvReport
@@ -20,14 +19,8 @@ SECTIONS = ("model", "observation", "action", "reward", "stats")
 
 
 def versions() -> dict[str, str]:
-    """Versions of the packages whose behaviour a report depends on."""
-    out = {"mjinspect": __version__}
-    for pkg in ("mujoco", "gymnasium", "numpy"):
-        try:
-            out[pkg] = metadata.version(pkg)
-        except metadata.PackageNotFoundError:
-            out[pkg] = "not installed"
-    return out
+    """Versions of the packages whose behaviour a report depends on (`mjinspect.versions`)."""
+    return _versions.versions(_versions.REPORT_PACKAGES, python=False)
 
 
 def describe_loaded(

@@ -1,8 +1,10 @@
-"""The JSON Schema of ``mjinspect describe --format json``, generated from the report dataclasses.
+"""The JSON Schemas of mjinspect's JSON, generated from the dataclasses that hold it: describe
+and diff reports (``mjinspect.report``, ``mjinspect.diff``) and bench run records
+(``mjinspect.bench.record``).
 
 The shipped file ``mjinspect/schema/describe.schema.json`` is this module's output
 (``python -m mjinspect.schema describe > mjinspect/schema/describe.schema.json``, the same for
-``diff``); a test keeps them equal, so the schemas cannot drift from the code.
+``diff`` and ``run``); a test keeps them equal, so the schemas cannot drift from the code.
 """
 
 from __future__ import annotations
@@ -91,7 +93,8 @@ def _define(cls: type, defs: dict[str, Any]) -> None:
     props = {}
     for f in dataclasses.fields(cls):
         prop = _type_schema(hints[f.name], defs)
-        doc = FIELD_DOCS.get(f"{cls.__name__}.{f.name}")
+        # a field documents itself in its metadata (run records), or here
+        doc = FIELD_DOCS.get(f"{cls.__name__}.{f.name}") or f.metadata.get("doc")
         if doc:
             prop = {**prop, "description": doc}
         props[f.name] = prop
@@ -99,7 +102,8 @@ def _define(cls: type, defs: dict[str, Any]) -> None:
         "type": "object",
         "description": _class_doc(cls),
         "properties": props,
-        "required": [f.name for f in dataclasses.fields(cls)],
+        # a field added after the first files were written is absent from them ("later")
+        "required": [f.name for f in dataclasses.fields(cls) if not f.metadata.get("later")],
         "additionalProperties": False,
     }
 
@@ -129,7 +133,14 @@ def diff_schema() -> dict[str, Any]:
     return _schema(DiffReport, "diff", "mjinspect diff report")
 
 
-SCHEMAS = {"describe": describe_schema, "diff": diff_schema}
+def run_schema() -> dict[str, Any]:
+    """The JSON Schema (draft 2020-12) of one ``mjinspect bench`` run record."""
+    from mjinspect.bench.record import RunRecord
+
+    return _schema(RunRecord, "run", "mjinspect bench run record")
+
+
+SCHEMAS = {"describe": describe_schema, "diff": diff_schema, "run": run_schema}
 
 
 def schema_text(name: str = "describe") -> str:
@@ -137,7 +148,7 @@ def schema_text(name: str = "describe") -> str:
 
 
 def shipped_schema(name: str = "describe") -> dict[str, Any]:
-    """A schema file shipped in the package (``describe`` or ``diff``)."""
+    """A schema file shipped in the package (``describe``, ``diff`` or ``run``)."""
     path = resources.files("mjinspect").joinpath(f"schema/{name}.schema.json")
     return json.loads(path.read_text("utf-8"))
 

@@ -146,7 +146,9 @@ class Timing:
 class RunRecord:
     """One benchmark run (``mjinspect bench``): its inputs, what it learned, how long it took."""
 
-    schema: str = field(default=RECORD_SCHEMA, metadata=_doc("mjinspect-bench-run/1"))
+    schema: str = field(
+        default=RECORD_SCHEMA, metadata=_doc(f"the record format and its version: {RECORD_SCHEMA}")
+    )
     key: str = field(
         metadata=_doc(
             "first 16 hex digits of the SHA-256 of the canonical JSON of (env id, env kwargs, "
