@@ -1,9 +1,5 @@
-"""What a result was computed with: library versions and the machine (CPU, BLAS kernel).
-
-One `versions` for every layer that records them: describe reports name the packages their
-contents depend on, run records also the Python version; `machine` says which CPU and BLAS build
-trained a run, since float32 training is bit-identical only on one of each.
-"""
+"""What a result was computed with: the versions of the packages whose behaviour a report or a run
+record depends on, and the machine (CPU, BLAS kernel) a run was trained on."""
 
 from __future__ import annotations
 
@@ -11,42 +7,23 @@ import contextlib
 import importlib.metadata
 import os
 import platform
-from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-# The libraries whose versions change what a run computes (python and mjinspect are recorded too,
-# but a run is reproducible across them as long as these stay the same).
+# The libraries whose versions change what a report or a run computes (python and mjinspect are
+# named too, but results are reproducible across them as long as these stay the same).
 PHYSICS_LIBRARIES = ("mujoco", "gymnasium", "numpy")
-# What a run record names, in its order.
-RUN_PACKAGES = ("mujoco", "gymnasium", "numpy", "mjinspect")
-# What a describe report names, in its order.
-REPORT_PACKAGES = ("mjinspect", "mujoco", "gymnasium", "numpy")
 
 
-def versions(packages: Sequence[str] = RUN_PACKAGES, *, python: bool = True) -> dict[str, str]:
-    """Installed versions of ``packages`` (``not installed`` for a missing one), in that order.
-
-    Args:
-        packages: distribution names.
-        python: put the interpreter's version first, as ``python``.
-    """
-    out = {"python": platform.python_version()} if python else {}
-    for dist in packages:
-        out[dist] = _version(dist)
+def versions() -> dict[str, str]:
+    """``{"python", "mujoco", "gymnasium", "numpy", "mjinspect"}`` versions of this install."""
+    out = {"python": platform.python_version()}
+    for dist in (*PHYSICS_LIBRARIES, "mjinspect"):
+        try:
+            out[dist] = importlib.metadata.version(dist)
+        except importlib.metadata.PackageNotFoundError:
+            out[dist] = "not installed"
     return out
-
-
-def _version(dist: str) -> str:
-    if dist == "mjinspect":
-        # the running source's own version: an editable checkout may differ from its metadata
-        from mjinspect import __version__
-
-        return __version__
-    try:
-        return importlib.metadata.version(dist)
-    except importlib.metadata.PackageNotFoundError:
-        return "not installed"
 
 
 def _is_numpys(filepath: str | None) -> bool:
