@@ -15,9 +15,7 @@ kwargs, algorithm, full config, seed, budget); its record is ``<results>/<env id
 from __future__ import annotations
 
 import dataclasses
-import hashlib
 import itertools
-import json
 import os
 import re
 import tempfile
@@ -43,20 +41,10 @@ from mjinspect.bench.errors import (
     Unwritable,
 )
 from mjinspect.bench.record import setting_label
+from mjinspect.digest import canonical_json, digest
 from mjinspect.errors import UserError
-from mjinspect.report import to_jsonable
 
 DEFAULT_ENV = "HalfCheetah-v5"  # the paper's task
-
-
-def canonical_json(value: Any) -> str:
-    """Compact JSON with sorted keys of any report or config data: equal data, equal text."""
-    return json.dumps(to_jsonable(value), sort_keys=True, separators=(",", ":"), allow_nan=False)
-
-
-def digest(value: Any) -> str:
-    """SHA-256 (hex) of the canonical JSON of ``value``."""
-    return hashlib.sha256(canonical_json(value).encode()).hexdigest()
 
 
 def safe_name(text: str) -> str:

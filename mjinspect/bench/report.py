@@ -12,9 +12,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from mjinspect.bench.errors import BenchError
-from mjinspect.bench.plan import canonical_json, check_writable, digest, safe_name
+from mjinspect.bench.plan import check_writable, safe_name
 from mjinspect.bench.record import load_records
-from mjinspect.bench.summary import FINAL_FRACTION, GroupSummary, curve_set, format_stat, summarize
+from mjinspect.bench.summary import FINAL_FRACTION, GroupSummary, curve_set, summarize
+from mjinspect.digest import canonical_json, digest
 from mjinspect.render.curves import plot_learning_curves
 
 
@@ -84,12 +85,14 @@ def write_report(
         plot_learning_curves([curve_set(g) for g in groups], f"{sec.env_id} {algo}", path)
         images.append(path)
         sec.plots.append(Plot(algo, f"curves/{name}"))
-    env = environment().overlay()
-    env.filters["stat"] = format_stat
-    text = env.get_template("bench/report.md.j2").render(
-        sections=list(sections.values()),
-        n_records=len(records),
-        final_fraction=FINAL_FRACTION,
+    text = (
+        environment()
+        .get_template("bench/report.md.j2")
+        .render(
+            sections=list(sections.values()),
+            n_records=len(records),
+            final_fraction=FINAL_FRACTION,
+        )
     )
     md = atomic_write_text(out / "bench.md", text)
     return ReportFiles(markdown=md, images=tuple(images))

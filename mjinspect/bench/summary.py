@@ -15,8 +15,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from mjinspect.agents.registry import Budget
-from mjinspect.bench.plan import RunSpec, canonical_json
+from mjinspect.bench.external import ExternalRun
+from mjinspect.bench.plan import RunSpec
 from mjinspect.bench.record import RunRecord, setting_label
+from mjinspect.digest import canonical_json
 from mjinspect.render.curves import CurveSet, Series
 from mjinspect.render.fmt import count
 
@@ -38,15 +40,6 @@ class Stat:
             return None
         arr = np.asarray(xs, dtype=np.float64)
         return cls(float(arr.mean()), float(arr.std(ddof=1)) if arr.size > 1 else None)
-
-
-def format_stat(stat: Stat | None, digits: int = 1) -> str:
-    """``-133.2 ± 12.0``; ``n/a`` when missing; the mean alone for one seed."""
-    if stat is None:
-        return "n/a"
-    if stat.std is None:
-        return f"{stat.mean:.{digits}f}"
-    return f"{stat.mean:.{digits}f} ± {stat.std:.{digits}f}"
 
 
 @dataclass(frozen=True)
@@ -83,8 +76,8 @@ def final_train_return(record: RunRecord) -> float | None:
     return float(np.mean(returns[-n:]))
 
 
-def final_eval_return(record: RunRecord) -> float | None:
-    """Mean return of the last evaluation's episodes."""
+def final_eval_return(record: RunRecord | ExternalRun) -> float | None:
+    """Mean return of the last evaluation's episodes (of our run or another library's)."""
     evals = record.evaluations
     if not evals or not evals[-1].returns:
         return None

@@ -29,6 +29,7 @@ from mjinspect import bench
 from mjinspect.bench.judge import Verdict
 from mjinspect.cli.bench_args import bench_errors, drift_note, parse_overrides, parse_seeds
 from mjinspect.errors import UserError
+from mjinspect.render import fmt
 from mjinspect.render.fmt import count
 
 app = typer.Typer(
@@ -122,7 +123,7 @@ def summary_table(groups: list[bench.GroupSummary], title: str) -> Table:
         table.add_column(name, justify="right")
 
     def stat(value: bench.Stat | None, digits: int = 1) -> str:
-        return bench.format_stat(value, digits).replace(" ± ", "\n± ")
+        return fmt.stat(value, digits).replace(" ± ", "\n± ")
 
     for g in groups:
         run = run_lines(g.env_id, g.env_kwargs, g.algo, g.preset, g.overrides)

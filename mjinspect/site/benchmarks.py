@@ -8,14 +8,20 @@ typed in but the published numbers (``mjinspect/data/published.toml``).
 
 from __future__ import annotations
 
-from collections.abc import Collection, Mapping, Sequence
+from collections.abc import Collection, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from mjinspect.digest import canonical_json, digest
 from mjinspect.errors import UserError
 from mjinspect.site.tasks import Described, safe_name
+
+if TYPE_CHECKING:  # the bench layer is imported where it is used: it needs the agents
+    from mjinspect.agents.registry import Budget
+    from mjinspect.bench import RunRecord
+    from mjinspect.bench.external import ExternalRun
+    from mjinspect.bench.judge import BenchTarget, Judgement, Verdict
 
 
 @dataclass(frozen=True)
@@ -42,11 +48,12 @@ class BenchTask:
 class RecordEntry:
     """One run record, for the page that lists them all."""
 
-    record: dict[str, Any]
+    record: RunRecord | ExternalRun
     link: str  # its JSON under docs/, relative to docs/
     setting: str  # preset and overrides
     final_train: float | None
     final_eval: float | None
+    budget: str = "-"  # ours: "500 episodes" or "100000 steps"
 
 
 @dataclass(frozen=True)
@@ -60,22 +67,22 @@ class Benchmarks:
     files: tuple[tuple[str, bytes], ...] = ()  # (path under docs/, JSON bytes) to publish
 
 
-def _budget_text(budget: Mapping[str, Any]) -> str:
-    parts = [f"{v} {k}" for k, v in budget.items() if v is not None]
-    return ", ".join(parts) or "-"
+def _budget_text(budget: Budget) -> str:
+    both = (("episodes", budget.episodes), ("steps", budget.steps))
+    return ", ".join(f"{v} {k}" for k, v in both if v is not None) or "-"
 
 
-def _versions_text(record: Mapping[str, Any]) -> str:
-    v = record.get("versions", {})
-    return ", ".join(f"{k} {v[k]}" for k in ("mujoco", "gymnasium", "mjinspect") if k in v)
+def _versions_text(record: RunRecord) -> str:
+    v = record.versions
+    return ", ".join(f"{k} {getattr(v, k)}" for k in ("mujoco", "gymnasium", "mjinspect"))
 
 
-def _episode_stat(records: Sequence[Mapping[str, Any]], index: int) -> Any:
+def _episode_stat(records: Sequence[RunRecord], index: int) -> Any:
     from mjinspect.bench import Stat
 
-    if any(len(r["episodes"]["returns"]) <= index for r in records):
+    if any(len(r.episodes.returns) <= index for r in records):
         return None
-    return Stat.of([r["episodes"]["returns"][index] for r in records])
+    return Stat.of([r.episodes.returns[index] for r in records])
 
 
 def load_benchmarks(
@@ -89,36 +96,47 @@ def load_benchmarks(
         curves_for: the env ids that get learning curves (those with task pages).
     """
     try:
-        from mjinspect import bench, reference
+        from mjinspect import bench
+        from mjinspect.bench.external import load_external_files
     except ImportError as exc:  # the bench layer needs the agents; say so on the pages
         return Benchmarks(0, {}, (), f"the benchmark layer cannot be imported here ({exc})")
     if not Path(results).is_dir():
         return Benchmarks(0, {}, (), None)
     try:
         found = bench.load_record_files(results)
-        found_external = bench.load_record_files(results, schema=reference.EXTERNAL_SCHEMA)
+        found_external = load_external_files(results)
     except UserError as exc:
         return Benchmarks(0, {}, (), str(exc))
     records = [r for _, r in found]
     files = []
     listing, external = [], []
-    for path, rec in found + found_external:
+    for path, rec in found:
         link = "assets/records/" + path.relative_to(results).as_posix()
         files.append((link, path.read_bytes()))
-        ours = rec.get("schema") == bench.RECORD_SCHEMA
-        entry = RecordEntry(
-            record=rec,
-            link=link,
-            setting=" ".join(
-                [str(rec.get("preset", "-"))]
-                + [f"{k}={v}" for k, v in rec.get("overrides", {}).items()]
-            ),
-            final_train=bench.final_train_return(rec) if ours else None,
-            final_eval=bench.final_eval_return(rec),
+        listing.append(
+            RecordEntry(
+                record=rec,
+                link=link,
+                setting=rec.setting,
+                final_train=bench.final_train_return(rec),
+                final_eval=bench.final_eval_return(rec),
+                budget=_budget_text(rec.budget),
+            )
         )
-        (listing if ours else external).append(entry)
-    listing.sort(key=lambda e: (e.record["env_id"], e.record["algo"], e.setting,
-                                canonical_json(e.record["budget"]), e.record["seed"]))  # fmt: skip
+    for path, run in found_external:
+        link = "assets/records/" + path.relative_to(results).as_posix()
+        files.append((link, path.read_bytes()))
+        external.append(
+            RecordEntry(
+                record=run,
+                link=link,
+                setting=bench.setting_label(run.preset, {}),
+                final_train=None,
+                final_eval=bench.final_eval_return(run),
+            )
+        )
+    listing.sort(key=lambda e: (e.record.env_id, e.record.algo, e.setting,
+                                canonical_json(e.record.budget), e.record.seed))  # fmt: skip
     groups = bench.summarize(records)
     tasks: dict[str, list[BenchRow]] = {}
     by_algo: dict[tuple[str, str], list[Any]] = {}
@@ -138,7 +156,8 @@ def load_benchmarks(
     for (env_id, algo), algo_groups in by_algo.items():
         if env_id not in curves_for:
             continue
-        key = digest([r for g in algo_groups for r in g.records])[:12]
+        # the records' JSON, as in their files: a new or changed record makes a new picture
+        key = digest([r.to_json() for g in algo_groups for r in g.records])[:12]
         path = f"assets/bench/{safe_name(env_id)}-{safe_name(algo)}-{key}.png"
         if docs is not None and not (docs / path).is_file():
             _learning_curves(algo_groups, f"{env_id} {algo}", docs / path)
@@ -159,11 +178,12 @@ def load_benchmarks(
 
 
 def _learning_curves(groups: Sequence[Any], title: str, path: Path) -> None:
-    """The bench layer's learning-curve plot (mean ± std over seeds) of ``groups``."""
-    from mjinspect import bench
+    """The learning-curve plot (mean ± std over seeds) of ``groups`` (``GroupSummary``), the
+    same as ``mjinspect bench report`` draws."""
+    from mjinspect.bench import curve_set
+    from mjinspect.render.curves import plot_learning_curves
 
-    # bench draws the curves of its own report; the site reuses that one plot function.
-    bench._plot(groups, title, path)  # noqa: SLF001
+    plot_learning_curves([curve_set(g) for g in groups], title, path)
 
 
 # --------------------------------------------------------------------------- reference benchmark
@@ -203,15 +223,15 @@ class OursVsPublished:
 @dataclass(frozen=True)
 class PublishedTask:
     env_id: str
-    published: tuple[Any, ...]  # mjinspect.reference.Published
+    published: tuple[Any, ...]  # mjinspect.bench.published.Published
     ours: tuple[OursVsPublished, ...]
 
 
 @dataclass(frozen=True)
 class SidePoint:
     env_steps: int
-    ours: Any  # reference.AtSteps or None
-    theirs: Any  # reference.AtSteps
+    ours: Any  # mjinspect.bench.evals.AtSteps or None
+    theirs: Any  # mjinspect.bench.evals.AtSteps
 
 
 @dataclass(frozen=True)
@@ -228,7 +248,7 @@ class SideBySide:
     theirs: int  # runs
     ours: int
     points: tuple[SidePoint, ...]
-    # runs trained at the same time, one core each: reference.SidePair at `pairs_at` env steps
+    # runs trained at the same time, one core each: evals.SidePair at `pairs_at` env steps
     pairs: tuple[Any, ...] = ()
     pairs_at: int | None = None
 
@@ -248,12 +268,12 @@ def _sweeps_planning(keys: Sequence[str], progress: Sequence[Any]) -> tuple[tupl
 
 
 def command_rows(listing: Sequence[RecordEntry], progress: Sequence[Any]) -> tuple[CommandRow, ...]:
-    """Each recording command, by name, with the sweeps (``reference.SweepProgress``) that plan
-    its runs: a run recorded by a one-off command or a config file outside the repository is
-    rerun by the sweep whose plan has its key."""
+    """Each recording command, by name, with the sweeps (``bench.status.SweepProgress``) that
+    plan its runs: a run recorded by a one-off command or a config file outside the repository
+    is rerun by the sweep whose plan has its key."""
     by_command: dict[str, list[str]] = {}
     for e in listing:
-        by_command.setdefault(str(e.record.get("command", "-")), []).append(e.record["key"])
+        by_command.setdefault(e.record.command, []).append(e.record.key)
     rows = []
     for command, keys in sorted(by_command.items()):
         rows.append(CommandRow(command, len(keys), _sweeps_planning(keys, progress)))
@@ -261,24 +281,43 @@ def command_rows(listing: Sequence[RecordEntry], progress: Sequence[Any]) -> tup
 
 
 @dataclass(frozen=True)
+class JudgedTarget:
+    """A target judged against the records (`mjinspect.bench.judge.Judgement`), as the pages
+    show it: its verdict and what the records show, in words."""
+
+    judgement: Judgement
+    measured: str
+
+    @property
+    def target(self) -> BenchTarget:
+        """The target."""
+        return self.judgement.target
+
+    @property
+    def status(self) -> Verdict:
+        """met, missed or pending."""
+        return self.judgement.verdict
+
+
+@dataclass(frozen=True)
 class ReferenceFacts:
     sweep_file: str | None
     sweep_link: str | None  # its copy under docs/
     problem: str | None  # why the sweep file could not be read
-    progress: tuple[Any, ...]  # reference.SweepProgress
-    judged: tuple[Any, ...]  # reference.Judged
+    progress: tuple[Any, ...]  # mjinspect.bench.status.SweepProgress
+    judged: tuple[JudgedTarget, ...]
     vs_random: dict[str, tuple[VsRandom, ...]]
     published: dict[str, PublishedTask]
     side: dict[str, tuple[SideBySide, ...]]
     commands: tuple[CommandRow, ...] = ()
 
-    def sweeps_of(self, records: Sequence[Mapping[str, Any]]) -> tuple[tuple[str, int, int], ...]:
+    def sweeps_of(self, records: Sequence[RunRecord]) -> tuple[tuple[str, int, int], ...]:
         """(sweep name, how many of ``records`` it plans, how many runs of their setting it has
         still to do), for each sweep planning any of them."""
         by_name = {p.name: p for p in self.progress}
         return tuple(
             (name, n, by_name[name].left_like(records))
-            for name, n in _sweeps_planning([r["key"] for r in records], self.progress)
+            for name, n in _sweeps_planning([r.key for r in records], self.progress)
         )
 
 
@@ -291,37 +330,35 @@ _SIDE_EVERY = 20_000  # side-by-side tables show every 20k steps (and the last s
 
 
 def _side_by_side(bench: Benchmarks) -> dict[str, tuple[SideBySide, ...]]:
-    from mjinspect import reference
+    from mjinspect.bench import evals
 
     ours_all = [e.record for e in bench.listing]
-    groups: dict[tuple[str, str, str, str], list[dict[str, Any]]] = {}
+    groups: dict[tuple[str, str, str, str], list[ExternalRun]] = {}
     for e in bench.external:
         r = e.record
-        key = (r["env_id"], str(r.get("library")), r["algo"], str(r.get("preset")))
-        groups.setdefault(key, []).append(r)
+        groups.setdefault((r.env_id, r.library, r.algo, r.preset), []).append(r)
     out: dict[str, list[SideBySide]] = {}
     for (env_id, library, algo, preset), theirs in sorted(groups.items()):
-        ours = reference.matching(ours_all, env_id=env_id, algo=algo, preset=preset)
-        shared = sorted(set().union(*(reference.eval_means(r) for r in theirs)))
+        ours = evals.matching(ours_all, env_id=env_id, algo=algo, preset=preset)
+        shared = sorted(set().union(*(evals.eval_means(r) for r in theirs)))
         last = shared[-1] if shared else None
         points = []
         for steps in shared:
             if steps % _SIDE_EVERY and steps != last:
                 continue
-            t = reference.at_steps(theirs, steps)
+            t = evals.at_steps(theirs, steps)
             if t is not None:
-                points.append(SidePoint(steps, reference.at_steps(ours, steps), t))
-        pairs = tuple(reference.side_by_side_pairs(theirs, ours, last)) if last is not None else ()
-        v = theirs[0].get("versions", {})
+                points.append(SidePoint(steps, evals.at_steps(ours, steps), t))
+        pairs = tuple(evals.side_by_side_pairs(theirs, ours, last)) if last is not None else ()
         out.setdefault(env_id, []).append(
             SideBySide(
                 env_id=env_id,
                 library=library,
                 algo=algo,
                 preset=preset,
-                settings=dict(theirs[0].get("settings", {})),
-                versions=", ".join(f"{k} {x}" for k, x in v.items()),
-                commands=tuple(dict.fromkeys(str(r.get("command", "-")) for r in theirs)),
+                settings=dict(theirs[0].settings),
+                versions=", ".join(f"{k} {x}" for k, x in theirs[0].versions.items()),
+                commands=tuple(dict.fromkeys(r.command for r in theirs)),
                 theirs=len(theirs),
                 ours=len(ours),
                 points=tuple(points),
@@ -336,18 +373,24 @@ def reference_facts(
     bench: Benchmarks, described: Sequence[Described], sweeps: Path | None, results: Path
 ) -> ReferenceFacts:
     """Targets, sweep progress, random baselines, published numbers and other libraries."""
-    from mjinspect import reference
+    from mjinspect.bench import evals
+    from mjinspect.bench.judge import judge, load_targets
+    from mjinspect.bench.published import family, published
+    from mjinspect.bench.status import sweep_progress
+    from mjinspect.render.judgement import measured_text
     from mjinspect.stats import random_policy_return
 
-    judged: list[Any] = []
+    judged: list[JudgedTarget] = []
     progress: list[Any] = []
     problem = None
     if sweeps is not None and sweeps.is_file():
         try:
             records = [e.record for e in bench.listing]
             external = [e.record for e in bench.external]
-            judged = [reference.judge(t, records, external) for t in reference.load_targets(sweeps)]
-            progress = reference.sweep_progress(sweeps, results)
+            for target in load_targets(sweeps):
+                j = judge(target, records, external)
+                judged.append(JudgedTarget(j, measured_text(j)))
+            progress = sweep_progress(sweeps, results)
         except UserError as exc:
             problem = str(exc)
     by_target = {d.task.target: d for d in described}
@@ -370,23 +413,23 @@ def reference_facts(
             )
         if rows:
             vs_random[env_id] = tuple(rows)
-    pub = reference.published()
+    pub = published()
     published: dict[str, PublishedTask] = {}
     env_ids = sorted(set(bench.tasks) | {d.task.target for d in described if d.task.kind == "env"})
     for env_id in env_ids:
-        theirs = tuple(p for p in pub if p.family == reference.family(env_id))
+        theirs = tuple(p for p in pub if p.family == family(env_id))
         if not theirs:
             continue
         ours = []
         for row in bench.tasks[env_id].rows if env_id in bench.tasks else ():
             if row.group.algo not in {p.algo for p in theirs} or row.group.env_kwargs:
                 continue
-            best = reference.max_average_eval(row.group.records)
+            best = evals.max_average_eval(row.group.records)
             if best is not None:
-                starts = {r.get("config", {}).get("learning_starts") for r in row.group.records}
+                starts = {r.config.get("learning_starts") for r in row.group.records}
                 first = min((x for x in starts if isinstance(x, int)), default=None)
-                untrained = first if first is not None and best[1] < first else None
-                ours.append(OursVsPublished(row, best[0], best[1], untrained))
+                untrained = first if first is not None and best.env_steps < first else None
+                ours.append(OursVsPublished(row, best.value, best.env_steps, untrained))
         published[env_id] = PublishedTask(env_id, theirs, tuple(ours))
     return ReferenceFacts(
         sweep_file=None if sweeps is None or not sweeps.is_file() else sweeps.as_posix(),

@@ -72,7 +72,7 @@ class DDPGRow:
 
 
 def _cfg(row: BenchRow) -> dict[str, Any]:
-    return row.group.records[0]["config"]
+    return row.group.records[0].config
 
 
 def paper_rows(
@@ -87,7 +87,7 @@ def paper_rows(
         if not row.group.env_kwargs
     ]
     alphas = sorted(
-        {float(r.group.records[0]["config"]["alpha"]) for r in cheetah if "alpha" in _cfg(r)}
+        {float(_cfg(r)["alpha"]) for r in cheetah if "alpha" in _cfg(r)}
         | set(source.tabular_alphas)
     )
     tabular = tuple(
