@@ -62,10 +62,11 @@ def _records(results: Path) -> list[dict]:
         env_id=ENV,
         episodes=3,
         seeds=(0, 1),
-        sets=["stats_steps=300", "eval_episodes=1"],
+        overrides={"stats_steps": 300, "eval_episodes": 1},
         results_dir=results,
     )
-    return bench.run_sweep(plan, command="test")
+    # the records' JSON, as their files hold it
+    return [r.to_json() for r in bench.run_sweep(plan, command="test")]
 
 
 # The sweep of `_records` (plus a seed not run) and a target it meets, for the benchmark page.
@@ -480,7 +481,8 @@ def test_each_command_names_the_sweeps_that_plan_its_runs():
     from types import SimpleNamespace
 
     def entry(command, key):
-        return site.RecordEntry({"command": command, "key": key}, "", "", None, None)
+        record = SimpleNamespace(command=command, key=key)
+        return site.RecordEntry(record, "", "", None, None)
 
     listing = [entry("b", "k1"), entry("a", "k3"), entry("b", "k2")]
     progress = [
@@ -532,8 +534,9 @@ def test_a_best_point_before_the_first_update_is_marked_as_the_untrained_actor(t
     results = tmp_path / "results"
     # learning_starts past the budget: no gradient step is taken, every evaluation is untrained
     plan = bench.plan_sweep(algo="ddpg", env_id=ENV, steps=300, results_dir=results,
-                            sets=["learning_starts=1000", "batch_size=16", "hidden=(8,8)",
-                                  "eval_interval=100", "eval_episodes=1"])  # fmt: skip
+                            overrides={"learning_starts": 1000, "batch_size": 16,
+                                       "hidden": (8, 8), "eval_interval": 100,
+                                       "eval_episodes": 1})  # fmt: skip
     bench.run_sweep(plan, command="test")
     out = tmp_path / "site"
     site.build_site([ENV], out=out, results=results, pictures=False, families=False)
@@ -545,8 +548,9 @@ def test_a_best_point_before_the_first_update_is_marked_as_the_untrained_actor(t
     # updates from step 100 on, evaluations at 100, 200, 300: every point has had an update
     trained = tmp_path / "trained"
     plan = bench.plan_sweep(algo="ddpg", env_id=ENV, steps=300, results_dir=trained,
-                            sets=["learning_starts=100", "batch_size=16", "hidden=(8,8)",
-                                  "eval_interval=100", "eval_episodes=1"])  # fmt: skip
+                            overrides={"learning_starts": 100, "batch_size": 16,
+                                       "hidden": (8, 8), "eval_interval": 100,
+                                       "eval_episodes": 1})  # fmt: skip
     bench.run_sweep(plan, command="test")
     site.build_site([ENV], out=out, results=trained, pictures=False, families=False)
     page = (out / "docs" / "tasks" / f"{ENV}.md").read_text()

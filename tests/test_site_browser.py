@@ -83,7 +83,8 @@ def served(tmp_path_factory) -> Iterator[tuple[str, Path]]:
 
     results = root / "results"
     plan = bench.plan_sweep(algo="qlearning", env_id=ENV, episodes=3, seeds=(0, 1),
-                            sets=["stats_steps=300", "eval_episodes=1"], results_dir=results)  # fmt: skip
+                            overrides={"stats_steps": 300, "eval_episodes": 1},
+                            results_dir=results)  # fmt: skip
     bench.run_sweep(plan, command="test")
     site.build_site([ENV, str(evil)], out=out, results=results, families=False)
     html = root / "html"
