@@ -14,7 +14,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from mjinspect.bench.record import Evaluation, RecordError, json_files
+from mjinspect.bench.record import Evaluation, RecordError, json_files, setting_label
 
 EXTERNAL_SCHEMA = "mjinspect-external-run/1"
 
@@ -60,6 +60,12 @@ class ExternalRun:
     command: str = "-"
     timing: ExternalTiming = ExternalTiming()
     beside: Beside | None = None
+
+    @property
+    def setting(self) -> str:
+        """The preset of ours whose settings it was trained with (an external run has no
+        overrides)."""
+        return setting_label(self.preset, {})
 
     @classmethod
     def from_json(cls, data: Mapping[str, Any]) -> ExternalRun:

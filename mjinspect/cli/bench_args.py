@@ -22,17 +22,8 @@ from mjinspect.bench.plan import type_name
 from mjinspect.cli.common import fail, user_errors
 from mjinspect.errors import UserError
 
-# The option of each setting the bench layer may name in an error.
-FLAGS = {
-    "algo": "--algo",
-    "episodes": "--episodes",
-    "steps": "--steps",
-    "seeds": "--seeds",
-    "jobs": "--jobs",
-    "lockstep": "--lockstep",
-    "backend": "--backend",
-    "address": "--address",
-}
+# The option of each count the bench layer may say is too small (`errors.TooSmall`).
+FLAGS = {"episodes": "--episodes", "steps": "--steps", "jobs": "--jobs", "lockstep": "--lockstep"}
 _SIZE = {"k": 1 << 10, "m": 1 << 20, "g": 1 << 30}
 
 

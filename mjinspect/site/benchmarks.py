@@ -110,31 +110,19 @@ def load_benchmarks(
     records = [r for _, r in found]
     files = []
     listing, external = [], []
-    for path, rec in found:
+    for path, rec in [*found, *found_external]:
         link = "assets/records/" + path.relative_to(results).as_posix()
         files.append((link, path.read_bytes()))
-        listing.append(
-            RecordEntry(
-                record=rec,
-                link=link,
-                setting=rec.setting,
-                final_train=bench.final_train_return(rec),
-                final_eval=bench.final_eval_return(rec),
-                budget=_budget_text(rec.budget),
-            )
+        ours = isinstance(rec, bench.RunRecord)
+        entry = RecordEntry(
+            record=rec,
+            link=link,
+            setting=rec.setting,
+            final_train=bench.final_train_return(rec) if ours else None,
+            final_eval=bench.final_eval_return(rec),
+            budget=_budget_text(rec.budget) if ours else "-",
         )
-    for path, run in found_external:
-        link = "assets/records/" + path.relative_to(results).as_posix()
-        files.append((link, path.read_bytes()))
-        external.append(
-            RecordEntry(
-                record=run,
-                link=link,
-                setting=bench.setting_label(run.preset, {}),
-                final_train=None,
-                final_eval=bench.final_eval_return(run),
-            )
-        )
+        (listing if ours else external).append(entry)
     listing.sort(key=lambda e: (e.record.env_id, e.record.algo, e.setting,
                                 canonical_json(e.record.budget), e.record.seed))  # fmt: skip
     groups = bench.summarize(records)
