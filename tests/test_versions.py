@@ -1,9 +1,11 @@
-"""Tests of mjinspect.versions: the versions a report or a run record depends on."""
+"""mjinspect.versions: the library versions a report or a run record depends on, and the
+machine's BLAS."""
 
 from __future__ import annotations
 
 import importlib.metadata
 import platform
+from pathlib import Path
 
 import gymnasium
 import mujoco
@@ -47,3 +49,26 @@ def test_a_missing_distribution_is_said_not_installed(monkeypatch):
 def test_each_version_is_a_dotted_release(key):
     parts = versions()[key].split(".")
     assert len(parts) >= 2 and parts[0].isdigit() and parts[1].isdigit()
+
+
+def test_the_machine_names_numpys_blas_not_another_loaded_one(monkeypatch):
+    # scipy's OpenBLAS, loaded by an import elsewhere in the process (trimesh does, when scipy is
+    # installed), is not the kernel training ran on: the record names numpy's only
+    import threadpoolctl
+
+    numpy_dir = Path(numpy.__file__).resolve().parent
+    ours = {
+        "user_api": "blas",
+        "internal_api": "openblas",
+        "version": "1",
+        "architecture": "A",
+        "num_threads": 1,
+        "filepath": str(numpy_dir.with_name("numpy.libs") / "libblas.so"),
+    }
+    other = {**ours, "architecture": "B", "filepath": "/elsewhere/scipy.libs/libblas.so"}
+    monkeypatch.setattr(threadpoolctl, "threadpool_info", lambda: [other, ours])
+    assert [b["architecture"] for b in versions_module.machine()["blas"]] == ["A"]
+    # a system BLAS that numpy links from outside its package cannot be told apart: both listed
+    system = {**ours, "filepath": "/usr/lib/libopenblas.so"}
+    monkeypatch.setattr(threadpoolctl, "threadpool_info", lambda: [other, system])
+    assert [b["architecture"] for b in versions_module.machine()["blas"]] == ["B", "A"]
