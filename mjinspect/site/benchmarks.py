@@ -210,9 +210,21 @@ class OursVsPublished:
 
 @dataclass(frozen=True)
 class PublishedTask:
+    """The published numbers of a task's family, and our configurations measured the same way."""
+
     env_id: str
     published: tuple[Any, ...]  # mjinspect.bench.published.Published
     ours: tuple[OursVsPublished, ...]
+
+
+@dataclass(frozen=True)
+class PublishedView:
+    """What a page shows of the published numbers for some tasks: the tasks, their distinct
+    sources in order, and whether any of our best points is the untrained actor's."""
+
+    tasks: tuple[PublishedTask, ...]
+    sources: tuple[Any, ...]  # mjinspect.bench.published.Source
+    untrained: bool
 
 
 @dataclass(frozen=True)
@@ -298,6 +310,17 @@ class ReferenceFacts:
     published: dict[str, PublishedTask]
     side: dict[str, tuple[SideBySide, ...]]
     commands: tuple[CommandRow, ...] = ()
+
+    def random_rows(self, env_ids: Sequence[str]) -> tuple[VsRandom, ...]:
+        """The tabular rows against the random policy of ``env_ids``, in that order."""
+        return tuple(v for env_id in env_ids for v in self.vs_random.get(env_id, ()))
+
+    def published_for(self, env_ids: Sequence[str]) -> PublishedView:
+        """The published numbers and our rows beside them for ``env_ids``, in that order."""
+        tasks = tuple(self.published[e] for e in env_ids if e in self.published)
+        sources = tuple(dict.fromkeys(p.source for t in tasks for p in t.published))
+        untrained = any(o.untrained_before is not None for t in tasks for o in t.ours)
+        return PublishedView(tasks, sources, untrained)
 
     def sweeps_of(self, records: Sequence[RunRecord]) -> tuple[tuple[str, int, int], ...]:
         """(sweep name, how many of ``records`` it plans, how many runs of their setting it has
