@@ -10,9 +10,9 @@ from enum import StrEnum
 from typing import Any
 
 from mjinspect.action import action_report
+from mjinspect.constructor import constructor_kwargs
 from mjinspect.model import model_report
 from mjinspect.report import EnvReport
-from mjinspect.reward import constructor_kwargs
 from mjinspect.targets import COMPILE_TIMEOUT, Loaded, load
 from mjinspect.versions import versions
 

@@ -49,19 +49,20 @@ defined on the env's class or its ``MujocoEnv`` bases; the generic ``gymnasium.E
 
 from __future__ import annotations
 
-import ast
-import inspect
 import re
-import textwrap
-from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 from gymnasium import Env
-from gymnasium.envs.mujoco import MujocoEnv
-from gymnasium.wrappers import TimeLimit
 
+from mjinspect.constructor import (
+    Kwarg,
+    constructor_arguments,
+    max_episode_steps,
+    plain,
+    unwrapped_mujoco_env,
+)
 from mjinspect.report import (
     RewardReport,
     RewardTerm,
@@ -70,6 +71,7 @@ from mjinspect.report import (
     Termination,
     TermStats,
 )
+from mjinspect.source import env_source
 from mjinspect.stats import (
     RandomRollout,
     episode_bounds,
@@ -82,11 +84,8 @@ from mjinspect.stats import (
 __all__ = [
     "reward_report",
     "reward_report_and_stats",
-    "constructor_kwargs",
-    "env_source",
     "is_reward_like",
     "is_weight_kwarg",
-    "max_episode_steps",
 ]
 
 _TERM_TOKENS = frozenset({"reward", "rew", "cost", "penalty", "bonus"})
@@ -108,90 +107,6 @@ def is_reward_like(key: str) -> bool:
 def is_weight_kwarg(name: str, value: Any) -> bool:
     """Whether a constructor kwarg looks like a reward weight: a name token and a non-bool value."""
     return bool(_tokens(name) & _WEIGHT_TOKENS) and not isinstance(value, (bool, np.bool_))
-
-
-def _unwrapped(env: Env) -> MujocoEnv:
-    inner = env.unwrapped
-    if not isinstance(inner, MujocoEnv):
-        raise TypeError(
-            "env must be a Gymnasium env whose unwrapped env is a "
-            f"gymnasium.envs.mujoco.MujocoEnv, got {type(inner).__name__}"
-        )
-    return inner
-
-
-# --------------------------------------------------------------------------- constructor kwargs
-
-
-@dataclass(frozen=True)
-class _Kwarg:
-    name: str
-    value: Any  # in use
-    attribute: str | None  # the instance attribute that stores it, if any
-
-
-def _constructor_kwargs(env: Env) -> dict[str, _Kwarg]:
-    inner = _unwrapped(env)
-    spec_kwargs = dict(env.spec.kwargs) if env.spec is not None else {}
-    found: dict[str, _Kwarg] = {}
-    for cls in type(inner).__mro__:
-        if cls is MujocoEnv or not issubclass(cls, MujocoEnv) or "__init__" not in vars(cls):
-            continue
-        for param in inspect.signature(cls.__init__).parameters.values():
-            if param.name == "self" or param.name in found:
-                continue
-            if param.kind in (param.VAR_POSITIONAL, param.VAR_KEYWORD):
-                continue
-            attribute = next((a for a in (f"_{param.name}", param.name) if a in vars(inner)), None)
-            if attribute is not None:
-                value = vars(inner)[attribute]
-            elif param.name in spec_kwargs:
-                value = spec_kwargs[param.name]
-            else:
-                value = None if param.default is param.empty else param.default
-            found[param.name] = _Kwarg(param.name, value, attribute)
-    return found
-
-
-def _plain(value: Any) -> Any:
-    """A constructor value as plain Python, so the report stays JSON-serialisable."""
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    if isinstance(value, np.generic):
-        return value.item()
-    if isinstance(value, (list, tuple)):
-        return (list if isinstance(value, list) else tuple)(_plain(v) for v in value)
-    return value
-
-
-def constructor_kwargs(env: Env) -> dict[str, Any]:
-    """The env constructor's keyword arguments and the values in use.
-
-    Args:
-        env: a Gymnasium env whose unwrapped env is a ``MujocoEnv``.
-
-    Returns:
-        ``{name: value}`` for every named parameter of the ``__init__`` of the unwrapped env's
-        class and its ``MujocoEnv``-subclass bases (``MujocoEnv``'s own parameters excluded): the
-        stored ``_<name>`` attribute if there is one, else ``env.spec.kwargs[name]``, else the
-        default.
-
-    Raises:
-        TypeError: the unwrapped env is not a ``MujocoEnv``.
-    """
-    return {name: kw.value for name, kw in _constructor_kwargs(env).items()}
-
-
-def max_episode_steps(env: Env) -> int | None:
-    """The time limit: ``env.spec.max_episode_steps``, else the first ``TimeLimit`` wrapper's."""
-    if env.spec is not None and env.spec.max_episode_steps is not None:
-        return int(env.spec.max_episode_steps)
-    layer: Any = env
-    while layer is not None:
-        if isinstance(layer, TimeLimit):
-            return int(layer._max_episode_steps)
-        layer = getattr(layer, "env", None)
-    return None
 
 
 # --------------------------------------------------------------------------- the sum check
@@ -349,7 +264,7 @@ def _replay(env: Env, actions: np.ndarray | None, keys: tuple[str, ...], seed: i
 
 
 def _bind_weights(
-    env: Env, kwargs: dict[str, _Kwarg], terms: tuple[str, ...], seed: int
+    env: Env, kwargs: dict[str, Kwarg], terms: tuple[str, ...], seed: int
 ) -> dict[str, str]:
     """Tie each info term to the weight kwarg it is proportional to, by replaying with it changed.
 
@@ -404,100 +319,13 @@ def _bind_weights(
     return {t: names[0] for t, names in matches.items() if len(names) == 1}
 
 
-# --------------------------------------------------------------------------- source
-
-
-def _member(cls: type, name: str) -> Callable | None:
-    """The function behind ``cls.<name>`` if a ``MujocoEnv`` class in its MRO defines it."""
-    if hasattr(Env, name):
-        return None
-    for owner in cls.__mro__:
-        if name in vars(owner):
-            if not issubclass(owner, MujocoEnv):
-                return None
-            member = vars(owner)[name]
-            if isinstance(member, property):
-                return member.fget
-            if isinstance(member, (staticmethod, classmethod)):
-                return member.__func__
-            if inspect.isfunction(member):
-                return member
-            func = getattr(member, "func", None)  # functools.cached_property
-            return func if inspect.isfunction(func) else None
-    return None
-
-
-def _source(func: Callable) -> str | None:
-    try:
-        return textwrap.dedent(inspect.getsource(func))
-    except (OSError, TypeError):
-        return None
-
-
-def env_source(env: Env) -> dict[str, str]:
-    """Source text of the env's observation, step, reset and reward code.
-
-    Starting from ``_get_obs``, ``step`` and ``reset_model`` of the unwrapped env, every
-    ``self.<name>`` that is a method or property defined on a ``MujocoEnv`` class of its MRO, and
-    every plain function of the same module called by name, is followed recursively. The
-    ``gymnasium.Env`` API (``render``, ``close`` …) is not followed.
-
-    Args:
-        env: a Gymnasium env whose unwrapped env is a ``MujocoEnv``.
-
-    Returns:
-        ``{name: dedented source}`` in discovery order; a member whose source Python cannot find
-        is left out.
-    """
-    cls = type(_unwrapped(env))
-    roots = ("_get_obs", "step", "reset_model")
-    sources: dict[str, str] = {}
-    queue: list[tuple[str, Callable]] = []
-    for name in roots:
-        for owner in cls.__mro__:
-            if name in vars(owner) and inspect.isfunction(vars(owner)[name]):
-                queue.append((name, vars(owner)[name]))
-                break
-    seen = {name for name, _ in queue}
-    while queue:
-        name, func = queue.pop(0)
-        text = _source(func)
-        if text is None:
-            continue
-        sources[name] = text
-        try:
-            tree = ast.parse(text)
-        except SyntaxError:
-            continue
-        for node in ast.walk(tree):
-            found: Callable | None = None
-            if (
-                isinstance(node, ast.Attribute)
-                and isinstance(node.value, ast.Name)
-                and node.value.id == "self"
-            ):
-                ref = node.attr
-                found = _member(cls, ref)
-            elif isinstance(node, ast.Name) and isinstance(node.ctx, ast.Load):
-                ref = node.id
-                candidate = getattr(func, "__globals__", {}).get(ref)
-                if inspect.isfunction(candidate) and candidate.__module__ == func.__module__:
-                    found = candidate
-            else:
-                continue
-            if found is not None and ref not in seen:
-                seen.add(ref)
-                queue.append((ref, found))
-    return sources
-
-
 # --------------------------------------------------------------------------- the report
 
 
 def _termination(
     env: Env,
     data: RandomRollout,
-    kwargs: dict[str, _Kwarg],
+    kwargs: dict[str, Kwarg],
     limit: int | None,
     episodes: int | None,
 ) -> Termination:
@@ -535,7 +363,7 @@ def _termination(
     return Termination(
         terminate_when_unhealthy=None if unhealthy is None else bool(unhealthy.value),
         healthy_ranges={
-            name: _plain(kw.value)
+            name: plain(kw.value)
             for name, kw in kwargs.items()
             if name.startswith("healthy_") and name.endswith("_range")
         },
@@ -547,7 +375,7 @@ def _termination(
 
 
 def _report(env: Env, data: RandomRollout, seed: int, episodes: int | None) -> RewardReport:
-    kwargs = _constructor_kwargs(env)
+    kwargs = constructor_arguments(env)
     candidate_columns = [i for i, k in enumerate(data.info_keys) if is_reward_like(k)]
     candidates = tuple(data.info_keys[i] for i in candidate_columns)
     columns, constant, max_abs, ok = _decompose(
@@ -567,7 +395,7 @@ def _report(env: Env, data: RandomRollout, seed: int, episodes: int | None) -> R
     )
     termination = _termination(env, data, kwargs, max_episode_steps(env), episodes)
     weights = {
-        name: _plain(kw.value) for name, kw in kwargs.items() if is_weight_kwarg(name, kw.value)
+        name: plain(kw.value) for name, kw in kwargs.items() if is_weight_kwarg(name, kw.value)
     }
     bound = _bind_weights(env, kwargs, summed, seed)
     index = {k: i for i, k in enumerate(data.info_keys)}
@@ -595,7 +423,7 @@ def _check_args(env: Env, steps: int, episodes: int | None) -> None:
         raise ValueError(f"steps must be at least 1, got {steps}")
     if episodes is not None and episodes < 1:
         raise ValueError(f"episodes must be at least 1 or None, got {episodes}")
-    _unwrapped(env)
+    unwrapped_mujoco_env(env)
 
 
 def reward_report(

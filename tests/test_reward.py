@@ -11,11 +11,10 @@ from gymnasium.envs.mujoco import MujocoEnv
 from gymnasium.spaces import Box
 from gymnasium.wrappers import TimeLimit
 
+from mjinspect.constructor import constructor_kwargs
 from mjinspect.report import to_jsonable
 from mjinspect.reward import (
     _decompose,
-    constructor_kwargs,
-    env_source,
     is_reward_like,
     is_weight_kwarg,
     reward_report,
@@ -180,17 +179,6 @@ def test_episodes_extends_the_rollout() -> None:
     assert report.termination.episodes == 2
     assert report.termination.early_termination_fraction == 0.0
     assert reward_report(_make("HalfCheetah-v5"), steps=100).termination.episodes == 0
-
-
-def test_source_follows_reward_code() -> None:
-    source = env_source(_make("Humanoid-v5"))
-    assert {"_get_obs", "step", "reset_model", "_get_rew", "control_cost", "contact_cost"} <= set(
-        source
-    )
-    assert {"healthy_reward", "is_healthy", "mass_center"} <= set(source)
-    assert "render" not in source and "close" not in source
-    for name, text in source.items():
-        assert f"def {name}(" in text
 
 
 def test_report_is_deterministic_and_combined_matches() -> None:

@@ -25,6 +25,7 @@ from mjinspect.digest import digest
 INTROSPECTION_MODULES = (
     "__init__.py",
     "action.py",
+    "constructor.py",
     "describe.py",
     "errors.py",
     "model.py",
@@ -35,6 +36,7 @@ INTROSPECTION_MODULES = (
     "observation/verify.py",
     "report.py",
     "reward.py",
+    "source.py",
     "stats.py",
     "targets.py",
     "versions.py",

@@ -1,0 +1,29 @@
+"""`mjinspect.source`: the source text of an env's observation, step, reset and reward code."""
+
+from __future__ import annotations
+
+import warnings
+
+import gymnasium as gym
+import pytest
+
+from mjinspect.source import env_source
+
+
+def test_source_follows_reward_code() -> None:
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        env = gym.make("Humanoid-v5")
+    source = env_source(env)
+    assert {"_get_obs", "step", "reset_model", "_get_rew", "control_cost", "contact_cost"} <= set(
+        source
+    )
+    assert {"healthy_reward", "is_healthy", "mass_center"} <= set(source)
+    assert "render" not in source and "close" not in source
+    for name, text in source.items():
+        assert f"def {name}(" in text
+
+
+def test_a_non_mujoco_env_is_refused() -> None:
+    with pytest.raises(TypeError, match="MujocoEnv"):
+        env_source(gym.make("CartPole-v1"))
