@@ -703,3 +703,34 @@ def test_a_build_on_a_busy_machine_says_its_speeds_are_low():
     note = site.busy_note(load=3.0, cores=2)
     assert note is not None and "load average 3.0 on 2 cores" in note and "steps/s" in note
     assert site.busy_note(load=1.0, cores=1) is not None
+
+
+def test_reference_facts_give_the_pages_their_rows_in_task_order():
+    from types import SimpleNamespace
+
+    from mjinspect.site.benchmarks import ReferenceFacts
+
+    def published(source, untrained=None):
+        return SimpleNamespace(
+            published=(SimpleNamespace(source=source),),
+            ours=(SimpleNamespace(untrained_before=untrained),),
+        )
+
+    td3, other = ("td3",), ("other",)
+    ref = ReferenceFacts(
+        sweep_file=None,
+        sweep_link=None,
+        problem=None,
+        progress=(),
+        judged=(),
+        vs_random={"A-v5": ("a1", "a2"), "B-v5": ("b1",)},
+        published={"A-v5": published(td3), "B-v5": published(td3, 5000), "C-v5": published(other)},
+        side={},
+    )
+    assert ref.random_rows(["B-v5", "A-v5", "Z-v5"]) == ("b1", "a1", "a2")
+    view = ref.published_for(["C-v5", "A-v5"])
+    assert view.tasks == (ref.published["C-v5"], ref.published["A-v5"])
+    assert view.sources == (other, td3) and not view.untrained
+    both = ref.published_for(["A-v5", "B-v5"])
+    assert both.sources == (td3,) and both.untrained  # one source, named once
+    assert ref.published_for(["Z-v5"]).tasks == ()
