@@ -125,14 +125,27 @@ def buildable_env_ids() -> list[str]:
     return out
 
 
+def _builds(env_id: str) -> bool:
+    """Whether ``env_id`` builds here: an id worth suggesting (Pusher-v4 needs mujoco < 3)."""
+    if _needs_mujoco_py(gym.spec(env_id)):
+        return False
+    try:
+        load_env(env_id, {}).close()
+    except UserError:
+        return False
+    return True
+
+
 def _suggest_versions(env_id: str) -> str:
     name = env_id.rsplit("-v", 1)[0]
-    ids = [
-        i
-        for i, spec in gym.registry.items()
-        if i.rsplit("-v", 1)[0] == name and not _needs_mujoco_py(spec)
-    ]
+    ids = [i for i in mujoco_env_ids() if i.rsplit("-v", 1)[0] == name and _builds(i)]
     return " or ".join(ids) if ids else "a v4 or v5 id (see `mjinspect list`)"
+
+
+def _close_ids(env_id: str, *, n: int = 3) -> list[str]:
+    """Up to ``n`` MuJoCo ids that build here and are spelled like ``env_id``."""
+    close = difflib.get_close_matches(env_id, mujoco_env_ids(), n=4 * n, cutoff=0.5)
+    return [i for i in close if _builds(i)][:n]
 
 
 def resolve_spec(env_id: str) -> EnvSpec:
@@ -140,7 +153,7 @@ def resolve_spec(env_id: str) -> EnvSpec:
     try:
         spec = gym.spec(env_id)
     except Exception:  # noqa: BLE001 - gymnasium raises several types here
-        close = difflib.get_close_matches(env_id, list(gym.registry), n=3, cutoff=0.5)
+        close = _close_ids(env_id)
         hint = f" Did you mean {', '.join(close)}?" if close else ""
         raise UserError(
             f"unknown env id '{env_id}'.{hint} Run `mjinspect list` for the MuJoCo ids, "

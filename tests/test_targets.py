@@ -126,11 +126,12 @@ def test_an_unknown_id_is_not_offered_a_close_match_that_is_far_away():
     assert "Did you mean" not in str(err.value)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="resolve_spec's 'Did you mean' draws from the whole registry and offers v2/v3 ids "
-    "(Ant-v3) that need mujoco-py and cannot be used",
-)
+def test_a_non_mujoco_id_is_never_offered():
+    with pytest.raises(UserError) as err:
+        resolve_spec("nosuch-v1")  # close to Pendulum-v1 and CartPole-v1, neither a MuJoCo env
+    assert "Pendulum" not in str(err.value) and "CartPole" not in str(err.value)
+
+
 def test_did_you_mean_offers_only_ids_that_build():
     with pytest.raises(UserError) as err:
         resolve_spec("Antt-v5")
@@ -139,17 +140,9 @@ def test_did_you_mean_offers_only_ids_that_build():
 
 
 OLD_IDS = [i for i in mujoco_env_ids() if i.endswith(("-v2", "-v3"))]
-PUSHER_V4_OFFERED = pytest.mark.xfail(
-    strict=True,
-    reason="_suggest_versions offers every non-mujoco-py id of the task, Pusher-v4 included, "
-    "though Pusher-v4 does not build on mujoco >= 3",
-)
 
 
-@pytest.mark.parametrize(
-    "env_id",
-    [pytest.param(i, marks=PUSHER_V4_OFFERED) if i == "Pusher-v2" else i for i in OLD_IDS],
-)
+@pytest.mark.parametrize("env_id", OLD_IDS)
 def test_v2_v3_ids_need_mujoco_py_and_name_ids_that_build(env_id):
     with pytest.raises(UserError, match="needs mujoco-py, which no longer builds") as err:
         resolve_spec(env_id)
