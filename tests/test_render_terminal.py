@@ -46,3 +46,24 @@ def test_long_columns_give_up_room_before_short_ones(ant_v4):
         if before <= min(natural):
             assert after == before
     assert max(natural) <= 60 and len("qpos[2]") <= SHORT_CELL
+
+
+@pytest.mark.parametrize(
+    "cell",
+    [
+        "qpos[2]",
+        "[italic]body 4[/] [dim](unnamed)[/]",
+        "\\[bold]x\\[/]",  # escaped markup: printed as text
+        "a\\\\[b]",  # an escaped backslash, then a tag
+        "a\\\\\\[b]",  # an escaped backslash, then an escaped bracket
+        "[red]unattributed[/]\nsecond line, longer",
+        "N·m kg·m²",
+        "plain [2, 3] and [#ff0000]colour[/]",
+    ],
+)
+def test_cell_width_is_what_rich_prints(cell):
+    from rich.text import Text
+
+    from mjinspect.render.terminal import _plain_len
+
+    assert _plain_len(cell) == max(Text.from_markup(line).cell_len for line in cell.split("\n"))
