@@ -26,10 +26,12 @@ from typing import Any
 
 import gymnasium as gym
 import mujoco
+import numpy as np
 from gymnasium.envs.mujoco import MujocoEnv
 from gymnasium.envs.registration import EnvSpec, load_env_creator
 
 from mjinspect.errors import UserError
+from mjinspect.physics import Physics, find_physics
 from mjinspect.report import Target
 
 MODEL_SUFFIXES = (".xml", ".mjcf", ".urdf")
@@ -43,10 +45,15 @@ class Loaded:
     model: mujoco.MjModel
     data: mujoco.MjData
     env: gym.Env | None = None
+    physics: Physics | None = None
 
     @property
     def frame_skip(self) -> int | None:
-        return None if self.env is None else int(self.env.unwrapped.frame_skip)
+        """The env's ``frame_skip`` where it has one (``MujocoEnv``), else None."""
+        if self.physics is None:
+            return None
+        skip = getattr(self.physics.owner, "frame_skip", None)
+        return int(skip) if isinstance(skip, (int, np.integer)) else None
 
     @property
     def max_episode_steps(self) -> int | None:
@@ -163,16 +170,7 @@ def resolve_spec(env_id: str) -> EnvSpec:
         raise UserError(
             f"'{env_id}' needs mujoco-py, which no longer builds; use {_suggest_versions(env_id)}."
         )
-    cls = env_class(spec)
-    if cls is None and callable(spec.entry_point):
-        return spec  # a factory function: whether it makes a MujocoEnv shows once it is built
-    if cls is None or not issubclass(cls, MujocoEnv):
-        what = cls.__name__ if cls is not None else str(spec.entry_point)
-        raise UserError(
-            f"'{env_id}' is not a MuJoCo env (its env is {what}, not a "
-            "gymnasium.envs.mujoco.MujocoEnv); mjinspect describes MuJoCo envs and MJCF/URDF files."
-        )
-    return spec
+    return spec  # whether it holds MuJoCo physics shows once it is built (`load_env`)
 
 
 # --------------------------------------------------------------------------- kwargs
@@ -331,7 +329,8 @@ def load_env(env_id: str, kwargs: dict[str, Any]) -> gym.Env:
         ):
             warnings.simplefilter("ignore")
             env = gym.make(env_id, **kwargs)
-        env.unwrapped.mjinspect_compiler_warnings = tuple(dict.fromkeys(caught))
+        with contextlib.suppress(AttributeError):
+            env.unwrapped.mjinspect_compiler_warnings = tuple(dict.fromkeys(caught))
     except ImportError as exc:
         raise UserError(f"'{env_id}' cannot be built here: {_one_line(exc)}") from None
     except Exception as exc:  # noqa: BLE001 - the env's own constructor failed on these kwargs
@@ -339,12 +338,12 @@ def load_env(env_id: str, kwargs: dict[str, Any]) -> gym.Env:
             f"'{env_id}' failed to build with {kwargs or 'its defaults'}: "
             f"{type(exc).__name__}: {_one_line(exc)}"
         ) from None
-    if not isinstance(env.unwrapped, MujocoEnv):
+    if find_physics(env) is None:
         what = type(env.unwrapped).__name__
         env.close()
         raise UserError(
-            f"'{env_id}' is not a MuJoCo env (its env is {what}, not a "
-            "gymnasium.envs.mujoco.MujocoEnv); mjinspect describes MuJoCo envs and MJCF/URDF files."
+            f"'{env_id}' is not a MuJoCo env (its env {what} holds no MjModel and MjData); "
+            "mjinspect describes MuJoCo envs and MJCF/URDF files."
         )
     return env
 
@@ -477,7 +476,12 @@ def load(
     env = load_env(target, kwargs)
     spec = env.spec
     entry = spec.entry_point if spec is not None and isinstance(spec.entry_point, str) else None
-    u = env.unwrapped
+    physics = find_physics(env)
+    assert physics is not None  # load_env refuses an env without physics
     return Loaded(
-        Target(kind="env", id=target, kwargs=kwargs, entry_point=entry), u.model, u.data, env
+        Target(kind="env", id=target, kwargs=kwargs, entry_point=entry),
+        physics.model,
+        physics.data,
+        env,
+        physics,
     )

@@ -109,7 +109,7 @@ def test_an_existing_file_looks_like_a_path_but_a_registered_id_stays_an_env(tmp
         ("Zzzqqq-v9", "unknown env id 'Zzzqqq-v9'. Run `mjinspect list`"),
         ("Ant-v2", "'Ant-v2' needs mujoco-py"),
         ("HalfCheetah-v3", "use HalfCheetah-v4 or HalfCheetah-v5"),
-        ("CartPole-v1", "is not a MuJoCo env (its env is CartPoleEnv"),
+        ("CartPole-v1", "is not a MuJoCo env (its env CartPoleEnv holds no MjModel"),
         ("Pusher-v4", "cannot be built here: `Pusher-v4` is only supported on `mujoco<3`"),
     ],
 )
