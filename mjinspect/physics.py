@@ -321,7 +321,7 @@ def find_observer(env: gym.Env, physics: Physics) -> Observer | None:
             phys_obj = physics.owner
             prefix = f"env.unwrapped.{holder_path}." if holder_path else "env.unwrapped."
             return Observer(
-                lambda: _plain(get(phys_obj)),
+                lambda get=get, phys_obj=phys_obj: _plain(get(phys_obj)),
                 f"{prefix}{name}.get_observation({prefix}{physics.path.rpartition('.')[2]})",
             )
     return None

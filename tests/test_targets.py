@@ -253,7 +253,7 @@ def test_import_registers_users_ids_and_factories_are_checked_once_built(user_mo
     assert loaded.max_episode_steps == 7 and loaded.model.nq == 2
     loaded.close()
     with pytest.raises(
-        UserError, match=r"'TargetsCartPole-v0' is not a MuJoCo env \(its env is CartPoleEnv"
+        UserError, match=r"'TargetsCartPole-v0' is not a MuJoCo env \(its env CartPoleEnv holds no MjModel"
     ):
         load("TargetsCartPole-v0")
 
