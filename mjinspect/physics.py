@@ -250,6 +250,10 @@ class ObsKeys:
             parts.append(part)
         return np.concatenate(parts) if parts else np.zeros(0)
 
+    def split_raw(self, obs: Any) -> list[Any]:
+        """The leaves of ``obs`` in key order, unconverted (their dtypes as the env made them)."""
+        return [obs] if not self.is_dict else [_get(obs, k.name) for k in self.keys]
+
     def split(self, vector: np.ndarray) -> dict[str | None, np.ndarray]:
         return {k.name: vector[k.offset : k.offset + k.size] for k in self.keys}
 
@@ -416,3 +420,46 @@ def count_substeps(env: gym.Env, physics: Physics, action: Any) -> Substeps:
     with intercept_step(hook):
         env.step(action)
     return Substeps(counts["mj_step"] + counts["mj_step2"], float(physics.model.opt.timestep))
+
+
+# --------------------------------------------------------------------------- snapshots
+
+
+def _array_names(data: mujoco.MjData) -> tuple[str, ...]:
+    names = []
+    for name in dir(data):
+        if name.startswith("_"):
+            continue
+        with contextlib.suppress(Exception):
+            if isinstance(getattr(data, name), np.ndarray):
+                names.append(name)
+    return tuple(names)
+
+
+def snapshot(model: mujoco.MjModel, data: mujoco.MjData) -> mujoco.MjData:
+    """An independent copy of ``data``, to `restore` it from after probing."""
+    copy_ = mujoco.MjData(model)
+    restore(model, copy_, data)
+    return copy_
+
+
+def restore(model: mujoco.MjModel, data: mujoco.MjData, saved: mujoco.MjData) -> None:
+    """Make ``data`` equal to ``saved`` in place (the env keeps its reference to ``data``).
+
+    ``mujoco.mj_copyData`` where MuJoCo has it (it arrived after 3.3.0); otherwise every array
+    ``MjData`` exposes is copied element for element (arrays whose size differs, such as the
+    constraint arrays of another number of contacts, are sized by ``ncon``/``nefc``, which are
+    copied too, and are then filled as far as they go), with the time.
+    """
+    copy_data = getattr(mujoco, "mj_copyData", None)
+    if copy_data is not None:
+        copy_data(data, model, saved)
+        return
+    for name in _array_names(saved):
+        with contextlib.suppress(Exception):
+            dst, src = getattr(data, name), getattr(saved, name)
+            if dst.shape == src.shape and dst.flags.writeable:
+                dst[...] = src
+    for name in ("time", "ncon", "nefc", "ne", "nf", "nl"):
+        with contextlib.suppress(Exception):
+            setattr(data, name, getattr(saved, name))

@@ -222,12 +222,28 @@ class Minus:
 
 
 @dataclass(frozen=True)
+class Term:
+    """One addend of a ``linear`` row: ``weight · MjData.<field>[element]``."""
+
+    field: str
+    element: int
+    entity: str | None
+    component: str | None
+    weight: float
+
+
+@dataclass(frozen=True)
 class ObsRow:
     """Where one observation index comes from.
 
     ``field``/``element`` name the flat element of ``MjData.<field>`` that feeds it. ``transform``
-    is one of identity, sin, cos, clip, difference, scale, or ``unattributed`` (then ``field``,
-    ``element``, ``entity`` … are None: never guessed).
+    is one of identity, sin, cos, clip, difference, scale, linear (``terms``, plus ``offset``),
+    attribute (an env attribute that is not in ``MjData``: ``source``), previous (the previous
+    step's value of index ``source`` of the same key), constant (``offset``), or
+    ``unattributed`` (then ``field``, ``element``, ``entity`` … are None: never guessed, and
+    ``note`` says why). ``key`` is the ``Dict`` observation's key (None for a ``Box``), and
+    ``index`` counts within that key. ``noise`` is the largest deviation between the env's
+    observation and the rebuilt value for an observation that adds noise at every call.
     """
 
     index: int
@@ -242,6 +258,12 @@ class ObsRow:
     clip: tuple[float, float] | None = None
     minus: Minus | None = None
     scale: float | None = None
+    key: str | None = None
+    offset: float | None = None
+    terms: tuple[Term, ...] | None = None
+    source: str | None = None
+    noise: float | None = None
+    note: str | None = None
 
 
 @dataclass(frozen=True)
@@ -252,12 +274,29 @@ class Verification:
 
 
 @dataclass(frozen=True)
+class ObsKeyReport:
+    """One key of a ``Dict`` observation (``name`` None for a ``Box``): where its indices sit in
+    the flattened observation, and how the env's values relate to the space's bounds."""
+
+    name: str | None
+    offset: int
+    size: int
+    verification: Verification
+    unattributed: int
+    outside_bounds: int  # indices whose rollout values left the space's bounds
+
+
+@dataclass(frozen=True)
 class ObservationReport:
     size: int
     rows: tuple[ObsRow, ...]
     verification: Verification
     unattributed: int
     dead: int
+    keys: tuple[ObsKeyReport, ...] = ()
+    observer: str | None = None  # how the observation was read, e.g. env.unwrapped._get_obs()
+    not_probed: tuple[str, ...] = ()  # MjData fields the env raised on when probed, with why
+    notes: tuple[str, ...] = ()  # e.g. the returned dict's key order differs from the space's
 
 
 # --------------------------------------------------------------------------- action

@@ -25,6 +25,7 @@ vector) serve ``mjinspect.observation.verify`` as well.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -32,13 +33,21 @@ from dataclasses import dataclass
 import gymnasium
 import mujoco
 import numpy as np
-from gymnasium.envs.mujoco.mujoco_env import MujocoEnv
 
 from mjinspect.errors import LayoutError
 from mjinspect.observation.fields import Field, Semantics, catalogue, flat
+from mjinspect.physics import (
+    Observer,
+    ObsKeys,
+    Physics,
+    find_observer,
+    find_physics,
+    restore,
+    snapshot,
+)
 from mjinspect.report import Minus, ObsRow
 
-__all__ = ["derive_layout", "mujoco_env", "observer"]
+__all__ = ["Derived", "Observed", "derive", "derive_layout", "observed"]
 
 # Signed magnitudes every probed element takes once each (shuffled per element) in the fit.
 _MAGNITUDES = np.array(
@@ -52,51 +61,61 @@ _BANDS = ((0.1, 0.6), (5.0, 50.0), (300.0, 3000.0))
 _PROBE_SEED = 20240611  # the probes are part of the method, not of any experiment
 
 
-def mujoco_env(env: gymnasium.Env) -> MujocoEnv:
-    """The ``MujocoEnv`` under ``env``'s wrappers, whose ``MjData`` and ``_get_obs()`` are probed.
+@dataclass
+class Observed:
+    """An env's physics, the function reading its observation, and the observation's keys.
 
-    Args:
-        env: a Gymnasium env, wrapped or not.
+    ``observe()`` returns the whole observation flattened to float64 (keys in the space's
+    order); ``rtol`` is the relative precision of the observation's dtype.
+    """
 
-    Returns:
-        ``env.unwrapped`` (or ``env`` itself when it has no ``unwrapped``).
+    env: gymnasium.Env
+    physics: Physics
+    keys: ObsKeys
+    observer: Observer
+    rtol: float
+
+    def observe(self) -> np.ndarray:
+        return self.keys.flatten(self.observer.call())
+
+
+def observed(env: gymnasium.Env) -> Observed:
+    """What probing needs of ``env``: its physics, observer and observation keys.
 
     Raises:
-        LayoutError: it is not a ``MujocoEnv``, or has no ``_get_obs()``.
+        LayoutError: ``env`` holds no MuJoCo physics, has no function that reads its observation
+            without stepping, or its observation is not made of ``Box`` leaves.
     """
-    unwrapped = getattr(env, "unwrapped", env)
-    if not isinstance(unwrapped, MujocoEnv):
+    physics = find_physics(env)
+    if physics is None:
+        name = type(getattr(env, "unwrapped", env)).__name__
+        raise LayoutError(f"env: {name} holds no MjModel and MjData to probe")
+    observer = find_observer(env, physics)
+    if observer is None:
+        name = type(getattr(env, "unwrapped", env)).__name__
         raise LayoutError(
-            f"env: expected a Gymnasium MujocoEnv underneath, got {type(unwrapped).__name__}"
+            f"env: {name} has no _get_obs() (or task.get_observation) that reads the "
+            "observation without stepping"
         )
-    if not callable(getattr(unwrapped, "_get_obs", None)):
-        raise LayoutError(f"env: {type(unwrapped).__name__} has no _get_obs() to probe")
-    return unwrapped
+    try:
+        keys = ObsKeys(env.observation_space)
+    except TypeError as exc:
+        raise LayoutError(f"env: {exc}") from None
+    try:
+        sample = observer.call()
+        keys.flatten(sample)
+    except ValueError as exc:
+        raise LayoutError(f"env: {exc}") from None
+    dtypes = [np.asarray(v).dtype for v in keys.split_raw(sample)]
+    rtol = max((_rtol(d) for d in dtypes), default=_rtol(np.dtype(np.float64)))
+    return Observed(env, physics, keys, observer, rtol)
 
 
-def observer(get_obs: Callable[[], object]) -> Callable[[], np.ndarray]:
-    """``get_obs`` as a function that returns a float64 vector, so probes compare like with like.
-
-    Args:
-        get_obs: the env's ``_get_obs``.
-
-    Returns:
-        A function of no arguments returning ``get_obs()`` as a 1-D float64 array; it raises
-        `LayoutError` when the observation is not 1-D.
-    """
-
-    def observe() -> np.ndarray:
-        obs = np.asarray(get_obs())
-        if obs.ndim != 1:
-            raise LayoutError(f"_get_obs() returned shape {obs.shape}; expected a 1-D array")
-        return obs.astype(np.float64)
-
-    return observe
-
-
-def _differs(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Elementwise ``a != b`` where two NaNs count as equal."""
-    return (a != b) & ~(np.isnan(a) & np.isnan(b))
+def _differs(a: np.ndarray, b: np.ndarray, tol: np.ndarray | None = None) -> np.ndarray:
+    """Elementwise ``a != b`` (beyond ``tol`` where given) where two NaNs count as equal."""
+    if tol is None:
+        return (a != b) & ~(np.isnan(a) & np.isnan(b))
+    return (a != b) & ~(np.abs(a - b) <= tol) & ~(np.isnan(a) & np.isnan(b))
 
 
 def _spread(rng: np.random.Generator, n: int, band: tuple[float, float]) -> np.ndarray:
@@ -107,9 +126,11 @@ def _rtol(dtype: np.dtype) -> float:
     return 16 * float(np.finfo(dtype).eps) if np.issubdtype(dtype, np.floating) else 1e-12
 
 
-def _close(y: np.ndarray, x: np.ndarray, rtol: float, scale: np.ndarray | None = None) -> bool:
+def _close(
+    y: np.ndarray, x: np.ndarray, rtol: float, scale: np.ndarray | None = None, atol: float = 0.0
+) -> bool:
     ref = np.maximum(np.abs(x), np.abs(y)) if scale is None else scale
-    return bool(np.all(np.abs(y - x) <= rtol * np.maximum(ref, 1.0)))
+    return bool(np.all(np.abs(y - x) <= rtol * np.maximum(ref, 1.0) + atol))
 
 
 @dataclass(frozen=True)
@@ -131,39 +152,57 @@ def _shortest(value: float, fits: Callable[[float], bool]) -> float:
     return value
 
 
-def _fit_one(x: np.ndarray, y: np.ndarray, rtol: float) -> _Fit | None:
+def _fit_one(x: np.ndarray, y: np.ndarray, rtol: float, atol: float = 0.0) -> _Fit | None:
     """The transform ``y = f(x)`` over the probes ``(K,)``, or None if none of ours fits."""
-    if _close(y, x, rtol):
+    if _close(y, x, rtol, atol=atol):
         return _Fit("identity")
-    inside = np.abs(y - x) <= rtol * np.maximum(np.abs(x), 1.0)
+    inside = np.abs(y - x) <= rtol * np.maximum(np.abs(x), 1.0) + atol
     if inside.sum() >= 2:
         above, below = ~inside & (x > y), ~inside & (x < y)
         hi = float(y[above].min()) if above.any() else math.inf
         lo = float(y[below].max()) if below.any() else -math.inf
-        if lo < hi and _close(y, np.clip(x, lo, hi), rtol):
-            lo = _shortest(lo, lambda v: _close(y, np.clip(x, v, hi), rtol))
-            hi = _shortest(hi, lambda v: _close(y, np.clip(x, lo, v), rtol))
+        if lo < hi and _close(y, np.clip(x, lo, hi), rtol, atol=atol):
+            lo = _shortest(lo, lambda v: _close(y, np.clip(x, v, hi), rtol, atol=atol))
+            hi = _shortest(hi, lambda v: _close(y, np.clip(x, lo, v), rtol, atol=atol))
             return _Fit("clip", clip=(lo, hi))
     ratio = y[x != 0] / x[x != 0]
     if ratio.size:
         values, counts = np.unique(ratio, return_counts=True)
         factor = float(values[np.argmax(counts)])
-        if factor != 0 and _close(y, factor * x, rtol):
-            return _Fit("scale", scale=_shortest(factor, lambda v: _close(y, v * x, rtol)))
+        if factor != 0 and _close(y, factor * x, rtol, atol=atol):
+            return _Fit(
+                "scale", scale=_shortest(factor, lambda v: _close(y, v * x, rtol, atol=atol))
+            )
     for name, func in (("sin", np.sin), ("cos", np.cos)):
-        if _close(y, func(x), rtol, scale=np.ones_like(x)):
+        if _close(y, func(x), rtol, scale=np.ones_like(x), atol=atol):
             return _Fit(name)
     return None
 
 
-def _fit_pair(xa: np.ndarray, xb: np.ndarray, y: np.ndarray, rtol: float) -> int:
+def _fit_pair(xa: np.ndarray, xb: np.ndarray, y: np.ndarray, rtol: float, atol: float = 0.0) -> int:
     """+1 if ``y = xa - xb``, -1 if ``y = xb - xa``, 0 if neither."""
     scale = np.maximum(np.abs(xa), np.abs(xb))
-    if _close(y, xa - xb, rtol, scale=scale):
+    if _close(y, xa - xb, rtol, scale=scale, atol=atol):
         return 1
-    if _close(y, xb - xa, rtol, scale=scale):
+    if _close(y, xb - xa, rtol, scale=scale, atol=atol):
         return -1
     return 0
+
+
+class _EnvRaised(Exception):
+    """The env's own observation code raised on values written into a field."""
+
+
+def _guarded(observe: Callable[[], np.ndarray]) -> Callable[[], np.ndarray]:
+    def call() -> np.ndarray:
+        try:
+            return observe()
+        except LayoutError:
+            raise
+        except Exception as exc:  # noqa: BLE001 - the env's own code: reported, never raised
+            raise _EnvRaised(f"{type(exc).__name__}: {' '.join(str(exc).split())}") from None
+
+    return call
 
 
 def _dependence(
@@ -172,22 +211,37 @@ def _dependence(
     fields: Sequence[Field],
     base: np.ndarray,
     rng: np.random.Generator,
-) -> tuple[list[tuple[int, int]], np.ndarray, np.ndarray]:
+    tol: np.ndarray,
+) -> tuple[list[tuple[int, int]], np.ndarray, np.ndarray, dict[int, str]]:
     """Which probed elements each observation index depends on.
+
+    A field on whose values the env's observation code raises (Meta-World turns ``geom_xmat``
+    into rotations, which random numbers are not) is left out and reported.
 
     Returns:
         ``elements``: the (field number, flat element) pairs that change the observation;
         ``depends``: bool array ``(nobs x len(elements))``;
-        ``field_reads``: bool array ``(len(fields) x nobs)``, index read through the field at all.
+        ``field_reads``: bool array ``(len(fields) x nobs)``, index read through the field at all;
+        ``raised``: field number → what the env raised.
     """
     field_reads = np.zeros((len(fields), base.size), dtype=bool)
+    raised: dict[int, str] = {}
+
+    def differs(obs: np.ndarray) -> np.ndarray:
+        return _differs(obs, base, tol)
+
     for fi, field in enumerate(fields):
         array = flat(data, field.name)
         saved = array.copy()
-        for band in _BANDS:
-            array[:] = _spread(rng, array.size, band)
-            field_reads[fi] |= _differs(observe(), base)
-        array[:] = saved
+        try:
+            for band in _BANDS:
+                array[:] = _spread(rng, array.size, band)
+                field_reads[fi] |= differs(observe())
+        except _EnvRaised as exc:
+            raised[fi] = str(exc)
+            field_reads[fi] = False
+        finally:
+            array[:] = saved
     elements: list[tuple[int, int]] = []
     columns: list[np.ndarray] = []
     for fi in np.flatnonzero(field_reads.any(axis=1)):
@@ -196,15 +250,26 @@ def _dependence(
         for e in range(array.size):
             saved = array[e]
             column = np.zeros(base.size, dtype=bool)
-            for v in values:
-                array[e] = v[e]
-                column |= _differs(observe(), base)
+            try:
+                for v in values:
+                    array[e] = v[e]
+                    column |= differs(observe())
+            except _EnvRaised as exc:  # raised on one element alone: drop the whole field
+                raised[int(fi)] = str(exc)
+                array[e] = saved
+                break
             array[e] = saved
             if column.any():
                 elements.append((int(fi), e))
                 columns.append(column)
+    if raised:
+        keep = [k for k, (fi, _) in enumerate(elements) if fi not in raised]
+        elements = [elements[k] for k in keep]
+        columns = [columns[k] for k in keep]
+        for fi in raised:
+            field_reads[fi] = False
     depends = np.stack(columns, axis=1) if columns else np.zeros((base.size, 0), dtype=bool)
-    return elements, depends, field_reads
+    return elements, depends, field_reads, raised
 
 
 def _fit_probes(
@@ -213,7 +278,8 @@ def _fit_probes(
     fields: Sequence[Field],
     elements: Sequence[tuple[int, int]],
     rng: np.random.Generator,
-) -> tuple[np.ndarray, np.ndarray]:
+    skip: set[int] = frozenset(),  # type: ignore[assignment]
+) -> tuple[np.ndarray, np.ndarray | None]:
     """Set every element of every probed field at once to per-element shuffles of ``_SIGNED``.
 
     Elements that changed nothing alone vary too, so that an index such as ``qpos[2]·qpos[3]``,
@@ -231,17 +297,22 @@ def _fit_probes(
     arrays = [flat(data, f.name) for f in fields]
     saved = [a.copy() for a in arrays]
     ys = []
-    for probe in range(k):
-        for fi, array in enumerate(arrays):
-            array[:] = values[offsets[fi] : offsets[fi + 1], probe]
-        ys.append(observe())
-    for array, old in zip(arrays, saved, strict=True):
-        array[:] = old
+    try:
+        for probe in range(k):
+            for fi, array in enumerate(arrays):
+                if fi not in skip:
+                    array[:] = values[offsets[fi] : offsets[fi + 1], probe]
+            ys.append(observe())
+    except _EnvRaised:  # all fields at once: some combination the env rejects; fit nothing
+        return values[:0], None
+    finally:
+        for array, old in zip(arrays, saved, strict=True):
+            array[:] = old
     picks = np.array([offsets[fi] + e for fi, e in elements], dtype=int)
     return values[picks], np.stack(ys)
 
 
-def _unattributed(index: int) -> ObsRow:
+def _unattributed(index: int, note: str | None = None) -> ObsRow:
     return ObsRow(
         index=index,
         field=None,
@@ -252,38 +323,56 @@ def _unattributed(index: int) -> ObsRow:
         transform="unattributed",
         unit="-",
         dead=False,
+        note=note,
     )
 
 
-def derive_layout(env: gymnasium.Env) -> tuple[ObsRow, ...]:
-    """Where every index of ``env``'s observation comes from, by probing ``MjData``.
+@dataclass(frozen=True)
+class Derived:
+    """A derived layout with what probing learnt on the way.
 
-    Args:
-        env: a Gymnasium env whose ``unwrapped`` is a ``MujocoEnv`` (any version, kwargs, subclass).
+    ``rows`` are in the flattened observation's order (keys in the space's order), each naming
+    its key and its index within the key. ``not_probed`` maps a field the env raised on to what
+    it raised; ``noise`` is, per flat index, the spread of repeated reads of one state (0 for a
+    deterministic observation).
+    """
 
-    Returns:
-        One `ObsRow` per index of ``env.unwrapped._get_obs()``, in index order, ``dead=False``.
-        Indices that cannot be tied to one element (or a difference of two) are ``unattributed``.
+    rows: tuple[ObsRow, ...]
+    not_probed: dict[str, str]
+    noise: np.ndarray
+
+
+_REPEATS = 8  # reads of one state that show an observation adding noise at every call
+
+
+def derive(env: gymnasium.Env) -> Derived:
+    """Probe ``env``'s ``MjData`` and fit every observation index (see the module docstring).
 
     Raises:
-        LayoutError: ``env`` is not a MujocoEnv, or its ``_get_obs()`` does not return a 1-D array.
+        LayoutError: ``env`` holds no physics, no observer, or a non-``Box`` observation leaf.
     """
-    unwrapped = mujoco_env(env)
-    model, data = unwrapped.model, unwrapped.data
+    obs = observed(env)
+    model, data = obs.physics.model, obs.physics.data
     fields = catalogue(model, data)
-    observe = observer(unwrapped._get_obs)
+    observe = _guarded(obs.observe)
     rng = np.random.default_rng(_PROBE_SEED)
-    snapshot = mujoco.MjData(model)
-    mujoco.mj_copyData(snapshot, model, data)
+    saved = snapshot(model, data)
     try:
         with np.errstate(all="ignore"):
-            base = observe()
-            rtol = _rtol(np.asarray(unwrapped._get_obs()).dtype)
-            unstable = _differs(observe(), base)
-            elements, depends, field_reads = _dependence(observe, data, fields, base, rng)
-            x, y = _fit_probes(observe, data, fields, elements, rng)
+            try:
+                reads = np.stack([observe() for _ in range(_REPEATS)])
+            except _EnvRaised as exc:
+                raise LayoutError(f"env: reading the observation raised {exc}") from None
+            base = reads[0]
+            spread = np.nanmax(reads, axis=0) - np.nanmin(reads, axis=0)
+            spread = np.where(np.isfinite(spread), spread, 0.0)
+            tol = 3.0 * spread
+            elements, depends, field_reads, raised = _dependence(
+                observe, data, fields, base, rng, tol
+            )
+            x, y = _fit_probes(observe, data, fields, elements, rng, skip=set(raised))
     finally:
-        mujoco.mj_copyData(data, model, snapshot)
+        restore(model, data, saved)
 
     semantics = Semantics(model)
     # A field whose filling changed index i although none of its elements did alone: the index
@@ -293,12 +382,47 @@ def derive_layout(env: gymnasium.Env) -> tuple[ObsRow, ...]:
     hidden = (field_reads.T & ~(depends.astype(np.int64) @ owner.astype(np.int64) > 0)).any(axis=1)
     rows = []
     for i in range(base.size):
+        key, within = obs.keys.key_of(i)
         picked = np.flatnonzero(depends[i])
         row = None
-        if not unstable[i] and not hidden[i] and picked.size in (1, 2):
-            row = _row(i, picked, elements, fields, semantics, x, y[:, i], rtol)
-        rows.append(row or _unattributed(i))
-    return tuple(rows)
+        if not hidden[i] and picked.size in (1, 2) and y is not None:
+            row = _row(i, picked, elements, fields, semantics, x, y[:, i], obs.rtol, float(tol[i]))
+        if row is None:
+            note = _why(picked.size, bool(hidden[i]), bool(spread[i] > 0))
+            row = _unattributed(i, note)
+        rows.append(dataclasses.replace(row, index=within, key=key.name))
+    not_probed = {fields[fi].name: why for fi, why in raised.items()}
+    return Derived(tuple(rows), not_probed, spread)
+
+
+def _why(n_elements: int, hidden: bool, noisy: bool) -> str:
+    if hidden:
+        return "depends on a whole MjData field jointly (no one element explains it)"
+    if n_elements == 0:
+        return "changes with no MjData element probed"
+    if n_elements > 2:
+        return f"depends on {n_elements} MjData elements at once"
+    return "depends on MjData elements through a function mjinspect does not fit" + (
+        " (and adds noise)" if noisy else ""
+    )
+
+
+def derive_layout(env: gymnasium.Env) -> tuple[ObsRow, ...]:
+    """Where every index of ``env``'s observation comes from, by probing ``MjData``.
+
+    Args:
+        env: a Gymnasium env holding MuJoCo physics (``MujocoEnv``, ``MujocoRobotEnv``, an env
+            holding one, shimmy's dm_control envs …), of any version, kwargs or subclass.
+
+    Returns:
+        One `ObsRow` per index of the flattened observation, in that order, ``dead=False``;
+        a ``Dict`` observation's rows name their key and count within it. Indices that cannot
+        be tied to one element (or a difference of two) are ``unattributed``, with a note.
+
+    Raises:
+        LayoutError: ``env`` holds no physics, or no function reads its observation.
+    """
+    return derive(env).rows
 
 
 def _row(
@@ -310,10 +434,11 @@ def _row(
     x: np.ndarray,
     y: np.ndarray,
     rtol: float,
+    atol: float = 0.0,
 ) -> ObsRow | None:
     if picked.size == 1:
         (n,) = picked
-        fit = _fit_one(x[n], y, rtol)
+        fit = _fit_one(x[n], y, rtol, atol)
         if fit is None:
             return None
         fi, element = elements[n]
@@ -332,7 +457,7 @@ def _row(
             scale=fit.scale,
         )
     a, b = picked
-    sign = _fit_pair(x[a], x[b], y, rtol)
+    sign = _fit_pair(x[a], x[b], y, rtol, atol)
     if sign == 0:
         return None
     plus, minus = (a, b) if sign > 0 else (b, a)

@@ -11,28 +11,31 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import gymnasium
 import mujoco
 import numpy as np
 
-from mjinspect.errors import LayoutError
 from mjinspect.observation.fields import flat
-from mjinspect.observation.probe import derive_layout, mujoco_env, observer
-from mjinspect.report import ObservationReport, ObsRow, RolloutStats, Verification
+from mjinspect.observation.probe import derive, observed
+from mjinspect.physics import restore, snapshot
+from mjinspect.report import ObservationReport, ObsKeyReport, ObsRow, RolloutStats, Verification
 
-__all__ = ["mark_dead", "observation_report", "rebuild", "verify_layout"]
+__all__ = ["Checked", "check_layout", "mark_dead", "observation_report", "rebuild", "verify_layout"]
 
 
 def rebuild(rows: Sequence[ObsRow], data: mujoco.MjData) -> np.ndarray:
-    """The observation computed from ``data`` with the layout alone.
+    """The flattened observation computed from ``data`` with the layout alone.
 
     Args:
-        rows: a layout, one row per index (as from `derive_layout`).
+        rows: a layout, one row per index of the flattened observation, in its order (as from
+            `derive_layout`).
         data: the ``MjData`` to read.
 
     Returns:
-        Array ``(len(rows),)``; ``NaN`` at unattributed indices.
+        Array ``(len(rows),)``; ``NaN`` at indices the layout does not rebuild from ``MjData``
+        (unattributed, an env attribute, the previous step's value).
     """
     out = np.full(len(rows), np.nan)
     flats: dict[str, np.ndarray] = {}
@@ -42,8 +45,15 @@ def rebuild(rows: Sequence[ObsRow], data: mujoco.MjData) -> np.ndarray:
             flats[field] = flat(data, field)
         return float(flats[field][element])
 
-    for row in rows:
-        if row.transform == "unattributed" or row.field is None or row.element is None:
+    for position, row in enumerate(rows):
+        if row.transform == "constant" and row.offset is not None:
+            out[position] = row.offset
+            continue
+        if row.transform == "linear" and row.terms is not None:
+            total = sum(t.weight * read(t.field, t.element) for t in row.terms)
+            out[position] = total + (row.offset or 0.0)
+            continue
+        if row.field is None or row.element is None:
             continue
         value = read(row.field, row.element)
         if row.transform == "sin":
@@ -58,7 +68,7 @@ def rebuild(rows: Sequence[ObsRow], data: mujoco.MjData) -> np.ndarray:
             value = value - read(row.minus.field, row.minus.element)
         elif row.transform != "identity":
             raise ValueError(f"rows: index {row.index} has an unknown transform {row.transform!r}")
-        out[row.index] = value
+        out[position] = value + (row.offset or 0.0)
     return out
 
 
@@ -102,68 +112,107 @@ def _random_state(
         array[:] = rng.normal(0.0, 1.0, array.size) * 10.0 ** rng.uniform(-2.0, 3.0, array.size)
 
 
-def verify_layout(
-    env: gymnasium.Env, rows: Sequence[ObsRow], *, states: int = 50, seed: int = 0
-) -> Verification:
-    """Rebuild the observation with ``rows`` on random states and compare with ``_get_obs()``.
+@dataclass(frozen=True)
+class Checked:
+    """Per flat index: the largest rebuild error over the states, and whether it is within
+    tolerance; ``states`` the states checked (those on which the env's code raised are not)."""
+
+    error: np.ndarray
+    within: np.ndarray
+    states: int
+
+
+def check_layout(
+    env: gymnasium.Env,
+    rows: Sequence[ObsRow],
+    *,
+    states: int = 50,
+    seed: int = 0,
+    noise: np.ndarray | None = None,
+    keep: Sequence[str] = (),
+) -> Checked:
+    """Rebuild the observation with ``rows`` on random states and compare, index by index.
 
     Even-numbered states are physically consistent (random ``qpos`` within joint ranges and
     normalized quaternions, random ``qvel``, ``ctrl``, ``act`` and time, then ``mj_forward`` and
-    ``mj_rnePostConstraint``); odd-numbered ones also overwrite every field the layout reads with
-    spread random numbers, which exercises clip bounds and transforms far from typical states.
-    ``MjData`` is restored exactly afterwards.
+    ``mj_rnePostConstraint``); odd-numbered ones also overwrite every field the layout reads
+    (except ``keep``, fields the env's code cannot take random numbers in) with spread random
+    numbers, which exercises clip bounds and transforms far from typical states. A state on
+    which the env's own code raises is skipped. ``MjData`` is restored exactly afterwards.
 
-    Args:
-        env: the env the layout was derived from.
-        rows: its layout.
-        states: how many random states to check.
-        seed: seeds the one generator that draws the states.
-
-    Returns:
-        `Verification` with the largest absolute error over attributed indices. ``ok`` iff the
-        layout has one row per index and every error is ≤ 1e-9 (float64 observations) or
-        ≤ 1e-9 + 4·eps32·|obs| (float32 observations, which round what they copy).
+    The tolerance is 1e-9 (float64 observations) or 1e-9 + 4·eps32·|obs| (float32), plus
+    3 × ``noise`` for an observation that adds noise at every call.
     """
-    unwrapped = mujoco_env(env)
-    model, data = unwrapped.model, unwrapped.data
-    observe = observer(unwrapped._get_obs)
+    obs = observed(env)
+    model, data = obs.physics.model, obs.physics.data
     rng = np.random.default_rng(seed)
-    attributed = np.array([r.transform != "unattributed" for r in rows], dtype=bool)
     read = sorted(
-        {r.field for r in rows if r.field} | {r.minus.field for r in rows if r.minus is not None}
+        {r.field for r in rows if r.field}
+        | {r.minus.field for r in rows if r.minus is not None}
+        | {t.field for r in rows for t in (r.terms or ())}
     )
-    snapshot = mujoco.MjData(model)
-    mujoco.mj_copyData(snapshot, model, data)
-    worst, ok = 0.0, True
+    overwrite = [f for f in read if f not in keep]
+    saved = snapshot(model, data)
+    worst = np.zeros(len(rows))
+    within = np.ones(len(rows), dtype=bool)
+    checked = 0
     try:
         with np.errstate(all="ignore"):
-            dtype = np.asarray(unwrapped._get_obs()).dtype
-            rtol = 4 * float(np.finfo(np.float32).eps) if dtype == np.float32 else 0.0
+            dtypes = [np.asarray(v).dtype for v in obs.keys.split_raw(obs.observer.call())]
+            rtol = 4 * float(np.finfo(np.float32).eps) if np.float32 in dtypes else 0.0
+            slack = np.zeros(len(rows)) if noise is None else 3.0 * np.asarray(noise)
             for s in range(states):
-                _random_state(model, data, rng, overwrite=read if s % 2 else ())
-                expected = observe()
+                _random_state(model, data, rng, overwrite=overwrite if s % 2 else ())
+                try:
+                    expected = obs.observe()
+                except Exception:  # noqa: BLE001 - the env's own code rejected this state
+                    continue
                 if expected.size != len(rows):
-                    return Verification(states=s + 1, max_abs_error=math.inf, ok=False)
+                    within[:] = False
+                    worst[:] = math.inf
+                    break
+                checked += 1
                 got = rebuild(rows, data)
-                diff = np.abs(got - expected)[attributed]
-                same = (got == expected)[attributed]  # equal infinities
-                diff = np.where(same | (np.isnan(got) & np.isnan(expected))[attributed], 0, diff)
+                diff = np.abs(got - expected)
+                diff = np.where((got == expected) | (np.isnan(got) & np.isnan(expected)), 0, diff)
                 diff = np.where(np.isnan(diff), math.inf, diff)  # NaN where a number was due
-                if diff.size:
-                    worst = max(worst, float(np.max(diff)))
-                    tol = 1e-9 + rtol * np.abs(expected[attributed])
-                    ok = ok and bool(np.all(diff <= tol))
+                worst = np.maximum(worst, diff)
+                within &= diff <= 1e-9 + rtol * np.abs(expected) + slack
     finally:
-        mujoco.mj_copyData(data, model, snapshot)
-    return Verification(states=states, max_abs_error=worst, ok=ok)
+        restore(model, data, saved)
+    return Checked(worst, within, checked)
+
+
+def _rebuilt(row: ObsRow) -> bool:
+    """Whether `rebuild` computes this row from ``MjData`` (the rest is checked otherwise)."""
+    return row.transform not in ("unattributed", "attribute", "previous")
+
+
+def verify_layout(
+    env: gymnasium.Env, rows: Sequence[ObsRow], *, states: int = 50, seed: int = 0
+) -> Verification:
+    """Rebuild the observation with ``rows`` on random states and compare with the env's.
+
+    See `check_layout` for the states. Returns `Verification` with the largest absolute error
+    over the indices rebuilt from ``MjData``; ``ok`` iff every one is within tolerance.
+    """
+    checked = check_layout(env, rows, states=states, seed=seed)
+    mask = np.array([_rebuilt(r) for r in rows], dtype=bool)
+    if not mask.any():
+        return Verification(states=checked.states, max_abs_error=0.0, ok=checked.states > 0)
+    return Verification(
+        states=checked.states,
+        max_abs_error=float(np.max(checked.error[mask])),
+        ok=bool(np.all(checked.within[mask])) and checked.states > 0,
+    )
 
 
 def mark_dead(rows: Sequence[ObsRow], stats: RolloutStats) -> tuple[ObsRow, ...]:
     """Rows with ``dead=True`` where the index stayed constant over the rollout.
 
     Args:
-        rows: a layout.
-        stats: rollout statistics of the same env (``stats.min``/``stats.max`` per index).
+        rows: a layout, in the flattened observation's order.
+        stats: rollout statistics of the same env (``stats.min``/``stats.max`` per flat index).
 
     Raises:
         ValueError: ``stats`` has another number of indices than ``rows``.
@@ -173,8 +222,25 @@ def mark_dead(rows: Sequence[ObsRow], stats: RolloutStats) -> tuple[ObsRow, ...]
             f"stats: covers {len(stats.min)} observation indices, the layout has {len(rows)}"
         )
     return tuple(
-        dataclasses.replace(row, dead=bool(stats.min[row.index] == stats.max[row.index]))
-        for row in rows
+        dataclasses.replace(row, dead=bool(stats.min[i] == stats.max[i]))
+        for i, row in enumerate(rows)
+    )
+
+
+def _demote(row: ObsRow, error: float) -> ObsRow:
+    """An index whose fit did not rebuild it on random states: unattributed, saying so."""
+    return ObsRow(
+        index=row.index,
+        field=None,
+        element=None,
+        entity=None,
+        entity_type=None,
+        component=None,
+        transform="unattributed",
+        unit="-",
+        dead=row.dead,
+        key=row.key,
+        note=f"the probes fit it ({row.transform}) but random states miss it by {error:.3g}",
     )
 
 
@@ -187,22 +253,71 @@ def observation_report(
 ) -> ObservationReport:
     """Derive, verify and (given rollout ``stats``) mark dead the observation layout of ``env``.
 
+    An index whose fit does not rebuild the env's observation on the random states is reported
+    unattributed with a note, so what was attributed is always verified; nothing is dropped.
+
     Raises:
-        LayoutError: the layout does not rebuild the env's observation.
+        LayoutError: ``env`` holds no physics or no function reads its observation.
     """
-    rows = derive_layout(env)
-    verification = verify_layout(env, rows, states=states, seed=seed)
-    if not verification.ok:
-        raise LayoutError(
-            f"rebuilding {len(rows)} indices from MjData missed the env's _get_obs() by up to "
-            f"{verification.max_abs_error:.3g} over {verification.states} random states"
-        )
+    derived = derive(env)
+    obs = observed(env)
+    rows = list(derived.rows)
+    keep = tuple(derived.not_probed)
+    checked = check_layout(env, rows, states=states, seed=seed, noise=derived.noise, keep=keep)
+    for i, row in enumerate(rows):
+        if _rebuilt(row) and row.transform != "unattributed" and not checked.within[i]:
+            rows[i] = _demote(row, float(checked.error[i]))
+    noise = derived.noise
+    rows = [
+        dataclasses.replace(r, noise=float(noise[i])) if noise[i] > 0 and _rebuilt(r) else r
+        for i, r in enumerate(rows)
+    ]
     if stats is not None:
-        rows = mark_dead(rows, stats)
+        rows = list(mark_dead(rows, stats))
+    mask = np.array([_rebuilt(r) for r in rows], dtype=bool)
+
+    def verification(lo: int, hi: int) -> Verification:
+        m = mask[lo:hi]
+        error = float(np.max(checked.error[lo:hi][m])) if m.any() else 0.0
+        return Verification(states=checked.states, max_abs_error=error, ok=checked.states > 0)
+
+    keys = []
+    for key in obs.keys.keys:
+        lo, hi = key.offset, key.offset + key.size
+        outside = 0
+        if stats is not None:
+            vmin, vmax = np.asarray(stats.min[lo:hi]), np.asarray(stats.max[lo:hi])
+            outside = int(np.sum((vmin < key.low) | (vmax > key.high)))
+        keys.append(
+            ObsKeyReport(
+                name=key.name,
+                offset=lo,
+                size=key.size,
+                verification=verification(lo, hi),
+                unattributed=sum(r.transform == "unattributed" for r in rows[lo:hi]),
+                outside_bounds=outside,
+            )
+        )
+    notes = []
+    sample = obs.observer.call()
+    if obs.keys.returned_order_differs(sample):
+        notes.append(
+            "the env returns its observation dict in another key order than its observation "
+            "space lists; this layout follows the space's order (as FlattenObservation does)"
+        )
+    if noise.any():
+        notes.append(
+            f"{int(np.sum(noise > 0))} indices change between two reads of one state (the env "
+            "adds noise at every call); they are verified within three times that spread"
+        )
     return ObservationReport(
         size=len(rows),
         rows=tuple(rows),
-        verification=verification,
+        verification=verification(0, len(rows)),
         unattributed=sum(r.transform == "unattributed" for r in rows),
         dead=sum(r.dead for r in rows),
+        keys=tuple(keys),
+        observer=obs.observer.how,
+        not_probed=tuple(f"{name}: {why}" for name, why in derived.not_probed.items()),
+        notes=tuple(notes),
     )
