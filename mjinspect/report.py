@@ -237,7 +237,8 @@ class ObsRow:
     """Where one observation index comes from.
 
     ``field``/``element`` name the flat element of ``MjData.<field>`` that feeds it. ``transform``
-    is one of identity, sin, cos, clip, difference, scale, linear (``terms``, plus ``offset``),
+    is one of identity, sin, cos, clip, difference (times ``scale`` when given), scale, indicator
+    (``threshold``), linear (``terms``, plus ``offset``),
     attribute (an env attribute that is not in ``MjData``: ``source``), previous (the previous
     step's value of index ``source`` of the same key), constant (``offset``), or
     ``unattributed`` (then ``field``, ``element``, ``entity`` … are None: never guessed, and
@@ -264,6 +265,7 @@ class ObsRow:
     source: str | None = None
     noise: float | None = None
     note: str | None = None
+    threshold: float | None = None  # indicator rows: obs = 1 if field[element] > threshold else 0
 
 
 @dataclass(frozen=True)

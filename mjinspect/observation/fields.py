@@ -16,6 +16,8 @@ I_zz, I_xy, I_xz, I_yz, mass·com x, y, z, mass, about the subtree's centre of m
 
 from __future__ import annotations
 
+import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import mujoco
@@ -25,6 +27,7 @@ from mjinspect.naming import Labels
 
 __all__ = [
     "FIELD_SIZES",
+    "random_state",
     "VECTOR_FIELDS",
     "Field",
     "Meaning",
@@ -417,3 +420,43 @@ class Semantics:
 
 def _qpos_width(jtype: int) -> int:
     return {int(mujoco.mjtJoint.mjJNT_FREE): 7, int(mujoco.mjtJoint.mjJNT_BALL): 4}.get(jtype, 1)
+
+
+def random_state(
+    model: mujoco.MjModel,
+    data: mujoco.MjData,
+    rng: np.random.Generator,
+    *,
+    overwrite: Sequence[str],
+) -> None:
+    """A random, physically consistent state; then ``overwrite`` fields get random numbers."""
+    qpos = model.qpos0.copy()
+    for j in range(model.njnt):
+        adr = int(model.jnt_qposadr[j])
+        jtype = int(model.jnt_type[j])
+        if jtype == mujoco.mjtJoint.mjJNT_FREE:
+            qpos[adr : adr + 3] += rng.uniform(-1.0, 1.0, 3)
+            quat = rng.normal(size=4)
+            qpos[adr + 3 : adr + 7] = quat / np.linalg.norm(quat)
+        elif jtype == mujoco.mjtJoint.mjJNT_BALL:
+            quat = rng.normal(size=4)
+            qpos[adr : adr + 4] = quat / np.linalg.norm(quat)
+        elif model.jnt_limited[j]:
+            qpos[adr] = rng.uniform(*model.jnt_range[j])
+        elif jtype == mujoco.mjtJoint.mjJNT_HINGE:
+            qpos[adr] = rng.uniform(-math.pi, math.pi)
+        else:
+            qpos[adr] += rng.uniform(-1.0, 1.0)
+    data.qpos[:] = qpos
+    data.qvel[:] = rng.normal(0.0, 8.0, model.nv)
+    low, high = model.actuator_ctrlrange.T
+    limited = model.actuator_ctrllimited.astype(bool)
+    data.ctrl[:] = np.where(limited, rng.uniform(low, high), rng.normal(0.0, 1.0, model.nu))
+    if model.na:
+        data.act[:] = rng.uniform(-1.0, 1.0, model.na)
+    data.time = float(rng.uniform(0.0, 10.0))
+    mujoco.mj_forward(model, data)
+    mujoco.mj_rnePostConstraint(model, data)  # cacc, cfrc_int, cfrc_ext
+    for name in overwrite:
+        array = flat(data, name)
+        array[:] = rng.normal(0.0, 1.0, array.size) * 10.0 ** rng.uniform(-2.0, 3.0, array.size)

@@ -35,7 +35,8 @@ import mujoco
 import numpy as np
 
 from mjinspect.errors import LayoutError
-from mjinspect.observation.fields import Field, Semantics, catalogue, flat
+from mjinspect.observation.fields import Field, Semantics, catalogue, flat, random_state
+from mjinspect.observation.sources import attributes, history
 from mjinspect.physics import (
     Observer,
     ObsKeys,
@@ -138,6 +139,7 @@ class _Fit:
     transform: str
     clip: tuple[float, float] | None = None
     scale: float | None = None
+    threshold: float | None = None
 
 
 def _shortest(value: float, fits: Callable[[float], bool]) -> float:
@@ -176,17 +178,37 @@ def _fit_one(x: np.ndarray, y: np.ndarray, rtol: float, atol: float = 0.0) -> _F
     for name, func in (("sin", np.sin), ("cos", np.cos)):
         if _close(y, func(x), rtol, scale=np.ones_like(x), atol=atol):
             return _Fit(name)
+    if set(np.unique(y)) == {0.0, 1.0}:  # an indicator: 1 above a threshold, else 0
+        lo, hi = float(x[y == 0].max()), float(x[y == 1].min())
+        if lo < hi:
+            t = 0.0 if lo < 0.0 <= hi else lo
+            return _Fit("indicator", threshold=t)
     return None
 
 
-def _fit_pair(xa: np.ndarray, xb: np.ndarray, y: np.ndarray, rtol: float, atol: float = 0.0) -> int:
-    """+1 if ``y = xa - xb``, -1 if ``y = xb - xa``, 0 if neither."""
+def _fit_pair(
+    xa: np.ndarray, xb: np.ndarray, y: np.ndarray, rtol: float, atol: float = 0.0
+) -> tuple[int, float | None]:
+    """(+1, s) if ``y = s·(xa - xb)``, (-1, s) if ``y = s·(xb - xa)``, (0, None) if neither;
+    ``s`` is None for a plain difference."""
     scale = np.maximum(np.abs(xa), np.abs(xb))
     if _close(y, xa - xb, rtol, scale=scale, atol=atol):
-        return 1
+        return 1, None
     if _close(y, xb - xa, rtol, scale=scale, atol=atol):
-        return -1
-    return 0
+        return -1, None
+    d = xa - xb
+    ratio = y[d != 0] / d[d != 0]
+    if ratio.size:
+        values, counts = np.unique(ratio, return_counts=True)
+        s = float(values[np.argmax(counts)])
+        ref = np.abs(s) * scale
+
+        def fits(v: float) -> bool:
+            return _close(y, v * d, rtol, scale=ref, atol=atol)
+
+        if s != 0 and fits(s):
+            return 1, _shortest(s, fits)
+    return 0, None
 
 
 class _EnvRaised(Exception):
@@ -247,21 +269,47 @@ def _dependence(
     for fi in np.flatnonzero(field_reads.any(axis=1)):
         array = flat(data, fields[fi].name)
         values = [_spread(rng, array.size, band) for band in _BANDS]
-        for e in range(array.size):
-            saved = array[e]
+        values[1] = -np.sign(values[0]) * np.abs(values[1])  # both signs: an indicator of x > 0
+        # one probe for a block: each element at one of its three values, bands mixed
+        mixed = np.choose(rng.integers(0, len(_BANDS), array.size), values)
+
+        def column_of(
+            block: np.ndarray, array: np.ndarray = array, values=values, mixed=mixed
+        ) -> np.ndarray:
+            """The indices that change when the elements ``block`` take the probe values (all
+            three for one element, the mixed probe for a block)."""
+            saved = array[block].copy()
             column = np.zeros(base.size, dtype=bool)
             try:
-                for v in values:
-                    array[e] = v[e]
+                for v in values if block.size == 1 else (mixed, *values[::2]):
+                    array[block] = v[block]
                     column |= differs(observe())
-            except _EnvRaised as exc:  # raised on one element alone: drop the whole field
-                raised[int(fi)] = str(exc)
-                array[e] = saved
-                break
-            array[e] = saved
-            if column.any():
-                elements.append((int(fi), e))
-                columns.append(column)
+                    if block.size > 1 and column.any():
+                        break
+            finally:
+                array[block] = saved
+            return column
+
+        # Group testing: a block of elements none of which is read changes nothing, so halve
+        # only the blocks that change something (most elements of a field are not read).
+        stack = [np.arange(array.size)]
+        try:
+            while stack:
+                block = stack.pop()
+                column = column_of(block)
+                if not column.any():
+                    continue
+                if block.size == 1:
+                    elements.append((int(fi), int(block[0])))
+                    columns.append(column)
+                    continue
+                half = block.size // 2
+                stack.extend((block[half:], block[:half]))
+        except _EnvRaised as exc:  # raised on part of the field alone: drop the whole field
+            raised[int(fi)] = str(exc)
+        order = sorted(range(len(elements)), key=lambda k: elements[k])
+        elements[:] = [elements[k] for k in order]
+        columns[:] = [columns[k] for k in order]
     if raised:
         keep = [k for k, (fi, _) in enumerate(elements) if fi not in raised]
         elements = [elements[k] for k in keep]
@@ -354,11 +402,21 @@ def derive(env: gymnasium.Env) -> Derived:
     obs = observed(env)
     model, data = obs.physics.model, obs.physics.data
     fields = catalogue(model, data)
-    observe = _guarded(obs.observe)
     rng = np.random.default_rng(_PROBE_SEED)
     saved = snapshot(model, data)
+    raw = _guarded(obs.observe)
     try:
         with np.errstate(all="ignore"):
+            try:
+                copies = history(
+                    raw, lambda n: random_state(model, data, rng, overwrite=()), trials=3
+                )
+            except _EnvRaised:
+                copies = {}
+            restore(model, data, saved)
+            # An observation that keeps the previous read: read twice, so that every probe
+            # sees the copies equal to what they copy, whatever was read before.
+            observe = (lambda: (raw(), raw())[1]) if copies else raw
             try:
                 reads = np.stack([observe() for _ in range(_REPEATS)])
             except _EnvRaised as exc:
@@ -371,6 +429,12 @@ def derive(env: gymnasium.Env) -> Derived:
                 observe, data, fields, base, rng, tol
             )
             x, y = _fit_probes(observe, data, fields, elements, rng, skip=set(raised))
+            unexplained = [
+                i
+                for i in range(base.size)
+                if not depends[i].any() and not field_reads[:, i].any() and i not in copies
+            ]
+            held = attributes(getattr(env, "unwrapped", env), observe, unexplained, base)
     finally:
         restore(model, data, saved)
 
@@ -385,14 +449,48 @@ def derive(env: gymnasium.Env) -> Derived:
         key, within = obs.keys.key_of(i)
         picked = np.flatnonzero(depends[i])
         row = None
-        if not hidden[i] and picked.size in (1, 2) and y is not None:
+        if i in copies:
+            src_key, src_index = obs.keys.key_of(copies[i])
+            row = _special(i, "previous", _name(src_key.name, src_index), "the previous step")
+        elif i in held:
+            row = _special(i, "attribute", held[i].source, "env attribute")
+        elif not hidden[i] and picked.size in (1, 2) and y is not None:
             row = _row(i, picked, elements, fields, semantics, x, y[:, i], obs.rtol, float(tol[i]))
+        elif (
+            picked.size == 0
+            and not hidden[i]
+            and spread[i] == 0
+            and (y is None or np.all(y[:, i] == base[i]))
+            and np.isfinite(base[i])
+        ):
+            row = dataclasses.replace(
+                _unattributed(i), transform="constant", offset=float(base[i]), note=None
+            )
         if row is None:
             note = _why(picked.size, bool(hidden[i]), bool(spread[i] > 0))
             row = _unattributed(i, note)
         rows.append(dataclasses.replace(row, index=within, key=key.name))
     not_probed = {fields[fi].name: why for fi, why in raised.items()}
     return Derived(tuple(rows), not_probed, spread)
+
+
+def _name(key: str | None, index: int) -> str:
+    return f"{key}[{index}]" if key is not None else f"obs[{index}]"
+
+
+def _special(index: int, transform: str, source: str, entity_type: str) -> ObsRow:
+    return ObsRow(
+        index=index,
+        field=None,
+        element=None,
+        entity=source,
+        entity_type=entity_type,
+        component=None,
+        transform=transform,
+        unit="-",
+        dead=False,
+        source=source,
+    )
 
 
 def _why(n_elements: int, hidden: bool, noisy: bool) -> str:
@@ -451,13 +549,14 @@ def _row(
             entity_type=meaning.entity_type,
             component=meaning.component,
             transform=fit.transform,
-            unit="unitless" if fit.transform in ("sin", "cos") else meaning.unit,
+            unit="unitless" if fit.transform in ("sin", "cos", "indicator") else meaning.unit,
             dead=False,
             clip=fit.clip,
             scale=fit.scale,
+            threshold=fit.threshold,
         )
     a, b = picked
-    sign = _fit_pair(x[a], x[b], y, rtol, atol)
+    sign, factor = _fit_pair(x[a], x[b], y, rtol, atol)
     if sign == 0:
         return None
     plus, minus = (a, b) if sign > 0 else (b, a)
@@ -475,4 +574,5 @@ def _row(
         unit=meaning.unit,
         dead=False,
         minus=Minus(field=fields[fm].name, element=em, entity=subtrahend.entity or "-"),
+        scale=factor,
     )

@@ -17,8 +17,9 @@ import gymnasium
 import mujoco
 import numpy as np
 
-from mjinspect.observation.fields import flat
+from mjinspect.observation.fields import flat, random_state
 from mjinspect.observation.probe import derive, observed
+from mjinspect.observation.sources import resolve
 from mjinspect.physics import restore, snapshot
 from mjinspect.report import ObservationReport, ObsKeyReport, ObsRow, RolloutStats, Verification
 
@@ -66,50 +67,13 @@ def rebuild(rows: Sequence[ObsRow], data: mujoco.MjData) -> np.ndarray:
             value = row.scale * value
         elif row.transform == "difference" and row.minus is not None:
             value = value - read(row.minus.field, row.minus.element)
+            value = value * row.scale if row.scale is not None else value
+        elif row.transform == "indicator" and row.threshold is not None:
+            value = 1.0 if value > row.threshold else 0.0
         elif row.transform != "identity":
             raise ValueError(f"rows: index {row.index} has an unknown transform {row.transform!r}")
         out[position] = value + (row.offset or 0.0)
     return out
-
-
-def _random_state(
-    model: mujoco.MjModel,
-    data: mujoco.MjData,
-    rng: np.random.Generator,
-    *,
-    overwrite: Sequence[str],
-) -> None:
-    """A random, physically consistent state; then ``overwrite`` fields get random numbers."""
-    qpos = model.qpos0.copy()
-    for j in range(model.njnt):
-        adr = int(model.jnt_qposadr[j])
-        jtype = int(model.jnt_type[j])
-        if jtype == mujoco.mjtJoint.mjJNT_FREE:
-            qpos[adr : adr + 3] += rng.uniform(-1.0, 1.0, 3)
-            quat = rng.normal(size=4)
-            qpos[adr + 3 : adr + 7] = quat / np.linalg.norm(quat)
-        elif jtype == mujoco.mjtJoint.mjJNT_BALL:
-            quat = rng.normal(size=4)
-            qpos[adr : adr + 4] = quat / np.linalg.norm(quat)
-        elif model.jnt_limited[j]:
-            qpos[adr] = rng.uniform(*model.jnt_range[j])
-        elif jtype == mujoco.mjtJoint.mjJNT_HINGE:
-            qpos[adr] = rng.uniform(-math.pi, math.pi)
-        else:
-            qpos[adr] += rng.uniform(-1.0, 1.0)
-    data.qpos[:] = qpos
-    data.qvel[:] = rng.normal(0.0, 8.0, model.nv)
-    low, high = model.actuator_ctrlrange.T
-    limited = model.actuator_ctrllimited.astype(bool)
-    data.ctrl[:] = np.where(limited, rng.uniform(low, high), rng.normal(0.0, 1.0, model.nu))
-    if model.na:
-        data.act[:] = rng.uniform(-1.0, 1.0, model.na)
-    data.time = float(rng.uniform(0.0, 10.0))
-    mujoco.mj_forward(model, data)
-    mujoco.mj_rnePostConstraint(model, data)  # cacc, cfrc_int, cfrc_ext
-    for name in overwrite:
-        array = flat(data, name)
-        array[:] = rng.normal(0.0, 1.0, array.size) * 10.0 ** rng.uniform(-2.0, 3.0, array.size)
 
 
 @dataclass(frozen=True)
@@ -152,6 +116,13 @@ def check_layout(
         | {t.field for r in rows for t in (r.terms or ())}
     )
     overwrite = [f for f in read if f not in keep]
+    root = getattr(env, "unwrapped", env)
+    held = [
+        (i, *r.source.rsplit("[", 1))
+        for i, r in enumerate(rows)
+        if r.transform == "attribute" and r.source
+    ]
+    held = [(i, path, int(element.rstrip("]"))) for i, path, element in held]
     saved = snapshot(model, data)
     worst = np.zeros(len(rows))
     within = np.ones(len(rows), dtype=bool)
@@ -162,7 +133,7 @@ def check_layout(
             rtol = 4 * float(np.finfo(np.float32).eps) if np.float32 in dtypes else 0.0
             slack = np.zeros(len(rows)) if noise is None else 3.0 * np.asarray(noise)
             for s in range(states):
-                _random_state(model, data, rng, overwrite=overwrite if s % 2 else ())
+                random_state(model, data, rng, overwrite=overwrite if s % 2 else ())
                 try:
                     expected = obs.observe()
                 except Exception:  # noqa: BLE001 - the env's own code rejected this state
@@ -173,6 +144,8 @@ def check_layout(
                     break
                 checked += 1
                 got = rebuild(rows, data)
+                for i, path, element in held:
+                    got[i] = resolve(root, path)[element]
                 diff = np.abs(got - expected)
                 diff = np.where((got == expected) | (np.isnan(got) & np.isnan(expected)), 0, diff)
                 diff = np.where(np.isnan(diff), math.inf, diff)  # NaN where a number was due
@@ -185,7 +158,7 @@ def check_layout(
 
 def _rebuilt(row: ObsRow) -> bool:
     """Whether `rebuild` computes this row from ``MjData`` (the rest is checked otherwise)."""
-    return row.transform not in ("unattributed", "attribute", "previous")
+    return row.transform not in ("unattributed", "previous")
 
 
 def verify_layout(

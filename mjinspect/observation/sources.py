@@ -1,0 +1,170 @@
+"""Observation indices fed by something other than ``MjData``: the previous read, env attributes.
+
+- `history`: an observation that stacks the previous one (Meta-World's ``_get_obs`` keeps
+  ``_prev_obs``) changes between two reads of one state. Reading one state after another shows
+  which index carries which index of the previous read; that is the previous step's value,
+  since an env reads its observation once per step.
+- `attributes`: an index equal to an element of a number array the env holds (a goal, Meta-World's
+  ``_target_pos``) is tied to it by writing a new value into that element and seeing the index
+  follow; the array is restored.
+
+Both probe; neither trusts a name.
+"""
+
+from __future__ import annotations
+
+import ast
+import contextlib
+from collections.abc import Callable, Iterator, Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import mujoco
+import numpy as np
+
+__all__ = ["Attribute", "attributes", "history", "resolve"]
+
+_MAX_DEPTH = 2
+_MAX_SIZE = 4096
+
+
+def history(
+    observe: Callable[[], np.ndarray], set_state: Callable[[int], None], *, trials: int = 3
+) -> dict[int, int]:
+    """Indices that are a copy of another index of the previous read: ``{index: source}``.
+
+    Args:
+        observe: reads the flattened observation (once per call, as ``env.step`` does).
+        set_state: puts ``MjData`` into the n-th random, physically consistent state.
+        trials: state changes every copy must hold over.
+    """
+    previous = observe()
+    found: dict[int, int] | None = None
+    for t in range(trials):
+        set_state(t)
+        first, second = observe(), observe()
+        # an index copying index j of the previous read: first[i] == previous[j] and
+        # second[i] == first[j], for a state change that moved index j
+        moved = first != previous
+        candidates: dict[int, int] = {}
+        for i in np.flatnonzero(first != second):
+            js = np.flatnonzero((previous == first[i]) & (first == second[i]) & moved)
+            js = js[js != i]
+            if js.size >= 1:
+                candidates[int(i)] = int(js[0])
+        if found is None:
+            found = candidates
+        else:
+            found = {i: j for i, j in found.items() if candidates.get(i) == j}
+        previous = second
+    return found or {}
+
+
+@dataclass(frozen=True)
+class Attribute:
+    """An element of a number array the env holds: ``path`` from ``env.unwrapped`` (e.g.
+    ``goal``, ``_target_pos``, ``goal['kettle']``) and the flat ``element``."""
+
+    path: str
+    element: int
+
+    @property
+    def source(self) -> str:
+        return f"{self.path}[{self.element}]"
+
+
+def _arrays(root: Any) -> Iterator[tuple[str, np.ndarray]]:
+    """Float arrays held by ``root`` and by the objects it holds, to depth two (and one level
+    into dicts), that are not views of MuJoCo's own structs."""
+    seen: set[int] = set()
+    stack: list[tuple[Any, str, int]] = [(root, "", 0)]
+    while stack:
+        obj, path, depth = stack.pop(0)
+        if id(obj) in seen:
+            continue
+        seen.add(id(obj))
+        try:
+            items = list(vars(obj).items())
+        except TypeError:
+            continue
+        for name, value in items:
+            where = f"{path}.{name}" if path else name
+            if isinstance(value, (mujoco.MjModel, mujoco.MjData)):
+                continue
+            if isinstance(value, np.ndarray):
+                if _usable(value):
+                    yield where, value
+            elif isinstance(value, Mapping):
+                for key, sub in list(value.items())[:64]:
+                    if isinstance(sub, np.ndarray) and _usable(sub):
+                        yield f"{where}[{key!r}]", sub
+            elif depth + 1 < _MAX_DEPTH and hasattr(value, "__dict__") and not callable(value):
+                stack.append((value, where, depth + 1))
+
+
+def _usable(array: np.ndarray) -> bool:
+    return (
+        np.issubdtype(array.dtype, np.floating)
+        and 0 < array.size <= _MAX_SIZE
+        and array.flags.writeable
+        and (array.flags.c_contiguous or array.ndim == 1)
+    )
+
+
+def attributes(
+    root: Any,
+    observe: Callable[[], np.ndarray],
+    indices: list[int],
+    base: np.ndarray,
+) -> dict[int, Attribute]:
+    """Which of ``indices`` equal an element of an array the env holds, checked by writing it.
+
+    Args:
+        root: ``env.unwrapped``.
+        observe: reads the flattened observation.
+        indices: the flat indices to explain.
+        base: the observation now.
+
+    Returns:
+        ``{index: Attribute}`` for every index that followed a write into one element.
+    """
+    out: dict[int, Attribute] = {}
+    todo = set(indices)
+    for path, array in _arrays(root):
+        if not todo:
+            break
+        values = array.reshape(-1)
+        for element in range(values.size):
+            matching = [i for i in todo if base[i] == values[element]]
+            if not matching:
+                continue
+            old = values[element]
+            new = old + 0.123456789 * (1.0 + abs(old))
+            try:
+                values[element] = new
+                obs = observe()
+            except Exception:  # noqa: BLE001 - the env's code refused the value: not this one
+                continue
+            finally:
+                values[element] = old
+            for i in matching:
+                if obs[i] == new or np.isclose(obs[i], new, rtol=1e-6, atol=0):
+                    out[i] = Attribute(path, element)
+                    todo.discard(i)
+    return out
+
+
+def resolve(root: Any, path: str) -> np.ndarray:
+    """The array an `Attribute` path names, from ``env.unwrapped``."""
+    obj = root
+    for part in path.split("."):
+        key = None
+        if "[" in part:
+            part, _, rest = part.partition("[")
+            key = rest.rstrip("]")
+        obj = getattr(obj, part)
+        if key is not None:
+            with contextlib.suppress(ValueError, SyntaxError):
+                key = ast.literal_eval(key)
+            obj = obj[key]
+    return np.asarray(obj).reshape(-1)
