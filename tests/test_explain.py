@@ -45,7 +45,13 @@ def test_humanoid_v4_dead_world_row():
 @pytest.mark.parametrize("dtype", [np.float64, np.float32])
 def test_custom_env_rows(tmp_path, dtype):
     report = observation_report(probe_env(tmp_path, dtype=dtype), states=20)
-    assert explain(report.rows[12]) == "obs[12] = unattributed"
+    assert explain(report.rows[12]) == "obs[12] = 1 (constant)"
+    assert explain(report.rows[13]) == (
+        "obs[13] = unattributed (depends on 3 MjData elements at once)"
+    )
+    assert explain(report.rows[15]) == (
+        "obs[15] = qpos[0] + 0.5 (slider position) — joint slider, m"
+    )
     assert explain(report.rows[3]) == (
         "obs[3] = clip(qvel[0], -2, 3) (slider velocity) — joint slider, m/s"
     )

@@ -24,7 +24,7 @@ print("\\n".join(sorted(name for name in sys.modules if name.startswith("mjinspe
 
 
 def test_the_package_has_the_modules_it_documents():
-    assert [p.name for p in MODULES] == ["__init__.py", "fields.py", "probe.py", "verify.py"]
+    assert [p.name for p in MODULES] == ["__init__.py", "fields.py", "probe.py", "sources.py", "verify.py"]
 
 
 def test_importing_every_module_loads_no_renderer():

@@ -17,7 +17,7 @@ from mjinspect.observation import (
     rebuild,
     verify_layout,
 )
-from mjinspect.observation.probe import mujoco_env, observer
+from mjinspect.observation.probe import observed
 from mjinspect.report import Minus
 
 # --------------------------------------------------------------------------- stock envs
@@ -168,7 +168,7 @@ def test_mjdata_is_restored_exactly_and_layout_is_deterministic():
 
 
 def test_not_a_mujoco_env_is_a_layout_error():
-    with pytest.raises(LayoutError, match="MujocoEnv"):
+    with pytest.raises(LayoutError, match="CartPoleEnv holds no MjModel and MjData"):
         derive_layout(gym.make("CartPole-v1"))
 
 
@@ -188,10 +188,10 @@ EXPECTED = [
     ("qvel", 5, "identity", None, "ang_x", "rad/s"),
     ("cfrc_ext", 22, "identity", None, "force_y", "N"),
     ("cinert", 29, "identity", None, "mass", "kg"),
+    (None, None, "constant", 1.0, None, "-"),
     None,
     None,
-    None,
-    None,
+    ("qpos", 0, "offset", 0.5, "position", "m"),
     ("qvel", 4, "scale", -1.0, "lin_z", "m/s"),
 ]
 
@@ -205,10 +205,20 @@ def test_custom_env_mixed_transforms(tmp_path, dtype):
             assert (row.field, row.entity, row.component) == (None, None, None)
             got.append(None)
             continue
-        extra = {"clip": row.clip, "scale": row.scale, "difference": row.minus}.get(row.transform)
+        extra = {
+            "clip": row.clip,
+            "scale": row.scale,
+            "difference": row.minus,
+            "constant": row.offset,
+            "offset": row.offset,
+        }.get(row.transform)
         got.append((row.field, row.element, row.transform, extra, row.component, row.unit))
     assert got == EXPECTED
-    assert report.unattributed == 4 and report.verification.ok
+    assert report.unattributed == 2 and report.verification.ok
+    assert [r.note for r in report.rows[13:15]] == [
+        "depends on 3 MjData elements at once",
+        "depends on MjData elements through a function mjinspect does not fit",
+    ]
     assert [r.entity for r in report.rows[:2]] == ["slider", "hinge"]
     assert report.rows[6].entity_type == "sensor" and report.rows[6].entity == "hinge_pos"
     assert report.rows[10].entity == "ball" and report.rows[11].entity == "pole"
@@ -217,12 +227,12 @@ def test_custom_env_mixed_transforms(tmp_path, dtype):
 # --------------------------------------------------------------------------- finding the env
 
 
-def test_mujoco_env_unwraps_and_observer_reads_float64(tmp_path):
+def test_observed_unwraps_and_reads_float64(tmp_path):
     env = gym.wrappers.TimeLimit(probe_env(tmp_path, dtype=np.float32), max_episode_steps=5)
-    unwrapped = mujoco_env(env)
-    assert unwrapped is env.unwrapped
-    obs = observer(unwrapped._get_obs)()
+    found = observed(env)
+    assert found.physics.owner is env.unwrapped and found.physics.data is env.unwrapped.data
+    assert found.observer.how == "env.unwrapped._get_obs()"
+    obs = found.observe()
     assert obs.dtype == np.float64 and obs.shape == (17,)
-    np.testing.assert_array_equal(obs, unwrapped._get_obs().astype(np.float64))
-    with pytest.raises(LayoutError, match="1-D"):
-        observer(lambda: np.zeros((2, 3)))()
+    np.testing.assert_array_equal(obs, env.unwrapped._get_obs().astype(np.float64))
+    assert found.rtol == 16 * float(np.finfo(np.float32).eps)

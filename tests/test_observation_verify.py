@@ -157,9 +157,12 @@ class ClockEnv(ProbeEnv):
         return np.array([self.data.qpos[0] * (1.0 + self.data.time)])
 
 
-def test_time_dependent_observation_is_refused(tmp_path):
+def test_a_fit_random_states_refute_is_reported_unattributed_with_why(tmp_path):
     env = probe_env(tmp_path, kind=ClockEnv)
     rows = derive_layout(env)
     assert rows[0].transform == "identity"  # all the probes can see at time 0
-    with pytest.raises(LayoutError, match="missed"):
-        observation_report(env, states=4)
+    report = observation_report(env, states=4)
+    (row,) = report.rows
+    assert row.transform == "unattributed" and row.field is None
+    assert row.note.startswith("the probes fit it (identity) but random states miss it by")
+    assert report.unattributed == 1 and report.verification.ok

@@ -140,6 +140,7 @@ class _Fit:
     clip: tuple[float, float] | None = None
     scale: float | None = None
     threshold: float | None = None
+    offset: float | None = None
 
 
 def _shortest(value: float, fits: Callable[[float], bool]) -> float:
@@ -178,6 +179,19 @@ def _fit_one(x: np.ndarray, y: np.ndarray, rtol: float, atol: float = 0.0) -> _F
     for name, func in (("sin", np.sin), ("cos", np.cos)):
         if _close(y, func(x), rtol, scale=np.ones_like(x), atol=atol):
             return _Fit(name)
+    if np.ptp(x) > 0:  # y = s·x + c: an offset (s = 1) or an affine map
+        s, c = np.polyfit(x, y, 1)
+        s = 1.0 if _close(y, x + np.median(y - x), rtol, atol=atol) else float(s)
+        c = float(np.median(y - s * x))
+        if c != 0 and _close(y, s * x + c, rtol, scale=np.abs(s * x) + abs(c), atol=atol):
+
+            def fits_c(v: float) -> bool:
+                return _close(y, s * x + v, rtol, scale=np.abs(s * x) + abs(c), atol=atol)
+
+            c = _shortest(c, fits_c)
+            if s == 1.0:
+                return _Fit("offset", offset=c)
+            return _Fit("affine", scale=s, offset=c)
     if set(np.unique(y)) == {0.0, 1.0}:  # an indicator: 1 above a threshold, else 0
         lo, hi = float(x[y == 0].max()), float(x[y == 1].min())
         if lo < hi:
@@ -554,6 +568,7 @@ def _row(
             clip=fit.clip,
             scale=fit.scale,
             threshold=fit.threshold,
+            offset=fit.offset,
         )
     a, b = picked
     sign, factor = _fit_pair(x[a], x[b], y, rtol, atol)

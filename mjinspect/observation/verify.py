@@ -63,14 +63,14 @@ def rebuild(rows: Sequence[ObsRow], data: mujoco.MjData) -> np.ndarray:
             value = math.cos(value)
         elif row.transform == "clip" and row.clip is not None:
             value = min(max(value, row.clip[0]), row.clip[1])
-        elif row.transform == "scale" and row.scale is not None:
+        elif row.transform in ("scale", "affine") and row.scale is not None:
             value = row.scale * value
         elif row.transform == "difference" and row.minus is not None:
             value = value - read(row.minus.field, row.minus.element)
             value = value * row.scale if row.scale is not None else value
         elif row.transform == "indicator" and row.threshold is not None:
             value = 1.0 if value > row.threshold else 0.0
-        elif row.transform != "identity":
+        elif row.transform not in ("identity", "offset"):
             raise ValueError(f"rows: index {row.index} has an unknown transform {row.transform!r}")
         out[position] = value + (row.offset or 0.0)
     return out

@@ -58,20 +58,36 @@ def explain(row: ObsRow) -> str:
         The line, without a newline.
     """
     dead = " [dead]" if row.dead else ""
-    if row.transform == "unattributed" or row.field is None or row.element is None:
-        return f"obs[{row.index}] = unattributed{dead}"
+    name = (
+        f"{row.key}[{row.index}]" if getattr(row, "key", None) is not None else f"obs[{row.index}]"
+    )
+    if row.transform == "unattributed":
+        why = f" ({row.note})" if getattr(row, "note", None) else ""
+        return f"{name} = unattributed{why}{dead}"
+    if row.transform == "constant":
+        return f"{name} = {_num(row.offset)} (constant){dead}"
+    if row.transform == "attribute":
+        return f"{name} = env.unwrapped.{row.source} (an env attribute, not in MjData){dead}"
+    if row.transform == "previous":
+        return f"{name} = the previous step's {row.source}{dead}"
+    if row.field is None or row.element is None:
+        return f"{name} = {row.transform}{dead}"
     ref, scalar = _ref(row.field, row.element, row.component)
     what = f"{row.entity} {row.component}" if row.entity else (row.component or "")
     if row.transform in ("sin", "cos"):
         expr = f"{row.transform}({ref})"
     elif row.transform == "clip" and row.clip is not None:
         expr = f"clip({ref}, {_num(row.clip[0])}, {_num(row.clip[1])})"
-    elif row.transform == "scale" and row.scale is not None:
+    elif row.transform in ("scale", "affine") and row.scale is not None:
         expr = f"{_num(row.scale)} · {ref}"
+    elif row.transform == "indicator" and row.threshold is not None:
+        expr = f"1 if {ref} > {_num(row.threshold)} else 0"
     elif row.transform == "difference" and row.minus is not None:
         minus_component = _component_of(row.minus.field, row.minus.element, row.component)
         minus_ref, _ = _ref(row.minus.field, row.minus.element, minus_component)
         expr = f"{ref} − {minus_ref}"
+        if row.scale is not None:
+            expr = f"{_num(row.scale)} · ({expr})"
         what = f"{row.entity} {row.component} − {row.minus.entity} {minus_component}"
     else:
         expr = ref
@@ -79,5 +95,8 @@ def explain(row: ObsRow) -> str:
     owner = entity(row.entity_type, row.entity) if row.entity_type else ""
     if row.transform == "difference" and row.minus is not None and row.entity_type:
         owner = f"{owner} − {entity(row.entity_type, row.minus.entity)}"
+    offset = getattr(row, "offset", None)
+    if offset is not None:
+        expr = f"{expr} {'−' if offset < 0 else '+'} {_num(abs(offset))}"
     tail = f"{owner}, {row.unit}" if owner else row.unit
-    return f"obs[{row.index}] = {expr}{note} — {tail}{dead}"
+    return f"{name} = {expr}{note} — {tail}{dead}"

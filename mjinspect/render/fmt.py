@@ -60,15 +60,67 @@ def yaml(value: Any) -> str:
 
 def transform(row: Any) -> str:
     """An observation row's transform with its parameters: ``clip [-1, 1]``, ``scale × 0.5``,
-    ``difference − xpos[12] (target)`` (``row`` is an ``ObsRow``)."""
-    text = row.transform
+    ``difference − xpos[12] (target)``, ``offset + 0.5``, ``env attribute goal[0]``, or
+    ``unattributed: why`` (``row`` is an ``ObsRow``)."""
+    kind = row.transform
+    if kind == "unattributed":
+        note = getattr(row, "note", None)
+        return f"unattributed: {note}" if note else kind
+    if kind == "constant":
+        return f"constant {num(row.offset)}"
+    if kind == "attribute":
+        return f"env attribute {row.source}"
+    if kind == "previous":
+        return f"previous step's {row.source}"
+    text = kind
     if row.clip is not None:
         text += f" {rng(row.clip)}"
-    if row.scale is not None:
-        text += f" × {num(row.scale)}"
+    if getattr(row, "threshold", None) is not None:
+        text += f" > {num(row.threshold)}"
     if row.minus is not None:
         text += f" − {row.minus.field}[{row.minus.element}] ({row.minus.entity})"
+    if row.scale is not None:
+        text += f", then × {num(row.scale)}" if row.minus is not None else f" × {num(row.scale)}"
+    offset = getattr(row, "offset", None)
+    if offset is not None:
+        text += f" {'−' if offset < 0 else '+'} {num(abs(offset))}"
+    if getattr(row, "noise", None):
+        text += f" (noise ± {num(row.noise, 3)})"
     return text
+
+
+def observation_notes(o: Any) -> list[str]:
+    """What an observation report says beyond its rows (an ``ObservationReport``): how the
+    observation was read, its ``Dict`` keys, fields the env could not be probed in, notes."""
+    lines = []
+    if getattr(o, "observer", None):
+        lines.append(f"Read with {o.observer}.")
+    keys = [k for k in getattr(o, "keys", ()) if k.name is not None]
+    if keys:
+        parts = []
+        for k in keys:
+            part = f"{k.name} {k.offset}–{k.offset + k.size - 1} ({k.size}"
+            part += f", {k.unattributed} unattributed" if k.unattributed else ""
+            part += f", {k.outside_bounds} outside the space's bounds" if k.outside_bounds else ""
+            parts.append(part + ")")
+        lines.append("Keys in the flattened observation: " + "; ".join(parts) + ".")
+    for item in getattr(o, "not_probed", ()):
+        lines.append(f"Not probed (the env's code raised on random values): {item}.")
+    lines.extend(getattr(o, "notes", ()))
+    return lines
+
+
+def obs_index(row: Any) -> str:
+    """An observation row's index, with its ``Dict`` key when it has one: ``desired_goal[2]``."""
+    key = getattr(row, "key", None)
+    return f"{key}[{row.index}]" if key is not None else str(row.index)
+
+
+def obs_source(row: Any) -> str:
+    """``field[element]``, ``-`` for a row fed by no ``MjData`` field, ``unattributed``."""
+    if row.field is not None:
+        return f"{row.field}[{row.element}]"
+    return "unattributed" if row.transform == "unattributed" else "-"
 
 
 def entity(entity_type: str | None, label: str | None) -> str:

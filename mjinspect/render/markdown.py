@@ -38,6 +38,9 @@ def environment() -> jinja2.Environment:
         stat=fmt.stat,
         measured=fmt.measured,
         yaml=fmt.yaml,
+        obs_index=fmt.obs_index,
+        obs_source=fmt.obs_source,
+        observation_notes=fmt.observation_notes,
     )
     return env
 

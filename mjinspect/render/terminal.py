@@ -15,7 +15,9 @@ from rich.text import Text
 from rich.tree import Tree
 
 from mjinspect.render.fmt import entity as fmt_entity
-from mjinspect.render.fmt import gear, num, rng, uniform, vec
+from mjinspect.render.fmt import gear, num, observation_notes, rng, uniform, vec
+from mjinspect.render.fmt import obs_index as fmt_obs_index
+from mjinspect.render.fmt import obs_source as fmt_obs_source
 from mjinspect.render.fmt import transform as fmt_transform
 from mjinspect.report import EnvReport, ModelReport, ObsRow
 
@@ -277,14 +279,14 @@ def obs_table(
     if stats is not None:
         columns += ["mean", "std"]
     t = _table(title, *columns)
-    for row in rows:
-        if row.field is None:
+    for position, row in enumerate(rows):
+        if row.transform == "unattributed":
             src, entity = "[red]unattributed[/]", "-"
         else:
-            src = f"{row.field}[{row.element}]"
+            src = escape(fmt_obs_source(row))
             entity = escape(fmt_entity(row.entity_type, row.entity))
         cells = [
-            str(row.index),
+            escape(fmt_obs_index(row)),
             src,
             entity,
             escape(row.component or "-"),
@@ -293,7 +295,7 @@ def obs_table(
             "[yellow]dead[/]" if row.dead else "",
         ]
         if stats is not None:
-            cells += [num(stats[0][row.index]), num(stats[1][row.index])]
+            cells += [num(stats[0][position]), num(stats[1][position])]
         t.add_row(*cells)
     return t
 
@@ -310,6 +312,7 @@ def _env_renderables(r: EnvReport) -> list[RenderableType]:
             f"Layout {status}: rebuilt from MjData on {v.states} random states, largest error "
             f"{num(v.max_abs_error, 3)}; {o.unattributed} unattributed, {o.dead} dead."
         )
+        out.extend(escape(line) for line in observation_notes(o))
     if r.action is not None:
         t = _table(
             "Action layout",
