@@ -154,3 +154,67 @@ def probe_env(
     env = kind(str(path), dtype=dtype)
     env.reset(seed=0)
     return env
+
+
+GOAL_XML = """
+<mujoco>
+  <worldbody>
+    <body name="puck">
+      <joint name="x" type="slide" axis="1 0 0"/>
+      <joint name="y" type="slide" axis="0 1 0"/>
+      <geom type="sphere" size="0.05" mass="1"/>
+      <site name="tip" pos="0.1 0 0.02"/>
+    </body>
+  </worldbody>
+  <actuator>
+    <motor joint="x" ctrlrange="-1 1"/>
+    <motor joint="y" ctrlrange="-1 1"/>
+  </actuator>
+</mujoco>
+"""
+
+
+class GoalEnv(MujocoEnv):
+    """A goal-conditioned MujocoEnv: a ``Dict`` observation of the site's position
+    (``achieved_goal``), a goal the env holds (``desired_goal``) and qpos/qvel."""
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 250}
+
+    def __init__(self, xml_file: str) -> None:
+        box = Box(-np.inf, np.inf, shape=(3,), dtype=np.float64)
+        space = gym.spaces.Dict(
+            {
+                "observation": Box(-np.inf, np.inf, shape=(4,), dtype=np.float64),
+                "achieved_goal": box,
+                "desired_goal": box,
+            }
+        )
+        self.goal = np.array([0.3, -0.2, 0.02])
+        super().__init__(xml_file, 2, observation_space=space)
+
+    def _get_obs(self) -> dict[str, np.ndarray]:
+        d = self.data
+        return {
+            "observation": np.concatenate([d.qpos, d.qvel]),
+            "achieved_goal": d.site_xpos[0].copy(),
+            "desired_goal": self.goal.copy(),
+        }
+
+    def step(self, action):
+        self.do_simulation(action, self.frame_skip)
+        obs = self._get_obs()
+        reward = -float(np.linalg.norm(obs["achieved_goal"] - obs["desired_goal"]))
+        return obs, reward, False, False, {}
+
+    def reset_model(self):
+        self.set_state(self.init_qpos, self.init_qvel)
+        return self._get_obs()
+
+
+def goal_env(directory: Path) -> GoalEnv:
+    """A reset `GoalEnv` on ``GOAL_XML`` written into ``directory``."""
+    path = directory / "goal.xml"
+    path.write_text(GOAL_XML)
+    env = GoalEnv(str(path))
+    env.reset(seed=0)
+    return env

@@ -1,0 +1,155 @@
+"""Observation layouts of the Gymnasium ecosystem's MuJoCo families, id by id.
+
+Every id a family registers that builds on the installed versions is described: the layout of
+every key rebuilds the env's observation from ``MjData`` (or is an env attribute, a previous-step
+copy, a constant), every unattributed index says why, and the attributed share over the family
+stays at or above the floor measured here (``FLOORS``). Ids that differ from another only in
+their reward (``…Dense``) share its observation code and are described through that id.
+
+Families whose package is not installed, or whose envs do not build on the installed MuJoCo
+(Fetch/Hand/Kitchen need mujoco ≤ 3.11, Meta-World 3.1.1 pins 3.3.0, dm_control ≥ 4.0.1 here),
+skip with the reason; CI runs them in the venv whose pins they accept (``.ci/run``).
+"""
+
+from __future__ import annotations
+
+import collections
+import importlib
+import importlib.util
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+from mjinspect.errors import UserError
+from mjinspect.observation import observation_report
+from mjinspect.targets import load
+
+# family → (module that registers it, entry-point marker or id prefix)
+FAMILIES = {
+    "fetch": ("gymnasium_robotics", "gymnasium_robotics.envs.fetch"),
+    "hand": ("gymnasium_robotics", "gymnasium_robotics.envs.shadow_dexterous_hand"),
+    "kitchen": ("gymnasium_robotics", "gymnasium_robotics.envs.franka_kitchen"),
+    "adroit": ("gymnasium_robotics", "gymnasium_robotics.envs.adroit_hand"),
+    "maze": ("gymnasium_robotics", "gymnasium_robotics.envs.maze"),
+    "dm_control": ("shimmy", "dm_control/"),
+    "metaworld": ("metaworld", "Meta-World/MT1"),
+}
+# The attributed share each family holds (measured with benchmarks/attribution.py; the closing
+# note of issue 17 has the figures). A change that attributes less fails here.
+FLOORS = {
+    "fetch": 0.60,
+    "hand": 0.97,
+    "kitchen": 0.99,
+    "adroit": 0.94,
+    "maze": 0.99,
+    "dm_control": 0.95,
+    "metaworld": 0.97,
+}
+
+
+def _entry(spec: gym.envs.registration.EnvSpec) -> str:
+    ep = spec.entry_point
+    return ep if isinstance(ep, str) else getattr(ep, "__module__", "") + ":" + repr(ep)
+
+
+def _targets(family: str) -> list[tuple[str, dict]]:
+    module, marker = FAMILIES[family]
+    if importlib.util.find_spec(module) is None:
+        return []
+    importlib.import_module(module)
+    if family == "metaworld":
+        import metaworld
+
+        return [("Meta-World/MT1", {"env_name": n}) for n in sorted(metaworld.ALL_V3_ENVIRONMENTS)]
+    seen: set[tuple[str, str]] = set()
+    out = []
+    for env_id, spec in gym.registry.items():
+        if family == "dm_control":
+            if not env_id.startswith(marker) or "compatibility" in env_id:
+                continue
+        elif not _entry(spec).startswith(marker):
+            continue
+        kwargs = {k: v for k, v in spec.kwargs.items() if k != "reward_type"}
+        group = (_entry(spec), repr(sorted(kwargs.items())))
+        if group in seen:  # the same env with another reward: the same observation code
+            continue
+        seen.add(group)
+        out.append((env_id, {}))
+    return out
+
+
+_SHARES: dict[str, list[int]] = collections.defaultdict(lambda: [0, 0])
+
+
+def _params() -> list:
+    params = []
+    for family in FAMILIES:
+        targets = _targets(family)
+        if not targets:
+            reason = f"{FAMILIES[family][0]} is not installed"
+            params.append(pytest.param(family, None, {}, marks=pytest.mark.skip(reason=reason)))
+        for env_id, kwargs in targets:
+            label = kwargs.get("env_name", env_id)
+            params.append(pytest.param(family, env_id, kwargs, id=f"{family}:{label}"))
+    return params
+
+
+@pytest.mark.parametrize(("family", "env_id", "kwargs"), _params())
+def test_every_key_rebuilds_and_every_gap_says_why(family, env_id, kwargs):
+    try:
+        loaded = load(env_id, kwargs)
+    except UserError as exc:
+        if "mujoco-py" in str(exc) or "cannot be built" in str(exc) or "failed to build" in str(exc):
+            pytest.skip(f"{env_id} does not build here: {exc}")
+        raise
+    try:
+        loaded.reset(0)
+        report = observation_report(loaded.env, states=12)
+    finally:
+        loaded.close()
+    assert report.verification.ok and report.verification.states > 0
+    assert sum(k.size for k in report.keys) == report.size == len(report.rows)
+    for key in report.keys:
+        rows = report.rows[key.offset : key.offset + key.size]
+        assert [r.index for r in rows] == list(range(key.size))
+        assert {r.key for r in rows} == {key.name}
+    for row in report.rows:
+        if row.transform == "unattributed":
+            assert row.note, f"{row.key}[{row.index}] is unattributed without a reason"
+        if row.transform == "attribute":
+            assert row.source and row.field is None
+    _SHARES[family][0] += report.size
+    _SHARES[family][1] += report.unattributed
+
+
+@pytest.mark.parametrize("family", list(FAMILIES))
+def test_family_attributed_share_holds_its_floor(family, request):
+    targets = _targets(family)
+    if not targets:
+        pytest.skip(f"{FAMILIES[family][0]} is not installed")
+    size, unattributed = _SHARES.get(family, (0, 0))
+    if size == 0:
+        pytest.skip(f"no {family} env was described in this run (none builds here, or -k)")
+    share = (size - unattributed) / size
+    assert share >= FLOORS[family], f"{family}: {share:.2%} attributed of {size} indices"
+
+
+def test_a_dict_observation_env_is_laid_out_per_key(tmp_path):
+    from tests.observation_envs import goal_env
+
+    env = goal_env(tmp_path)
+    report = observation_report(env, states=10)
+    assert [k.name for k in report.keys] == ["achieved_goal", "desired_goal", "observation"]
+    achieved = report.rows[: report.keys[0].size]
+    assert [(r.field, r.transform) for r in achieved] == [("site_xpos", "identity")] * 3
+    desired = report.rows[3:6]
+    assert [(r.transform, r.source) for r in desired] == [
+        ("attribute", f"goal[{i}]") for i in range(3)
+    ]
+    observation = report.rows[6:]
+    assert [r.field for r in observation] == ["qpos"] * 2 + ["qvel"] * 2
+    assert report.unattributed == 0 and report.verification.ok
+    np.testing.assert_array_equal(
+        [r.index for r in report.rows], [0, 1, 2, 0, 1, 2, 0, 1, 2, 3]
+    )
