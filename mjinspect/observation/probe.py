@@ -46,7 +46,7 @@ from mjinspect.physics import (
     restore,
     snapshot,
 )
-from mjinspect.report import Minus, ObsRow
+from mjinspect.report import Minus, ObsRow, Term
 
 __all__ = ["Derived", "Observed", "derive", "derive_layout", "observed"]
 
@@ -470,6 +470,10 @@ def derive(env: gymnasium.Env) -> Derived:
             row = _special(i, "attribute", held[i].source, "env attribute")
         elif not hidden[i] and picked.size in (1, 2) and y is not None:
             row = _row(i, picked, elements, fields, semantics, x, y[:, i], obs.rtol, float(tol[i]))
+            if row is None and picked.size == 2:
+                row = _linear(i, picked, elements, fields, semantics, x, y[:, i], obs.rtol)
+        elif not hidden[i] and 2 < picked.size <= _MAX_TERMS and y is not None:
+            row = _linear(i, picked, elements, fields, semantics, x, y[:, i], obs.rtol)
         elif (
             picked.size == 0
             and not hidden[i]
@@ -486,6 +490,56 @@ def derive(env: gymnasium.Env) -> Derived:
         rows.append(dataclasses.replace(row, index=within, key=key.name))
     not_probed = {fields[fi].name: why for fi, why in raised.items()}
     return Derived(tuple(rows), not_probed, spread)
+
+
+_MAX_TERMS = 8  # elements a linear combination may weigh
+# Least squares over probes from 1e-3 to 1e8 loses digits; random states then check the fit
+# to 1e-9 absolute (`verify.check_layout`), which is the test that counts.
+_LINEAR_RTOL = 1e-8
+
+
+def _linear(
+    index: int,
+    picked: np.ndarray,
+    elements: Sequence[tuple[int, int]],
+    fields: Sequence[Field],
+    semantics: Semantics,
+    x: np.ndarray,
+    y: np.ndarray,
+    rtol: float,
+) -> ObsRow | None:
+    """``y = Σ w_k · x_k (+ c)`` over the elements ``picked``, fitted by least squares and kept
+    only when it reproduces every probe (Adroit Pen's difference of two scaled differences)."""
+    a = np.column_stack([x[picked].T, np.ones(y.size)])
+    if not (np.all(np.isfinite(a)) and np.all(np.isfinite(y))) or y.size <= a.shape[1]:
+        return None
+    coef, *_ = np.linalg.lstsq(a, y, rcond=None)
+    weights, c = coef[:-1], float(coef[-1])
+    ref = np.abs(a[:, :-1]) @ np.abs(weights) + abs(c)
+    if not _close(y, a @ coef, _LINEAR_RTOL, scale=ref) or np.any(weights == 0):
+        return None
+    # full precision: a shortened weight that fits the huge probes misses ordinary states
+    weights = [float(w) for w in weights]
+    c_fit = c
+    terms = []
+    for n, w in zip(picked, weights, strict=True):
+        fi, element = elements[n]
+        meaning = semantics.of(fields[fi], element)
+        terms.append(Term(fields[fi].name, element, meaning.entity, meaning.component, w))
+    units = {semantics.of(fields[elements[n][0]], elements[n][1]).unit for n in picked}
+    return ObsRow(
+        index=index,
+        field=None,
+        element=None,
+        entity=None,
+        entity_type=None,
+        component=None,
+        transform="linear",
+        unit=units.pop() if len(units) == 1 else "-",
+        dead=False,
+        terms=tuple(terms),
+        offset=c_fit if abs(c_fit) > 1e-6 else None,  # lstsq leaves ~1e-8 where c is 0
+    )
 
 
 def _name(key: str | None, index: int) -> str:

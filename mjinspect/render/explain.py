@@ -70,6 +70,15 @@ def explain(row: ObsRow) -> str:
         return f"{name} = env.unwrapped.{row.source} (an env attribute, not in MjData){dead}"
     if row.transform == "previous":
         return f"{name} = the previous step's {row.source}{dead}"
+    if row.transform == "linear" and row.terms:
+        expr = " ".join(
+            f"{'−' if t.weight < 0 else '+'} {_num(abs(t.weight))} · {t.field}[{t.element}]"
+            for t in row.terms
+        ).removeprefix("+ ")
+        if row.offset is not None:
+            expr += f" {'−' if row.offset < 0 else '+'} {_num(abs(row.offset))}"
+        owners = ", ".join(dict.fromkeys(str(t.entity) for t in row.terms))
+        return f"{name} = {expr} — {owners}, {row.unit}{dead}"
     if row.field is None or row.element is None:
         return f"{name} = {row.transform}{dead}"
     ref, scalar = _ref(row.field, row.element, row.component)

@@ -72,6 +72,15 @@ def transform(row: Any) -> str:
         return f"env attribute {row.source}"
     if kind == "previous":
         return f"previous step's {row.source}"
+    if kind == "linear" and getattr(row, "terms", None):
+        text = " ".join(
+            f"{'−' if t.weight < 0 else '+'} {num(abs(t.weight))}·{t.field}[{t.element}]"
+            f" ({t.entity})"
+            for t in row.terms
+        ).removeprefix("+ ")
+        if row.offset is not None:
+            text += f" {'−' if row.offset < 0 else '+'} {num(abs(row.offset))}"
+        return text
     text = kind
     if row.clip is not None:
         text += f" {rng(row.clip)}"
