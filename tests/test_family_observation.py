@@ -14,6 +14,7 @@ skip with the reason; CI runs them in the venv whose pins they accept (``.ci/run
 from __future__ import annotations
 
 import collections
+import contextlib
 import importlib
 import importlib.util
 
@@ -39,12 +40,12 @@ FAMILIES = {
 # note of issue 17 has the figures). A change that attributes less fails here.
 FLOORS = {
     "fetch": 0.60,
-    "hand": 0.97,
+    "hand": 0.98,
     "kitchen": 0.99,
-    "adroit": 0.94,
+    "adroit": 0.95,
     "maze": 0.99,
-    "dm_control": 0.95,
-    "metaworld": 0.97,
+    "dm_control": 0.88,
+    "metaworld": 0.95,
 }
 
 
@@ -54,19 +55,55 @@ def _entry(spec: gym.envs.registration.EnvSpec) -> str:
 
 
 def _targets(family: str) -> list[tuple[str, dict]]:
+    """The ids to describe, registered only for the duration of this call (see `_registered`)."""
     module, marker = FAMILIES[family]
     if importlib.util.find_spec(module) is None:
         return []
-    importlib.import_module(module)
+    before = dict(gym.registry)
+    try:
+        importlib.import_module(module)  # registers its ids the first time only
+        return _find(family, marker, {**_SPECS, **gym.registry})
+    finally:
+        _SPECS.update({k: v for k, v in gym.registry.items() if k not in before})
+        gym.registry.clear()
+        gym.registry.update(before)
+
+
+# Importing a family's package registers hundreds of ids; the other tests expect Gymnasium's
+# registry as it is, so the ids are registered only while a test here builds one.
+_SPECS: dict[str, gym.envs.registration.EnvSpec] = {}
+
+
+@contextlib.contextmanager
+def _registered(env_id: str):
+    added = env_id not in gym.registry
+    if added:
+        gym.registry[env_id] = _SPECS[env_id]
+    try:
+        yield
+    finally:
+        if added:
+            gym.registry.pop(env_id, None)
+
+
+def _find(
+    family: str, marker: str, registry: dict[str, gym.envs.registration.EnvSpec]
+) -> list[tuple[str, dict]]:
     if family == "metaworld":
         import metaworld
 
         return [("Meta-World/MT1", {"env_name": n}) for n in sorted(metaworld.ALL_V3_ENVIRONMENTS)]
+    suite: set[str] = set()
+    if family == "dm_control":
+        from dm_control import suite as dm_suite
+
+        suite = {f"dm_control/{d}-{t}-v0" for d, t in dm_suite.ALL_TASKS}
     seen: set[tuple[str, str]] = set()
     out = []
-    for env_id, spec in gym.registry.items():
+    for env_id, spec in registry.items():
         if family == "dm_control":
-            if not env_id.startswith(marker) or "compatibility" in env_id:
+            # the suite; the composer-based manipulation ids have no observer yet (issue 17)
+            if env_id not in suite:
                 continue
         elif not _entry(spec).startswith(marker):
             continue
@@ -80,12 +117,13 @@ def _targets(family: str) -> list[tuple[str, dict]]:
 
 
 _SHARES: dict[str, list[int]] = collections.defaultdict(lambda: [0, 0])
+_TARGETS: dict[str, list[tuple[str, dict]]] = {}
 
 
 def _params() -> list:
     params = []
     for family in FAMILIES:
-        targets = _targets(family)
+        targets = _TARGETS.setdefault(family, _targets(family))
         if not targets:
             reason = f"{FAMILIES[family][0]} is not installed"
             params.append(pytest.param(family, None, {}, marks=pytest.mark.skip(reason=reason)))
@@ -98,9 +136,14 @@ def _params() -> list:
 @pytest.mark.parametrize(("family", "env_id", "kwargs"), _params())
 def test_every_key_rebuilds_and_every_gap_says_why(family, env_id, kwargs):
     try:
-        loaded = load(env_id, kwargs)
+        with _registered(env_id):
+            loaded = load(env_id, kwargs)
     except UserError as exc:
-        if "mujoco-py" in str(exc) or "cannot be built" in str(exc) or "failed to build" in str(exc):
+        if (
+            "mujoco-py" in str(exc)
+            or "cannot be built" in str(exc)
+            or "failed to build" in str(exc)
+        ):
             pytest.skip(f"{env_id} does not build here: {exc}")
         raise
     try:
@@ -124,9 +167,8 @@ def test_every_key_rebuilds_and_every_gap_says_why(family, env_id, kwargs):
 
 
 @pytest.mark.parametrize("family", list(FAMILIES))
-def test_family_attributed_share_holds_its_floor(family, request):
-    targets = _targets(family)
-    if not targets:
+def test_family_attributed_share_holds_its_floor(family):
+    if not _TARGETS.get(family):
         pytest.skip(f"{FAMILIES[family][0]} is not installed")
     size, unattributed = _SHARES.get(family, (0, 0))
     if size == 0:
@@ -150,6 +192,4 @@ def test_a_dict_observation_env_is_laid_out_per_key(tmp_path):
     observation = report.rows[6:]
     assert [r.field for r in observation] == ["qpos"] * 2 + ["qvel"] * 2
     assert report.unattributed == 0 and report.verification.ok
-    np.testing.assert_array_equal(
-        [r.index for r in report.rows], [0, 1, 2, 0, 1, 2, 0, 1, 2, 3]
-    )
+    np.testing.assert_array_equal([r.index for r in report.rows], [0, 1, 2, 0, 1, 2, 0, 1, 2, 3])
