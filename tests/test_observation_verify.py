@@ -12,7 +12,6 @@ from gymnasium.envs.registration import load_env_creator
 from observation_envs import ProbeEnv, by, make, probe_env, tiny_stats
 
 from mjinspect.observation import (
-    LayoutError,
     derive_layout,
     mark_dead,
     observation_report,

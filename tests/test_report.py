@@ -94,6 +94,13 @@ def test_to_jsonable_nests_dataclasses_field_by_field():
         "clip": ["-inf", 10.0],
         "minus": {"field": "xpos", "element": 15, "entity": "target"},
         "scale": None,
+        "key": None,
+        "offset": None,
+        "terms": None,
+        "source": None,
+        "noise": None,
+        "note": None,
+        "threshold": None,
     }
     assert type(to_jsonable(row)["element"]) is int
 
