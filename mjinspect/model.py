@@ -151,7 +151,7 @@ def _bodies(model: mujoco.MjModel, labels: Labels) -> tuple[Body, ...]:
 def _force_unit(model: mujoco.MjModel, target_type: str, target_id: int) -> str:
     if target_type == "joint":
         jtype = enum_name(mujoco.mjtJoint, model.jnt_type[target_id], "mjJNT_")
-        return {"slide": "N", "hinge": "N·m"}.get(jtype, "N, N·m")
+        return {"slide": "N", "hinge": "N·m", "ball": "N·m"}.get(jtype, "N, N·m")
     if target_type == "tendon":
         wraps = model.wrap_type[
             model.tendon_adr[target_id] : model.tendon_adr[target_id] + model.tendon_num[target_id]
@@ -161,12 +161,73 @@ def _force_unit(model: mujoco.MjModel, target_type: str, target_id: int) -> str:
     return "-"
 
 
+def actuator_count(model: mujoco.MjModel) -> int:
+    """How many actuators the model has: ``nactuator`` on mujoco 4, where ``nu`` counts controls
+    (an orientation servo takes 3 or 4), ``nu`` before."""
+    return int(getattr(model, "nactuator", model.nu))
+
+
+def actuator_controls(model: mujoco.MjModel, a: int) -> range:
+    """The ``MjData.ctrl`` indices of actuator ``a`` (one per actuator before mujoco 4)."""
+    adr = getattr(model, "actuator_ctrladr", None)
+    if adr is None:
+        return range(a, a + 1)
+    return range(int(adr[a]), int(adr[a]) + int(model.actuator_ctrlnum[a]))
+
+
+def actuator_output(model: mujoco.MjModel, a: int) -> int:
+    """The first force output of actuator ``a``: its row of ``actuator_gear`` (``nout`` rows on
+    mujoco 4, one per actuator before)."""
+    adr = getattr(model, "actuator_outadr", None)
+    return a if adr is None else int(adr[a])
+
+
+def control_actuators(model: mujoco.MjModel) -> tuple[int, ...]:
+    """For each control ``ctrl[c]``, the actuator it belongs to."""
+    owner = [0] * model.nu
+    for a in range(actuator_count(model)):
+        for c in actuator_controls(model, a):
+            owner[c] = a
+    return tuple(owner)
+
+
+_XYZ = ("x", "y", "z")
+# mujoco 4's mjtCtrlInput bits, in bit order, with the name of the control each one adds
+_INPUT_BITS = (("POS", "pos"), ("VEL", "vel"), ("FF", "ff"), ("VOLTAGE", "voltage"))
+_INPUT_BITS += (("PRESSURE", "pressure"),)
+
+
+def control_inputs(model: mujoco.MjModel, a: int) -> tuple[str, ...]:
+    """The names of actuator ``a``'s controls when it has several, in ``ctrl`` order; ``()`` for
+    one control. An orientation servo's are its target's chart (``expmap_x`` … or ``qw`` …); a
+    multi-input actuator's (pid) follow its ``actuator_ctrlspec`` bits (``pos``, ``vel``, ``ff``);
+    ``c0``, ``c1`` … when neither says."""
+    n = len(actuator_controls(model, a))
+    if n <= 1:
+        return ()
+    spec = int(model.actuator_ctrlspec[a])
+    so3 = getattr(mujoco.mjtGain, "mjGAIN_SO3", None)
+    if so3 is not None and int(model.actuator_gaintype[a]) == int(so3):
+        names = {3: tuple(f"expmap_{c}" for c in _XYZ), 4: ("qw", "qx", "qy", "qz")}
+        return names.get(n, tuple(f"c{i}" for i in range(n)))
+    bits = getattr(mujoco, "mjtCtrlInput", None)
+    names = tuple(
+        name
+        for key, name in _INPUT_BITS
+        if bits is not None and spec & int(getattr(bits, f"mjINPUT_{key}", 0))
+    )
+    return names if len(names) == n else tuple(f"c{i}" for i in range(n))
+
+
 def _actuators(model: mujoco.MjModel, labels: Labels) -> tuple[Actuator, ...]:
     out = []
-    for a in range(model.nu):
+    for a in range(actuator_count(model)):
+        controls = actuator_controls(model, a)
+        # per-control arrays (ctrlrange) and per-output arrays (gear) are read at the first one
+        c0, out0 = controls.start, actuator_output(model, a)
         trntype = enum_name(mujoco.mjtTrn, model.actuator_trntype[a], "mjTRN_")
-        obj = trn_obj(int(model.actuator_trntype[a]))
-        target_id = int(model.actuator_trnid[a, 0])
+        target_id, ref_id = (int(v) for v in model.actuator_trnid[a])
+        obj = trn_obj(int(model.actuator_trntype[a]), ref_id)
         target_type = obj.name.removeprefix("mjOBJ_").lower() if obj is not None else "undefined"
         qpos_adr = dof_adr = None
         if target_type == "joint" and target_id >= 0:
@@ -175,11 +236,11 @@ def _actuators(model: mujoco.MjModel, labels: Labels) -> tuple[Actuator, ...]:
         gain = float(model.actuator_gainprm[a, 0])
         gaintype = enum_name(mujoco.mjtGain, model.actuator_gaintype[a], "mjGAIN_")
         biastype = enum_name(mujoco.mjtBias, model.actuator_biastype[a], "mjBIAS_")
-        ctrllimited = bool(model.actuator_ctrllimited[a])
+        ctrllimited = bool(model.actuator_ctrllimited[c0])
         forcelimited = bool(model.actuator_forcelimited[a])
-        ctrlrange = _t(model.actuator_ctrlrange[a]) if ctrllimited else None
+        ctrlrange = _t(model.actuator_ctrlrange[c0]) if ctrllimited else None
         forcerange = _t(model.actuator_forcerange[a]) if forcelimited else None
-        gear = _t(model.actuator_gear[a])
+        gear = _t(model.actuator_gear[out0])
         gen = None
         # Only a fixed gain without bias maps a control range to a fixed force range.
         if (
@@ -199,6 +260,9 @@ def _actuators(model: mujoco.MjModel, labels: Labels) -> tuple[Actuator, ...]:
                 index=a,
                 label=label,
                 named=named,
+                ctrl_adr=c0,
+                ctrl_num=len(controls),
+                ctrl_inputs=control_inputs(model, a),
                 trntype=trntype,
                 target_type=target_type,
                 target=labels.object(obj, target_id)[0],
@@ -228,7 +292,9 @@ def action_order_check(actuators: Sequence[Actuator]) -> tuple[bool, str | None]
         ``(differs, note)``; the note lists action index → joint (qpos address) when it differs.
     """
     driven = [
-        (a.index, a.target, a.target_qpos_adr) for a in actuators if a.target_qpos_adr is not None
+        (a.ctrl_adr, a.target, a.target_qpos_adr)
+        for a in actuators
+        if a.target_qpos_adr is not None
     ]
     adrs = [adr for _, _, adr in driven]
     if adrs == sorted(adrs):

@@ -70,8 +70,8 @@ class Labels:
         name = _name(self.model, _OBJ.mjOBJ_ACTUATOR, i)
         if name:
             return name, True
-        trn_id = int(self.model.actuator_trnid[i, 0])
-        target = self.object(_trn_obj(int(self.model.actuator_trntype[i])), trn_id)[0]
+        trn_id, ref_id = (int(v) for v in self.model.actuator_trnid[i])
+        target = self.object(_trn_obj(int(self.model.actuator_trntype[i]), ref_id), trn_id)[0]
         return f"actuator {i} (on {target})", False
 
     def sensor(self, i: int) -> tuple[str, bool]:
@@ -119,17 +119,30 @@ _BY_OBJ: dict[mujoco.mjtObj, str] = {
 }
 
 
-def _trn_obj(trntype: int) -> mujoco.mjtObj | None:
-    """The object type an actuator transmission of ``trntype`` points at."""
-    t = mujoco.mjtTrn
-    return {
-        int(t.mjTRN_JOINT): _OBJ.mjOBJ_JOINT,
-        int(t.mjTRN_JOINTINPARENT): _OBJ.mjOBJ_JOINT,
-        int(t.mjTRN_SLIDERCRANK): _OBJ.mjOBJ_SITE,
-        int(t.mjTRN_TENDON): _OBJ.mjOBJ_TENDON,
-        int(t.mjTRN_SITE): _OBJ.mjOBJ_SITE,
-        int(t.mjTRN_BODY): _OBJ.mjOBJ_BODY,
-    }.get(trntype)
+_TRN = mujoco.mjtTrn
+_TRN_OBJ: dict[int, mujoco.mjtObj] = {
+    int(_TRN.mjTRN_JOINT): _OBJ.mjOBJ_JOINT,
+    int(_TRN.mjTRN_JOINTINPARENT): _OBJ.mjOBJ_JOINT,
+    int(_TRN.mjTRN_SLIDERCRANK): _OBJ.mjOBJ_SITE,
+    int(_TRN.mjTRN_TENDON): _OBJ.mjOBJ_TENDON,
+    int(_TRN.mjTRN_SITE): _OBJ.mjOBJ_SITE,
+    int(_TRN.mjTRN_BODY): _OBJ.mjOBJ_BODY,
+}
+# mujoco 4's orientation servo (absent before): on a ball joint, or on a site with a refsite.
+_TRN_SO3 = getattr(_TRN, "mjTRN_SO3", None)
+
+
+def _trn_obj(trntype: int, ref_id: int = -1) -> mujoco.mjtObj | None:
+    """The object type an actuator transmission of ``trntype`` points at.
+
+    Args:
+        trntype: ``actuator_trntype`` of the actuator.
+        ref_id: its ``actuator_trnid[1]`` (the refsite, -1 for none): an SO3 transmission with a
+            refsite drives a site, one without drives a ball joint.
+    """
+    if _TRN_SO3 is not None and trntype == int(_TRN_SO3):
+        return _OBJ.mjOBJ_SITE if ref_id >= 0 else _OBJ.mjOBJ_JOINT
+    return _TRN_OBJ.get(trntype)
 
 
 trn_obj = _trn_obj

@@ -79,16 +79,19 @@ class Joint:
 
 @dataclass(frozen=True)
 class Actuator:
-    index: int  # = action index
+    index: int  # actuator id (= action index before mujoco 4, where one actuator = one control)
     label: str
     named: bool
+    ctrl_adr: int  # its first control, MjData.ctrl[ctrl_adr]: action index of a MujocoEnv
+    ctrl_num: int  # its controls (mujoco 4: 3 or 4 for an orientation servo, 3 for a pid …)
+    ctrl_inputs: tuple[str, ...]  # their names when several (expmap_x …, pos/vel/ff); () for one
     trntype: str  # joint, jointinparent, slidercrank, tendon, site, body
     target_type: str  # joint, tendon, site, body
     target: str
     target_id: int
     target_qpos_adr: int | None  # joints only
     target_dof_adr: int | None  # joints only
-    gear: tuple[float, ...]  # the full 6-vector
+    gear: tuple[float, ...]  # the full 6-vector (of its first force output on mujoco 4)
     dyntype: str
     gaintype: str
     biastype: str

@@ -32,7 +32,10 @@ FIELD_DOCS: dict[str, str] = {
     "Joint.qpos_adr": "first index of the joint in MjData.qpos",
     "Joint.dof_adr": "first index of the joint in MjData.qvel (and every nv-sized array)",
     "Joint.range": "joint range in rad (hinge, ball) or m (slide); null if unlimited",
-    "Actuator.index": "action index: action[index] is written to MjData.ctrl[index]",
+    "Actuator.index": "actuator id (before mujoco 4 also its control index, MjData.ctrl[index])",
+    "Actuator.ctrl_adr": "its first control, MjData.ctrl[ctrl_adr] (the action index of a "
+    "MujocoEnv, which writes action i to ctrl[i])",
+    "Actuator.ctrl_num": "how many controls it takes (mujoco 4: 3 or 4 for an orientation servo)",
     "Actuator.generalized_force_range": "gear × gain × ctrlrange clipped to forcerange; null if it "
     "depends on the state",
     "SumCheck.constant": "a constant part of the reward that info does not report",

@@ -85,6 +85,30 @@ def test_action_order_warning_only_when_out_of_qpos_order():
     assert not model_report(mujoco.MjModel.from_xml_string(xml_ok)).action_order_differs
 
 
+# mujoco 4: an orientation servo takes 4 controls (a quaternion) and has 3 force outputs, so the
+# per-control (ctrlrange) and per-output (gear) arrays have more rows than there are actuators.
+SEVERAL_CONTROLS = """<mujoco><worldbody><body><joint name="slide" type="slide"/><geom size=".1"/>
+  <body><joint name="ball" type="ball"/><geom size=".1" pos=".2 0 0"/></body></body></worldbody>
+  <actuator><motor name="before" joint="slide" gear="2" ctrlrange="-1 1"/>
+    <orientation name="orient" joint="ball" kp="1" input="quat" ctrlrange="-1 1"/>
+    <motor name="after" joint="slide" gear="3" ctrlrange="-2 2"/></actuator></mujoco>"""
+
+
+@pytest.mark.skipif(not hasattr(mujoco.mjtTrn, "mjTRN_SO3"), reason="new in mujoco 4")
+def test_an_actuator_with_several_controls_reads_its_own_rows():
+    model = mujoco.MjModel.from_xml_string(SEVERAL_CONTROLS)
+    assert (model.nactuator, model.nu, model.nout) == (3, 6, 5)
+    before, orient, after = model_report(model).actuators
+    assert [(a.ctrl_adr, a.ctrl_num) for a in (before, orient, after)] == [(0, 1), (1, 4), (5, 1)]
+    assert orient.ctrl_inputs == ("qw", "qx", "qy", "qz") and after.ctrl_inputs == ()
+    assert (orient.trntype, orient.target_type, orient.target) == ("so3", "joint", "ball")
+    assert orient.force_unit == "N·m"
+    # "after" is actuator 2 but control 5 and force output 4
+    assert after.index == 2 and after.gear == (3, 0, 0, 0, 0, 0) and after.ctrlrange == (-2, 2)
+    assert after.generalized_force_range == (-6.0, 6.0)
+    assert tuple(model.actuator_gear[4]) == after.gear
+
+
 def test_tendons_sensors_equality_contacts_options(sink):
     fixed, rope = sink.tendons
     assert fixed.kind == "fixed" and [(e.type, e.target, e.coef) for e in fixed.path] == [

@@ -227,15 +227,29 @@ def test_trn_obj_of_an_undefined_transmission_is_none():
     assert trn_obj(int(_TRN.mjTRN_UNDEFINED)) is None
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="mujoco 4's SO3 transmission (<orientation> actuators) is unknown to trn_obj, so an "
-    "unnamed orientation actuator is labelled 'actuator 0 (on -)'",
+needs_so3 = pytest.mark.skipif(
+    not hasattr(_TRN, "mjTRN_SO3"), reason="orientation actuators are new in mujoco 4"
 )
+
+
+@needs_so3
 def test_an_orientation_actuator_is_labelled_by_its_joint():
     model = mujoco.MjModel.from_xml_string(
         '<mujoco><worldbody><body><joint name="ball" type="ball"/><geom size=".1"/></body>'
         '</worldbody><actuator><orientation joint="ball" kp="1"/></actuator></mujoco>'
     )
     assert int(model.actuator_trntype[0]) == int(_TRN.mjTRN_SO3)
+    assert trn_obj(int(_TRN.mjTRN_SO3)) == _OBJ.mjOBJ_JOINT
     assert Labels(model).actuator(0) == ("actuator 0 (on ball)", False)
+
+
+@needs_so3
+def test_an_orientation_actuator_on_a_site_is_labelled_by_its_site():
+    model = mujoco.MjModel.from_xml_string(
+        '<mujoco><worldbody><site name="base"/><body><joint type="ball"/><geom size=".1"/>'
+        '<site name="tip"/></body></worldbody>'
+        '<actuator><orientation site="tip" refsite="base" kp="1"/></actuator></mujoco>'
+    )
+    assert int(model.actuator_trntype[0]) == int(_TRN.mjTRN_SO3)
+    assert trn_obj(int(_TRN.mjTRN_SO3), int(model.actuator_trnid[0, 1])) == _OBJ.mjOBJ_SITE
+    assert Labels(model).actuator(0) == ("actuator 0 (on tip)", False)

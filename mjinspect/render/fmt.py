@@ -100,6 +100,11 @@ def gear(values: Sequence[float]) -> str:
     return vec(values)
 
 
+def controls(adr: int, n: int) -> str:
+    """An actuator's ``ctrl`` indices: ``3``, or ``0–2`` for one with several controls."""
+    return str(adr) if n == 1 else f"{adr}–{adr + n - 1}"
+
+
 def uniform(values: Sequence[float], digits: int = 4) -> str:
     """One value when all entries agree (per-dof damping of a free joint), else the tuple."""
     if not values:

@@ -29,6 +29,7 @@ def environment() -> jinja2.Environment:
         rng=fmt.rng,
         vec=fmt.vec,
         gear=fmt.gear,
+        controls=fmt.controls,
         entity=fmt.entity,
         transform=fmt.transform,
         uniform=fmt.uniform,

@@ -14,8 +14,8 @@ from rich.table import Table
 from rich.text import Text
 from rich.tree import Tree
 
+from mjinspect.render.fmt import controls, gear, num, rng, uniform, vec
 from mjinspect.render.fmt import entity as fmt_entity
-from mjinspect.render.fmt import gear, num, rng, uniform, vec
 from mjinspect.render.fmt import transform as fmt_transform
 from mjinspect.report import EnvReport, ModelReport, ObsRow
 
@@ -219,7 +219,7 @@ def _model_renderables(r: EnvReport) -> list[RenderableType]:
             if a.generalized_force_range is not None:
                 gen += f" {a.force_unit}"
             t.add_row(
-                str(a.index),
+                controls(a.ctrl_adr, a.ctrl_num),
                 _name(a.label, a.named),
                 f"{a.target_type} {escape(a.target)}",
                 num(a.target_qpos_adr),
