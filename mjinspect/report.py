@@ -267,28 +267,97 @@ class ObservationReport:
 
 
 @dataclass(frozen=True)
+class ActionBase:
+    """The current ``MjData`` value an action effect starts from (a delta on the state): the
+    entry itself (Meta-World's ``mocap_pos += 0.01·a``), or another value (Fetch's mocap follows
+    ``xpos`` of the body welded to it, its gripper controls ``qpos`` of the finger joints)."""
+
+    field: str  # qpos, xpos, xquat, site_xpos, or the effect's own field
+    element: int  # flat, row-major index into MjData.<field>
+    entity: str | None
+    entity_type: str | None
+    component: str | None
+
+
+@dataclass(frozen=True)
+class ActionEffect:
+    """One ``MjData`` entry an action index moves, found by probing ``env.step``.
+
+    When the step first calls MuJoCo, ``MjData.<field>[element]`` = clip(base + offset +
+    scale·a, clip), where ``base`` is the current value named by `ActionBase` (0 when None) and
+    ``a`` the action entry; other indices in ``shared_with`` add their own scale·a.
+    """
+
+    field: str  # ctrl, mocap_pos, mocap_quat, qfrc_applied, xfrc_applied
+    element: int  # flat, row-major index into MjData.<field>
+    entity: str | None  # the actuator (ctrl), the mocap body, the joint of a dof, the body
+    entity_type: str | None  # actuator, body, joint
+    component: str | None  # x, qw, force_x …; for ctrl the control of a multi-control actuator
+    unit: str
+    scale: float  # d entry / d action (0 for an entry the step sets whatever the action)
+    offset: float
+    base: ActionBase | None = None
+    # True when the offset changes with the state and no MjData value explains it; ``offset``
+    # is then its value in the seeded reset state
+    offset_varies: bool = False
+    clip: tuple[float, float] | None = None  # bounds the entry saturated at (±inf: none seen)
+    shared_with: tuple[int, ...] = ()  # other action indices that move this entry too
+
+
+@dataclass(frozen=True)
 class ActionRow:
+    """What action index ``index`` does, probed: the entries it moves, and the actuator behind
+    it when it moves exactly one control (None fields otherwise).
+
+    ``mapping``: ``ctrl`` (written to ``ctrl[index]`` unchanged, as Gymnasium's MujocoEnv does),
+    ``affine`` (offset + scale·a), ``delta`` (added to the current state), ``mixed``, ``none``
+    (moves nothing), ``nonlinear`` (moves ``unexplained`` entries in a way no fit explains) or
+    ``unprobed`` (see the report's ``note``).
+    """
+
     index: int
-    actuator: str
-    actuator_named: bool
-    target_type: str
-    target: str
-    qpos_adr: int | None
-    dof_adr: int | None
-    gear: float
     low: float  # action space bounds
     high: float
+    mapping: str
+    effects: tuple[ActionEffect, ...]
+    unexplained: tuple[str, ...]  # entries it moves that no fit explains, e.g. "ctrl[3]"
+    actuator: str | None
+    actuator_named: bool
+    control: str | None  # which control of a multi-control actuator (expmap_x, pos, …)
+    target_type: str | None
+    target: str | None
+    qpos_adr: int | None
+    dof_adr: int | None
+    gear: tuple[float, ...] | None  # the actuator's full gear (a site's 6-vector)
     ctrlrange: tuple[float, float] | None
     generalized_force_range: tuple[float, float] | None
-    force_unit: str
+    force_unit: str | None
+
+
+@dataclass(frozen=True)
+class ActionVerification:
+    """The probed layout rebuilding every written entry on spread action vectors."""
+
+    vectors: int  # (state, action vector) pairs
+    max_abs_error: float
+    ok: bool
+    failed: tuple[str, ...] = ()  # entries it did not rebuild, e.g. "ctrl[3]"
 
 
 @dataclass(frozen=True)
 class ActionReport:
     size: int
     rows: tuple[ActionRow, ...]
+    # the model's actuator order note; only when action i is actuator i's control
     order_differs: bool
     order_note: str | None
+    # every index i is written to ctrl[i] unchanged, verified (Gymnasium's MujocoEnv)
+    identity: bool = False
+    probes: int = 0  # env.step calls made (each stopped before the physics advances)
+    verification: ActionVerification | None = None
+    # entries the step sets whatever the action (Meta-World's mocap_quat = (1, 0, 1, 0))
+    set_each_step: tuple[ActionEffect, ...] = ()
+    note: str | None = None  # what could not be probed, and why
 
 
 # --------------------------------------------------------------------------- reward, stats
