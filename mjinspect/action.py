@@ -22,7 +22,10 @@ The probes, all from the seeded reset state unless said:
   bodies a mocap is welded to) are tried first;
 - for an entry that is a delta on itself, the same from far values of it: a new value clipped to
   bounds (Meta-World's mocap box) shows the bounds;
-- the layout so fitted rebuilding every entry on spread action vectors, from two states.
+- the layout so fitted rebuilding every entry on spread action vectors, from two states;
+- last, one real step and the midpoint action again: an offset that moved where no ``MjData``
+  value says (Franka Kitchen starts from its own last, noisy, reading of ``qpos``) is said to
+  vary with the env's state.
 
 The env is reset with the seed before and after probing: a step, even stopped, can change the
 env's own Python state (a step counter, a passive checker's flag). Any exception the env raises
@@ -44,12 +47,12 @@ from mjinspect.model import control_actuators
 from mjinspect.observation.fields import Field, Semantics
 from mjinspect.physics import Physics, find_physics, intercept_step
 from mjinspect.report import (
-    Actuator,
     ActionBase,
     ActionEffect,
     ActionReport,
     ActionRow,
     ActionVerification,
+    Actuator,
     ModelReport,
 )
 from mjinspect.state import restore_state, save_state
@@ -188,24 +191,31 @@ class _Prober:
         finally:
             restore_state(self.model, self.data, self.saved)
 
+    def step(self, action: np.ndarray) -> None:
+        """One real ``env.step(action)`` from the saved state, not stopped (its state is left
+        in ``MjData``)."""
+        self.count += 1
+        self.env.step(np.asarray(action, dtype=self.dtype).reshape(self.shape))
+
 
 # --------------------------------------------------------------------------- states
 
 
-def _shift(prober: _Prober) -> tuple[np.ndarray, Callable]:
-    """Distinct shifts of every written entry, and the ``prepare`` that applies them."""
+def _shift(prober: _Prober) -> Callable[[mujoco.MjModel, mujoco.MjData], None]:
+    """A ``prepare`` shifting every written entry by a distinct amount."""
     k = np.arange(prober.written.size)
     delta = 0.05 + 0.01 * (k % 7)
 
     def prepare(model: mujoco.MjModel, data: mujoco.MjData) -> None:
         prober.written.write(data, prober.written.read(data) + delta)
 
-    return delta, prepare
+    return prepare
 
 
 def _moved_state(seed: int) -> Callable[[mujoco.MjModel, mujoco.MjData], None]:
-    """A ``prepare`` moving every joint a little (within its range) and its velocity, then
-    computing positions with ``mj_forward``: a consistent state other than the reset one."""
+    """A ``prepare`` moving every joint (a limited one to a random place well inside its range,
+    another by 0.05–0.2) and its velocity, then computing positions with ``mj_forward``: a
+    consistent state other than the reset one."""
 
     def prepare(model: mujoco.MjModel, data: mujoco.MjData) -> None:
         rng = np.random.default_rng(seed)
@@ -218,11 +228,11 @@ def _moved_state(seed: int) -> Callable[[mujoco.MjModel, mujoco.MjData], None]:
                 turn = np.empty(4)
                 mujoco.mju_axisAngle2Quat(turn, rng.normal(size=3), rng.uniform(0.05, 0.2))
                 mujoco.mju_mulQuat(data.qpos[q : q + 4], data.qpos[q : q + 4].copy(), turn)
+            elif model.jnt_limited[j]:  # somewhere well inside its range, not at a limit
+                lo, hi = model.jnt_range[j]
+                data.qpos[q] = lo + (hi - lo) * rng.uniform(0.2, 0.8)
             else:
-                value = data.qpos[q] + rng.uniform(-0.1, 0.1)
-                if model.jnt_limited[j]:
-                    value = np.clip(value, *model.jnt_range[j])
-                data.qpos[q] = value
+                data.qpos[q] += rng.uniform(0.05, 0.2) * rng.choice((-1.0, 1.0))
         data.qvel[:] += rng.uniform(-0.1, 0.1, model.nv)
         mujoco.mj_forward(model, data)
 
@@ -260,16 +270,15 @@ class _Line:
         return y if self.clip is None else np.clip(y, *self.clip)
 
 
-def _shortest(value: float, fits: Callable[[float], bool]) -> float:
-    """The shortest decimal near ``value`` that ``fits`` as well: a float32 action times 0.05
-    fits a scale of 0.04999999888, which is not what the env says."""
+def _decimal(value: float) -> float:
+    """A float32 value as the decimal float32 prints (``0.05``, not ``0.05000000074505806``):
+    Fetch and Meta-World scale float32 actions in float32. Other values are kept exact."""
     if not math.isfinite(value):
         return value
-    for digits in range(1, 18):
-        short = float(f"{value:.{digits}g}")
-        if fits(short):
-            return short
-    return value
+    single = float(np.float32(value))
+    if abs(single - value) > 1e-12 * abs(value):  # the fit's own rounding, far below float32's
+        return value
+    return float(str(np.float32(value))) + 0.0  # + 0.0: no -0.0
 
 
 def _fit(x: np.ndarray, y: np.ndarray) -> _Line | None:
@@ -297,14 +306,10 @@ def _fit(x: np.ndarray, y: np.ndarray) -> _Line | None:
                 line = candidate
     if line is None:
         return None
-    s = _shortest(line.scale, lambda v: fits(_Line(v, line.offset, line.clip)))
-    o = _shortest(line.offset, lambda v: fits(_Line(s, v, line.clip)))
-    clip = line.clip
-    if clip is not None:
-        lo = _shortest(clip[0], lambda v: fits(_Line(s, o, (v, clip[1]))))
-        hi = _shortest(clip[1], lambda v: fits(_Line(s, o, (lo, v))))
-        clip = (lo, hi)
-    return _Line(s, o, clip)
+    if np.any(x == 0) and (line.clip is None or line.clip[0] < line.offset < line.clip[1]):
+        line = _Line(line.scale, float(y[x == 0][0]) + 0.0, line.clip)  # exact, not fitted
+    snapped = _Line(_decimal(line.scale), _decimal(line.offset), line.clip)
+    return snapped if fits(snapped) else line
 
 
 @dataclass
@@ -336,6 +341,7 @@ class _Found:
     unexplained: dict[int, tuple[int, ...]]  # action index -> written entries no fit explains
     verification: ActionVerification
     probes: int
+    notes: tuple[str, ...]
 
 
 def _probe_layout(prober: _Prober, low: np.ndarray, high: np.ndarray, seed: int) -> _Found:
@@ -381,12 +387,13 @@ def _probe_layout(prober: _Prober, low: np.ndarray, high: np.ndarray, seed: int)
         others = sum(s * a0[j] for j, s in entry.scales.items() if j != i)
         entry.constant = lines[(i, k)].offset + others
     bad = {k for ks in unexplained.values() for k in ks}
-    for k in bad:
-        entries.pop(k, None)
+    for k in bad:  # an entry no fit explains for one index is not explained for the others
+        dropped = entries.pop(k, None)
+        for i in dropped.scales if dropped is not None else ():
+            unexplained.setdefault(i, []).append(k)
 
     # the same midpoint action from other states: what the offsets follow
-    delta, shift = _shift(prober)
-    states = [prober.probe(a0, shift), prober.probe(a0, _moved_state(seed + 1))]
+    states = [prober.probe(a0, _shift(prober)), prober.probe(a0, _moved_state(seed + 1))]
     states.append(prober.probe(a0, _moved_state(seed + 2)))
     probes = [base, *states]
     written = {
@@ -399,7 +406,7 @@ def _probe_layout(prober: _Prober, low: np.ndarray, high: np.ndarray, seed: int)
     for entry in entries.values():
         _explain_offset(entry, probes, a0, prober)
 
-    # far values of entries that are deltas on themselves: the bounds their new values are clipped to
+    # far values of the entries that are deltas on themselves: the bounds a new value is clipped to
     selfish = np.array([k for k, e in entries.items() if e.base == ("written", k)], dtype=int)
     if selfish.size:
         for sign in (-1.0, 1.0):
@@ -435,6 +442,14 @@ def _probe_layout(prober: _Prober, low: np.ndarray, high: np.ndarray, seed: int)
     for k in failed:
         if k in entries:
             entries[k].unexplained = True
+    # last, as it changes the env's own state: an offset the env keeps itself (Franka Kitchen
+    # starts from its last noisy observation of qpos) does not follow MjData, so after one real
+    # step it is not where the layout says
+    notes = []
+    try:
+        _after_a_real_step(prober, entries, a0)
+    except Exception as exc:  # noqa: BLE001 - the env's own step failed
+        notes.append(f"one real step, to check the offsets, raised {_one_line(exc)}")
     for k, entry in entries.items():
         if entry.unexplained:
             for i in entry.scales:
@@ -450,7 +465,25 @@ def _probe_layout(prober: _Prober, low: np.ndarray, high: np.ndarray, seed: int)
         {i: tuple(sorted(set(ks))) for i, ks in unexplained.items()},
         verification,
         prober.count,
+        tuple(notes),
     )
+
+
+def _after_a_real_step(prober: _Prober, entries: dict[int, _Entry], a0: np.ndarray) -> None:
+    """Mark entries whose offset one real ``env.step(a0)`` moves where no MjData value says."""
+    original = prober.saved
+    try:
+        prober.step(a0)
+        prober.saved = save_state(prober.model, prober.data)
+        p = prober.probe(a0, None)
+    finally:
+        prober.saved = original
+        restore_state(prober.model, prober.data, original)
+    predicted, known = _predict(entries, p, a0, moved_state=True)
+    tol = _RTOL * np.maximum(1.0, np.abs(p.after))
+    for k, entry in entries.items():
+        if known[k] and abs(predicted[k] - p.after[k]) > tol[k]:
+            entry.varies = True
 
 
 def _grid_probe(
@@ -483,13 +516,10 @@ def _explain_offset(entry: _Entry, probes: list[_Probe], a0: np.ndarray, prober:
     """Whether the entry's offset is constant, follows its own current value, or another."""
     k = entry.k
     action_part = sum(s * a0[i] for i, s in entry.scales.items())
-    usable = [
-        p for p in probes if entry.clip is None or entry.clip[0] < p.after[k] < entry.clip[1]
-    ]
-    if len(usable) < len(probes):  # saturated somewhere: the offsets there say nothing
-        if len(usable) < 2:
-            entry.varies = True
-            return
+    usable = [p for p in probes if entry.clip is None or entry.clip[0] < p.after[k] < entry.clip[1]]
+    if len(usable) < min(2, len(probes)):  # saturated: the offsets there say nothing
+        entry.varies = True
+        return
     offsets = np.array([p.after[k] - action_part for p in usable])
     tol = _tol(offsets)
     changes = offsets - offsets[0]
@@ -644,7 +674,7 @@ class _Names:
             component=component,
             unit=unit,
             scale=0.0 if index is None else entry.scales[index],
-            offset=_shortest(entry.constant, lambda v: abs(v - entry.constant) <= _RTOL),
+            offset=_decimal(entry.constant),
             base=self.base(entry),
             offset_varies=entry.varies,
             clip=entry.clip,
@@ -669,6 +699,8 @@ def _mapping(index: int, effects: Sequence[ActionEffect], unexplained: Sequence[
         return "affine"
     if all(e.base is not None for e in effects):
         return "delta"
+    if all(e.offset_varies for e in effects):
+        return "state"
     return "mixed"
 
 
@@ -764,6 +796,7 @@ def action_report(
             note = extra if note is None else f"{note}; {extra}"
     if found is None:
         return _unprobed(low, high, note or "could not probe the actions")
+    note = "; ".join([*found.notes, *([note] if note else [])]) or None
     names = _Names(prober, model)
     rows = []
     for i in range(low.size):
@@ -773,8 +806,9 @@ def action_report(
         unexplained = tuple(_label(prober, k) for k in found.unexplained.get(i, ()))
         mapping = _mapping(i, effects, unexplained)
         rows.append(_row(i, (float(low[i]), float(high[i])), mapping, effects, unexplained, names))
-    set_each_step = tuple(names.effect(e, None) for _, e in sorted(found.entries.items()))
-    set_each_step = tuple(e for e in set_each_step if not e.shared_with)
+    set_each_step = tuple(
+        names.effect(e, None) for _, e in sorted(found.entries.items()) if not e.scales
+    )
     identity = (
         low.size == physics.model.nu
         and found.verification.ok

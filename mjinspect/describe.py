@@ -73,7 +73,9 @@ def describe_loaded(
         from mjinspect.observation import observation_report
 
         observation = observation_report(env, stats=stats, seed=seed)
-    action = action_report(env, model) if Section.ACTION in sections else None
+    action = None
+    if Section.ACTION in sections:
+        action = action_report(env, model, seed=seed, physics=loaded.physics)
     return EnvReport(
         target=loaded.target,
         versions=versions(),

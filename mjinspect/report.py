@@ -310,9 +310,10 @@ class ActionRow:
     it when it moves exactly one control (None fields otherwise).
 
     ``mapping``: ``ctrl`` (written to ``ctrl[index]`` unchanged, as Gymnasium's MujocoEnv does),
-    ``affine`` (offset + scale·a), ``delta`` (added to the current state), ``mixed``, ``none``
-    (moves nothing), ``nonlinear`` (moves ``unexplained`` entries in a way no fit explains) or
-    ``unprobed`` (see the report's ``note``).
+    ``affine`` (offset + scale·a), ``delta`` (added to a current ``MjData`` value), ``state``
+    (added to an offset that changes with the env's state, not an ``MjData`` value), ``mixed``,
+    ``none`` (moves nothing), ``nonlinear`` (moves ``unexplained`` entries in a way no fit
+    explains) or ``unprobed`` (see the report's ``note``).
     """
 
     index: int

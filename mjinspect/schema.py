@@ -38,6 +38,17 @@ FIELD_DOCS: dict[str, str] = {
     "Actuator.ctrl_num": "how many controls it takes (mujoco 4: 3 or 4 for an orientation servo)",
     "Actuator.generalized_force_range": "gear × gain × ctrlrange clipped to forcerange; null if it "
     "depends on the state",
+    "ActionRow.mapping": "ctrl (written to ctrl[index] unchanged), affine, delta, state, mixed, "
+    "none (moves nothing), nonlinear (see unexplained) or unprobed (see ActionReport.note)",
+    "ActionRow.gear": "the full gear of the actuator behind the index (6 numbers; a joint's or "
+    "tendon's is its first); null when the index moves no single actuator's control",
+    "ActionEffect.field": "MjData field the action index writes before the physics steps",
+    "ActionEffect.element": "flat, row-major index into that MjData array",
+    "ActionEffect.scale": "d entry / d action: entry = clip(base + offset + scale·a, clip)",
+    "ActionEffect.base": "the current MjData value the entry starts from (a delta); null: none",
+    "ActionEffect.clip": "[lo, hi] the new value is clipped to (inf: no bound seen)",
+    "ActionReport.identity": "every index i is written to MjData.ctrl[i] unchanged (verified)",
+    "ActionReport.note": "what could not be probed, and why; null when everything was",
     "SumCheck.constant": "a constant part of the reward that info does not report",
     "Options.dt": "timestep × frame_skip: the env's step duration in s",
     "EnvReport.observation": "null for a model file; present for an env",

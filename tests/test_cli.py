@@ -201,7 +201,9 @@ def test_users_own_mujoco_env_via_import(tmp_path, monkeypatch):
     rows = data["observation"]["rows"]
     assert [r["transform"] for r in rows] == ["sin", "cos", "clip"]
     assert rows[2]["clip"] == [-2, 2] and rows[2]["unit"] == "rad/s"
-    assert data["action"]["rows"][0]["gear"] == 7 and data["action"]["rows"][0]["target"] == "swing"
+    action = data["action"]["rows"][0]
+    assert action["gear"] == [7, 0, 0, 0, 0, 0] and action["target"] == "swing"
+    assert action["mapping"] == "ctrl" and data["action"]["identity"]
     assert data["reward"]["sum_check"]["ok"]
     assert {t["key"] for t in data["reward"]["terms"]} == {"reward_up", "reward_ctrl"}
     bad = run("describe", "Swing-v0", "--import", "swing_env_mod", "--kw", "damping_scale=fast")

@@ -193,3 +193,52 @@ def test_code_spans_survive_backticks_and_html(text, span):
     tables = HtmlTables(f"<table><tr><td>{html}</td></tr></table>")
     assert tables.rows == [[f"see {text.replace(chr(10), ' ')} here"]]
     assert tables.tags.count("code") == 1 and "i" not in tables.tags
+
+
+def _effect(**fields):
+    from mjinspect.report import ActionEffect
+
+    base = dict(field="ctrl", element=3, entity="A_ARRz", entity_type="actuator", component=None)
+    return ActionEffect(**(base | {"unit": "-", "scale": 1.5, "offset": 0.5} | fields))
+
+
+@pytest.mark.parametrize(
+    ("fields", "text"),
+    [
+        ({}, "ctrl[3] (actuator A_ARRz) = 0.5 + 1.5·a"),
+        ({"scale": 1.0, "offset": 0.0}, "ctrl[3] (actuator A_ARRz) = a"),
+        ({"scale": -1.0, "offset": -0.25, "unit": "m"}, "ctrl[3] (actuator A_ARRz, m) = -0.25 - a"),
+        ({"scale": 0.0, "offset": 0.0}, "ctrl[3] (actuator A_ARRz) = 0"),
+        ({"clip": (-1.8, math.inf)}, "ctrl[3] (actuator A_ARRz) = clip(0.5 + 1.5·a, [-1.8, inf])"),
+        ({"shared_with": (1, 2)}, "ctrl[3] (actuator A_ARRz) = 0.5 + 1.5·a (plus the terms of "
+         "action 1, 2)"),
+        ({"offset_varies": True, "offset": -1.769}, "ctrl[3] (actuator A_ARRz) = c + 1.5·a; "
+         "c = -1.769 after the reset, changing with the env's state"),
+    ],
+)  # fmt: skip
+def test_effect_says_what_an_index_writes(fields, text):
+    assert fmt.effect(_effect(**fields)) == text
+
+
+def test_effect_names_the_value_a_delta_starts_from():
+    from mjinspect.report import ActionBase
+
+    mocap = dict(field="mocap_pos", element=1, entity="mocap", entity_type="body", component="y")
+    itself = ActionBase("mocap_pos", 1, "mocap", "body", "y")
+    gripper = ActionBase("xpos", 58, "robot0:gripper_link", "body", "y")
+    own = _effect(**mocap, unit="m", scale=0.01, offset=0.0, base=itself, clip=(0.4, 1.0))
+    assert (
+        fmt.effect(own) == "mocap_pos[1] (body mocap, y, m) = clip(mocap_pos[1] + 0.01·a, [0.4, 1])"
+    )
+    fetch = _effect(**mocap, unit="m", scale=0.05, offset=0.0, base=gripper)
+    assert fmt.effect(fetch) == (
+        "mocap_pos[1] (body mocap, y, m) = xpos[58] (body robot0:gripper_link, y) + 0.05·a"
+    )
+    quat = _effect(**(mocap | {"field": "mocap_quat", "component": "qw"}), unit="unitless",
+                   scale=0.0, offset=1.0)  # fmt: skip
+    assert fmt.effect(quat) == "mocap_quat[1] (body mocap, qw, unitless) = 1"
+
+
+@pytest.mark.parametrize(("adr", "n", "text"), [(3, 1, "3"), (0, 3, "0–2"), (5, 4, "5–8")])
+def test_controls(adr, n, text):
+    assert fmt.controls(adr, n) == text

@@ -51,6 +51,8 @@ FILTERS = [
     "rng",
     "vec",
     "gear",
+    "controls",
+    "effect",
     "entity",
     "transform",
     "uniform",
@@ -88,6 +90,13 @@ def test_a_missing_field_raises_instead_of_printing_nothing(source, context):
 def test_a_template_without_its_report_raises():
     with pytest.raises(jinja2.UndefinedError, match="'r' is undefined"):
         render("describe.md.j2")
+
+
+@pytest.fixture(scope="module")
+def hostile_path(tmp_path_factory):
+    path = tmp_path_factory.mktemp("md") / "hostile.xml"
+    path.write_text(HOSTILE)
+    return path
 
 
 @pytest.fixture(scope="module")
@@ -134,6 +143,71 @@ def test_hostile_names_render_as_text_in_their_cells(hostile, renderer):
     # the body tree: each body's name in bold, as written
     for name in names(mujoco.mjtObj.mjOBJ_BODY, model.nbody)[1:]:
         assert f"<strong>{escape(name, quote=False)}</strong>" in html
+
+
+def _hostile_action(model_report):
+    """A probed, not one-to-one, action layout naming the hostile model's elements."""
+    from mjinspect.report import (
+        ActionBase,
+        ActionEffect,
+        ActionReport,
+        ActionRow,
+        ActionVerification,
+    )
+
+    none = dict.fromkeys(
+        ("actuator", "control", "target_type", "target", "qpos_adr", "dof_adr", "gear"), None
+    ) | dict.fromkeys(("ctrlrange", "generalized_force_range", "force_unit"), None)
+
+    def row(index, mapping, effects, unexplained=(), **actuator):
+        fields = none | {"actuator_named": False} | actuator
+        return ActionRow(index, -1.0, 1.0, mapping, effects, unexplained, **fields)
+
+    body = ActionBase("xpos", 3, SCRIPT, "body", "x")
+    moves = ActionEffect("mocap_pos", 0, BOLD, "body", "x", "m", 0.05, 0.0, base=body)
+    grip = ActionEffect("ctrl", 0, SCRIPT, "actuator", None, "-", 1.0, 0.5, clip=(0.0, 1.0))
+    a = model_report.actuators[0]
+    rows = (
+        row(0, "delta", (moves,)),
+        row(1, "affine", (grip,), actuator=a.label, control="[link](javascript:alert(3))",
+            target_type=a.target_type, target=a.target, gear=a.gear),
+        row(2, "nonlinear", (), ("ctrl[1]",)),
+    )  # fmt: skip
+    quat = ActionEffect("mocap_quat", 0, BOLD, "body", "qw", "unitless", 0.0, 1.0)
+    check = ActionVerification(vectors=8, max_abs_error=0.0, ok=False, failed=("ctrl[1]",))
+    return ActionReport(
+        size=3,
+        rows=rows,
+        order_differs=False,
+        order_note=None,
+        probes=30,
+        verification=check,
+        set_each_step=(quat,),
+        note=f"{SCRIPT} {BOLD}",
+    )
+
+
+@pytest.mark.parametrize("renderer", ["site", "commonmark"])
+def test_hostile_names_in_a_probed_action_layout_render_as_text(hostile_path, renderer):
+    import dataclasses
+
+    report = describe(str(hostile_path), sections=("model",))
+    report = dataclasses.replace(report, action=_hostile_action(report.model))
+    text = describe_markdown(report)
+    assert "<script>" not in text and "*bold*|pipe" not in text
+    tables = HtmlTables(to_html(text, renderer))
+    assert not {"script", "img", "a"} & set(tables.tags)
+    (layout,) = [t for t in tables.tables if t[0][:3] == ["action", "bounds", "mapping"]]
+    assert {len(row) for row in layout} == {7}
+    assert layout[1][3] == (
+        f"mocap_pos[0] (body {BOLD}, x, m) = xpos[3] (body {SCRIPT}, x) + 0.05·a"
+    )
+    assert layout[2][3] == f"ctrl[0] (actuator {SCRIPT}) = clip(0.5 + a, [0, 1])"
+    assert layout[2][4] == f"{SCRIPT} ([link](javascript:alert(3)))"
+    assert layout[3][3] == "moves ctrl[1] in a way no fit explains"
+    html = to_html(text, renderer)
+    assert f"Set by every step whatever the action: mocap_quat[0] (body {escape(BOLD)}" in html
+    assert "failed</strong> for ctrl[1]" in html
 
 
 SECTION_HEADINGS = (

@@ -67,3 +67,29 @@ def test_cell_width_is_what_rich_prints(cell):
     from mjinspect.render.terminal import _plain_len
 
     assert _plain_len(cell) == max(Text.from_markup(line).cell_len for line in cell.split("\n"))
+
+
+def test_the_action_layout_says_it_was_verified_one_to_one(ant_v4):
+    text = _text(ant_v4, 200)
+    assert "Action layout verified (each index i is written to ctrl[i] unchanged)" in text
+    assert "rebuilt on 8 action vectors, largest error 0." in text
+
+
+def test_a_probed_action_layout_prints_what_each_index_writes_as_text(ant_v4):
+    import dataclasses
+
+    from mjinspect.report import ActionBase, ActionEffect, ActionReport, ActionVerification
+
+    itself = ActionBase("mocap_pos", 0, "[b]m[/b]", "body", "x")
+    effect = ActionEffect("mocap_pos", 0, "[b]m[/b]", "body", "x", "m", 0.01, 0.0, itself)
+    effect = dataclasses.replace(effect, clip=(-0.5, 0.5))
+    row = dataclasses.replace(ant_v4.action.rows[0], mapping="delta", effects=(effect,))
+    row = dataclasses.replace(row, actuator=None, gear=None)
+    check = ActionVerification(8, 0.5, False, ("ctrl[3]",))
+    action = ActionReport(1, (row,), False, None, probes=9, verification=check, note="[red]x")
+    text = _text(dataclasses.replace(ant_v4, action=action), 200)
+    # names are text, not markup (a long cell wraps in its column)
+    assert "mocap_pos[0] (body [b]m[/b], x, m) = clip(mocap_pos[0] +" in text
+    assert "0.01·a, [-0.5, 0.5])" in text
+    assert "Action layout FAILED (probed): 9 env.step calls" in text
+    assert "not rebuilt: ctrl[3]" in text and "[red]x" in text

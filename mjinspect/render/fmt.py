@@ -71,6 +71,58 @@ def transform(row: Any) -> str:
     return text
 
 
+def _entry(field: str, element: int, entity_type: Any, label: Any, *extra: Any) -> str:
+    """``mocap_pos[0] (body mocap, x, m)``: an ``MjData`` entry and what it is."""
+    about = [entity(entity_type, label)] if label is not None else []
+    about += [str(x) for x in extra if x not in (None, "", "-")]
+    return f"{field}[{element}]" + (f" ({', '.join(about)})" if about else "")
+
+
+def _signed(terms: Sequence[str | tuple[float, str]]) -> str:
+    """``x + 0.5 - 2·a`` from ``["x", (0.5, ""), (-2.0, "a")]``; a term's factor 1 is left out."""
+    text = ""
+    for k, term in enumerate(terms):
+        negative, part = False, term
+        if isinstance(term, tuple):
+            coef, what = term
+            negative = coef < 0
+            size = num(abs(coef))
+            part = size if not what else what if abs(coef) == 1 else f"{size}·{what}"
+        if k == 0:
+            text = f"-{part}" if negative else str(part)
+        else:
+            text += f" {'-' if negative else '+'} {part}"
+    return text
+
+
+def effect(e: Any) -> str:
+    """What one action index does to one ``MjData`` entry (``e`` is an ``ActionEffect``):
+    ``mocap_pos[0] (body mocap, x, m) = clip(mocap_pos[0] + 0.01·a, [-0.5, 0.5])``,
+    ``ctrl[3] (actuator A_ARRz) = 0.5 + 1.5·a``; ``a`` is the action entry."""
+    terms: list[str | tuple[float, str]] = []
+    if e.base is not None:
+        b = e.base
+        if (b.field, b.element) == (e.field, e.element):
+            terms.append(f"{b.field}[{b.element}]")
+        else:
+            terms.append(_entry(b.field, b.element, b.entity_type, b.entity, b.component))
+    if e.offset_varies:
+        terms.append("c")
+    elif e.offset != 0 or not terms and e.scale == 0:
+        terms.append((e.offset, ""))
+    if e.scale != 0:
+        terms.append((e.scale, "a"))
+    text = _signed(terms)
+    if e.clip is not None:
+        text = f"clip({text}, {rng(e.clip)})"
+    if e.shared_with:
+        text += f" (plus the terms of action {', '.join(str(i) for i in e.shared_with)})"
+    if e.offset_varies:
+        text += f"; c = {num(e.offset)} after the reset, changing with the env's state"
+    head = _entry(e.field, e.element, e.entity_type, e.entity, e.component, e.unit)
+    return f"{head} = {text}"
+
+
 def entity(entity_type: str | None, label: str | None) -> str:
     """``joint hip_1``; a label that already says its kind stays ``body 4 (child of aux_1)``."""
     if label is None:

@@ -30,6 +30,7 @@ def environment() -> jinja2.Environment:
         vec=fmt.vec,
         gear=fmt.gear,
         controls=fmt.controls,
+        effect=fmt.effect,
         entity=fmt.entity,
         transform=fmt.transform,
         uniform=fmt.uniform,

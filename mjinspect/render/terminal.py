@@ -15,9 +15,10 @@ from rich.text import Text
 from rich.tree import Tree
 
 from mjinspect.render.fmt import controls, gear, num, rng, uniform, vec
+from mjinspect.render.fmt import effect as fmt_effect
 from mjinspect.render.fmt import entity as fmt_entity
 from mjinspect.render.fmt import transform as fmt_transform
-from mjinspect.report import EnvReport, ModelReport, ObsRow
+from mjinspect.report import ActionReport, EnvReport, ModelReport, ObsRow
 
 
 def _name(label: str, named: bool) -> str:
@@ -298,6 +299,72 @@ def obs_table(
     return t
 
 
+def _action_renderables(act: ActionReport) -> list[RenderableType]:
+    """The action layout: the actuator table when every index is its ``ctrl`` entry, else what
+    each index writes; then how it was probed."""
+    out: list[RenderableType] = []
+    if act.note is not None:
+        out.append(Panel(escape(act.note), title="⚠ action probing", border_style="yellow"))
+    if act.identity:
+        t = _table(
+            "Action layout",
+            "action",
+            "actuator",
+            "target",
+            "qpos adr",
+            "dof adr",
+            "bounds",
+            "gear",
+            "generalized force",
+        )
+        for a in act.rows:
+            gen = rng(a.generalized_force_range)
+            if a.generalized_force_range is not None:
+                gen += f" {a.force_unit}"
+            t.add_row(
+                str(a.index),
+                escape(a.actuator or "-"),
+                f"{a.target_type} {escape(a.target or '-')}",
+                num(a.qpos_adr),
+                num(a.dof_adr),
+                rng((a.low, a.high)),
+                "-" if a.gear is None else gear(a.gear),
+                gen,
+            )
+    else:
+        t = _table("Action layout", "action", "bounds", "mapping", "writes", "actuator", "gear")
+        for a in act.rows:
+            writes = [fmt_effect(e) for e in a.effects]
+            if a.unexplained:
+                writes.append(f"moves {', '.join(a.unexplained)} in a way no fit explains")
+            actuator = a.actuator or "-"
+            if a.control is not None:
+                actuator += f" ({a.control})"
+            t.add_row(
+                str(a.index),
+                rng((a.low, a.high)),
+                a.mapping,
+                escape("\n".join(writes) or "-"),
+                escape(actuator),
+                "-" if a.gear is None else gear(a.gear),
+            )
+    out.append(t)
+    if act.set_each_step:
+        lines = "\n".join(fmt_effect(e) for e in act.set_each_step)
+        out.append(f"Set by every step whatever the action:\n{escape(lines)}")
+    v = act.verification
+    if v is not None:
+        status = "[green]verified[/]" if v.ok else "[red]FAILED[/]"
+        what = "each index i is written to ctrl\\[i] unchanged" if act.identity else "probed"
+        failed = f"; not rebuilt: {escape(', '.join(v.failed))}" if v.failed else ""
+        out.append(
+            f"Action layout {status} ({what}): {act.probes} env.step calls stopped before the "
+            f"physics advanced, rebuilt on {v.vectors} action vectors, largest error "
+            f"{num(v.max_abs_error, 3)}{failed}."
+        )
+    return out
+
+
 def _env_renderables(r: EnvReport) -> list[RenderableType]:
     out: list[RenderableType] = []
     if r.observation is not None:
@@ -311,32 +378,7 @@ def _env_renderables(r: EnvReport) -> list[RenderableType]:
             f"{num(v.max_abs_error, 3)}; {o.unattributed} unattributed, {o.dead} dead."
         )
     if r.action is not None:
-        t = _table(
-            "Action layout",
-            "action",
-            "actuator",
-            "target",
-            "qpos adr",
-            "dof adr",
-            "bounds",
-            "gear",
-            "generalized force",
-        )
-        for a in r.action.rows:
-            gen = rng(a.generalized_force_range)
-            if a.generalized_force_range is not None:
-                gen += f" {a.force_unit}"
-            t.add_row(
-                str(a.index),
-                escape(a.actuator),
-                f"{a.target_type} {escape(a.target)}",
-                num(a.qpos_adr),
-                num(a.dof_adr),
-                rng((a.low, a.high)),
-                num(a.gear),
-                gen,
-            )
-        out.append(t)
+        out += _action_renderables(r.action)
     if r.reward is not None:
         rw = r.reward
         t = _table("Reward terms", "term", "weight kwarg", "weight", "mean", "std", "min", "max")

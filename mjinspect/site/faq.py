@@ -107,9 +107,12 @@ def faq(described: Sequence[Described], comparisons: Mapping[str, Any]) -> Faq:
                 cfrc = CfrcExample(d.task, components, first[0].transform, first[0].clip)
         if r.model.action_order_differs:
             order.append(OrderRow(d.task, r.model.action_order_note or ""))
-        if r.action is not None and r.action.rows:
-            gears = [a.gear for a in r.action.rows]
-            units = tuple(dict.fromkeys(a.force_unit for a in r.action.rows))
+        # the gear an action is multiplied by: actions written to ctrl one to one, scalar gears
+        actions = r.action.rows if r.action is not None else ()
+        scalar = [a for a in actions if a.mapping == "ctrl" and a.gear and not any(a.gear[1:])]
+        if scalar:
+            gears = [a.gear[0] for a in scalar]
+            units = tuple(dict.fromkeys(a.force_unit or "-" for a in scalar))
             gear.append(GearRow(d.task, min(gears), max(gears), units))
         if joint is None:
             hinge = [j for j in r.model.joints if j.type in ("hinge", "slide") and j.named]
