@@ -10,7 +10,7 @@ import mujoco
 import pytest
 from conftest import KITCHEN_SINK
 
-from mjinspect.model import model_report
+from mjinspect.model import actuator_count, model_report
 from mjinspect.naming import Labels, trn_obj
 from mjinspect.targets import load
 
@@ -55,6 +55,8 @@ _COUNTS = {"joint": "njnt", "camera": "ncam", "equality": "neq", "material": "nm
 
 def obj_and_count(model: mujoco.MjModel, kind: str) -> tuple[mujoco.mjtObj, int]:
     """The MuJoCo object type of a kind of element and how many the model has."""
+    if kind == "actuator":  # mujoco 3 has no nactuator: nu counts actuators there
+        return _OBJ.mjOBJ_ACTUATOR, actuator_count(model)
     return getattr(_OBJ, f"mjOBJ_{kind.upper()}"), getattr(model, _COUNTS.get(kind, f"n{kind}"))
 
 
