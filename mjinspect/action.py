@@ -11,6 +11,9 @@ is then put back (`mjinspect.state.restore_state`).
 
 The probes, all from the seeded reset state unless said:
 
+- first whole action vectors, from the reset state and others: an env that writes ``action[i]``
+  to ``ctrl[i]`` unchanged and nothing else (Gymnasium's ``MujocoEnv``) is done after a few
+  (`_one_to_one`); any other goes on to
 - the midpoint of the bounds, and each index alone over a grid that includes its bounds (a finer
   one where it does not fit): every entry an index moves is fitted as ``offset + scale·a``,
   clipped where it saturates;
@@ -344,9 +347,57 @@ class _Found:
     notes: tuple[str, ...]
 
 
+def _one_to_one(prober: _Prober, ranges: list[tuple[float, float]], seed: int) -> _Found | None:
+    """The layout of an env that writes action i to ``ctrl[i]`` unchanged and nothing else, as
+    Gymnasium's ``MujocoEnv`` does, checked on a few whole action vectors instead of index by
+    index; None when it does not hold (then every index is probed).
+
+    Checked: the midpoint, all-low, all-high and random vectors from the reset state, random
+    vectors from a state with every written entry shifted and from one with other joint
+    positions, and one after a real step: every index takes five distinct values, its bounds
+    among them, so ``ctrl[i] = offset + scale·a[i]`` can only be the identity.
+    """
+    n = len(ranges)
+    ctrl = next((f for f in prober.written.fields if f.name == "ctrl"), None)
+    if ctrl is None or n != ctrl.count:
+        return None
+    rng = np.random.default_rng(seed)
+    lows, highs = np.array(ranges).T
+    vectors = [(lows + highs) / 2, lows, highs] + [rng.uniform(lows, highs) for _ in range(2)]
+    checks = [(prober.cast(v), None) for v in vectors]
+    checks += [(prober.cast(rng.uniform(lows, highs)), _shift(prober))]
+    checks += [(prober.cast(rng.uniform(lows, highs)), _moved_state(seed + 1))]
+    start = prober.written.starts[prober.written.fields.index(ctrl)]
+    for action, prepare in checks:
+        p = prober.probe(action, prepare)
+        expected = p.before.copy()
+        expected[start : start + n] = action
+        if not np.array_equal(p.after, expected):
+            return None
+    original = prober.saved  # and after a real step (Franka Kitchen's offsets move there)
+    try:
+        prober.step(checks[0][0])
+        prober.saved = save_state(prober.model, prober.data)
+        action = checks[-1][0]
+        p = prober.probe(action, None)
+    finally:
+        prober.saved = original
+        restore_state(prober.model, prober.data, original)
+    expected = p.before.copy()
+    expected[start : start + n] = action
+    if not np.array_equal(p.after, expected):
+        return None
+    entries = {start + i: _Entry(start + i, {i: 1.0}, 0.0) for i in range(n)}
+    verification = ActionVerification(vectors=len(checks) + 1, max_abs_error=0.0, ok=True)
+    return _Found(entries, {}, verification, prober.count, ())
+
+
 def _probe_layout(prober: _Prober, low: np.ndarray, high: np.ndarray, seed: int) -> _Found:
     n = low.size
     ranges = [_probe_range(float(lo), float(hi)) for lo, hi in zip(low, high, strict=True)]
+    fast = _one_to_one(prober, ranges, seed)
+    if fast is not None:
+        return fast
     a0 = prober.cast(np.array([(lo + hi) / 2 for lo, hi in ranges]))
     base = prober.probe(a0, None)
     y0 = base.after
