@@ -508,3 +508,31 @@ def test_adroit_writes_act_mean_plus_a_times_act_rng():
         assert row.actuator == hand.model.actuator(i).name
     assert sum(r.mapping == "affine" for r in report.rows) == 27
     env.close()
+
+
+def test_a_probed_layout_is_json_the_shipped_schema_validates(clipped):
+    import json
+
+    import jsonschema
+
+    from mjinspect.render.jsonout import describe_json
+    from mjinspect.report import EnvReport
+    from mjinspect.schema import shipped_schema
+    from mjinspect.versions import versions
+
+    env, action = clipped
+    report = EnvReport(Target("env", "picker"), versions(), model_report(env.model), action=action)
+    data = json.loads(describe_json(report))
+    jsonschema.validate(data, shipped_schema())
+    row = data["action"]["rows"][0]
+    assert row["effects"][0]["base"] == {
+        "field": "mocap_pos",
+        "element": 0,
+        "entity": "target",
+        "entity_type": "body",
+        "component": "x",
+    }
+    assert row["effects"][0]["clip"] == [-0.3, 0.3] and row["gear"] is None
+    data["action"]["rows"][0]["effects"][0]["scale"] = "fast"
+    with pytest.raises(jsonschema.ValidationError):
+        jsonschema.validate(data, shipped_schema())
