@@ -717,6 +717,7 @@ class _Names:
 
     def effect(self, entry: _Entry, index: int | None) -> ActionEffect:
         field, element, entity, kind, component, unit = self.written(entry.k)
+        a = self.actuator_of(element)[0] if field == "ctrl" else None
         return ActionEffect(
             field=field,
             element=element,
@@ -730,6 +731,9 @@ class _Names:
             offset_varies=entry.varies,
             clip=entry.clip,
             shared_with=tuple(i for i in sorted(entry.scales) if i != index),
+            target_type=None if a is None else a.target_type,
+            target=None if a is None else a.target,
+            gear=None if a is None else a.gear,
         )
 
 

@@ -302,6 +302,10 @@ class ActionEffect:
     offset_varies: bool = False
     clip: tuple[float, float] | None = None  # bounds the entry saturated at (±inf: none seen)
     shared_with: tuple[int, ...] = ()  # other action indices that move this entry too
+    # for ctrl: what the actuator drives, and its full gear
+    target_type: str | None = None  # joint, tendon, site, body
+    target: str | None = None
+    gear: tuple[float, ...] | None = None
 
 
 @dataclass(frozen=True)

@@ -370,6 +370,9 @@ def _finger(i: int, scale: float, offset: float, base: ActionBase | None = None)
         scale=scale,
         offset=offset,
         base=base,
+        target_type="joint",
+        target=("left_slide", "right_slide")[i],
+        gear=(1.0, 0.0, 0.0, 0.0, 0.0, 0.0),
     )
 
 

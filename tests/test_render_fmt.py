@@ -220,6 +220,13 @@ def test_effect_says_what_an_index_writes(fields, text):
     assert fmt.effect(_effect(**fields)) == text
 
 
+def test_effect_names_what_the_actuator_drives_and_its_gear():
+    drives = {"target_type": "site", "target": "hand", "gear": (0, 0, 1, 0, 0, 0)}
+    assert fmt.effect(_effect(**drives, component="expmap_x", unit="rad")) == (
+        "ctrl[3] (actuator A_ARRz → site hand, expmap_x, gear (0, 0, 1, 0, 0, 0), rad) = 0.5 + 1.5·a"
+    )
+
+
 def test_effect_names_the_value_a_delta_starts_from():
     from mjinspect.report import ActionBase
 

@@ -165,7 +165,10 @@ def _hostile_action(model_report):
 
     body = ActionBase("xpos", 3, SCRIPT, "body", "x")
     moves = ActionEffect("mocap_pos", 0, BOLD, "body", "x", "m", 0.05, 0.0, base=body)
-    grip = ActionEffect("ctrl", 0, SCRIPT, "actuator", None, "-", 1.0, 0.5, clip=(0.0, 1.0))
+    grip = ActionEffect(
+        "ctrl", 0, SCRIPT, "actuator", "[link](javascript:alert(3))", "-", 1.0, 0.5,
+        clip=(0.0, 1.0), target_type="joint", target=BOLD, gear=(1.0, 0, 0, 0, 0, 0),
+    )  # fmt: skip
     a = model_report.actuators[0]
     rows = (
         row(0, "delta", (moves,)),
@@ -198,12 +201,14 @@ def test_hostile_names_in_a_probed_action_layout_render_as_text(hostile_path, re
     tables = HtmlTables(to_html(text, renderer))
     assert not {"script", "img", "a"} & set(tables.tags)
     (layout,) = [t for t in tables.tables if t[0][:3] == ["action", "bounds", "mapping"]]
-    assert {len(row) for row in layout} == {7}
+    assert {len(row) for row in layout} == {4}
     assert layout[1][3] == (
         f"mocap_pos[0] (body {BOLD}, x, m) = xpos[3] (body {SCRIPT}, x) + 0.05·a"
     )
-    assert layout[2][3] == f"ctrl[0] (actuator {SCRIPT}) = clip(0.5 + a, [0, 1])"
-    assert layout[2][4] == f"{SCRIPT} ([link](javascript:alert(3)))"
+    assert layout[2][3] == (
+        f"ctrl[0] (actuator {SCRIPT} → joint {BOLD}, [link](javascript:alert(3)), gear 1) = "
+        "clip(0.5 + a, [0, 1])"
+    )
     assert layout[3][3] == "moves ctrl[1] in a way no fit explains"
     html = to_html(text, renderer)
     assert f"Set by every step whatever the action: mocap_quat[0] (body {escape(BOLD)}" in html

@@ -98,7 +98,8 @@ def _signed(terms: Sequence[str | tuple[float, str]]) -> str:
 def effect(e: Any) -> str:
     """What one action index does to one ``MjData`` entry (``e`` is an ``ActionEffect``):
     ``mocap_pos[0] (body mocap, x, m) = clip(mocap_pos[0] + 0.01·a, [-0.5, 0.5])``,
-    ``ctrl[3] (actuator A_ARRz) = 0.5 + 1.5·a``; ``a`` is the action entry."""
+    ``ctrl[3] (actuator A_ARRz → joint ARRz, gear 1) = 0.5 + 1.5·a``; ``a`` is the action
+    entry."""
     terms: list[str | tuple[float, str]] = []
     if e.base is not None:
         b = e.base
@@ -119,7 +120,11 @@ def effect(e: Any) -> str:
         text += f" (plus the terms of action {', '.join(str(i) for i in e.shared_with)})"
     if e.offset_varies:
         text += f"; c = {num(e.offset)} after the reset, changing with the env's state"
-    head = _entry(e.field, e.element, e.entity_type, e.entity, e.component, e.unit)
+    who = entity(e.entity_type, e.entity) if e.entity is not None else None
+    if who is not None and e.target is not None:  # an actuator: what it drives, with its gear
+        who = f"{who} → {entity(e.target_type, e.target)}"
+    drive = f"gear {gear(e.gear)}" if e.gear is not None else None
+    head = _entry(e.field, e.element, None, who, e.component, drive, e.unit)
     return f"{head} = {text}"
 
 

@@ -332,21 +332,13 @@ def _action_renderables(act: ActionReport) -> list[RenderableType]:
                 gen,
             )
     else:
-        t = _table("Action layout", "action", "bounds", "mapping", "writes", "actuator", "gear")
+        t = _table("Action layout", "action", "bounds", "mapping", "writes")
         for a in act.rows:
             writes = [fmt_effect(e) for e in a.effects]
             if a.unexplained:
                 writes.append(f"moves {', '.join(a.unexplained)} in a way no fit explains")
-            actuator = a.actuator or "-"
-            if a.control is not None:
-                actuator += f" ({a.control})"
             t.add_row(
-                str(a.index),
-                rng((a.low, a.high)),
-                a.mapping,
-                escape("\n".join(writes) or "-"),
-                escape(actuator),
-                "-" if a.gear is None else gear(a.gear),
+                str(a.index), rng((a.low, a.high)), a.mapping, escape("\n".join(writes) or "-")
             )
     out.append(t)
     if act.set_each_step:
