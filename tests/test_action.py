@@ -539,3 +539,37 @@ def test_a_probed_layout_is_json_the_shipped_schema_validates(clipped):
     data["action"]["rows"][0]["effects"][0]["scale"] = "fast"
     with pytest.raises(jsonschema.ValidationError):
         jsonschema.validate(data, shipped_schema())
+
+
+def test_a_discrete_action_space_is_said_not_to_be_a_box():
+    from gymnasium.spaces import Discrete
+
+    env = SimpleNamespace(action_space=Discrete(3))
+    report = action_report(env, model_report(mujoco.MjModel.from_xml_string(ARM)))
+    assert report.note == "the action space is a Discrete, not a Box"
+    assert [r.mapping for r in report.rows] == ["unprobed"] * 3
+
+
+def test_a_step_that_never_reaches_mujoco_is_said_so(tmp_path_factory):
+    class Frozen(PickerEnv):
+        def step(self, action):
+            return self._get_obs(), 0.0, False, False, {}
+
+    path = tmp_path_factory.mktemp("frozen") / "picker.xml"
+    path.write_text(PICKER)
+    env = Frozen(str(path))
+    report = action_report(env, model_report(env.model))
+    assert report.note == (
+        "could not probe the actions: env.step returned without calling mj_step on its MjData"
+    )
+    assert {r.mapping for r in report.rows} == {"unprobed"}
+    env.close()
+
+
+def test_unbounded_actions_are_probed_on_minus_one_to_one(tmp_path_factory):
+    env = xml_env(tmp_path_factory, ARM, "unbounded")
+    env.action_space = Box(-np.inf, np.inf, (5,), np.float64)
+    report = action_report(env, model_report(env.model))
+    assert report.identity and [r.mapping for r in report.rows] == ["ctrl"] * 5
+    assert {(r.low, r.high) for r in report.rows} == {(-np.inf, np.inf)}
+    env.close()
