@@ -29,6 +29,8 @@ def environment() -> jinja2.Environment:
         rng=fmt.rng,
         vec=fmt.vec,
         gear=fmt.gear,
+        controls=fmt.controls,
+        effect=fmt.effect,
         entity=fmt.entity,
         transform=fmt.transform,
         uniform=fmt.uniform,

@@ -14,12 +14,13 @@ from rich.table import Table
 from rich.text import Text
 from rich.tree import Tree
 
+from mjinspect.render.fmt import controls, gear, num, observation_notes, rng, uniform, vec
+from mjinspect.render.fmt import effect as fmt_effect
 from mjinspect.render.fmt import entity as fmt_entity
-from mjinspect.render.fmt import gear, num, observation_notes, rng, uniform, vec
 from mjinspect.render.fmt import obs_index as fmt_obs_index
 from mjinspect.render.fmt import obs_source as fmt_obs_source
 from mjinspect.render.fmt import transform as fmt_transform
-from mjinspect.report import EnvReport, ModelReport, ObsRow
+from mjinspect.report import ActionReport, EnvReport, ModelReport, ObsRow
 
 
 def _name(label: str, named: bool) -> str:
@@ -221,7 +222,7 @@ def _model_renderables(r: EnvReport) -> list[RenderableType]:
             if a.generalized_force_range is not None:
                 gen += f" {a.force_unit}"
             t.add_row(
-                str(a.index),
+                controls(a.ctrl_adr, a.ctrl_num),
                 _name(a.label, a.named),
                 f"{a.target_type} {escape(a.target)}",
                 num(a.target_qpos_adr),
@@ -300,6 +301,64 @@ def obs_table(
     return t
 
 
+def _action_renderables(act: ActionReport) -> list[RenderableType]:
+    """The action layout: the actuator table when every index is its ``ctrl`` entry, else what
+    each index writes; then how it was probed."""
+    out: list[RenderableType] = []
+    if act.note is not None:
+        out.append(Panel(escape(act.note), title="⚠ action probing", border_style="yellow"))
+    if act.identity:
+        t = _table(
+            "Action layout",
+            "action",
+            "actuator",
+            "target",
+            "qpos adr",
+            "dof adr",
+            "bounds",
+            "gear",
+            "generalized force",
+        )
+        for a in act.rows:
+            gen = rng(a.generalized_force_range)
+            if a.generalized_force_range is not None:
+                gen += f" {a.force_unit}"
+            t.add_row(
+                str(a.index),
+                escape(a.actuator or "-"),
+                f"{a.target_type} {escape(a.target or '-')}",
+                num(a.qpos_adr),
+                num(a.dof_adr),
+                rng((a.low, a.high)),
+                "-" if a.gear is None else gear(a.gear),
+                gen,
+            )
+    else:
+        t = _table("Action layout", "action", "bounds", "mapping", "writes")
+        for a in act.rows:
+            writes = [fmt_effect(e) for e in a.effects]
+            if a.unexplained:
+                writes.append(f"moves {', '.join(a.unexplained)} in a way no fit explains")
+            t.add_row(
+                str(a.index), rng((a.low, a.high)), a.mapping, escape("\n".join(writes) or "-")
+            )
+    out.append(t)
+    if act.set_each_step:
+        lines = "\n".join(fmt_effect(e) for e in act.set_each_step)
+        out.append(f"Set by every step whatever the action:\n{escape(lines)}")
+    v = act.verification
+    if v is not None:
+        status = "[green]verified[/]" if v.ok else "[red]FAILED[/]"
+        what = "each index i is written to ctrl\\[i] unchanged" if act.identity else "probed"
+        failed = f"; not rebuilt: {escape(', '.join(v.failed))}" if v.failed else ""
+        out.append(
+            f"Action layout {status} ({what}): {act.probes} env.step calls stopped before the "
+            f"physics advanced, rebuilt on {v.vectors} action vectors, largest error "
+            f"{num(v.max_abs_error, 3)}{failed}."
+        )
+    return out
+
+
 def _env_renderables(r: EnvReport) -> list[RenderableType]:
     out: list[RenderableType] = []
     if r.observation is not None:
@@ -314,32 +373,7 @@ def _env_renderables(r: EnvReport) -> list[RenderableType]:
         )
         out.extend(escape(line) for line in observation_notes(o))
     if r.action is not None:
-        t = _table(
-            "Action layout",
-            "action",
-            "actuator",
-            "target",
-            "qpos adr",
-            "dof adr",
-            "bounds",
-            "gear",
-            "generalized force",
-        )
-        for a in r.action.rows:
-            gen = rng(a.generalized_force_range)
-            if a.generalized_force_range is not None:
-                gen += f" {a.force_unit}"
-            t.add_row(
-                str(a.index),
-                escape(a.actuator),
-                f"{a.target_type} {escape(a.target)}",
-                num(a.qpos_adr),
-                num(a.dof_adr),
-                rng((a.low, a.high)),
-                num(a.gear),
-                gen,
-            )
-        out.append(t)
+        out += _action_renderables(r.action)
     if r.reward is not None:
         rw = r.reward
         t = _table("Reward terms", "term", "weight kwarg", "weight", "mean", "std", "min", "max")

@@ -39,6 +39,7 @@ INTROSPECTION_MODULES = (
     "report.py",
     "reward.py",
     "source.py",
+    "state.py",
     "stats.py",
     "targets.py",
     "versions.py",
