@@ -3,10 +3,13 @@
 from __future__ import annotations
 
 import dataclasses
+import importlib
+import importlib.util
 import os
 import warnings
 from html.parser import HTMLParser
 
+import gymnasium as gym
 import pytest
 
 os.environ.setdefault("MUJOCO_GL", "egl")
@@ -164,3 +167,46 @@ class HtmlTables(HTMLParser):
     def handle_data(self, data):
         if self._cell is not None:
             self._cell.append(data)
+
+
+# --------------------------------------------------------------------------- ecosystem packages
+
+# Importing Gymnasium-Robotics, shimmy or Meta-World registers hundreds of ids (and re-registers
+# Gymnasium's v2/v3 ones); the other tests expect Gymnasium's registry as it is. So the ids a
+# package registers are recorded at its first import and the registry put back, and a test adds
+# them for the duration of its module (`_registry_as_it_was` takes them out again).
+_PACKAGE_SPECS: dict[str, dict] = {}
+
+
+def package_specs(name: str) -> dict | None:
+    """The registry entries importing ``name`` adds or replaces; None when it is not installed."""
+    if importlib.util.find_spec(name) is None:
+        return None
+    if name not in _PACKAGE_SPECS:
+        before = dict(gym.registry)
+        try:
+            importlib.import_module(name)
+            _PACKAGE_SPECS[name] = {
+                k: v for k, v in gym.registry.items() if k not in before or v is not before[k]
+            }
+        finally:
+            gym.registry.clear()
+            gym.registry.update(before)
+    return _PACKAGE_SPECS[name]
+
+
+def use_package(name: str):
+    """Import ``name`` and register its ids until the end of the test module, or skip."""
+    specs = package_specs(name)
+    if specs is None:
+        pytest.skip(f"{name} is not installed")
+    gym.registry.update(specs)
+    return importlib.import_module(name)
+
+
+@pytest.fixture(autouse=True, scope="module")
+def _registry_as_it_was():
+    before = dict(gym.registry)
+    yield
+    gym.registry.clear()
+    gym.registry.update(before)

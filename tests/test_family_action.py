@@ -21,6 +21,7 @@ from mjinspect.action import action_report
 from mjinspect.model import model_report
 from mjinspect.physics import find_physics
 from mjinspect.report import ActionBase
+from tests.conftest import use_package
 
 BUDGET = 1.0  # s: probing one env's actions; describe as a whole has 3 s
 
@@ -53,9 +54,7 @@ def _welded_to(model: mujoco.MjModel, mocap_body: int) -> int:
 
 @pytest.fixture(scope="module")
 def robotics():
-    module = pytest.importorskip("gymnasium_robotics")
-    gym.register_envs(module)
-    return module
+    return use_package("gymnasium_robotics")
 
 
 def test_fetch_moves_its_mocap_from_the_welded_gripper_and_its_fingers_from_their_joints(
@@ -115,7 +114,7 @@ def test_franka_kitchen_starts_from_its_own_record_of_the_arm(robotics):
 
 
 def test_meta_world_clips_its_mocap_delta_to_the_mocap_box_and_opens_both_fingers():
-    pytest.importorskip("metaworld")
+    use_package("metaworld")
     env = _make("Meta-World/MT1", env_name="drawer-open-v3")
     sawyer = env.unwrapped
     report, seconds, _ = _probe(env)
@@ -143,8 +142,7 @@ def test_meta_world_clips_its_mocap_delta_to_the_mocap_box_and_opens_both_finger
 
 
 def test_dm_control_writes_actions_to_ctrl_one_to_one():
-    shimmy = pytest.importorskip("shimmy")
-    gym.register_envs(shimmy)
+    use_package("shimmy")
     env = _make("dm_control/cheetah-run-v0")
     report, seconds, model = _probe(env)
     assert seconds < BUDGET

@@ -15,8 +15,6 @@ from __future__ import annotations
 
 import collections
 import contextlib
-import importlib
-import importlib.util
 
 import gymnasium as gym
 import numpy as np
@@ -25,6 +23,7 @@ import pytest
 from mjinspect.errors import UserError
 from mjinspect.observation import observation_report
 from mjinspect.targets import load
+from tests.conftest import package_specs
 
 # family → (module that registers it, entry-point marker or id prefix)
 FAMILIES = {
@@ -55,35 +54,30 @@ def _entry(spec: gym.envs.registration.EnvSpec) -> str:
 
 
 def _targets(family: str) -> list[tuple[str, dict]]:
-    """The ids to describe, registered only for the duration of this call (see `_registered`)."""
+    """The ids to describe; their package's registrations are added only while a test builds
+    one (`_registered`), so the rest of the suite sees Gymnasium's own registry."""
     module, marker = FAMILIES[family]
-    if importlib.util.find_spec(module) is None:
+    specs = package_specs(module)
+    if specs is None:
         return []
-    before = dict(gym.registry)
-    try:
-        importlib.import_module(module)  # registers its ids the first time only
-        return _find(family, marker, {**_SPECS, **gym.registry})
-    finally:
-        _SPECS.update({k: v for k, v in gym.registry.items() if k not in before})
-        gym.registry.clear()
-        gym.registry.update(before)
+    _SPECS.update(specs)
+    return _find(family, marker, {**gym.registry, **specs})
 
 
-# Importing a family's package registers hundreds of ids; the other tests expect Gymnasium's
-# registry as it is, so the ids are registered only while a test here builds one.
 _SPECS: dict[str, gym.envs.registration.EnvSpec] = {}
 
 
 @contextlib.contextmanager
 def _registered(env_id: str):
-    added = env_id not in gym.registry
-    if added:
-        gym.registry[env_id] = _SPECS[env_id]
+    before = gym.registry.get(env_id)
+    gym.registry[env_id] = _SPECS.get(env_id, before)
     try:
         yield
     finally:
-        if added:
+        if before is None:
             gym.registry.pop(env_id, None)
+        else:
+            gym.registry[env_id] = before
 
 
 def _find(
