@@ -25,6 +25,7 @@ from mjinspect.naming import trn_obj
 from mjinspect.physics import find_physics
 from mjinspect.report import ActionBase, ActionEffect, Target
 from mjinspect.targets import Loaded, load
+from tests.conftest import use_package
 
 # A motor on a hinge with gear 150, a tendon actuator, a site actuator, a position servo and an
 # unnamed motor whose forcerange clips before its gear — in an order that is not the qpos order.
@@ -492,7 +493,7 @@ def test_the_layout_is_the_same_for_the_same_seed(tmp_path_factory, clipped):
 
 
 def test_adroit_writes_act_mean_plus_a_times_act_rng():
-    pytest.importorskip("gymnasium_robotics")
+    use_package("gymnasium_robotics")
     import gymnasium as gym
 
     with warnings.catch_warnings():
