@@ -155,6 +155,11 @@ def _shortest(value: float, fits: Callable[[float], bool]) -> float:
     return value
 
 
+# Monotone squashing functions a few envs apply to a sensor reading (dm_control: log1p of touch,
+# arcsinh of force/torque); also rebuilt by ``verify.rebuild``.
+_SQUASH = {"log1p": np.log1p, "arcsinh": np.arcsinh}
+
+
 def _fit_one(x: np.ndarray, y: np.ndarray, rtol: float, atol: float = 0.0) -> _Fit | None:
     """The transform ``y = f(x)`` over the probes ``(K,)``, or None if none of ours fits."""
     if _close(y, x, rtol, atol=atol):
@@ -178,6 +183,16 @@ def _fit_one(x: np.ndarray, y: np.ndarray, rtol: float, atol: float = 0.0) -> _F
             )
     for name, func in (("sin", np.sin), ("cos", np.cos)):
         if _close(y, func(x), rtol, scale=np.ones_like(x), atol=atol):
+            return _Fit(name)
+    for name, func in _SQUASH.items():  # dm_control squashes touch and force/torque sensors
+        with np.errstate(all="ignore"):
+            fx = func(x)
+        defined = np.isfinite(fx)
+        outside = np.all(np.isnan(y[~defined]) | (y[~defined] == fx[~defined]))
+        inside = defined.sum() >= 4 and _close(
+            y[defined], fx[defined], rtol, scale=np.abs(fx[defined]), atol=atol
+        )
+        if outside and inside:
             return _Fit(name)
     if np.ptp(x) > 0:  # y = s·x + c: an offset (s = 1) or an affine map
         s, c = np.polyfit(x, y, 1)
@@ -617,7 +632,9 @@ def _row(
             entity_type=meaning.entity_type,
             component=meaning.component,
             transform=fit.transform,
-            unit="unitless" if fit.transform in ("sin", "cos", "indicator") else meaning.unit,
+            unit="unitless"
+            if fit.transform in ("sin", "cos", "indicator", "log1p", "arcsinh")
+            else meaning.unit,
             dead=False,
             clip=fit.clip,
             scale=fit.scale,

@@ -61,6 +61,10 @@ def rebuild(rows: Sequence[ObsRow], data: mujoco.MjData) -> np.ndarray:
             value = math.sin(value)
         elif row.transform == "cos":
             value = math.cos(value)
+        elif row.transform == "log1p":
+            value = math.log1p(value) if value > -1 else (-math.inf if value == -1 else math.nan)
+        elif row.transform == "arcsinh":
+            value = math.asinh(value)
         elif row.transform == "clip" and row.clip is not None:
             value = min(max(value, row.clip[0]), row.clip[1])
         elif row.transform in ("scale", "affine") and row.scale is not None:
@@ -150,7 +154,8 @@ def check_layout(
                 diff = np.where((got == expected) | (np.isnan(got) & np.isnan(expected)), 0, diff)
                 diff = np.where(np.isnan(diff), math.inf, diff)  # NaN where a number was due
                 worst = np.maximum(worst, diff)
-                within &= diff <= 1e-9 + rtol * np.abs(expected) + slack
+                scale = np.nan_to_num(np.abs(expected), nan=0.0, posinf=0.0)
+                within &= diff <= 1e-9 + rtol * scale + slack
     finally:
         restore(model, data, saved)
     return Checked(worst, within, checked)

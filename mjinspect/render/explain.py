@@ -83,7 +83,7 @@ def explain(row: ObsRow) -> str:
         return f"{name} = {row.transform}{dead}"
     ref, scalar = _ref(row.field, row.element, row.component)
     what = f"{row.entity} {row.component}" if row.entity else (row.component or "")
-    if row.transform in ("sin", "cos"):
+    if row.transform in ("sin", "cos", "log1p", "arcsinh"):
         expr = f"{row.transform}({ref})"
     elif row.transform == "clip" and row.clip is not None:
         expr = f"clip({ref}, {_num(row.clip[0])}, {_num(row.clip[1])})"
