@@ -386,7 +386,12 @@ class RewardReport:
 
 @dataclass(frozen=True)
 class RolloutStats:
-    """Per observation index statistics over ``steps`` seeded random-policy steps."""
+    """Per observation index statistics over ``steps`` seeded random-policy steps.
+
+    Indices are flat: a ``Dict`` observation is flattened in its space's key order, and then
+    ``key[i]``/``key_index[i]`` name the key of flat index ``i`` and its index within that key
+    (both empty for a ``Box`` observation).
+    """
 
     steps: int
     seed: int
@@ -397,6 +402,8 @@ class RolloutStats:
     episode_lengths: tuple[int, ...]
     episode_returns: tuple[float, ...]
     steps_per_second: float
+    key: tuple[str, ...] = ()
+    key_index: tuple[int, ...] = ()
 
 
 # --------------------------------------------------------------------------- the whole report

@@ -3,9 +3,11 @@
 `rollout_stats` steps the env (as returned by ``gymnasium.make``, wrappers and all) with actions
 drawn uniformly from its action space and returns, per observation index, the mean, standard
 deviation, minimum and maximum over every observation the policy saw, plus the length and return
-of every episode that ended inside the rollout. It is the one place mjinspect measures what a
-random policy sees: the discretizing agents take their observation bounds from it, the
-observation layout marks an index *dead* when its minimum equals its maximum, and
+of every episode that ended inside the rollout. A ``Dict`` observation (nested keys too) is
+flattened into one vector in its space's key order (`mjinspect.physics.ObsKeys`), and each flat
+index names the key it belongs to and its index within that key. It is the one place mjinspect
+measures what a random policy sees: the discretizing agents take their observation bounds from
+it, the observation layout marks an index *dead* when its minimum equals its maximum, and
 `random_policy_return` gives the random baseline that trained agents are compared against.
 
 Determinism: one ``numpy.random.default_rng(seed)`` draws every action, the first reset is
@@ -17,16 +19,19 @@ from __future__ import annotations
 
 import numbers
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 from gymnasium import Env
-from gymnasium.spaces import Box
+from gymnasium.spaces import Box, Dict
 
+from mjinspect.physics import ObsKeys
 from mjinspect.report import RolloutStats, TermStats
 
 __all__ = [
     "RandomRollout",
+    "dict_keys",
     "episode_bounds",
     "is_real_scalar",
     "random_actions",
@@ -80,7 +85,7 @@ def episode_bounds(done: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 class RandomRollout:
     """The raw arrays of one seeded random-policy rollout (see `random_rollout`)."""
 
-    observations: np.ndarray  # (n_resets + steps) x obs_dim, float64: resets and steps, in order
+    observations: np.ndarray  # (n_resets + steps) x obs_dim, float64: the resets, then the steps
     rewards: np.ndarray  # (steps,) float64
     terminated: np.ndarray  # (steps,) bool
     truncated: np.ndarray  # (steps,) bool
@@ -88,6 +93,15 @@ class RandomRollout:
     info_values: np.ndarray  # steps x len(info_keys), float64, NaN where a step lacked the key
     seconds: float  # wall clock of the stepping loop alone
     rng: np.random.Generator  # the action generator, to continue the same policy
+    # how observations were flattened: None for a plain array, else the Dict space's keys
+    obs_keys: ObsKeys | None = None
+    infos: tuple[dict, ...] = ()  # every step's info dict, when recorded
+    all_info_keys: tuple[str, ...] = ()  # every key of the first step's info, scalar or not
+
+    @property
+    def step_observations(self) -> np.ndarray:
+        """``(steps x obs_dim)``: the observation each step returned, aligned with ``rewards``."""
+        return self.observations[self.observations.shape[0] - self.rewards.size :]
 
 
 def is_real_scalar(value: object) -> bool:
@@ -106,6 +120,30 @@ def _flat_obs(obs: object) -> np.ndarray:
         raise TypeError(f"needs array observations, got {type(obs).__name__}: {exc}") from exc
 
 
+def dict_keys(env: Env) -> ObsKeys | None:
+    """The leaves of ``env``'s ``Dict`` observation space; None for any other space.
+
+    Raises:
+        TypeError: a ``Dict`` space with a leaf that is not a ``Box``.
+    """
+    if not isinstance(env.observation_space, Dict):
+        return None
+    return ObsKeys(env.observation_space)
+
+
+def _flattener(keys: ObsKeys | None) -> Callable[[object], np.ndarray]:
+    if keys is None:
+        return _flat_obs
+
+    def flatten(obs: object) -> np.ndarray:
+        try:
+            return keys.flatten(obs)
+        except ValueError as exc:
+            raise TypeError(f"an observation does not match its Dict space: {exc}") from exc
+
+    return flatten
+
+
 def random_rollout(env: Env, *, steps: int, seed: int, record_info: bool = False) -> RandomRollout:
     """Step ``env`` ``steps`` times with the seeded uniform-random policy.
 
@@ -115,30 +153,37 @@ def random_rollout(env: Env, *, steps: int, seed: int, record_info: bool = False
     ``action_space.seed(seed)``-seeded sampler when the space is not a bounded ``Box``.
 
     Args:
-        env: a Gymnasium env with flat array observations.
+        env: a Gymnasium env with array observations or a ``Dict`` of them (flattened in the
+            space's key order).
         steps: number of steps; at least 1.
         seed: the one seed of the rollout.
-        record_info: also record every real scalar ``info`` value, per step.
+        record_info: also record every real scalar ``info`` value, per step, and every step's
+            info dict.
 
     Returns:
-        `RandomRollout`; ``info_keys`` is empty unless ``record_info``.
+        `RandomRollout`; ``info_keys``, ``infos`` and ``all_info_keys`` are empty unless
+        ``record_info``.
 
     Raises:
         ValueError: ``steps`` is below 1.
-        TypeError: the observations are not arrays.
+        TypeError: the observations are neither arrays nor a ``Dict`` of ``Box`` leaves.
     """
     if steps < 1:
         raise ValueError(f"steps must be at least 1, got {steps}")
+    obs_keys = dict_keys(env)
+    flat = _flattener(obs_keys)
     rng = np.random.default_rng(seed)
     env.action_space.seed(seed)
     actions = random_actions(env, steps, rng)
-    first = _flat_obs(env.reset(seed=seed)[0])
+    first = flat(env.reset(seed=seed)[0])
     step_obs = np.empty((steps, first.size), dtype=np.float64)
     rewards = np.empty(steps, dtype=np.float64)
     terminated = np.zeros(steps, dtype=bool)
     truncated = np.zeros(steps, dtype=bool)
     keys: tuple[str, ...] = ()
+    all_keys: tuple[str, ...] = ()
     values = np.empty((steps, 0), dtype=np.float64)
+    infos: list[dict] = []
     reset_obs = [first]
     step, reset, sample = env.step, env.reset, env.action_space.sample
     nan = float("nan")
@@ -146,21 +191,35 @@ def random_rollout(env: Env, *, steps: int, seed: int, record_info: bool = False
     start = time.perf_counter()
     for t in range(steps):
         obs, reward, term, trunc, info = step(sample() if actions is None else actions[t])
-        step_obs[t] = obs
+        step_obs[t] = obs if obs_keys is None else flat(obs)
         rewards[t] = reward
         if record_info:
             if t == 0:
+                all_keys = tuple(str(k) for k in info)
                 keys = tuple(k for k, v in info.items() if is_real_scalar(v))
                 values = np.empty((steps, len(keys)), dtype=np.float64)
             values[t] = [info.get(k, nan) for k in keys]
+            infos.append(info)
         if term or trunc:
             terminated[t] = term
             truncated[t] = trunc
             if t < last:
-                reset_obs.append(reset()[0])
+                reset_obs.append(flat(reset()[0]))
     seconds = time.perf_counter() - start
     observations = np.concatenate((np.asarray(reset_obs, dtype=np.float64), step_obs))
-    return RandomRollout(observations, rewards, terminated, truncated, keys, values, seconds, rng)
+    return RandomRollout(
+        observations,
+        rewards,
+        terminated,
+        truncated,
+        keys,
+        values,
+        seconds,
+        rng,
+        obs_keys=obs_keys,
+        infos=tuple(infos),
+        all_info_keys=all_keys,
+    )
 
 
 def summarize(rollout: RandomRollout, *, seed: int) -> RolloutStats:
@@ -179,6 +238,11 @@ def summarize(rollout: RandomRollout, *, seed: int) -> RolloutStats:
     # A constant column is exact: summation rounding must not give it a 1e-17 spread.
     dead = low == high
     mean[dead], std[dead] = low[dead], 0.0
+    key: tuple[str, ...] = ()
+    key_index: tuple[int, ...] = ()
+    if rollout.obs_keys is not None:
+        key = tuple(str(k.name) for k in rollout.obs_keys.keys for _ in range(k.size))
+        key_index = tuple(i for k in rollout.obs_keys.keys for i in range(k.size))
     return RolloutStats(
         steps=steps,
         seed=seed,
@@ -189,6 +253,8 @@ def summarize(rollout: RandomRollout, *, seed: int) -> RolloutStats:
         episode_lengths=tuple(lengths.tolist()),
         episode_returns=tuple(returns.tolist()),
         steps_per_second=steps / rollout.seconds if rollout.seconds > 0 else float("inf"),
+        key=key,
+        key_index=key_index,
     )
 
 
@@ -206,20 +272,26 @@ def rollout_stats(env: Env, *, steps: int = 10_000, seed: int = 0) -> RolloutSta
     population standard deviation (``ddof=0``). An index with ``min == max`` never changed: it
     is dead under this policy (Ant-v4's zero contact-force block, for example).
 
+    A ``Dict`` observation is flattened in its space's key order (`mjinspect.physics.ObsKeys`,
+    whatever order the returned dict lists its keys in); ``key[i]`` and ``key_index[i]`` then say
+    which key flat index ``i`` belongs to and where within it (``"a/b"`` for a nested key).
+
     Args:
-        env: a Gymnasium env, typically ``gymnasium.make(...)``, whose observations are flat
-            arrays (every ``MujocoEnv``'s are).
+        env: a Gymnasium env, typically ``gymnasium.make(...)``, whose observations are arrays
+            (every ``MujocoEnv``'s are) or a ``Dict`` of ``Box`` leaves (Gymnasium-Robotics'
+            goal envs, shimmy's dm_control envs).
         steps: number of env steps, across as many episodes as needed; at least 1.
         seed: seeds the action generator, the first reset and ``env.action_space``.
 
     Returns:
-        `RolloutStats` with ``mean``, ``std``, ``min``, ``max`` of length ``obs_dim``, the
+        `RolloutStats` with ``mean``, ``std``, ``min``, ``max`` (and, for a ``Dict``
+        observation, ``key`` and ``key_index``) of length ``obs_dim``, the
         lengths and returns of the episodes that ended inside the rollout (a last, unfinished
         episode is not counted), and env steps per second over the stepping loop alone.
 
     Raises:
         ValueError: ``steps`` is below 1.
-        TypeError: the env's observations are not arrays.
+        TypeError: the env's observations are neither arrays nor a ``Dict`` of ``Box`` leaves.
     """
     return summarize(random_rollout(env, steps=steps, seed=seed), seed=seed)
 

@@ -125,3 +125,70 @@ def test_episode_bounds() -> None:
 def test_steps_checked() -> None:
     with pytest.raises(ValueError, match="steps"):
         rollout_stats(_make("InvertedPendulum-v5"), steps=0)
+
+
+# --------------------------------------------------------------------------- Dict observations
+
+
+class _NestedDictEnv(gym.Env):
+    """A nested Dict observation whose returned dicts list their keys in another order than the
+    space: the space (Gymnasium sorts a plain dict's keys) holds ``a/c`` (3,), ``a/d`` (1,),
+    ``b`` (2,); the env returns ``b`` first and ``d`` before ``c``."""
+
+    def __init__(self) -> None:
+        self.observation_space = gym.spaces.Dict(
+            {
+                "b": gym.spaces.Box(-10, 10, shape=(2,)),
+                "a": gym.spaces.Dict(
+                    {
+                        "d": gym.spaces.Box(-200, 200, shape=(1,)),
+                        "c": gym.spaces.Box(-200, 200, shape=(3,)),
+                    }
+                ),
+            }
+        )
+        self.action_space = gym.spaces.Box(-1, 1, shape=(1,))
+        self._t = 0
+
+    def _obs(self) -> dict:
+        t = float(self._t)
+        return {
+            "b": np.array([t, -t]),
+            "a": {"d": np.array([100 + t]), "c": np.array([10 + t, 20 + t, 30 + t])},
+        }
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        self._t = 0
+        return self._obs(), {}
+
+    def step(self, action):
+        self._t += 1
+        return self._obs(), float(action[0]), False, self._t >= 4, {}
+
+
+def test_dict_observation_flattened_in_space_order() -> None:
+    env = _NestedDictEnv()
+    assert list(env.observation_space.spaces) == ["a", "b"]
+    stats = rollout_stats(env, steps=8, seed=0)
+    assert stats.key == ("a/c", "a/c", "a/c", "a/d", "b", "b")
+    assert stats.key_index == (0, 1, 2, 0, 0, 1)
+    # two episodes of 4 steps: t = 0..4 twice, each reset observation included
+    t = np.array([0, 1, 2, 3, 4, 0, 1, 2, 3, 4], dtype=np.float64)
+    seen = np.column_stack((10 + t, 20 + t, 30 + t, 100 + t, t, -t))
+    np.testing.assert_allclose(stats.mean, seen.mean(axis=0), rtol=1e-12)
+    np.testing.assert_allclose(stats.std, seen.std(axis=0), rtol=1e-12)
+    assert stats.min == tuple(seen.min(axis=0)) and stats.max == tuple(seen.max(axis=0))
+    assert stats.episode_lengths == (4, 4)
+
+
+def test_box_statistics_name_no_keys() -> None:
+    stats = rollout_stats(_make("Reacher-v5"), steps=20, seed=0)
+    assert stats.key == () and stats.key_index == ()
+
+
+def test_dict_with_a_non_box_leaf_says_which_key() -> None:
+    env = _NestedDictEnv()
+    env.observation_space = gym.spaces.Dict({"n": gym.spaces.Discrete(3)})
+    with pytest.raises(TypeError, match="key 'n' is a Discrete space"):
+        rollout_stats(env, steps=3, seed=0)

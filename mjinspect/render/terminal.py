@@ -379,9 +379,19 @@ def _env_renderables(r: EnvReport) -> list[RenderableType]:
         s = r.stats
         lengths = s.episode_lengths
         mean_len = num(sum(lengths) / len(lengths)) if lengths else "-"
+        flattened = ""
+        if s.key:  # a Dict observation: its keys in the order the statistics flatten them
+            sizes: dict[str, int] = {}
+            for key in s.key:
+                sizes[key] = sizes.get(key, 0) + 1
+            flattened = (
+                " Dict observation flattened in key order: "
+                + ", ".join(f"{escape(k)} ({n})" for k, n in sizes.items())
+                + "."
+            )
         out.append(
             f"Random policy: {s.steps} steps (seed {s.seed}), {len(lengths)} episodes, "
-            f"mean length {mean_len}, {num(s.steps_per_second, 3)} env steps/s."
+            f"mean length {mean_len}, {num(s.steps_per_second, 3)} env steps/s.{flattened}"
         )
     return out
 
