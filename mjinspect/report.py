@@ -375,6 +375,84 @@ class Termination:
 
 
 @dataclass(frozen=True)
+class InfoValue:
+    """A real scalar ``info`` value and its per-step statistics over the rollout."""
+
+    key: str
+    stats: TermStats
+
+
+@dataclass(frozen=True)
+class WeightedSum:
+    """``reward = Σ weights[i] · info[keys[i]] + constant``, as fitted over the rollout."""
+
+    keys: tuple[str, ...]
+    weights: tuple[float, ...]
+    constant: float
+    max_abs_residual: float
+
+
+@dataclass(frozen=True)
+class InfoFit:
+    """Which weighted sums of the scalar ``info`` values (plus a constant) equal the reward.
+
+    Fitted by least squares over every subset of ``keys``, smallest first: ``fits`` are the
+    smallest subsets whose sum equals the reward at every step (best first: no constant, unit
+    weights, info order); ``closest`` is the fit over all of them when none does.
+    """
+
+    keys: tuple[str, ...]  # the keys fitted: non-constant, one of each set of equal columns
+    ok: bool
+    fits: tuple[WeightedSum, ...]
+    closest: WeightedSum | None
+    duplicates: dict[str, str] = field(default_factory=dict)  # key -> the fitted key it equals
+    constants: dict[str, float] = field(default_factory=dict)  # keys constant over the rollout
+
+
+@dataclass(frozen=True)
+class GoalShape:
+    """How ``compute_reward`` depends on the distance ``d = ‖achieved − desired‖`` of one goal,
+    found by calling it with goals at controlled distances along several directions.
+
+    ``kind`` is ``sparse`` (two values: ``reached`` within ``threshold``, else
+    ``not_reached``), ``dense`` (``form`` ``negative_distance``: ``−scale·d``;
+    ``exp_negative_distance``: ``exp(−scale·d)``; ``distance_function``: some other function of
+    ``d`` alone, see ``samples``; ``other``: it depends on more than ``d``), ``constant`` (the
+    goal does not change it) or ``unknown`` (values that fit none of these).
+    """
+
+    key: str | None  # the goal's key under achieved_goal/desired_goal; None for an array goal
+    size: int
+    kind: str
+    form: str | None = None
+    scale: float | None = None
+    threshold: float | None = None  # sparse, the same along every probed direction
+    inclusive: bool | None = None  # reached at d == threshold (d ≤ t) or not (d < t)
+    reached: float | None = None
+    not_reached: float | None = None
+    # sparse whose switch is not at one distance: the switch along each goal axis (None: none)
+    per_axis: tuple[float | None, ...] = ()
+    samples: tuple[tuple[float, float], ...] = ()  # (d, reward) along the first axis
+
+
+@dataclass(frozen=True)
+class GoalReward:
+    """A goal-conditioned reward, ``compute_reward(achieved_goal, desired_goal, info)``."""
+
+    function: str  # how it was called, e.g. env.unwrapped.compute_reward(achieved_goal, …)
+    parts: tuple[GoalShape, ...]  # one for an array goal, one per key of a Dict goal
+    # Dict goals: the reward with every key far from its goal, and whether reaching all keys at
+    # once gives unreached + Σ (reached − unreached)
+    unreached: float | None
+    additive: bool | None
+    steps: int  # rollout steps at which compute_reward was compared with the env's reward
+    mismatches: int
+    max_abs_residual: float
+    ok: bool
+    note: str
+
+
+@dataclass(frozen=True)
 class RewardReport:
     terms: tuple[RewardTerm, ...]
     weights: dict[str, Any]  # every weight-like constructor kwarg and its value
@@ -382,6 +460,19 @@ class RewardReport:
     termination: Termination
     reward_stats: TermStats
     source: dict[str, str]  # "_get_obs", "step", "_get_rew", … -> source text
+    # how the reward is explained: terms (info terms that sum to it, or fail to), goal
+    # (compute_reward), info (info values, some weighted sum of which equals it) or none (info
+    # reports nothing it is made of)
+    kind: str = "terms"
+    summary: str = ""  # one plain sentence on what the reward is
+    goal: GoalReward | None = None
+    info_values: tuple[InfoValue, ...] = ()  # kind info or none: every real scalar info value
+    info_fit: InfoFit | None = None
+    info_keys: tuple[str, ...] = ()  # every key of the first step's info, scalar or not
+    # a per-step range the env's family declares (dm_control's suite: [0, 1]) and who declares it
+    declared_range: tuple[float, float] | None = None
+    declared_by: str | None = None
+    not_computed: tuple[str, ...] = ()  # what could not be computed, and the env's exception
 
 
 @dataclass(frozen=True)

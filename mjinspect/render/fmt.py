@@ -36,6 +36,20 @@ def num(x: Any, digits: int = 4) -> str:
     return text
 
 
+def threshold(part: Any) -> str:
+    """A sparse goal reward's switch: ``≤ 0.05`` (reached at the threshold), ``< 0.3`` (not),
+    the bare number when that is unknown, ``-`` for none; ``part`` is a ``GoalShape``."""
+    if part.threshold is None:
+        return "-"
+    compare = {True: "≤ ", False: "< "}.get(part.inclusive, "")
+    return compare + num(part.threshold)
+
+
+def sentence(text: str) -> str:
+    """``text`` with its first letter upper-case."""
+    return text[:1].upper() + text[1:]
+
+
 def stat(value: Any, digits: int = 1) -> str:
     """A mean ± std over seeds: ``-133.2 ± 12.0``; the mean alone for one seed; ``n/a`` for None.
 

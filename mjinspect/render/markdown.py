@@ -36,6 +36,8 @@ def environment() -> jinja2.Environment:
         code=fmt.code,
         count=fmt.count,
         stat=fmt.stat,
+        threshold=fmt.threshold,
+        sentence=fmt.sentence,
         measured=fmt.measured,
         yaml=fmt.yaml,
         obs_index=fmt.obs_index,

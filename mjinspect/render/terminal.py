@@ -15,11 +15,12 @@ from rich.text import Text
 from rich.tree import Tree
 
 from mjinspect.render.fmt import entity as fmt_entity
-from mjinspect.render.fmt import gear, num, observation_notes, rng, uniform, vec
+from mjinspect.render.fmt import gear, num, observation_notes, rng, sentence, uniform, vec
 from mjinspect.render.fmt import obs_index as fmt_obs_index
 from mjinspect.render.fmt import obs_source as fmt_obs_source
+from mjinspect.render.fmt import threshold as fmt_threshold
 from mjinspect.render.fmt import transform as fmt_transform
-from mjinspect.report import EnvReport, ModelReport, ObsRow
+from mjinspect.report import EnvReport, ModelReport, ObsRow, RewardReport
 
 
 def _name(label: str, named: bool) -> str:
@@ -300,6 +301,73 @@ def obs_table(
     return t
 
 
+def _reward_terms(rw: RewardReport) -> list[RenderableType]:
+    """The info terms that sum to the reward (or fail to), with the sum check."""
+    out: list[RenderableType] = []
+    t = _table("Reward terms", "term", "weight kwarg", "weight", "mean", "std", "min", "max")
+    for term in rw.terms:
+        s = term.stats
+        t.add_row(
+            escape(term.key),
+            escape(term.weight_kwarg or "-"),
+            num(term.weight),
+            num(s.mean),
+            num(s.std),
+            num(s.min),
+            num(s.max),
+        )
+    s = rw.reward_stats
+    t.add_row("[bold]reward[/]", "", "", num(s.mean), num(s.std), num(s.min), num(s.max))
+    out.append(t)
+    sc = rw.sum_check
+    ok = "[green]sum to the reward[/]" if sc.ok else "[red]do NOT sum to the reward[/]"
+    const = f" plus a constant {num(sc.constant)}" if sc.constant else ""
+    note = f" {escape(sc.note)}" if sc.note else ""
+    out.append(
+        f"Terms {ok}{const} over {sc.steps} steps (largest residual "
+        f"{num(sc.max_abs_residual, 3)}).{note}"
+    )
+    return out
+
+
+def _reward_explained(rw: RewardReport) -> list[RenderableType]:
+    """A reward that is not a sum of info terms: goal-conditioned, info values, or nothing."""
+    out: list[RenderableType] = []
+    goal = rw.goal
+    if goal is not None and goal.parts:
+        t = _table(
+            "Goal-conditioned reward (compute_reward probed)",
+            "goal key",
+            "size",
+            "kind",
+            "form",
+            "threshold",
+            "reached",
+            "not reached",
+        )
+        for part in goal.parts:
+            t.add_row(
+                escape(part.key or "-"),
+                str(part.size),
+                part.kind,
+                escape(part.form or "-"),
+                fmt_threshold(part),
+                num(part.reached),
+                num(part.not_reached),
+            )
+        out.append(t)
+    title = "Info values (not reward terms)" if rw.info_values else "Reward"
+    t = _table(title, "info key" if rw.info_values else "", "mean", "std", "min", "max")
+    for value in rw.info_values:
+        s = value.stats
+        t.add_row(escape(value.key), num(s.mean), num(s.std), num(s.min), num(s.max))
+    s = rw.reward_stats
+    t.add_row("[bold]reward[/]", num(s.mean), num(s.std), num(s.min), num(s.max))
+    out.append(t)
+    out.append(escape(sentence(rw.summary)))
+    return out
+
+
 def _env_renderables(r: EnvReport) -> list[RenderableType]:
     out: list[RenderableType] = []
     if r.observation is not None:
@@ -342,29 +410,9 @@ def _env_renderables(r: EnvReport) -> list[RenderableType]:
         out.append(t)
     if r.reward is not None:
         rw = r.reward
-        t = _table("Reward terms", "term", "weight kwarg", "weight", "mean", "std", "min", "max")
-        for term in rw.terms:
-            s = term.stats
-            t.add_row(
-                escape(term.key),
-                escape(term.weight_kwarg or "-"),
-                num(term.weight),
-                num(s.mean),
-                num(s.std),
-                num(s.min),
-                num(s.max),
-            )
-        s = rw.reward_stats
-        t.add_row("[bold]reward[/]", "", "", num(s.mean), num(s.std), num(s.min), num(s.max))
-        out.append(t)
-        sc = rw.sum_check
-        ok = "[green]sum to the reward[/]" if sc.ok else "[red]do NOT sum to the reward[/]"
-        const = f" plus a constant {num(sc.constant)}" if sc.constant else ""
-        note = f" {escape(sc.note)}" if sc.note else ""
-        out.append(
-            f"Terms {ok}{const} over {sc.steps} steps (largest residual "
-            f"{num(sc.max_abs_residual, 3)}).{note}"
-        )
+        out += _reward_terms(rw) if rw.kind == "terms" else _reward_explained(rw)
+        for problem in rw.not_computed:
+            out.append(f"[yellow]Not computed[/]: {escape(problem)}")
         term = rw.termination
         facts = [f"terminate_when_unhealthy {num(term.terminate_when_unhealthy)}"]
         facts += [f"{k} {v}" for k, v in term.healthy_ranges.items()]
