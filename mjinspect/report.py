@@ -10,6 +10,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass, field
+from enum import StrEnum
 from typing import Any
 
 # --------------------------------------------------------------------------- model
@@ -409,6 +410,33 @@ class InfoFit:
     constants: dict[str, float] = field(default_factory=dict)  # keys constant over the rollout
 
 
+class RewardKind(StrEnum):
+    """How a reward is explained (`RewardReport.kind`)."""
+
+    TERMS = "terms"  # info terms that sum to it (or, reported as such, fail to)
+    GOAL = "goal"  # a goal-conditioned compute_reward(achieved_goal, desired_goal, info)
+    INFO = "info"  # info values, not terms, of which some weighted sum equals it
+    NONE = "none"  # info reports nothing the reward is made of
+
+
+class GoalKind(StrEnum):
+    """How ``compute_reward`` depends on one goal's distance (`GoalShape.kind`)."""
+
+    SPARSE = "sparse"
+    DENSE = "dense"
+    CONSTANT = "constant"
+    UNKNOWN = "unknown"
+
+
+class GoalForm(StrEnum):
+    """The form of a dense goal reward in the distance ``d`` (`GoalShape.form`)."""
+
+    NEGATIVE_DISTANCE = "negative_distance"  # −scale·d
+    EXP_NEGATIVE_DISTANCE = "exp_negative_distance"  # exp(−scale·d)
+    DISTANCE_FUNCTION = "distance_function"  # another function of d alone
+    OTHER = "other"  # depends on more than d
+
+
 @dataclass(frozen=True)
 class GoalShape:
     """How ``compute_reward`` depends on the distance ``d = ‖achieved − desired‖`` of one goal,
@@ -423,11 +451,13 @@ class GoalShape:
 
     key: str | None  # the goal's key under achieved_goal/desired_goal; None for an array goal
     size: int
-    kind: str
-    form: str | None = None
+    kind: GoalKind
+    form: GoalForm | None = None
     scale: float | None = None
     threshold: float | None = None  # sparse, the same along every probed direction
     inclusive: bool | None = None  # reached at d == threshold (d ≤ t) or not (d < t)
+    # sparse: the reward with the goal reached and not; for one key of a Dict goal, with that
+    # key reached (or not) and every other key away from its goal
     reached: float | None = None
     not_reached: float | None = None
     # sparse whose switch is not at one distance: the switch along each goal axis (None: none)
@@ -460,10 +490,7 @@ class RewardReport:
     termination: Termination
     reward_stats: TermStats
     source: dict[str, str]  # "_get_obs", "step", "_get_rew", … -> source text
-    # how the reward is explained: terms (info terms that sum to it, or fail to), goal
-    # (compute_reward), info (info values, some weighted sum of which equals it) or none (info
-    # reports nothing it is made of)
-    kind: str = "terms"
+    kind: RewardKind = RewardKind.TERMS
     summary: str = ""  # one plain sentence on what the reward is
     goal: GoalReward | None = None
     info_values: tuple[InfoValue, ...] = ()  # kind info or none: every real scalar info value

@@ -1,7 +1,10 @@
 """Reward terms, their weights, the sums-to-reward check, and termination/reset facts of an env.
 
-Everything here is measured on the live env (any Gymnasium env whose unwrapped env is a
-``gymnasium.envs.mujoco.MujocoEnv``), never looked up in a per-env table.
+Everything here is measured on the live env (any Gymnasium env holding MuJoCo physics:
+`mjinspect.physics.find_physics`), never looked up in a per-env table. The report's ``kind`` says
+which of four explanations the reward has: ``terms`` (info terms that sum to it), ``goal`` (a
+goal-conditioned ``compute_reward``), ``info`` (info values, some weighted sum of which equals it)
+or ``none`` (info reports nothing it is made of); ``summary`` says it in one sentence.
 
 **Terms.** Gymnasium's MuJoCo envs report reward components in the ``info`` dict of each step, but
 under no single convention: v5 uses ``reward_forward``, ``reward_ctrl``, ``reward_contact``,
@@ -22,7 +25,44 @@ larger one (a term that happened to be zero still belongs to the sum), then the 
 reported as an alias. If no subset fits, the closest is reported with ``ok=False``: Hopper-v4 has
 no candidates, and Ant-v4 with ``use_contact_forces=True`` overwrites ``reward_ctrl`` with the
 contact cost, so its info genuinely does not add up. HumanoidStandup's reward has a ``+1`` that
-info omits: it shows up as ``constant``.
+info omits: it shows up as ``constant``. The reward is of kind ``terms`` when the fitting subset
+uses every candidate that is not an alias, or when no subset fits and no weighted sum of the info
+values does either (Ant-v4's contact case: terms that fail to sum).
+
+**Info values.** When candidates fit only by leaving others out, or no subset fits, the info keys
+are not terms of a sum: Meta-World reports ``near_object``, ``grasp_success``, ``grasp_reward``,
+``in_place_reward``, ``obj_to_target``, ``unscaled_reward`` and ``success``, and its reward equals
+``unscaled_reward`` (and ``10 · in_place_reward`` for reach-v3). Every real scalar info value is
+then fitted: constant columns and duplicates are set aside, least squares ``reward ≈ Σ wᵢ·infoᵢ +
+c`` is tried over every subset of the rest, smallest first (up to 10 keys; beyond, subsets of up
+to 3 keys and all of them), and the smallest subsets that fit within the tolerance above are
+reported (`InfoFit`: no constant first, then unit weights). If one does, the kind is ``info``; if
+none does and there are no candidates, the kind is ``none`` and the summary says plainly that the
+env reports no reward terms, with the range the reward was observed in (Adroit's info carries only
+``success``). A dm_control suite task (found as a ``dm_control.suite`` task next to the physics)
+declares rewards in [0, 1] per step: the summary says whether the rollout stayed inside.
+
+**Goal-conditioned rewards.** An env whose observation is a ``Dict`` with ``achieved_goal`` and
+``desired_goal`` and which has ``compute_reward(achieved_goal, desired_goal, info)`` (Gymnasium
+Robotics' ``GoalEnv``: Fetch, Shadow Hand, the Maze envs, Franka Kitchen) is of kind ``goal``.
+``compute_reward`` is first called on every rollout step's goals and info and compared with the
+reward the env returned. It is then probed around the first step's desired goal: achieved goals at
+41 distances from 1e-5 to 1e3 along each goal axis (up to 16) and two random unit directions. Two
+values in all make it *sparse*: along each direction the distance where it switches is bisected
+to the last bit; when every direction switches at the same distance that is the threshold (the
+shortest decimal in the bracket, 0.05 rather than 0.05000000000000001), and a pair of goals
+exactly that far apart (first coordinates 0 and the threshold, the rest equal) says whether the
+goal counts as reached at the threshold (``≤``) or not (``<``); otherwise the switch per axis is
+reported (the Shadow Hand's block, whose goal holds a position and a quaternion). More values make
+it *dense*: ``−w·d`` (Fetch's dense reward, w = 1), ``exp(−w·d)`` (the dense Maze), another
+function of the distance alone, or one depending on more than the distance (the Shadow Hand's
+``−(10·d_pos + d_rot)``). A ``Dict`` goal (Franka Kitchen's one per task) is probed key by key,
+every other key put 1e3 away from its goal, and the report says whether reaching every key at
+once adds up. Any list, dict or set attribute of the env that ``compute_reward`` changes while
+probed (Kitchen's ``step_task_completions``) is put back afterwards.
+
+**Env code that raises.** Replays, probes and source reading call the env's own code; an exception
+there is caught and named in ``not_computed``, and the rest of the report is kept.
 
 **Weights.** Constructor kwargs come from the ``__init__`` signatures of the unwrapped env's class
 and its ``MujocoEnv`` subclass bases; the value in use is the instance attribute ``_<name>`` (or a
@@ -70,10 +110,13 @@ from mjinspect.constructor import (
 )
 from mjinspect.physics import ObsKey, ObsKeys, Physics, find_physics
 from mjinspect.report import (
+    GoalForm,
+    GoalKind,
     GoalReward,
     GoalShape,
     InfoFit,
     InfoValue,
+    RewardKind,
     RewardReport,
     RewardTerm,
     RolloutStats,
@@ -450,6 +493,40 @@ def _shortest_between(low: float, high: float) -> float:
     return 0.5 * (low + high)
 
 
+def _at_threshold(
+    reward: Callable[[np.ndarray, np.ndarray], float],
+    flat: np.ndarray,
+    shape: tuple[int, ...],
+    reached: float,
+    not_reached: float,
+    shortest: float,
+) -> tuple[float, bool | None]:
+    """The threshold and whether a goal exactly that far counts as reached (``d ≤ t``: True,
+    ``d < t``: False, None when that cannot be told).
+
+    Goals whose first coordinates are 0 and ``t``, the others equal, are exactly ``t`` apart in
+    floating point; at ``t`` and the next float beyond (or before) it the reward must switch.
+    """
+    zero = flat.copy()
+    zero[0] = 0.0
+    desired = zero.reshape(shape)
+    if reward(desired, desired) != reached:
+        return _tidy_number(shortest), None
+    moved = zero.copy()
+
+    def near(d: float) -> float:
+        moved[0] = d
+        return reward(moved.reshape(shape), desired)
+
+    for candidate in dict.fromkeys((_tidy_number(shortest), shortest)):
+        at = near(candidate)
+        if at == reached and near(np.nextafter(candidate, np.inf)) == not_reached:
+            return candidate, True
+        if at == not_reached and near(np.nextafter(candidate, -np.inf)) == reached:
+            return candidate, False
+    return _tidy_number(shortest), None
+
+
 def _probe_shape(
     reward: Callable[[np.ndarray, np.ndarray], float],
     base: np.ndarray,
@@ -480,9 +557,11 @@ def _probe_shape(
     table = np.array([[at(u, d) for d in _GOAL_GRID] for u in directions])
     seen = np.unique(np.concatenate(([at_goal], table.ravel())))
     if not np.all(np.isfinite(seen)):
-        return GoalShape(key=key, size=flat.size, kind="unknown")
+        return GoalShape(key=key, size=flat.size, kind=GoalKind.UNKNOWN)
     if seen.size == 1:
-        return GoalShape(key=key, size=flat.size, kind="constant", reached=_tidy_number(at_goal))
+        return GoalShape(
+            key=key, size=flat.size, kind=GoalKind.CONSTANT, reached=_tidy_number(at_goal)
+        )
     if seen.size == 2:
         reached = at_goal
         not_reached = float(seen[seen != reached][0])
@@ -510,36 +589,20 @@ def _probe_shape(
             return GoalShape(
                 key=key,
                 size=flat.size,
-                kind="sparse",
+                kind=GoalKind.SPARSE,
                 reached=_tidy_number(reached),
                 not_reached=_tidy_number(not_reached),
                 per_axis=per_axis,
             )
-        threshold = _shortest_between(min(lows), max(highs))
-        # At exactly the threshold: goals whose first coordinates are 0 and d, all others
-        # equal, are exactly d apart in floating point. Is the goal reached at d?
-        zero = flat.copy()
-        zero[0] = 0.0
-        inclusive = None
-        if reward(zero.reshape(shape), zero.reshape(shape)) == reached:
-            moved = zero.copy()
-
-            def near(d: float) -> float:
-                moved[0] = d
-                return reward(moved.reshape(shape), zero.reshape(shape))
-
-            if (near(threshold), near(np.nextafter(threshold, np.inf))) == (reached, not_reached):
-                inclusive = True
-            elif (near(threshold), near(np.nextafter(threshold, -np.inf))) == (
-                not_reached,
-                reached,
-            ):
-                inclusive = False
+        # The bracket is as wide as the rounding of ``desired + d·u`` (an ulp of the goal's
+        # coordinates), so 0.05 may sit just outside it: try the 12-digit value first.
+        shortest = _shortest_between(min(lows), max(highs))
+        threshold, inclusive = _at_threshold(reward, flat, shape, reached, not_reached, shortest)
         return GoalShape(
             key=key,
             size=flat.size,
-            kind="sparse",
-            threshold=_tidy_number(threshold),
+            kind=GoalKind.SPARSE,
+            threshold=threshold,
             inclusive=inclusive,
             reached=_tidy_number(reached),
             not_reached=_tidy_number(not_reached),
@@ -556,8 +619,8 @@ def _probe_shape(
             return GoalShape(
                 key=key,
                 size=flat.size,
-                kind="dense",
-                form="negative_distance",
+                kind=GoalKind.DENSE,
+                form=GoalForm.NEGATIVE_DISTANCE,
                 scale=_tidy_number(linear),
             )
         with np.errstate(divide="ignore"):
@@ -570,15 +633,15 @@ def _probe_shape(
             return GoalShape(
                 key=key,
                 size=flat.size,
-                kind="dense",
-                form="exp_negative_distance",
+                kind=GoalKind.DENSE,
+                form=GoalForm.EXP_NEGATIVE_DISTANCE,
                 scale=_tidy_number(rate),
             )
     return GoalShape(
         key=key,
         size=flat.size,
-        kind="dense",
-        form="distance_function" if one_d else "other",
+        kind=GoalKind.DENSE,
+        form=GoalForm.DISTANCE_FUNCTION if one_d else GoalForm.OTHER,
         samples=((0.0, _tidy_number(at_goal)), *samples),
     )
 
@@ -689,9 +752,9 @@ def _distance(key: str | None) -> str:
 def _shape_text(part: GoalShape, unreached: float | None = None) -> str:
     """``part`` in words; ``unreached`` (a Dict goal's) makes a sparse key read as a gain."""
     d = _distance(part.key)
-    if part.kind == "constant":
+    if part.kind is GoalKind.CONSTANT:
         return f"{part.reached:g} whatever {d}"
-    if part.kind == "sparse":
+    if part.kind is GoalKind.SPARSE:
         if part.threshold is not None:
             compare = {True: "≤", False: "<", None: "within"}[part.inclusive]
             if unreached is not None and part.reached is not None:
@@ -708,11 +771,11 @@ def _shape_text(part: GoalShape, unreached: float | None = None) -> str:
             f"sparse: {part.reached:g} near the goal, else {part.not_reached:g}, but the switch "
             f"is not at one value of {d} (distance of the switch along each goal axis: {axes})"
         )
-    if part.kind == "dense":
+    if part.kind is GoalKind.DENSE:
         scale = "" if part.scale in (None, 1) else f"{part.scale:g}·"
-        if part.form == "negative_distance":
+        if part.form is GoalForm.NEGATIVE_DISTANCE:
             return f"dense: −{scale}{d}"
-        if part.form == "exp_negative_distance":
+        if part.form is GoalForm.EXP_NEGATIVE_DISTANCE:
             return f"dense: exp(−{scale}{d})"
         samples = ", ".join(f"{v:g} at {dist:g}" for dist, v in part.samples)
         if part.form == "distance_function":
@@ -726,8 +789,8 @@ def _goal_note(goal: GoalReward) -> str:
         text = "goal-conditioned: reward = compute_reward(achieved_goal, desired_goal, info), "
         text += _shape_text(goal.parts[0])
     elif goal.parts:
-        reaching = [p for p in goal.parts if p.kind != "constant"]
-        ignored = [p.key for p in goal.parts if p.kind == "constant"]
+        reaching = [p for p in goal.parts if p.kind is not GoalKind.CONSTANT]
+        ignored = [p.key for p in goal.parts if p.kind is GoalKind.CONSTANT]
         text = (
             "goal-conditioned, one goal per key: reward = compute_reward(achieved_goal, "
             f"desired_goal, info), {goal.unreached:g} with every key away from its goal"
@@ -965,7 +1028,7 @@ def _range_text(stats: TermStats, steps: int) -> str:
 
 
 def _summary(
-    kind: str,
+    kind: RewardKind,
     data: RandomRollout,
     reward_stats: TermStats,
     sum_check: SumCheck,
@@ -974,12 +1037,12 @@ def _summary(
     declared: tuple[tuple[float, float], str] | None,
 ) -> str:
     steps = int(data.rewards.size)
-    if kind == "goal":
+    if kind is RewardKind.GOAL:
         assert goal is not None
         return goal.note
-    if kind == "terms":
+    if kind is RewardKind.TERMS:
         return sum_check.note or ""
-    if kind == "info":
+    if kind is RewardKind.INFO:
         assert fit is not None
         return (
             "the env reports info values, not reward terms ("
@@ -1012,15 +1075,15 @@ def _summary(
 
 def _kind(
     goal: GoalReward | None, candidates: tuple[str, ...], sum_check: SumCheck, fit: InfoFit | None
-) -> str:
+) -> RewardKind:
     if goal is not None:
-        return "goal"
+        return RewardKind.GOAL
     unused = [k for k in candidates if k not in sum_check.terms and k not in sum_check.aliases]
     if candidates and sum_check.ok and not unused:
-        return "terms"
+        return RewardKind.TERMS
     if fit is not None and fit.ok and any(f.keys for f in fit.fits):
-        return "info"
-    return "terms" if candidates else "none"
+        return RewardKind.INFO
+    return RewardKind.TERMS if candidates else RewardKind.NONE
 
 
 def _report(env: Env, data: RandomRollout, seed: int, episodes: int | None) -> RewardReport:
@@ -1070,7 +1133,7 @@ def _report(env: Env, data: RandomRollout, seed: int, episodes: int | None) -> R
     kind = _kind(goal, candidates, sum_check, fit)
     terms: tuple[RewardTerm, ...] = ()
     info_values: tuple[InfoValue, ...] = ()
-    if kind == "terms":
+    if kind is RewardKind.TERMS:
         try:
             bound = _bind_weights(env, kwargs, summed, seed)
         except Exception as exc:  # the env's own code, replaying with a changed weight
@@ -1115,7 +1178,7 @@ def _report(env: Env, data: RandomRollout, seed: int, episodes: int | None) -> R
         summary=_summary(kind, data, reward_stats, sum_check, goal, fit, declared),
         goal=goal,
         info_values=info_values,
-        info_fit=fit if kind in ("info", "none") else None,
+        info_fit=fit if kind in (RewardKind.INFO, RewardKind.NONE) else None,
         info_keys=data.all_info_keys,
         declared_range=None if declared is None else declared[0],
         declared_by=None if declared is None else declared[1],
@@ -1146,10 +1209,10 @@ def reward_report(
     weights and termination facts are derived from it.
 
     Args:
-        env: the env returned by ``gymnasium.make`` (wrappers included), or any env whose
-            unwrapped env is a ``MujocoEnv``. It is stepped and reset (reset it again before
-            further use); its reward-weight attributes are changed during the weight replays
-            and restored afterwards.
+        env: the env returned by ``gymnasium.make`` (wrappers included), or any env holding
+            MuJoCo physics (`mjinspect.physics.find_physics`). It is stepped and reset (reset it
+            again before further use); its reward-weight attributes are changed during the
+            weight replays and restored afterwards.
         steps: rollout length for the sum check and the statistics; at least 1. The default
             ends at least one episode of every Gymnasium MuJoCo task (time limits ≤ 1000) and
             keeps Humanoid well under a second.
@@ -1160,12 +1223,14 @@ def reward_report(
             ``episodes`` episodes; if ``None``, over the episodes that ended within ``steps``.
 
     Returns:
-        `RewardReport`. ``terms`` are the info keys the sum check chose, with per-step
-        statistics and the weight kwarg tied to each by experiment (else ``None``);
-        ``sum_check.note`` says in one sentence what was found.
+        `RewardReport`. ``kind`` says how the reward is explained and ``summary`` says it in one
+        sentence. For kind ``terms``, ``terms`` are the info keys the sum check chose, with
+        per-step statistics and the weight kwarg tied to each by experiment (else ``None``);
+        otherwise ``terms`` is empty, ``info_values`` holds every scalar info value and
+        ``goal``/``info_fit`` what was found. ``sum_check`` is computed for every kind.
 
     Raises:
-        TypeError: the unwrapped env is not a ``MujocoEnv``.
+        TypeError: the env holds no MuJoCo physics.
         ValueError: ``steps`` or ``episodes`` is below 1.
     """
     _check_args(env, steps, episodes)
@@ -1191,7 +1256,7 @@ def reward_report_and_stats(
         ``(RewardReport, RolloutStats)``.
 
     Raises:
-        TypeError: the unwrapped env is not a ``MujocoEnv``.
+        TypeError: the env holds no MuJoCo physics.
         ValueError: ``steps`` or ``episodes`` is below 1.
     """
     _check_args(env, steps, episodes)

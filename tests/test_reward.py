@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+import io
 import warnings
 
 import gymnasium as gym
@@ -12,6 +14,7 @@ from gymnasium.spaces import Box
 from gymnasium.wrappers import TimeLimit
 
 from mjinspect.constructor import constructor_kwargs
+from mjinspect.render.markdown import render
 from mjinspect.report import to_jsonable
 from mjinspect.reward import (
     _decompose,
@@ -316,3 +319,308 @@ def test_custom_mujoco_env(tmp_path) -> None:
     assert term.max_episode_steps == 60
     assert 0.0 < term.early_termination_fraction < 1.0
     assert {"_get_obs", "step", "reset_model", "control_cost", "is_healthy"} <= set(report.source)
+
+
+# --------------------------------------------------------------------------- goal-conditioned
+
+REACH_XML = """
+<mujoco model="reach">
+  <option timestep="0.01"/>
+  <worldbody>
+    <body name="hand">
+      <joint name="hand_x" type="slide" axis="1 0 0"/>
+      <joint name="hand_y" type="slide" axis="0 1 0"/>
+      <geom type="sphere" size="0.02" mass="0.2"/>
+      <site name="tip"/>
+    </body>
+  </worldbody>
+  <actuator>
+    <motor joint="hand_x" ctrlrange="-1 1" ctrllimited="true" gear="0.5"/>
+    <motor joint="hand_y" ctrlrange="-1 1" ctrllimited="true" gear="0.5"/>
+  </actuator>
+</mujoco>
+"""
+
+# A threshold no env uses, so that finding it is finding it: reached when d < 0.0375 (strictly).
+THRESHOLD = 0.0375
+
+
+class ReachGoalEnv(MujocoEnv):
+    """A planar hand reaching a goal: a ``Dict`` observation (observation / achieved_goal /
+    desired_goal) and a GoalEnv-style ``compute_reward``, sparse (−1 unless the tip is closer
+    than `THRESHOLD` to the goal, then 0), dense (−‖achieved − desired‖) or "kitchen" (one goal
+    per key, +2 for each key within 0.2, inclusive, on a base of −1; goals the random policy
+    never reaches)."""
+
+    metadata = {"render_modes": ["human", "rgb_array", "depth_array"], "render_fps": 50}
+
+    def __init__(
+        self, xml_file: str, reward_type: str = "sparse", threshold: float = THRESHOLD, **kwargs
+    ) -> None:
+        self.reward_type = reward_type
+        self.threshold = threshold
+        self.goal = np.array([0.02, -0.01])
+        self.completed: list[str] = []  # changed by compute_reward, as Franka Kitchen's list is
+        box = Box(-np.inf, np.inf, shape=(2,), dtype=np.float64)
+        if reward_type == "kitchen":
+            goal_space = gym.spaces.Dict(
+                {"lid_*top*": Box(-np.inf, np.inf, shape=(1,)), "tip": box}
+            )
+        else:
+            goal_space = box
+        space = gym.spaces.Dict(
+            {
+                "observation": Box(-np.inf, np.inf, shape=(4,), dtype=np.float64),
+                "achieved_goal": goal_space,
+                "desired_goal": goal_space,
+            }
+        )
+        MujocoEnv.__init__(self, xml_file, 2, observation_space=space, **kwargs)
+
+    def _goals(self) -> tuple:
+        tip = self.data.site_xpos[0, :2].copy()
+        if self.reward_type != "kitchen":
+            return tip, self.goal.copy()
+        achieved = {"lid_*top*": self.data.qpos[:1].copy(), "tip": tip}
+        return achieved, {"lid_*top*": np.array([5.0]), "tip": np.array([3.0, 3.0])}
+
+    def _get_obs(self) -> dict:
+        achieved, desired = self._goals()
+        return {
+            "observation": np.concatenate((self.data.qpos, self.data.qvel)),
+            "achieved_goal": achieved,
+            "desired_goal": desired,
+        }
+
+    def compute_reward(self, achieved_goal, desired_goal, info):
+        if self.reward_type == "kitchen":
+            self.completed.clear()
+            for key in desired_goal:
+                if np.linalg.norm(achieved_goal[key] - desired_goal[key]) <= 0.2:
+                    self.completed.append(key)
+            return -1.0 + 2.0 * len(self.completed)
+        d = np.linalg.norm(achieved_goal - desired_goal, axis=-1)
+        if self.reward_type == "dense":
+            return -d
+        return -(d >= self.threshold).astype(np.float32)
+
+    def step(self, action):
+        self.do_simulation(action, self.frame_skip)
+        obs = self._get_obs()
+        info = {}
+        if self.reward_type != "kitchen":
+            info["is_success"] = float(np.linalg.norm(obs["achieved_goal"] - self.goal) < 0.05)
+        reward = self.compute_reward(obs["achieved_goal"], obs["desired_goal"], info)
+        return obs, reward, False, False, info
+
+    def reset_model(self):
+        qpos = self.init_qpos + self.np_random.uniform(-0.05, 0.05, size=2)
+        self.set_state(qpos, self.init_qvel)
+        return self._get_obs()
+
+
+def _reach_env(tmp_path, reward_type: str = "sparse", **kwargs) -> gym.Env:
+    path = tmp_path / "reach.xml"
+    path.write_text(REACH_XML)
+    return TimeLimit(ReachGoalEnv(str(path), reward_type, **kwargs), max_episode_steps=80)
+
+
+def test_sparse_goal_threshold_found(tmp_path) -> None:
+    report = reward_report(_reach_env(tmp_path), steps=300)
+    assert report.kind == "goal"
+    goal = report.goal
+    assert goal is not None and goal.ok, goal
+    assert (goal.steps, goal.mismatches, goal.max_abs_residual) == (300, 0, 0.0)
+    (part,) = goal.parts
+    assert (part.key, part.size, part.kind) == (None, 2, "sparse")
+    assert part.threshold == THRESHOLD and part.inclusive is False
+    assert (part.reached, part.not_reached) == (0.0, -1.0)
+    assert report.summary == (
+        "goal-conditioned: reward = compute_reward(achieved_goal, desired_goal, info), sparse: "
+        "-1 unless ‖achieved_goal − desired_goal‖ < 0.0375, then 0; it equals the env's reward "
+        "at every one of 300 rollout steps."
+    )
+    # No failed sum of terms: Fetch-like info ("is_success") holds no reward terms.
+    assert report.terms == () and not report.not_computed
+    assert [v.key for v in report.info_values] == ["is_success"]
+
+
+def test_the_found_threshold_is_the_envs(tmp_path) -> None:
+    # Another threshold: the report follows, so it is probed, not assumed.
+    (part,) = reward_report(_reach_env(tmp_path, threshold=0.123), steps=50).goal.parts
+    assert part.threshold == 0.123 and part.inclusive is False
+
+
+def test_dense_goal_is_negative_distance(tmp_path) -> None:
+    report = reward_report(_reach_env(tmp_path, "dense"), steps=200)
+    (part,) = report.goal.parts
+    assert (part.kind, part.form, part.scale) == ("dense", "negative_distance", 1.0)
+    assert report.goal.ok
+    assert "dense: −‖achieved_goal − desired_goal‖" in report.summary
+
+
+def test_dict_goal_probed_per_key(tmp_path) -> None:
+    env = _reach_env(tmp_path, "kitchen")
+    report = reward_report(env, steps=200)
+    goal = report.goal
+    assert goal.ok and goal.unreached == -1.0 and goal.additive is True
+    parts = {p.key: p for p in goal.parts}
+    assert set(parts) == {"lid_*top*", "tip"}
+    for part in parts.values():
+        assert (part.kind, part.threshold, part.inclusive) == ("sparse", 0.2, True)
+        assert (part.reached, part.not_reached) == (1.0, -1.0)
+    assert "+2 for each key k of lid_*top*, tip with" in report.summary
+    # the list compute_reward changes is as the rollout left it, not as the probes did
+    assert env.unwrapped.completed == []
+    markdown = render("partials/reward.md.j2", r=_EnvLike(report))
+    prose = markdown.split("### Source")[0]  # the source code shows the names verbatim
+    assert "lid\\_\\*top\\*" in prose and "lid_*top*" not in prose
+    assert "| ≤ 0.2 |" in markdown
+
+
+def test_goal_env_statistics_name_keys(tmp_path) -> None:
+    env = _reach_env(tmp_path)
+    report, stats = reward_report_and_stats(env, steps=120, seed=2)
+    assert stats.key == ("achieved_goal",) * 2 + ("desired_goal",) * 2 + ("observation",) * 4
+    assert stats.key_index == (0, 1, 0, 1, 0, 1, 2, 3)
+    # the same numbers as a plain loop over the flattened dicts
+    rng = np.random.default_rng(2)
+    actions = rng.uniform(-1, 1, size=(120, 2)).astype(np.float32)
+    keys = ("achieved_goal", "desired_goal", "observation")
+    flat = lambda o: np.concatenate([o[k] for k in keys])  # noqa: E731
+    seen = [flat(env.reset(seed=2)[0])]
+    for t in range(120):
+        obs, _, terminated, truncated, _ = env.step(actions[t])
+        seen.append(flat(obs))
+        if (terminated or truncated) and t < 119:
+            seen.append(flat(env.reset()[0]))
+    seen = np.array(seen)
+    np.testing.assert_allclose(stats.mean, seen.mean(axis=0), rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(stats.std, seen.std(axis=0), rtol=1e-9, atol=1e-15)
+    assert stats.min == tuple(seen.min(axis=0)) and stats.max == tuple(seen.max(axis=0))
+    assert stats.episode_lengths == (80,)
+    assert report.reward_stats.max <= 0.0
+
+
+def test_env_code_that_raises_is_reported(tmp_path) -> None:
+    env = _reach_env(tmp_path)
+
+    def broken(achieved_goal, desired_goal, info):
+        raise RuntimeError("compute_reward exploded")
+
+    env.unwrapped.compute_reward = broken
+    # the env's own step keeps its reward (it calls compute_reward from the class)
+    env.unwrapped.step = lambda action, inner=env.unwrapped: _step_without_compute(inner, action)
+    report = reward_report(env, steps=40)
+    assert report.kind == "none" and report.goal is None
+    assert len(report.not_computed) == 2
+    assert all("RuntimeError: compute_reward exploded" in p for p in report.not_computed)
+    assert report.summary.startswith("the env reports no reward terms in info")
+
+
+def _step_without_compute(env: ReachGoalEnv, action):
+    env.do_simulation(action, env.frame_skip)
+    return env._get_obs(), 0.5, False, False, {}
+
+
+# --------------------------------------------------------------------------- info values, no terms
+
+
+class InfoValuesEnv(TinyEnv):
+    """Meta-World's shape of info: values, not terms; the reward is 10 · in_place_reward and is
+    repeated as unscaled_reward; grasp_reward duplicates near_object; grasp_success is 1."""
+
+    def step(self, action):
+        self.do_simulation(action, self.frame_skip)
+        x = float(self.data.qpos[0])
+        near = abs(x - 0.1)
+        in_place = 1.0 / (1.0 + near)
+        reward = 10.0 * in_place
+        info = {
+            "success": float(near < 1e-12),
+            "near_object": near,
+            "grasp_success": 1.0,
+            "grasp_reward": near,
+            "in_place_reward": in_place,
+            "unscaled_reward": reward,
+        }
+        return self._get_obs(), reward, False, False, info
+
+
+def test_info_values_fitted_not_summed(tmp_path) -> None:
+    path = tmp_path / "tiny.xml"
+    path.write_text(TINY_XML)
+    report = reward_report(TimeLimit(InfoValuesEnv(str(path)), max_episode_steps=50), steps=200)
+    assert report.kind == "info" and report.terms == ()
+    fit = report.info_fit
+    assert fit.ok and fit.duplicates == {"grasp_reward": "near_object"}
+    assert fit.constants == {"success": 0.0, "grasp_success": 1.0}
+    best, other = fit.fits
+    assert (best.keys, best.weights, best.constant) == (("unscaled_reward",), (1.0,), 0.0)
+    assert (other.keys, other.weights, other.constant) == (("in_place_reward",), (10.0,), 0.0)
+    assert "reward = unscaled_reward at every one of 200 steps" in report.summary
+    assert "(equally: reward = 10·in_place_reward)" in report.summary
+    assert [v.key for v in report.info_values][:2] == ["success", "near_object"]
+
+
+class NoTermsEnv(TinyEnv):
+    """Adroit's shape of info: only a bool."""
+
+    def step(self, action):
+        obs, reward, terminated, truncated, _ = super().step(action)
+        return obs, reward, terminated, truncated, {"success": False}
+
+
+def test_no_terms_said_plainly(tmp_path) -> None:
+    path = tmp_path / "tiny.xml"
+    path.write_text(TINY_XML)
+    report = reward_report(TimeLimit(NoTermsEnv(str(path)), max_episode_steps=50), steps=200)
+    s = report.reward_stats
+    assert report.kind == "none" and report.terms == () and report.info_values == ()
+    assert report.summary == (
+        "the env reports no reward terms in info (its info: success); "
+        f"reward observed in [{s.min:.4g}, {s.max:.4g}] over 200 steps."
+    )
+    text = _terminal(report)
+    assert "do NOT sum" not in text and "The env reports no reward terms in info" in text
+
+
+def test_terms_that_fail_to_sum_stay_terms() -> None:
+    report = reward_report(_make("Ant-v4", use_contact_forces=True), steps=100)
+    assert report.kind == "terms" and not report.sum_check.ok and report.terms
+    assert "do NOT sum" in _terminal(report)
+
+
+def test_reward_report_validates_against_the_schema(tmp_path) -> None:
+    import jsonschema
+
+    from mjinspect.schema import shipped_schema
+
+    schema = shipped_schema()
+    validator = {"$defs": schema["$defs"], "$ref": "#/$defs/RewardReport"}
+    for reward_type in ("sparse", "kitchen"):
+        report = reward_report(_reach_env(tmp_path, reward_type), steps=30)
+        jsonschema.validate(to_jsonable(report), validator)
+    data = to_jsonable(report)
+    data["goal"]["parts"][0]["kind"] = "sparce"
+    with pytest.raises(jsonschema.ValidationError):
+        jsonschema.validate(data, validator)
+
+
+@dataclasses.dataclass(frozen=True)
+class _EnvLike:
+    """What the reward partial reads of an EnvReport."""
+
+    reward: object
+
+
+def _terminal(report) -> str:
+    from rich.console import Console
+
+    from mjinspect.render.terminal import reward_renderables
+
+    out = io.StringIO()
+    console = Console(file=out, width=200, color_system=None)
+    for part in reward_renderables(report):
+        console.print(part)
+    return out.getvalue()

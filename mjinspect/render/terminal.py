@@ -368,6 +368,26 @@ def _reward_explained(rw: RewardReport) -> list[RenderableType]:
     return out
 
 
+def reward_renderables(rw: RewardReport) -> list[RenderableType]:
+    """The reward section: terms and their sum check, or what else the reward was found to be;
+    what could not be computed; termination and reset facts."""
+    out: list[RenderableType] = []
+    out += _reward_terms(rw) if rw.kind == "terms" else _reward_explained(rw)
+    for problem in rw.not_computed:
+        out.append(f"[yellow]Not computed[/]: {escape(problem)}")
+    term = rw.termination
+    facts = [f"terminate_when_unhealthy {num(term.terminate_when_unhealthy)}"]
+    facts += [f"{k} {v}" for k, v in term.healthy_ranges.items()]
+    facts += [
+        f"max_episode_steps {num(term.max_episode_steps)}",
+        f"reset_noise_scale {num(term.reset_noise_scale)}",
+        f"early termination {num(100 * term.early_termination_fraction, 3)}% of "
+        f"{term.episodes} random episodes",
+    ]
+    out.append(Panel(escape("; ".join(facts)), title="Termination and reset", expand=False))
+    return out
+
+
 def _env_renderables(r: EnvReport) -> list[RenderableType]:
     out: list[RenderableType] = []
     if r.observation is not None:
@@ -409,20 +429,7 @@ def _env_renderables(r: EnvReport) -> list[RenderableType]:
             )
         out.append(t)
     if r.reward is not None:
-        rw = r.reward
-        out += _reward_terms(rw) if rw.kind == "terms" else _reward_explained(rw)
-        for problem in rw.not_computed:
-            out.append(f"[yellow]Not computed[/]: {escape(problem)}")
-        term = rw.termination
-        facts = [f"terminate_when_unhealthy {num(term.terminate_when_unhealthy)}"]
-        facts += [f"{k} {v}" for k, v in term.healthy_ranges.items()]
-        facts += [
-            f"max_episode_steps {num(term.max_episode_steps)}",
-            f"reset_noise_scale {num(term.reset_noise_scale)}",
-            f"early termination {num(100 * term.early_termination_fraction, 3)}% of "
-            f"{term.episodes} random episodes",
-        ]
-        out.append(Panel(escape("; ".join(facts)), title="Termination and reset", expand=False))
+        out += reward_renderables(r.reward)
     if r.stats is not None:
         s = r.stats
         lengths = s.episode_lengths
