@@ -1074,16 +1074,21 @@ def _summary(
 
 
 def _kind(
-    goal: GoalReward | None, candidates: tuple[str, ...], sum_check: SumCheck, fit: InfoFit | None
-) -> RewardKind:
+    goal: GoalReward | None,
+    candidates: tuple[str, ...],
+    sum_check: SumCheck,
+    fit: Callable[[], InfoFit | None],
+) -> tuple[RewardKind, InfoFit | None]:
+    """The kind of the reward, and the info fit when it was needed (``fit`` computes it)."""
     if goal is not None:
-        return RewardKind.GOAL
+        return RewardKind.GOAL, None
     unused = [k for k in candidates if k not in sum_check.terms and k not in sum_check.aliases]
     if candidates and sum_check.ok and not unused:
-        return RewardKind.TERMS
-    if fit is not None and fit.ok and any(f.keys for f in fit.fits):
-        return RewardKind.INFO
-    return RewardKind.TERMS if candidates else RewardKind.NONE
+        return RewardKind.TERMS, None
+    fitted = fit()
+    if fitted is not None and fitted.ok and any(f.keys for f in fitted.fits):
+        return RewardKind.INFO, fitted
+    return (RewardKind.TERMS, None) if candidates else (RewardKind.NONE, fitted)
 
 
 def _report(env: Env, data: RandomRollout, seed: int, episodes: int | None) -> RewardReport:
@@ -1129,8 +1134,7 @@ def _report(env: Env, data: RandomRollout, seed: int, episodes: int | None) -> R
     if compute is not None:
         goal, found = _goal_reward(compute, data, seed)
         problems.extend(found)
-    fit = _info_fit(data)
-    kind = _kind(goal, candidates, sum_check, fit)
+    kind, fit = _kind(goal, candidates, sum_check, lambda: _info_fit(data))
     terms: tuple[RewardTerm, ...] = ()
     info_values: tuple[InfoValue, ...] = ()
     if kind is RewardKind.TERMS:
@@ -1178,7 +1182,7 @@ def _report(env: Env, data: RandomRollout, seed: int, episodes: int | None) -> R
         summary=_summary(kind, data, reward_stats, sum_check, goal, fit, declared),
         goal=goal,
         info_values=info_values,
-        info_fit=fit if kind in (RewardKind.INFO, RewardKind.NONE) else None,
+        info_fit=fit,
         info_keys=data.all_info_keys,
         declared_range=None if declared is None else declared[0],
         declared_by=None if declared is None else declared[1],

@@ -17,6 +17,7 @@ Determinism: one ``numpy.random.default_rng(seed)`` draws every action, the firs
 
 from __future__ import annotations
 
+import enum
 import numbers
 import time
 from collections.abc import Callable
@@ -105,10 +106,11 @@ class RandomRollout:
 
 
 def is_real_scalar(value: object) -> bool:
-    """Whether an info value is one real number (bools and arrays are not)."""
+    """Whether an info value is one real number (bools, enums such as dm_env's ``StepType``, and
+    arrays are not)."""
     return (
         isinstance(value, (numbers.Real, np.number))
-        and not isinstance(value, (bool, np.bool_))
+        and not isinstance(value, (bool, np.bool_, enum.Enum))
         and np.ndim(value) == 0
     )
 

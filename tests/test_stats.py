@@ -11,6 +11,7 @@ import pytest
 
 from mjinspect.stats import (
     episode_bounds,
+    is_real_scalar,
     random_actions,
     random_policy_return,
     random_rollout,
@@ -192,3 +193,14 @@ def test_dict_with_a_non_box_leaf_says_which_key() -> None:
     env.observation_space = gym.spaces.Dict({"n": gym.spaces.Discrete(3)})
     with pytest.raises(TypeError, match="key 'n' is a Discrete space"):
         rollout_stats(env, steps=3, seed=0)
+
+
+def test_real_scalars_are_numbers_not_labels() -> None:
+    import enum
+
+    class StepType(enum.IntEnum):  # dm_env's, as shimmy puts it in info
+        FIRST = 0
+        MID = 1
+
+    assert is_real_scalar(1.5) and is_real_scalar(np.float32(2.0)) and is_real_scalar(3)
+    assert not any(map(is_real_scalar, [True, np.bool_(False), StepType.MID, np.zeros(2)]))
