@@ -522,6 +522,7 @@ class RolloutStats:
     steps_per_second: float
     key: tuple[str, ...] = ()
     key_index: tuple[int, ...] = ()
+    stopped: str | None = None  # why the rollout made fewer than the steps asked (the env raised)
 
 
 # --------------------------------------------------------------------------- the whole report

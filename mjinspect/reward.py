@@ -1092,7 +1092,7 @@ def _kind(
 
 
 def _report(env: Env, data: RandomRollout, seed: int, episodes: int | None) -> RewardReport:
-    problems: list[str] = []
+    problems: list[str] = [] if data.stopped is None else [f"the rollout: {data.stopped}"]
     try:
         kwargs = constructor_arguments(env)
     except TypeError:  # not a MujocoEnv: no constructor kwargs to read

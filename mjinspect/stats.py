@@ -98,6 +98,7 @@ class RandomRollout:
     obs_keys: ObsKeys | None = None
     infos: tuple[dict, ...] = ()  # every step's info dict, when recorded
     all_info_keys: tuple[str, ...] = ()  # every key of the first step's info, scalar or not
+    stopped: str | None = None  # why the rollout ended before its steps (the env raised)
 
     @property
     def step_observations(self) -> np.ndarray:
@@ -164,11 +165,13 @@ def random_rollout(env: Env, *, steps: int, seed: int, record_info: bool = False
 
     Returns:
         `RandomRollout`; ``info_keys``, ``infos`` and ``all_info_keys`` are empty unless
-        ``record_info``.
+        ``record_info``. When the env raises in a step or reset after the first step, the
+        rollout keeps the steps made before it (fewer than ``steps``) and ``stopped`` says why.
 
     Raises:
         ValueError: ``steps`` is below 1.
         TypeError: the observations are neither arrays nor a ``Dict`` of ``Box`` leaves.
+        Exception: whatever the env raised in its first reset or step.
     """
     if steps < 1:
         raise ValueError(f"steps must be at least 1, got {steps}")
@@ -191,36 +194,45 @@ def random_rollout(env: Env, *, steps: int, seed: int, record_info: bool = False
     nan = float("nan")
     last = steps - 1
     start = time.perf_counter()
-    for t in range(steps):
-        obs, reward, term, trunc, info = step(sample() if actions is None else actions[t])
-        step_obs[t] = obs if obs_keys is None else flat(obs)
-        rewards[t] = reward
-        if record_info:
-            if t == 0:
-                all_keys = tuple(str(k) for k in info)
-                keys = tuple(k for k, v in info.items() if is_real_scalar(v))
-                values = np.empty((steps, len(keys)), dtype=np.float64)
-            values[t] = [info.get(k, nan) for k in keys]
-            infos.append(info)
-        if term or trunc:
-            terminated[t] = term
-            truncated[t] = trunc
-            if t < last:
-                reset_obs.append(flat(reset()[0]))
+    made, stopped = 0, None
+    try:
+        for t in range(steps):
+            obs, reward, term, trunc, info = step(sample() if actions is None else actions[t])
+            step_obs[t] = obs if obs_keys is None else flat(obs)
+            rewards[t] = reward
+            if record_info:
+                if t == 0:
+                    all_keys = tuple(str(k) for k in info)
+                    keys = tuple(k for k, v in info.items() if is_real_scalar(v))
+                    values = np.empty((steps, len(keys)), dtype=np.float64)
+                values[t] = [info.get(k, nan) for k in keys]
+                infos.append(info)
+            made = t + 1
+            if term or trunc:
+                terminated[t] = term
+                truncated[t] = trunc
+                if t < last:
+                    reset_obs.append(flat(reset()[0]))
+    except Exception as exc:  # the env's own step or reset: keep the steps made before it
+        if made == 0:
+            raise
+        message = " ".join(str(exc).split())[:200]
+        stopped = f"the env raised {type(exc).__name__} after {made} of {steps} steps: {message}"
     seconds = time.perf_counter() - start
-    observations = np.concatenate((np.asarray(reset_obs, dtype=np.float64), step_obs))
+    observations = np.concatenate((np.asarray(reset_obs, dtype=np.float64), step_obs[:made]))
     return RandomRollout(
         observations,
-        rewards,
-        terminated,
-        truncated,
+        rewards[:made],
+        terminated[:made],
+        truncated[:made],
         keys,
-        values,
+        values[:made],
         seconds,
         rng,
         obs_keys=obs_keys,
-        infos=tuple(infos),
+        infos=tuple(infos[:made]),
         all_info_keys=all_keys,
+        stopped=stopped,
     )
 
 
@@ -257,6 +269,7 @@ def summarize(rollout: RandomRollout, *, seed: int) -> RolloutStats:
         steps_per_second=steps / rollout.seconds if rollout.seconds > 0 else float("inf"),
         key=key,
         key_index=key_index,
+        stopped=rollout.stopped,
     )
 
 

@@ -624,3 +624,28 @@ def _terminal(report) -> str:
     for part in reward_renderables(report):
         console.print(part)
     return out.getvalue()
+
+
+class FailingTinyEnv(TinyEnv):
+    """Its step raises after 30 steps since construction."""
+
+    made = 0
+
+    def step(self, action):
+        if self.made == 30:
+            raise FloatingPointError("qacc is NaN")
+        self.made += 1
+        return super().step(action)
+
+
+def test_rollout_that_raises_is_reported_not_raised(tmp_path) -> None:
+    path = tmp_path / "tiny.xml"
+    path.write_text(TINY_XML)
+    env = TimeLimit(FailingTinyEnv(str(path)), max_episode_steps=60)
+    report, stats = reward_report_and_stats(env, steps=100)
+    assert stats.steps == 30 and report.sum_check.steps == 30
+    assert report.kind == "terms" and report.sum_check.ok
+    assert report.not_computed[0] == (
+        "the rollout: the env raised FloatingPointError after 30 of 100 steps: qacc is NaN"
+    )
+    assert "Not computed: the rollout" in _terminal(report)

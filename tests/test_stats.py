@@ -204,3 +204,28 @@ def test_real_scalars_are_numbers_not_labels() -> None:
 
     assert is_real_scalar(1.5) and is_real_scalar(np.float32(2.0)) and is_real_scalar(3)
     assert not any(map(is_real_scalar, [True, np.bool_(False), StepType.MID, np.zeros(2)]))
+
+
+class _FailsAtStep(_NestedDictEnv):
+    """Raises in its sixth step since construction, as env code can (a simulation that went
+    unstable)."""
+
+    steps_made = 0
+
+    def step(self, action):
+        if self.steps_made == 5:
+            raise RuntimeError("simulation unstable")
+        self.steps_made += 1
+        return super().step(action)
+
+
+def test_env_that_raises_keeps_the_steps_made() -> None:
+    env = _FailsAtStep()
+    stats = rollout_stats(env, steps=10, seed=0)
+    # 5 steps made: an episode of 4 (truncated, then reset) and one more
+    assert stats.steps == 5 and stats.episode_lengths == (4,)
+    assert stats.stopped == "the env raised RuntimeError after 5 of 10 steps: simulation unstable"
+    assert stats.max[-2] == 4.0 and stats.min[-2] == 0.0  # b[0]: t of each observation seen
+    assert len(stats.mean) == 6
+    with pytest.raises(RuntimeError, match="unstable"):  # nothing made: nothing to report
+        random_rollout(env, steps=3, seed=0)

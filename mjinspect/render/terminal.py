@@ -447,6 +447,7 @@ def _env_renderables(r: EnvReport) -> list[RenderableType]:
         out.append(
             f"Random policy: {s.steps} steps (seed {s.seed}), {len(lengths)} episodes, "
             f"mean length {mean_len}, {num(s.steps_per_second, 3)} env steps/s.{flattened}"
+            + (f" [yellow]The rollout stopped early[/]: {escape(s.stopped)}." if s.stopped else "")
         )
     return out
 
