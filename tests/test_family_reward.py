@@ -14,6 +14,7 @@ import importlib
 import importlib.util
 import io
 
+import gymnasium as gym
 import jsonschema
 import mujoco
 import numpy as np
@@ -31,16 +32,38 @@ from mjinspect.targets import load
 STEPS = 150
 
 
+# Importing a family's package registers hundreds of ids; the other tests expect Gymnasium's
+# registry as it is, so an id is registered only while the test that builds it runs.
+_SPECS: dict[str, gym.envs.registration.EnvSpec] = {}
+
+
+def _spec(package: str, env_id: str) -> gym.envs.registration.EnvSpec | None:
+    if env_id not in _SPECS:
+        before = dict(gym.registry)
+        try:
+            importlib.import_module(package)  # registers its ids the first time only
+            _SPECS.update({k: v for k, v in gym.registry.items() if k not in before})
+        finally:
+            gym.registry.clear()
+            gym.registry.update(before)
+    return _SPECS.get(env_id) or gym.registry.get(env_id)
+
+
 @pytest.fixture
 def described():
     """``described(package, env_id, **kwargs)``: the reward report of a seeded rollout, checked
-    to render in every format, and the loaded target (closed after the test)."""
-    opened = []
+    to render in every format, and the loaded target (closed, and its id unregistered, after the
+    test)."""
+    opened, added = [], []
 
     def describe(package: str, env_id: str, **kwargs) -> tuple[RewardReport, object]:
         if importlib.util.find_spec(package) is None:
             pytest.skip(f"{package} is not installed")
-        importlib.import_module(package)
+        spec = _spec(package, env_id)
+        assert spec is not None, f"{package} registers no {env_id}"
+        if env_id not in gym.registry:
+            gym.registry[env_id] = spec
+            added.append(env_id)
         try:
             loaded = load(env_id, kwargs)
         except UserError as exc:
@@ -53,6 +76,8 @@ def described():
     yield describe
     for loaded in opened:
         loaded.close()
+    for env_id in added:
+        gym.registry.pop(env_id, None)
 
 
 def _renders(report: RewardReport) -> None:
