@@ -229,3 +229,20 @@ def test_env_that_raises_keeps_the_steps_made() -> None:
     assert len(stats.mean) == 6
     with pytest.raises(RuntimeError, match="unstable"):  # nothing made: nothing to report
         random_rollout(env, steps=3, seed=0)
+
+
+class _Holder:
+    def __init__(self, stats) -> None:
+        self.stats = stats
+
+
+def test_markdown_names_keys_only_for_a_dict() -> None:
+    from mjinspect.render.markdown import render
+
+    box = render("partials/stats.md.j2", r=_Holder(rollout_stats(_make("Reacher-v5"), steps=5)))
+    assert "env steps per second" in box and ".\n\n| index | mean | std | min | max |\n" in box
+    text = render("partials/stats.md.j2", r=_Holder(rollout_stats(_NestedDictEnv(), steps=4)))
+    assert "| index | key | index in key | mean | std | min | max |" in text
+    assert "| 4 | b | 0 |" in text and "| 3 | a/d | 0 |" in text
+    stopped = render("partials/stats.md.j2", r=_Holder(rollout_stats(_FailsAtStep(), steps=9)))
+    assert "The rollout stopped early: the env raised RuntimeError after 5 of 9 steps" in stopped
