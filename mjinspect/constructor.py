@@ -14,19 +14,7 @@ from typing import Any
 
 import numpy as np
 from gymnasium import Env
-from gymnasium.envs.mujoco import MujocoEnv
 from gymnasium.wrappers import TimeLimit
-
-
-def unwrapped_mujoco_env(env: Env) -> MujocoEnv:
-    """The ``MujocoEnv`` under ``env``'s wrappers; raises ``TypeError`` for any other env."""
-    inner = env.unwrapped
-    if not isinstance(inner, MujocoEnv):
-        raise TypeError(
-            "env must be a Gymnasium env whose unwrapped env is a "
-            f"gymnasium.envs.mujoco.MujocoEnv, got {type(inner).__name__}"
-        )
-    return inner
 
 
 @dataclass(frozen=True)
@@ -38,14 +26,30 @@ class Kwarg:
     attribute: str | None  # the instance attribute that stores it, if any
 
 
+# Classes whose ``__init__`` parameters are the framework's, not the task's.
+_FRAMEWORK_MODULES = ("gymnasium.core", "gymnasium.envs.mujoco.mujoco_env", "gymnasium.utils")
+
+
+def task_classes(inner: Any) -> list[type]:
+    """The classes of the unwrapped env that define an ``__init__`` of the task's own: every
+    class of its MRO but ``object``, typing's and Gymnasium's framework classes (``Env``,
+    ``MujocoEnv``, ``EzPickle``)."""
+    out = []
+    for cls in type(inner).__mro__:
+        module = getattr(cls, "__module__", "") or ""
+        if cls is object or module == "typing" or module.startswith(_FRAMEWORK_MODULES):
+            continue
+        if "__init__" in vars(cls):
+            out.append(cls)
+    return out
+
+
 def constructor_arguments(env: Env) -> dict[str, Kwarg]:
     """Every named ``__init__`` parameter of the env's classes (see `constructor_kwargs`)."""
-    inner = unwrapped_mujoco_env(env)
+    inner = env.unwrapped
     spec_kwargs = dict(env.spec.kwargs) if env.spec is not None else {}
     found: dict[str, Kwarg] = {}
-    for cls in type(inner).__mro__:
-        if cls is MujocoEnv or not issubclass(cls, MujocoEnv) or "__init__" not in vars(cls):
-            continue
+    for cls in task_classes(inner):
         for param in inspect.signature(cls.__init__).parameters.values():
             if param.name == "self" or param.name in found:
                 continue
@@ -70,25 +74,26 @@ def plain(value: Any) -> Any:
         return value.item()
     if isinstance(value, (list, tuple)):
         return (list if isinstance(value, list) else tuple)(plain(v) for v in value)
-    return value
+    if isinstance(value, dict):
+        return {str(k): plain(v) for k, v in value.items()}
+    if value is None or isinstance(value, (bool, int, float, str)):
+        return value
+    return f"<{type(value).__name__}>"  # an object (shimmy's dm_control env): named, not dumped
 
 
 def constructor_kwargs(env: Env) -> dict[str, Any]:
     """The env constructor's keyword arguments and the values in use.
 
     Args:
-        env: a Gymnasium env whose unwrapped env is a ``MujocoEnv``.
+        env: any Gymnasium env.
 
     Returns:
         ``{name: value}`` for every named parameter of the ``__init__`` of the unwrapped env's
-        class and its ``MujocoEnv``-subclass bases (``MujocoEnv``'s own parameters excluded): the
+        class and its bases (Gymnasium's framework classes such as ``MujocoEnv`` excluded): the
         stored ``_<name>`` attribute if there is one, else ``env.spec.kwargs[name]``, else the
-        default.
-
-    Raises:
-        TypeError: the unwrapped env is not a ``MujocoEnv``.
+        default; values as plain Python (an object is named by its type).
     """
-    return {name: kw.value for name, kw in constructor_arguments(env).items()}
+    return {name: plain(kw.value) for name, kw in constructor_arguments(env).items()}
 
 
 def max_episode_steps(env: Env) -> int | None:

@@ -13,18 +13,18 @@ import textwrap
 from collections.abc import Callable
 
 from gymnasium import Env
-from gymnasium.envs.mujoco import MujocoEnv
 
-from mjinspect.constructor import unwrapped_mujoco_env
+from mjinspect.constructor import task_classes
 
 
-def _member(cls: type, name: str) -> Callable | None:
-    """The function behind ``cls.<name>`` if a ``MujocoEnv`` class in its MRO defines it."""
+def _member(cls: type, name: str, own: list[type]) -> Callable | None:
+    """The function behind ``cls.<name>`` if one of the task's own classes ``own`` defines it
+    (not Gymnasium's framework classes)."""
     if hasattr(Env, name):
         return None
     for owner in cls.__mro__:
         if name in vars(owner):
-            if not issubclass(owner, MujocoEnv):
+            if owner not in own:
                 return None
             member = vars(owner)[name]
             if isinstance(member, property):
@@ -49,18 +49,19 @@ def env_source(env: Env) -> dict[str, str]:
     """Source text of the env's observation, step, reset and reward code.
 
     Starting from ``_get_obs``, ``step`` and ``reset_model`` of the unwrapped env, every
-    ``self.<name>`` that is a method or property defined on a ``MujocoEnv`` class of its MRO, and
-    every plain function of the same module called by name, is followed recursively. The
-    ``gymnasium.Env`` API (``render``, ``close`` …) is not followed.
+    ``self.<name>`` that is a method or property defined on one of the task's own classes (not
+    Gymnasium's framework classes), and every plain function of the same module called by name,
+    is followed recursively. The ``gymnasium.Env`` API (``render``, ``close`` …) is not followed.
 
     Args:
-        env: a Gymnasium env whose unwrapped env is a ``MujocoEnv``.
+        env: any Gymnasium env.
 
     Returns:
         ``{name: dedented source}`` in discovery order; a member whose source Python cannot find
         is left out.
     """
-    cls = type(unwrapped_mujoco_env(env))
+    cls = type(env.unwrapped)
+    own = task_classes(env.unwrapped)
     roots = ("_get_obs", "step", "reset_model")
     sources: dict[str, str] = {}
     queue: list[tuple[str, Callable]] = []
@@ -88,7 +89,7 @@ def env_source(env: Env) -> dict[str, str]:
                 and node.value.id == "self"
             ):
                 ref = node.attr
-                found = _member(cls, ref)
+                found = _member(cls, ref, own)
             elif isinstance(node, ast.Name) and isinstance(node.ctx, ast.Load):
                 ref = node.id
                 candidate = getattr(func, "__globals__", {}).get(ref)

@@ -6,7 +6,6 @@ import warnings
 
 import gymnasium as gym
 import numpy as np
-import pytest
 from gymnasium.wrappers import TimeLimit
 
 from mjinspect.constructor import (
@@ -14,7 +13,7 @@ from mjinspect.constructor import (
     constructor_kwargs,
     max_episode_steps,
     plain,
-    unwrapped_mujoco_env,
+    task_classes,
 )
 
 
@@ -55,8 +54,18 @@ def test_time_limit_from_the_spec_or_the_wrapper():
     assert max_episode_steps(TimeLimit(bare, max_episode_steps=12)) == 12
 
 
-def test_only_mujoco_envs():
-    env = _make("Reacher-v5")
-    assert unwrapped_mujoco_env(env) is env.unwrapped
-    with pytest.raises(TypeError, match="MujocoEnv"):
-        constructor_kwargs(gym.make("CartPole-v1"))
+def test_the_tasks_own_classes_not_the_frameworks():
+    assert [c.__name__ for c in task_classes(_make("Reacher-v5").unwrapped)] == ["ReacherEnv"]
+    # any env: CartPole's own parameters (render_mode, sutton_barto_reward)
+    assert set(constructor_kwargs(gym.make("CartPole-v1"))) == {
+        "render_mode",
+        "sutton_barto_reward",
+    }
+
+
+def test_objects_among_the_kwargs_are_named_by_type():
+    assert plain({"env": object(), "w": np.float32(0.5), "v": np.arange(2)}) == {
+        "env": "<object>",
+        "w": 0.5,
+        "v": [0, 1],
+    }

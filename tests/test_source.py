@@ -5,7 +5,6 @@ from __future__ import annotations
 import warnings
 
 import gymnasium as gym
-import pytest
 
 from mjinspect.source import env_source
 
@@ -24,6 +23,6 @@ def test_source_follows_reward_code() -> None:
         assert f"def {name}(" in text
 
 
-def test_a_non_mujoco_env_is_refused() -> None:
-    with pytest.raises(TypeError, match="MujocoEnv"):
-        env_source(gym.make("CartPole-v1"))
+def test_any_env_has_its_own_classes_followed() -> None:
+    sources = env_source(gym.make("CartPole-v1"))
+    assert "step" in sources and "def step(" in sources["step"]
