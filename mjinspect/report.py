@@ -237,12 +237,32 @@ class Term:
 
 
 @dataclass(frozen=True)
+class Derivation:
+    """A quantity MuJoCo derives from ``MjData`` for an entity (``obj_type`` body, site or geom):
+    ``velocity`` (its Jacobian times ``qvel``, world frame; component 0–2 angular, 3–5 linear),
+    ``euler`` (Euler angles of its rotation matrix in the Tait–Bryan convention ``axes``),
+    ``relative`` (its position minus the ``ref`` entity's, in the ``ref`` entity's frame) or
+    ``distance`` (to the ``ref`` entity)."""
+
+    kind: str
+    obj_type: str
+    obj: int
+    label: str
+    component: int
+    ref_type: str | None = None
+    ref: int | None = None
+    ref_label: str | None = None
+    axes: str | None = None
+
+
+@dataclass(frozen=True)
 class ObsRow:
     """Where one observation index comes from.
 
     ``field``/``element`` name the flat element of ``MjData.<field>`` that feeds it. ``transform``
     is one of identity, sin, cos, clip, difference (times ``scale`` when given), scale, indicator
-    (``threshold``), linear (``terms``, plus ``offset``),
+    (``threshold``), linear (``terms``, plus ``offset``), derived (``scale`` times a quantity
+    MuJoCo derives, ``derivation``, less ``derivation_minus`` when given),
     attribute (an env attribute that is not in ``MjData``: ``source``), previous (the previous
     step's value of index ``source`` of the same key), constant (``offset``), or
     ``unattributed`` (then ``field``, ``element``, ``entity`` … are None: never guessed, and
@@ -270,6 +290,8 @@ class ObsRow:
     noise: float | None = None
     note: str | None = None
     threshold: float | None = None  # indicator rows: obs = 1 if field[element] > threshold else 0
+    derivation: Derivation | None = None  # derived rows: obs = scale · (derivation − minus)
+    derivation_minus: Derivation | None = None
 
 
 @dataclass(frozen=True)

@@ -35,6 +35,8 @@ import mujoco
 import numpy as np
 
 from mjinspect.errors import LayoutError
+from mjinspect.observation.derived import component_name, fit_derived
+from mjinspect.observation.derived import unit as derived_unit
 from mjinspect.observation.fields import Field, Semantics, catalogue, flat, random_state
 from mjinspect.observation.sources import attributes, history
 from mjinspect.physics import (
@@ -503,8 +505,64 @@ def derive(env: gymnasium.Env) -> Derived:
             note = _why(picked.size, bool(hidden[i]), bool(spread[i] > 0))
             row = _unattributed(i, note)
         rows.append(dataclasses.replace(row, index=within, key=key.name))
+    rows = _derived_rows(obs, rows, elements, fields, depends, spread, copies, held)
     not_probed = {fields[fi].name: why for fi, why in raised.items()}
     return Derived(tuple(rows), not_probed, spread)
+
+
+_ENTITY_KIND = {"nbody": "body", "nsite": "site", "ngeom": "geom"}
+
+
+def _derived_rows(
+    obs: Observed,
+    rows: list[ObsRow],
+    elements: Sequence[tuple[int, int]],
+    fields: Sequence[Field],
+    depends: np.ndarray,
+    spread: np.ndarray,
+    copies: dict[int, int],
+    held: dict,
+) -> list[ObsRow]:
+    """Rows still unattributed, tried against quantities MuJoCo derives (`derived`)."""
+    todo = [
+        i
+        for i, r in enumerate(rows)
+        if r.transform == "unattributed" and spread[i] == 0 and i not in copies and i not in held
+    ]
+    if not todo:
+        return rows
+    involved: dict[int, list[tuple[str, int]]] = {}
+    for i in todo:
+        ents = []
+        for n in np.flatnonzero(depends[i]):
+            fi, element = elements[n]
+            kind = _ENTITY_KIND.get(fields[fi].size)
+            if kind is not None:
+                ents.append((kind, element // fields[fi].width))
+        involved[i] = ents
+    model, data = obs.physics.model, obs.physics.data
+    saved = snapshot(model, data)
+    try:
+        with np.errstate(all="ignore"):
+            found = fit_derived(model, data, obs.observe, todo, involved)
+    finally:
+        restore(model, data, saved)
+    out = list(rows)
+    for i, (quantity, minus, scale) in found.items():
+        r = out[i]
+        out[i] = dataclasses.replace(
+            r,
+            transform="derived",
+            entity=quantity.label,
+            entity_type=quantity.obj_type,
+            component=component_name(quantity),
+            unit=derived_unit(quantity),
+            scale=None if scale == 1.0 else scale,
+            derivation=quantity,
+            derivation_minus=minus,
+            note=None,
+        )
+    return out
 
 
 _MAX_TERMS = 8  # elements a linear combination may weigh

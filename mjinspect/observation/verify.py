@@ -17,6 +17,7 @@ import gymnasium
 import mujoco
 import numpy as np
 
+from mjinspect.observation.derived import evaluate
 from mjinspect.observation.fields import flat, random_state
 from mjinspect.observation.probe import derive, observed
 from mjinspect.observation.sources import resolve
@@ -53,6 +54,12 @@ def rebuild(rows: Sequence[ObsRow], data: mujoco.MjData) -> np.ndarray:
         if row.transform == "linear" and row.terms is not None:
             total = sum(t.weight * read(t.field, t.element) for t in row.terms)
             out[position] = total + (row.offset or 0.0)
+            continue
+        if row.transform == "derived" and row.derivation is not None:
+            value = evaluate(data.model, data, row.derivation)
+            if row.derivation_minus is not None:
+                value -= evaluate(data.model, data, row.derivation_minus)
+            out[position] = value * (row.scale if row.scale is not None else 1.0)
             continue
         if row.field is None or row.element is None:
             continue
