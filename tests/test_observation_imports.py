@@ -26,6 +26,7 @@ print("\\n".join(sorted(name for name in sys.modules if name.startswith("mjinspe
 def test_the_package_has_the_modules_it_documents():
     assert [p.name for p in MODULES] == [
         "__init__.py",
+        "derived.py",
         "fields.py",
         "probe.py",
         "sources.py",

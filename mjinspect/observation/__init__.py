@@ -8,6 +8,9 @@ Nothing is typed in per env: the layout is found by probing.
 - `fields`: the ``MjData`` field catalogue, and what one element of a field is (entity, component,
   unit) in a live model.
 - `probe`: `derive_layout`, by writing chosen values into ``MjData`` and fitting transforms.
+- `sources`: indices fed by an env attribute or by the previous step's observation.
+- `derived`: indices MuJoCo derives (Jacobian velocities, Euler angles, positions in another
+  frame, distances), fitted on physically consistent states.
 - `verify`: `rebuild`, `verify_layout` on random states, `mark_dead`, and `observation_report`,
   which derives, verifies (refusing a layout that does not rebuild the observation) and marks.
 

@@ -124,6 +124,12 @@ def candidates(model: mujoco.MjModel, involved: Sequence[tuple[str, int]]) -> li
             for axes in EULER_AXES:
                 out += [Derivation("euler", kind, obj, label, c, axes=axes) for c in range(3)]
     seen = list(dict.fromkeys(involved))
+    if not seen:  # nothing to go by (a field the env raised on, a saturated clip): all bodies
+        out += [
+            Derivation("distance", "body", a, name["body"](a)[0], 0, "body", r, name["body"](r)[0])
+            for a in range(1, model.nbody)
+            for r in range(a + 1, model.nbody)
+        ]
     for a_kind, a in seen:
         for r_kind, r in seen:
             if (a_kind, a) == (r_kind, r):
@@ -163,8 +169,9 @@ def fit_derived(
     observe: Callable[[], np.ndarray],
     indices: Sequence[int],
     involved: dict[int, list[tuple[str, int]]],
-) -> dict[int, tuple[Derivation, Derivation | None, float]]:
-    """Which of ``indices`` equal ``scale · q`` or ``scale · (q1 − q2)`` for derived quantities.
+) -> dict[int, tuple[Derivation, Derivation | None, float, tuple[float, float] | None]]:
+    """Which of ``indices`` equal ``scale · q`` or ``scale · (q1 − q2)`` for derived quantities,
+    clipped where the index saturates.
 
     Args:
         model, data: the physics (``data`` is overwritten: restore it afterwards).
@@ -173,7 +180,7 @@ def fit_derived(
         involved: per index, the (kind, id) entities whose elements it depends on.
 
     Returns:
-        ``{index: (quantity, subtracted quantity or None, scale)}``.
+        ``{index: (quantity, subtracted quantity or None, scale, clip bounds or None)}``.
     """
     if not indices:
         return {}
@@ -193,16 +200,32 @@ def fit_derived(
         return {}
     y_all, c_all = np.array(ys), np.array(cs)
     finite = np.all(np.isfinite(c_all), axis=0)
-    out: dict[int, tuple[Derivation, Derivation | None, float]] = {}
+    out: dict[int, tuple[Derivation, Derivation | None, float, tuple[float, float] | None]] = {}
     for col, index in enumerate(indices):
         y = y_all[:, col]
         if not np.all(np.isfinite(y)) or np.ptp(y) == 0:
             continue
-        found = _single(y, c_all, finite) or _pair(y, c_all, cands, finite)
+        clip = _saturation(y)
+        found = _single(y, c_all, finite, clip) or (
+            _pair(y, c_all, cands, finite) if clip is None else None
+        )
         if found is not None:
             a, b, scale = found
-            out[index] = (cands[a], cands[b] if b is not None else None, scale)
+            out[index] = (cands[a], cands[b] if b is not None else None, scale, clip)
     return out
+
+
+def _saturation(y: np.ndarray) -> tuple[float, float] | None:
+    """Clip bounds where ``y`` sits at its minimum or maximum on several states (Meta-World's
+    ``clip(distance / 0.1, 0, 1)``), else None."""
+    lo, hi = float(y.min()), float(y.max())
+    at_lo, at_hi = int(np.sum(y == lo)), int(np.sum(y == hi))
+    if at_lo < 2 and at_hi < 2:
+        return None
+    inside = int(np.sum((y > lo) & (y < hi)))
+    if inside < 3:
+        return None
+    return (lo if at_lo >= 2 else -math.inf, hi if at_hi >= 2 else math.inf)
 
 
 def _scale(y: np.ndarray, c: np.ndarray) -> np.ndarray:
@@ -217,9 +240,16 @@ def _ok(y: np.ndarray, fitted: np.ndarray) -> np.ndarray:
     return np.all(np.abs(fitted - y[:, None]) <= _RTOL * ref + 1e-12, axis=0)
 
 
-def _single(y: np.ndarray, c: np.ndarray, finite: np.ndarray) -> tuple[int, None, float] | None:
-    s = _scale(y, c)
-    good = _ok(y, c * s) & finite & (s != 0)
+def _single(
+    y: np.ndarray, c: np.ndarray, finite: np.ndarray, clip: tuple[float, float] | None = None
+) -> tuple[int, None, float] | None:
+    if clip is None:
+        s = _scale(y, c)
+        good = _ok(y, c * s) & finite & (s != 0)
+    else:  # the scale from the states inside the bounds, then the clip checked on all
+        inside = (y > clip[0]) & (y < clip[1])
+        s = _scale(y[inside], c[inside])
+        good = _ok(y, np.clip(c * s, *clip)) & finite & (s != 0)
     hits = np.flatnonzero(good)
     if hits.size == 0:
         return None

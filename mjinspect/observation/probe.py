@@ -527,7 +527,11 @@ def _derived_rows(
     todo = [
         i
         for i, r in enumerate(rows)
-        if r.transform == "unattributed" and spread[i] == 0 and i not in copies and i not in held
+        # a constant is checked too: one that varies on these states is not constant
+        if r.transform in ("unattributed", "constant")
+        and spread[i] == 0
+        and i not in copies
+        and i not in held
     ]
     if not todo:
         return rows
@@ -548,11 +552,13 @@ def _derived_rows(
     finally:
         restore(model, data, saved)
     out = list(rows)
-    for i, (quantity, minus, scale) in found.items():
+    for i, (quantity, minus, scale, clip) in found.items():
         r = out[i]
         out[i] = dataclasses.replace(
             r,
             transform="derived",
+            clip=clip,
+            offset=None,
             entity=quantity.label,
             entity_type=quantity.obj_type,
             component=component_name(quantity),

@@ -59,7 +59,10 @@ def rebuild(rows: Sequence[ObsRow], data: mujoco.MjData) -> np.ndarray:
             value = evaluate(data.model, data, row.derivation)
             if row.derivation_minus is not None:
                 value -= evaluate(data.model, data, row.derivation_minus)
-            out[position] = value * (row.scale if row.scale is not None else 1.0)
+            value *= row.scale if row.scale is not None else 1.0
+            if row.clip is not None:
+                value = min(max(value, row.clip[0]), row.clip[1])
+            out[position] = value
             continue
         if row.field is None or row.element is None:
             continue
@@ -112,8 +115,10 @@ def check_layout(
     normalized quaternions, random ``qvel``, ``ctrl``, ``act`` and time, then ``mj_forward`` and
     ``mj_rnePostConstraint``); odd-numbered ones also overwrite every field the layout reads
     (except ``keep``, fields the env's code cannot take random numbers in) with spread random
-    numbers, which exercises clip bounds and transforms far from typical states. A state on
-    which the env's own code raises is skipped. ``MjData`` is restored exactly afterwards.
+    numbers, which exercises clip bounds and transforms far from typical states; ``derived`` rows
+    (a velocity, Euler angles, a distance …) are checked on the consistent states only, where
+    those quantities mean what they say. A state on which the env's own code raises is skipped.
+    ``MjData`` is restored exactly afterwards.
 
     The tolerance is 1e-9 (float64 observations) or 1e-9 + 4·eps32·|obs| (float32), plus
     3 × ``noise`` for an observation that adds noise at every call.
@@ -137,6 +142,7 @@ def check_layout(
     saved = snapshot(model, data)
     worst = np.zeros(len(rows))
     within = np.ones(len(rows), dtype=bool)
+    physical = np.array([r.transform == "derived" for r in rows], dtype=bool)
     checked = 0
     try:
         with np.errstate(all="ignore"):
@@ -160,6 +166,8 @@ def check_layout(
                 diff = np.abs(got - expected)
                 diff = np.where((got == expected) | (np.isnan(got) & np.isnan(expected)), 0, diff)
                 diff = np.where(np.isnan(diff), math.inf, diff)  # NaN where a number was due
+                if s % 2:  # a derived quantity is defined on physical states only
+                    diff = np.where(physical, 0.0, diff)
                 worst = np.maximum(worst, diff)
                 scale = np.nan_to_num(np.abs(expected), nan=0.0, posinf=0.0)
                 within &= diff <= 1e-9 + rtol * scale + slack

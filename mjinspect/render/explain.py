@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 
 from mjinspect.observation.fields import FIELD_SIZES, VECTOR_FIELDS
-from mjinspect.render.fmt import entity
+from mjinspect.render.fmt import derived, entity
 from mjinspect.report import ObsRow
 
 __all__ = ["explain"]
@@ -70,6 +70,8 @@ def explain(row: ObsRow) -> str:
         return f"{name} = env.unwrapped.{row.source} (an env attribute, not in MjData){dead}"
     if row.transform == "previous":
         return f"{name} = the previous step's {row.source}{dead}"
+    if row.transform == "derived" and getattr(row, "derivation", None) is not None:
+        return f"{name} = {derived(row)} — {row.unit}{dead}"
     if row.transform == "linear" and row.terms:
         expr = " ".join(
             f"{'−' if t.weight < 0 else '+'} {_num(abs(t.weight))} · {t.field}[{t.element}]"

@@ -86,6 +86,8 @@ def transform(row: Any) -> str:
         return f"env attribute {row.source}"
     if kind == "previous":
         return f"previous step's {row.source}"
+    if kind == "derived" and getattr(row, "derivation", None) is not None:
+        return derived(row)
     if kind == "linear" and getattr(row, "terms", None):
         text = " ".join(
             f"{'−' if t.weight < 0 else '+'} {num(abs(t.weight))}·{t.field}[{t.element}]"
@@ -109,6 +111,38 @@ def transform(row: Any) -> str:
         text += f" {'−' if offset < 0 else '+'} {num(abs(offset))}"
     if getattr(row, "noise", None):
         text += f" (noise ± {num(row.noise, 3)})"
+    return text
+
+
+def derivation(d: Any) -> str:
+    """A derived quantity (a ``Derivation``): ``velocity of site object0 (lin_x)``,
+    ``Euler angles (rxyz) of site object0: x``, ``position of body left_hand in the frame of body
+    torso: x``, ``distance from body rightclaw to body leftclaw``."""
+    who = entity(d.obj_type, d.label)
+    ref = entity(d.ref_type, d.ref_label) if d.ref_label is not None else None
+    if d.kind == "velocity":
+        part = ("ang_x", "ang_y", "ang_z", "lin_x", "lin_y", "lin_z")[d.component]
+        return f"velocity of {who} ({part}, Jacobian · qvel)"
+    if d.kind == "euler":
+        return f"Euler angles ({d.axes}) of {who}: {'xyz'[d.component]}"
+    if d.kind == "relative":
+        return f"position of {who} in the frame of {ref}: {'xyz'[d.component]}"
+    return f"distance from {who} to {ref}"
+
+
+def derived(row: Any) -> str:
+    """A ``derived`` row's transform: the quantity, less another, times a scale, clipped."""
+    text = derivation(row.derivation)
+    if row.derivation_minus is not None:
+        text = f"{text} − {derivation(row.derivation_minus)}"
+    if row.scale is not None:
+        text = (
+            f"({text}) × {num(row.scale)}"
+            if row.derivation_minus is not None
+            else (f"{text} × {num(row.scale)}")
+        )
+    if row.clip is not None:
+        text = f"clip({text}, {num(row.clip[0])}, {num(row.clip[1])})"
     return text
 
 

@@ -31,6 +31,7 @@ INTROSPECTION_MODULES = (
     "model.py",
     "naming.py",
     "observation/__init__.py",
+    "observation/derived.py",
     "observation/fields.py",
     "observation/probe.py",
     "observation/sources.py",
