@@ -218,3 +218,68 @@ def goal_env(directory: Path) -> GoalEnv:
     env = GoalEnv(str(path))
     env.reset(seed=0)
     return env
+
+
+DERIVED_XML = """
+<mujoco>
+  <option timestep="0.01"/>
+  <worldbody>
+    <body name="base">
+      <joint name="slide" type="slide" axis="1 0 0" range="-1 1"/>
+      <geom type="box" size="0.1 0.1 0.1" mass="1"/>
+      <body name="arm" pos="0.2 0 0">
+        <joint name="hinge" type="hinge" axis="0 0 1"/>
+        <joint name="tilt" type="hinge" axis="0 1 0"/>
+        <geom type="capsule" fromto="0 0 0 0.3 0 0" size="0.02" mass="0.5"/>
+        <site name="tip" pos="0.3 0 0"/>
+      </body>
+    </body>
+  </worldbody>
+  <actuator>
+    <motor joint="hinge"/>
+  </actuator>
+</mujoco>
+"""
+
+
+class DerivedEnv(MujocoEnv):
+    """Observes quantities MuJoCo derives: the tip's Jacobian velocity times dt, the arm's Euler
+    angles (intrinsic x-y-z), the tip's position in the base's frame, and a clipped distance."""
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 50}
+
+    def __init__(self, xml_file: str) -> None:
+        space = Box(-np.inf, np.inf, shape=(10,), dtype=np.float64)
+        super().__init__(xml_file, 2, observation_space=space)
+
+    def _get_obs(self) -> np.ndarray:
+        m, d = self.model, self.data
+        jacp = np.zeros((3, m.nv))
+        mujoco.mj_jacSite(m, d, jacp, None, 0)
+        velocity = jacp @ d.qvel * self.dt
+        r = d.xmat[2].reshape(3, 3)  # Rx(a)·Ry(b)·Rz(c)
+        angles = [
+            np.arctan2(-r[1, 2], r[2, 2]),
+            np.arctan2(r[0, 2], np.hypot(r[0, 0], r[0, 1])),
+            np.arctan2(-r[0, 1], r[0, 0]),
+        ]
+        relative = (d.site_xpos[0] - d.xpos[1]) @ d.xmat[1].reshape(3, 3)
+        distance = np.clip(np.linalg.norm(d.site_xpos[0] - d.xpos[1]) / 0.5, 0.0, 1.0)
+        return np.concatenate([velocity, angles, relative, [distance]])
+
+    def step(self, action):
+        self.do_simulation(action, self.frame_skip)
+        return self._get_obs(), 0.0, False, False, {}
+
+    def reset_model(self):
+        self.set_state(self.init_qpos, self.init_qvel)
+        return self._get_obs()
+
+
+def derived_env(directory: Path) -> DerivedEnv:
+    """A reset `DerivedEnv` on ``DERIVED_XML`` written into ``directory``."""
+    path = directory / "derived.xml"
+    path.write_text(DERIVED_XML)
+    env = DerivedEnv(str(path))
+    env.reset(seed=0)
+    return env

@@ -236,3 +236,30 @@ def test_observed_unwraps_and_reads_float64(tmp_path):
     assert obs.dtype == np.float64 and obs.shape == (17,)
     np.testing.assert_array_equal(obs, env.unwrapped._get_obs().astype(np.float64))
     assert found.rtol == 16 * float(np.finfo(np.float32).eps)
+
+
+# --------------------------------------------------------------------------- derived quantities
+
+
+def test_quantities_mujoco_derives_are_fitted_on_consistent_states(tmp_path):
+    from tests.observation_envs import derived_env
+
+    report = observation_report(derived_env(tmp_path), states=20)
+    rows = report.rows
+    assert report.unattributed == 0 and report.verification.ok
+    velocity = [r.derivation for r in rows[:3]]
+    assert [(d.kind, d.obj_type, d.label, d.component) for d in velocity] == [
+        ("velocity", "site", "tip", c) for c in (3, 4, 5)
+    ]
+    assert {r.scale for r in rows[:3]} == {0.02}  # dt = 2 × 0.01
+    angles = [r.derivation for r in rows[3:6]]
+    assert {(d.kind, d.label) for d in angles} == {("euler", "arm")}
+    # one convention reproduces all three (rxyz, or szyx with the angles reversed)
+    assert len({d.axes for d in angles}) == 1
+    relative = [r.derivation for r in rows[6:9]]
+    assert [(d.kind, d.label, d.ref_label, d.component) for d in relative] == [
+        ("relative", "tip", "base", c) for c in range(3)
+    ]
+    (distance,) = rows[9:]
+    assert distance.derivation.kind == "distance" and distance.scale == 2.0
+    assert {distance.derivation.label, distance.derivation.ref_label} == {"tip", "base"}

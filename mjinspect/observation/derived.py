@@ -206,7 +206,11 @@ def fit_derived(
         if not np.all(np.isfinite(y)) or np.ptp(y) == 0:
             continue
         clip = _saturation(y)
-        found = _single(y, c_all, finite, clip) or (
+        # among equal candidates (a site on a body's frame), one whose elements the index reads
+        prefer = np.array(
+            [(d.obj_type, d.obj) in set(involved.get(index, ())) for d in cands], dtype=bool
+        )
+        found = _single(y, c_all, finite, clip, prefer) or (
             _pair(y, c_all, cands, finite) if clip is None else None
         )
         if found is not None:
@@ -241,7 +245,11 @@ def _ok(y: np.ndarray, fitted: np.ndarray) -> np.ndarray:
 
 
 def _single(
-    y: np.ndarray, c: np.ndarray, finite: np.ndarray, clip: tuple[float, float] | None = None
+    y: np.ndarray,
+    c: np.ndarray,
+    finite: np.ndarray,
+    clip: tuple[float, float] | None = None,
+    prefer: np.ndarray | None = None,
 ) -> tuple[int, None, float] | None:
     if clip is None:
         s = _scale(y, c)
@@ -253,6 +261,8 @@ def _single(
     hits = np.flatnonzero(good)
     if hits.size == 0:
         return None
+    if prefer is not None and prefer[hits].any():
+        hits = hits[prefer[hits]]
     return int(hits[0]), None, _round(float(s[hits[0]]))
 
 
