@@ -9,7 +9,8 @@ where it found them; no class is named here.
 
 `find_observer` then picks the function that returns the env's observation for the current
 ``MjData`` without advancing it: the env's own ``_get_obs()``, an outer ``_get_obs(inner_obs)``
-fed by the inner env's ``_get_obs()``, or a dm_control task's ``get_observation(physics)``. Its
+fed by the inner env's ``_get_obs()``, a dm_control task's ``get_observation(physics)``, or a
+dm_control composer environment's observation updater (``update()``, ``get_observation()``). Its
 result is flattened per key (`ObsKeys`): a ``Box`` observation is one key named ``None``; a
 ``Dict`` observation (nested too) has one key per leaf, ``"observation"``, ``"a/b"`` …, in the
 observation space's order.
@@ -172,29 +173,29 @@ class ObsKey:
     low: np.ndarray
     high: np.ndarray
     dtype: str
+    path: tuple[Any, ...] = ()  # the keys from the outer dict in; ``name`` joins them with "/"
 
 
-def _leaves(space: gym.Space, prefix: str | None = None) -> Iterator[tuple[str | None, gym.Space]]:
+def _leaves(
+    space: gym.Space, prefix: tuple[Any, ...] = ()
+) -> Iterator[tuple[tuple[Any, ...], gym.Space]]:
     if isinstance(space, gym.spaces.Dict):
         for key, sub in space.spaces.items():
-            name = str(key) if prefix is None else f"{prefix}/{key}"
-            yield from _leaves(sub, name)
+            yield from _leaves(sub, (*prefix, key))
     else:
         yield prefix, space
 
 
-def _get(value: Any, name: str | None) -> Any:
-    if name is None:
-        return value
-    for part in name.split("/"):
+def _get(value: Any, path: tuple[Any, ...]) -> Any:
+    for part in path:
         value = value[part]
     return value
 
 
-def _returned_names(value: Any, prefix: str | None = None) -> Iterator[str | None]:
+def _returned_paths(value: Any, prefix: tuple[Any, ...] = ()) -> Iterator[tuple[Any, ...]]:
     if isinstance(value, Mapping):
         for key, sub in value.items():
-            yield from _returned_names(sub, str(key) if prefix is None else f"{prefix}/{key}")
+            yield from _returned_paths(sub, (*prefix, key))
     else:
         yield prefix
 
@@ -208,7 +209,8 @@ class ObsKeys:
 
     def __init__(self, space: gym.Space) -> None:
         keys, offset = [], 0
-        for name, sub in _leaves(space):
+        for path, sub in _leaves(space):
+            name = "/".join(map(str, path)) if path else None
             if not isinstance(sub, gym.spaces.Box):
                 where = f"key '{name}'" if name is not None else "the observation"
                 raise TypeError(f"{where} is a {type(sub).__name__} space, not a Box")
@@ -222,6 +224,7 @@ class ObsKeys:
                     low=np.asarray(sub.low, dtype=np.float64).reshape(-1),
                     high=np.asarray(sub.high, dtype=np.float64).reshape(-1),
                     dtype=str(sub.dtype),
+                    path=path,
                 )
             )
             offset += size
@@ -240,7 +243,7 @@ class ObsKeys:
         parts = []
         for key in self.keys:
             try:
-                part = np.asarray(_get(obs, key.name), dtype=np.float64).reshape(-1)
+                part = np.asarray(_get(obs, key.path), dtype=np.float64).reshape(-1)
             except (KeyError, TypeError, IndexError):
                 raise ValueError(f"the observation has no key '{key.name}'") from None
             if part.size != key.size:
@@ -252,7 +255,7 @@ class ObsKeys:
 
     def split_raw(self, obs: Any) -> list[Any]:
         """The leaves of ``obs`` in key order, unconverted (their dtypes as the env made them)."""
-        return [obs] if not self.is_dict else [_get(obs, k.name) for k in self.keys]
+        return [obs] if not self.is_dict else [_get(obs, k.path) for k in self.keys]
 
     def split(self, vector: np.ndarray) -> dict[str | None, np.ndarray]:
         return {k.name: vector[k.offset : k.offset + k.size] for k in self.keys}
@@ -268,7 +271,7 @@ class ObsKeys:
         """Whether a returned dict lists its keys in another order than the space does."""
         if not self.is_dict:
             return False
-        return list(_returned_names(obs)) != [k.name for k in self.keys]
+        return list(_returned_paths(obs)) != [k.path for k in self.keys]
 
 
 @dataclass(frozen=True)
@@ -327,6 +330,15 @@ def find_observer(env: gym.Env, physics: Physics) -> Observer | None:
             return Observer(
                 lambda get=get, phys_obj=phys_obj: _plain(get(phys_obj)),
                 f"{prefix}{name}.get_observation({prefix}{physics.path.rpartition('.')[2]})",
+            )
+    # dm_control's composer: an observation updater next to the physics reads the observables
+    for name, held in _children(holder):
+        update, get = getattr(held, "update", None), getattr(held, "get_observation", None)
+        if callable(update) and callable(get) and _required_positional(get) == 0:
+            prefix = f"env.unwrapped.{holder_path}." if holder_path else "env.unwrapped."
+            return Observer(
+                lambda update=update, get=get: (update(), _plain(get()))[1],
+                f"{prefix}{name}.update(); {prefix}{name}.get_observation()",
             )
     return None
 

@@ -1,8 +1,8 @@
 """What every ``mjinspect`` command shares: the one error helper, the output-format switch, the
 console and the options several commands take.
 
-A user mistake (`UserError`) ends in one line on stderr and exit code 2; a layout that fails its
-own verification (`LayoutError`) in one line and exit code 1.
+A user mistake (`UserError`) and an env whose observation mjinspect cannot lay out
+(`LayoutError`: no physics, no observer, camera images) end in one line on stderr and exit code 2.
 """
 
 from __future__ import annotations
@@ -48,7 +48,10 @@ def user_errors() -> Iterator[None]:
     except UserError as exc:
         raise fail(str(exc), 2) from None
     except LayoutError as exc:
-        raise fail(f"observation layout failed verification: {exc}", 1) from None
+        raise fail(
+            f"cannot lay out the observation: {exc}; `--model-only` still describes the model",
+            2,
+        ) from None
 
 
 def check_output(path: Path | None, *, option: str = "--output") -> None:

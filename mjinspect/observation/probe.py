@@ -104,6 +104,14 @@ def observed(env: gymnasium.Env) -> Observed:
         keys = ObsKeys(env.observation_space)
     except TypeError as exc:
         raise LayoutError(f"env: {exc}") from None
+    images = [k for k in keys.keys if k.dtype == "uint8" and len(k.shape) >= 3]
+    if images:
+        k = images[0]
+        where = f"key '{k.name}'" if k.name is not None else "the observation"
+        raise LayoutError(
+            f"env: {where} is a camera image {k.shape} of {k.dtype}; mjinspect lays out "
+            "observations computed from MjData, not rendered pixels"
+        )
     try:
         sample = observer.call()
         keys.flatten(sample)
