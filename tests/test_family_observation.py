@@ -20,7 +20,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-from mjinspect.errors import UserError
+from mjinspect.errors import LayoutError, UserError
 from mjinspect.observation import observation_report
 from mjinspect.targets import load
 from tests.conftest import package_specs
@@ -33,6 +33,7 @@ FAMILIES = {
     "adroit": ("gymnasium_robotics", "gymnasium_robotics.envs.adroit_hand"),
     "maze": ("gymnasium_robotics", "gymnasium_robotics.envs.maze"),
     "dm_control": ("shimmy", "dm_control/"),
+    "dm_control_composer": ("shimmy", "dm_control/"),
     "metaworld": ("metaworld", "Meta-World/MT1"),
 }
 # The attributed share each family holds (measured with benchmarks/attribution.py; the closing
@@ -44,6 +45,7 @@ FLOORS = {
     "adroit": 0.95,
     "maze": 0.99,
     "dm_control": 0.88,
+    "dm_control_composer": 0.99,
     "metaworld": 0.95,
 }
 
@@ -88,7 +90,7 @@ def _find(
 
         return [("Meta-World/MT1", {"env_name": n}) for n in sorted(metaworld.ALL_V3_ENVIRONMENTS)]
     suite: set[str] = set()
-    if family == "dm_control":
+    if family.startswith("dm_control"):
         from dm_control import suite as dm_suite
 
         suite = {f"dm_control/{d}-{t}-v0" for d, t in dm_suite.ALL_TASKS}
@@ -96,8 +98,11 @@ def _find(
     out = []
     for env_id, spec in registry.items():
         if family == "dm_control":
-            # the suite; the composer-based manipulation ids have no observer yet (issue 17)
             if env_id not in suite:
+                continue
+        elif family == "dm_control_composer":
+            # the manipulation tasks' state ("features") variants, not the camera ones
+            if not (env_id.startswith(marker) and env_id.endswith("_features-v0")):
                 continue
         elif not _entry(spec).startswith(marker):
             continue
@@ -169,6 +174,17 @@ def test_family_attributed_share_holds_its_floor(family):
         pytest.skip(f"no {family} env was described in this run (none builds here, or -k)")
     share = (size - unattributed) / size
     assert share >= FLOORS[family], f"{family}: {share:.2%} attributed of {size} indices"
+
+
+def test_camera_images_are_refused_in_one_line(tmp_path):
+    from tests.observation_envs import goal_env
+
+    env = goal_env(tmp_path)
+    env.observation_space = gym.spaces.Dict(
+        {"pixels": gym.spaces.Box(0, 255, shape=(8, 8, 3), dtype=np.uint8)}
+    )
+    with pytest.raises(LayoutError, match=r"key 'pixels' is a camera image \(8, 8, 3\) of uint8"):
+        observation_report(env)
 
 
 def test_a_dict_observation_env_is_laid_out_per_key(tmp_path):
