@@ -41,6 +41,7 @@ def main() -> int:
     p.add_argument("--family", action="append", default=[])
     p.add_argument("--ids", nargs="*", default=[])
     p.add_argument("--metaworld", action="store_true", help="the 50 Meta-World/MT1 tasks")
+    p.add_argument("--tasks", nargs="*", default=[], help="Meta-World/MT1 tasks by env_name")
     p.add_argument("--limit", type=int, default=0)
     p.add_argument("--show", action="store_true", help="print the unattributed rows")
     p.add_argument("--json")
@@ -55,6 +56,7 @@ def main() -> int:
 
         names = sorted(metaworld.ALL_V3_ENVIRONMENTS)
         targets += [("Meta-World/MT1", {"env_name": n}) for n in names]
+    targets += [("Meta-World/MT1", {"env_name": n}) for n in a.tasks]
     if a.limit:
         targets = targets[: a.limit]
     results = []

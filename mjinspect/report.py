@@ -241,6 +241,8 @@ class Derivation:
     """A quantity MuJoCo derives from ``MjData`` for an entity (``obj_type`` body, site or geom):
     ``velocity`` (its Jacobian times ``qvel``, world frame; component 0–2 angular, 3–5 linear),
     ``euler`` (Euler angles of its rotation matrix in the Tait–Bryan convention ``axes``),
+    ``quaternion`` (of its rotation matrix, component order ``axes``: xyzw as scipy, wxyz as
+    MuJoCo),
     ``relative`` (its position minus the ``ref`` entity's, in the ``ref`` entity's frame) or
     ``distance`` (to the ``ref`` entity)."""
 

@@ -25,7 +25,15 @@ from mjinspect.naming import Labels
 from mjinspect.observation.fields import random_state
 from mjinspect.report import Derivation
 
-__all__ = ["EULER_AXES", "candidates", "euler", "evaluate", "fit_derived"]
+__all__ = [
+    "EULER_AXES",
+    "QUAT_ORDERS",
+    "candidates",
+    "euler",
+    "evaluate",
+    "fit_derived",
+    "quaternion",
+]
 
 # Tait–Bryan conventions (s: static/extrinsic, r: rotating/intrinsic axes), as in
 # transformations.py: (first axis, parity, frame).
@@ -72,6 +80,41 @@ def euler(mat: np.ndarray, axes: str) -> np.ndarray:
     return np.stack([ax, ay, az], axis=-1)
 
 
+# Quaternion conventions: scipy's ``Rotation.from_matrix(m).as_quat()`` (x, y, z, w; Meta-World
+# uses it) and MuJoCo's ``mju_mat2Quat`` (w, x, y, z).
+QUAT_ORDERS = ("xyzw", "wxyz")
+
+
+def quaternion(mat: np.ndarray, order: str) -> np.ndarray:
+    """Quaternions ``(…, 4)`` of rotation matrices ``(…, 3, 3)``.
+
+    ``xyzw``: the branch on the largest of the diagonal and the trace, as scipy's
+    ``from_matrix`` chooses it, so the sign is scipy's too. ``wxyz``: ``mju_mat2Quat``.
+    """
+    m = np.asarray(mat, dtype=np.float64)
+    flat = m.reshape(-1, 3, 3)
+    out = np.empty((flat.shape[0], 4))
+    for n, r in enumerate(flat):
+        if order == "wxyz":
+            q = np.zeros(4)
+            mujoco.mju_mat2Quat(q, r.reshape(-1))
+            out[n] = q
+            continue
+        decision = np.array([r[0, 0], r[1, 1], r[2, 2], r[0, 0] + r[1, 1] + r[2, 2]])
+        choice = int(np.argmax(decision))
+        q = np.empty(4)
+        if choice != 3:
+            i, j, k = choice, (choice + 1) % 3, (choice + 2) % 3
+            q[i] = 1 - decision[3] + 2 * r[i, i]
+            q[j] = r[j, i] + r[i, j]
+            q[k] = r[k, i] + r[i, k]
+            q[3] = r[k, j] - r[j, k]
+        else:
+            q[:] = r[2, 1] - r[1, 2], r[0, 2] - r[2, 0], r[1, 0] - r[0, 1], 1 + decision[3]
+        out[n] = q / np.linalg.norm(q)
+    return out.reshape(m.shape[:-2] + (4,))
+
+
 def _pos(data: mujoco.MjData, kind: str, obj: int) -> np.ndarray:
     return getattr(data, _POS[kind])[obj]
 
@@ -97,6 +140,8 @@ def evaluate(model: mujoco.MjModel, data: mujoco.MjData, d: Derivation) -> float
         return float(_velocity(model, data, d.obj_type, d.obj)[d.component])
     if d.kind == "euler":
         return float(euler(_mat(data, d.obj_type, d.obj), d.axes or "sxyz")[d.component])
+    if d.kind == "quaternion":
+        return float(quaternion(_mat(data, d.obj_type, d.obj), d.axes or "wxyz")[d.component])
     assert d.ref_type is not None and d.ref is not None
     delta = _pos(data, d.obj_type, d.obj) - _pos(data, d.ref_type, d.ref)
     if d.kind == "relative":
@@ -123,6 +168,8 @@ def candidates(model: mujoco.MjModel, involved: Sequence[tuple[str, int]]) -> li
             label = name[kind](obj)[0]
             for axes in EULER_AXES:
                 out += [Derivation("euler", kind, obj, label, c, axes=axes) for c in range(3)]
+            for order in QUAT_ORDERS:
+                out += [Derivation("quaternion", kind, obj, label, c, axes=order) for c in range(4)]
     seen = list(dict.fromkeys(involved))
     if not seen:  # nothing to go by (a field the env raised on, a saturated clip): all bodies
         out += [
@@ -146,6 +193,7 @@ def _values(model: mujoco.MjModel, data: mujoco.MjData, cands: Sequence[Derivati
     out = np.empty(len(cands))
     vel_cache: dict[tuple[str, int], np.ndarray] = {}
     euler_cache: dict[tuple[str, str], np.ndarray] = {}
+    quat_cache: dict[tuple[str, str], np.ndarray] = {}
     for n, d in enumerate(cands):
         if d.kind == "velocity":
             key = (d.obj_type, d.obj)
@@ -158,6 +206,12 @@ def _values(model: mujoco.MjModel, data: mujoco.MjData, cands: Sequence[Derivati
                 mats = getattr(data, _MAT[d.obj_type]).reshape(-1, 3, 3)
                 euler_cache[key2] = euler(mats, d.axes or "sxyz")
             out[n] = euler_cache[key2][d.obj, d.component]
+        elif d.kind == "quaternion":
+            key3 = (d.obj_type, d.axes or "wxyz")
+            if key3 not in quat_cache:
+                mats = getattr(data, _MAT[d.obj_type]).reshape(-1, 3, 3)
+                quat_cache[key3] = quaternion(mats, d.axes or "wxyz")
+            out[n] = quat_cache[key3][d.obj, d.component]
         else:
             out[n] = evaluate(model, data, d)
     return out
@@ -307,6 +361,8 @@ def component_name(d: Derivation) -> str:
         return _VEL_COMPONENTS[d.component]
     if d.kind == "euler":
         return f"{'xyz'[d.component]} angle ({d.axes})"
+    if d.kind == "quaternion":
+        return f"q{(d.axes or 'wxyz')[d.component]} ({d.axes})"
     if d.kind == "relative":
         return f"{'xyz'[d.component]} in the frame of {d.ref_label}"
     return f"distance to {d.ref_label}"
@@ -317,4 +373,6 @@ def unit(d: Derivation) -> str:
         return "rad/s" if d.component < 3 else "m/s"
     if d.kind == "euler":
         return "rad"
+    if d.kind == "quaternion":
+        return "unitless"
     return "m"

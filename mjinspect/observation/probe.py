@@ -513,9 +513,53 @@ def derive(env: gymnasium.Env) -> Derived:
             note = _why(picked.size, bool(hidden[i]), bool(spread[i] > 0))
             row = _unattributed(i, note)
         rows.append(dataclasses.replace(row, index=within, key=key.name))
+    if copies:
+        rows = _stacked_duplicates(obs, rows, raw, copies)
     rows = _derived_rows(obs, rows, elements, fields, depends, spread, copies, held)
     not_probed = {fields[fi].name: why for fi, why in raised.items()}
     return Derived(tuple(rows), not_probed, spread)
+
+
+def _stacked_duplicates(
+    obs: Observed, rows: list[ObsRow], raw: Callable[[], np.ndarray], copies: dict[int, int]
+) -> list[ObsRow]:
+    """In an env that stacks its previous observation, an index fitted exactly as an earlier
+    one may be that index's previous value whose source no random state moved (a door handle's
+    height). Writing a new value into the element and reading twice tells: a copy shows the
+    old value first and the new one only at the second read."""
+    seen: dict[tuple, int] = {}
+    out = list(rows)
+    model, data = obs.physics.model, obs.physics.data
+    saved = snapshot(model, data)
+    try:
+        for i, r in enumerate(rows):
+            if r.field is None or r.element is None or r.transform == "unattributed":
+                continue
+            key = (r.field, r.element, r.transform, r.clip, r.scale, r.offset, r.minus)
+            j = seen.setdefault(key, i)
+            if j == i:
+                continue
+            array = flat(data, r.field)
+            old = float(array[r.element])
+            try:
+                raw()
+                array[r.element] = old + 0.25 * (1.0 + abs(old))
+                first, second = raw(), raw()
+            except _EnvRaised:
+                continue
+            finally:
+                array[r.element] = old
+            if first[j] != first[i] and second[i] == first[j]:
+                src_key, src_index = obs.keys.key_of(j)
+                out[i] = dataclasses.replace(
+                    _special(i, "previous", _name(src_key.name, src_index), "the previous step"),
+                    index=r.index,
+                    key=r.key,
+                )
+                copies[i] = j
+    finally:
+        restore(model, data, saved)
+    return out
 
 
 _ENTITY_KIND = {"nbody": "body", "nsite": "site", "ngeom": "geom"}

@@ -39,25 +39,30 @@ def history(
         trials: state changes every copy must hold over.
     """
     previous = observe()
-    found: dict[int, int] | None = None
+    found: dict[int, set[int]] | None = None
     for t in range(trials):
         set_state(t)
         first, second = observe(), observe()
         # an index copying index j of the previous read: first[i] == previous[j] and
         # second[i] == first[j], for a state change that moved index j
         moved = first != previous
-        candidates: dict[int, int] = {}
+        candidates: dict[int, set[int]] = {}
         for i in np.flatnonzero(first != second):
             js = np.flatnonzero((previous == first[i]) & (first == second[i]) & moved)
             js = js[js != i]
             if js.size >= 1:
-                candidates[int(i)] = int(js[0])
+                candidates[int(i)] = {int(j) for j in js}
         if found is None:
             found = candidates
-        else:
-            found = {i: j for i, j in found.items() if candidates.get(i) == j}
+        else:  # an index whose source was moved this time must still match one of its sources
+            found = {
+                i: (js & candidates[i]) if i in candidates else js
+                for i, js in found.items()
+                if i in candidates or not np.any(first != second)
+            }
+            found = {i: js for i, js in found.items() if js}
         previous = second
-    return found or {}
+    return {i: min(js) for i, js in (found or {}).items()}
 
 
 @dataclass(frozen=True)

@@ -125,6 +125,8 @@ def derivation(d: Any) -> str:
         return f"velocity of {who} ({part}, Jacobian · qvel)"
     if d.kind == "euler":
         return f"Euler angles ({d.axes}) of {who}: {'xyz'[d.component]}"
+    if d.kind == "quaternion":
+        return f"quaternion ({d.axes}) of {who}: q{d.axes[d.component]}"
     if d.kind == "relative":
         return f"position of {who} in the frame of {ref}: {'xyz'[d.component]}"
     return f"distance from {who} to {ref}"
