@@ -263,3 +263,15 @@ def test_quantities_mujoco_derives_are_fitted_on_consistent_states(tmp_path):
     (distance,) = rows[9:]
     assert distance.derivation.kind == "distance" and distance.scale == 2.0
     assert {distance.derivation.label, distance.derivation.ref_label} == {"tip", "base"}
+
+
+def test_quaternions_and_euler_angles_match_scipy_signs_and_conventions():
+    rotation = pytest.importorskip("scipy.spatial.transform").Rotation
+    from mjinspect.observation.derived import EULER_AXES, euler, quaternion
+
+    mats = rotation.random(64, random_state=3).as_matrix()
+    np.testing.assert_allclose(quaternion(mats, "xyzw"), rotation.from_matrix(mats).as_quat())
+    for axes in EULER_AXES:  # scipy: lower case extrinsic (s), upper case intrinsic (r)
+        seq = axes[1:] if axes[0] == "s" else axes[1:].upper()
+        expected = rotation.from_matrix(mats).as_euler(seq)
+        np.testing.assert_allclose(euler(mats, axes), expected, atol=1e-9, err_msg=axes)
