@@ -320,7 +320,7 @@ def _dependence(
             saved = array[block].copy()
             column = np.zeros(base.size, dtype=bool)
             try:
-                for v in values if block.size == 1 else (mixed, *values[::2]):
+                for v in values if block.size == 1 else (mixed, *values):
                     array[block] = v[block]
                     column |= differs(observe())
                     if block.size > 1 and column.any():
