@@ -203,3 +203,21 @@ def test_a_dict_observation_env_is_laid_out_per_key(tmp_path):
     assert [r.field for r in observation] == ["qpos"] * 2 + ["qvel"] * 2
     assert report.unattributed == 0 and report.verification.ok
     np.testing.assert_array_equal([r.index for r in report.rows], [0, 1, 2, 0, 1, 2, 0, 1, 2, 3])
+
+
+def test_adroit_door_open_flag_is_an_indicator_at_the_simplest_threshold():
+    if package_specs("gymnasium_robotics") is None:
+        pytest.skip("gymnasium_robotics is not installed")
+    from mjinspect.render.explain import explain
+
+    _SPECS.update(package_specs("gymnasium_robotics"))
+    with _registered("AdroitHandDoor-v1"):
+        loaded = load("AdroitHandDoor-v1", {})
+    try:
+        loaded.reset(0)
+        row = observation_report(loaded.env, states=10).rows[38]
+    finally:
+        loaded.close()
+    # Adroit's door: 1.0 if door_pos > 1.0 else -1.0
+    assert (row.transform, row.threshold, row.scale, row.offset) == ("indicator", 1.0, 2.0, -1.0)
+    assert explain(row).startswith("obs[38] = 1 if qpos[28] > 1 else -1 (door_hinge angle)")

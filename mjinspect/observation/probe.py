@@ -153,6 +153,22 @@ class _Fit:
     offset: float | None = None
 
 
+def _simplest_between(lo: float, hi: float) -> float:
+    """The number with the fewest decimals in ``[lo, hi)``: an indicator's threshold, known only
+    to lie between the largest probe below it and the smallest above (Adroit's ``door > 1``)."""
+    for digits in range(0, 16):
+        step = 10.0**-digits
+        value = math.ceil(lo / step) * step
+        if lo <= value < hi:
+            return float(f"{value:.{digits}f}")
+    for exponent in range(1, 12):  # a large threshold: round to tens, hundreds …
+        step = 10.0**exponent
+        value = math.ceil(lo / step) * step
+        if lo <= value < hi:
+            return value
+    return lo
+
+
 def _shortest(value: float, fits: Callable[[float], bool]) -> float:
     """The shortest decimal near ``value`` that ``fits`` as well: float32 observations round
     a factor 0.25 or a bound 0.1 to 0.2499999851 or 0.1000000015, which is not what the env says."""
@@ -217,11 +233,22 @@ def _fit_one(x: np.ndarray, y: np.ndarray, rtol: float, atol: float = 0.0) -> _F
             if s == 1.0:
                 return _Fit("offset", offset=c)
             return _Fit("affine", scale=s, offset=c)
-    if set(np.unique(y)) == {0.0, 1.0}:  # an indicator: 1 above a threshold, else 0
-        lo, hi = float(x[y == 0].max()), float(x[y == 1].min())
-        if lo < hi:
-            t = 0.0 if lo < 0.0 <= hi else lo
-            return _Fit("indicator", threshold=t)
+    levels = np.unique(y)
+    if levels.size == 2 and atol == 0:  # an indicator: one level above a threshold, one below
+        low, high = float(levels[0]), float(levels[1])
+        for above in (high, low):
+            below = low if above == high else high
+            lo, hi = float(x[y == below].max()), float(x[y == above].min())
+            if lo < hi:
+                t = _simplest_between(lo, hi)
+                # obs = below + (above − below)·[x > t]; plain 0/1 needs neither
+                scale = above - below
+                return _Fit(
+                    "indicator",
+                    threshold=t,
+                    scale=None if scale == 1.0 else scale,
+                    offset=None if below == 0.0 else below,
+                )
     return None
 
 

@@ -84,6 +84,7 @@ def rebuild(rows: Sequence[ObsRow], data: mujoco.MjData) -> np.ndarray:
             value = value * row.scale if row.scale is not None else value
         elif row.transform == "indicator" and row.threshold is not None:
             value = 1.0 if value > row.threshold else 0.0
+            value *= row.scale if row.scale is not None else 1.0
         elif row.transform not in ("identity", "offset"):
             raise ValueError(f"rows: index {row.index} has an unknown transform {row.transform!r}")
         out[position] = value + (row.offset or 0.0)

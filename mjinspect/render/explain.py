@@ -92,7 +92,8 @@ def explain(row: ObsRow) -> str:
     elif row.transform in ("scale", "affine") and row.scale is not None:
         expr = f"{_num(row.scale)} · {ref}"
     elif row.transform == "indicator" and row.threshold is not None:
-        expr = f"1 if {ref} > {_num(row.threshold)} else 0"
+        high = (row.offset or 0.0) + (row.scale if row.scale is not None else 1.0)
+        expr = f"{_num(high)} if {ref} > {_num(row.threshold)} else {_num(row.offset or 0.0)}"
     elif row.transform == "difference" and row.minus is not None:
         minus_component = _component_of(row.minus.field, row.minus.element, row.component)
         minus_ref, _ = _ref(row.minus.field, row.minus.element, minus_component)
@@ -107,7 +108,7 @@ def explain(row: ObsRow) -> str:
     if row.transform == "difference" and row.minus is not None and row.entity_type:
         owner = f"{owner} − {entity(row.entity_type, row.minus.entity)}"
     offset = getattr(row, "offset", None)
-    if offset is not None:
+    if offset is not None and row.transform != "indicator":
         expr = f"{expr} {'−' if offset < 0 else '+'} {_num(abs(offset))}"
     tail = f"{owner}, {row.unit}" if owner else row.unit
     return f"{name} = {expr}{note} — {tail}{dead}"
