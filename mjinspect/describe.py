@@ -5,13 +5,19 @@ This is the library entry point behind ``mjinspect describe``; renderers take it
 
 from __future__ import annotations
 
+import contextlib
+import dataclasses
 from collections.abc import Collection
 from enum import StrEnum
 from typing import Any
 
+import gymnasium as gym
+import numpy as np
+
 from mjinspect.action import action_report
 from mjinspect.constructor import constructor_kwargs
 from mjinspect.model import model_report
+from mjinspect.physics import count_substeps
 from mjinspect.report import EnvReport
 from mjinspect.targets import COMPILE_TIMEOUT, Loaded, load
 from mjinspect.versions import versions
@@ -42,6 +48,28 @@ def _sections(sections: Collection[str]) -> frozenset[Section]:
         ) from None
 
 
+def _substeps(loaded: Loaded, seed: int) -> int | None:
+    """MuJoCo steps per ``env.step``, counted on one real step (then the env is reset with
+    ``seed``); None when the env's step raises."""
+    env, physics = loaded.env, loaded.physics
+    assert env is not None and physics is not None
+    space = env.action_space
+    try:
+        loaded.reset(seed)
+        if isinstance(space, gym.spaces.Box):
+            action = np.clip(np.zeros(space.shape), space.low, space.high).astype(space.dtype)
+        else:
+            space.seed(seed)
+            action = space.sample()
+        n = count_substeps(env, physics, action).n
+    except Exception:  # noqa: BLE001 - the env's own step: reported as unknown
+        n = None
+    finally:
+        with contextlib.suppress(Exception):
+            loaded.reset(seed)
+    return n
+
+
 def describe_loaded(
     loaded: Loaded,
     *,
@@ -51,12 +79,16 @@ def describe_loaded(
 ) -> EnvReport:
     """Describe an already loaded target (see ``describe``)."""
     sections = _sections(sections)
-    model = model_report(
-        loaded.model, frame_skip=loaded.frame_skip, max_episode_steps=loaded.max_episode_steps
-    )
     env = loaded.env
+    target = loaded.target
+    skip = loaded.frame_skip
+    if env is not None and loaded.physics is not None:
+        substeps = _substeps(loaded, seed)
+        target = dataclasses.replace(target, physics=loaded.physics.where, substeps=substeps)
+        skip = substeps if substeps is not None else skip
+    model = model_report(loaded.model, frame_skip=skip, max_episode_steps=loaded.max_episode_steps)
     if env is None:
-        return EnvReport(target=loaded.target, versions=versions(), model=model)
+        return EnvReport(target=target, versions=versions(), model=model)
 
     # Imported where needed so that the model section alone does not pay for them.
     stats = observation = reward = None
@@ -77,7 +109,7 @@ def describe_loaded(
     if Section.ACTION in sections:
         action = action_report(env, model, seed=seed, physics=loaded.physics)
     return EnvReport(
-        target=loaded.target,
+        target=target,
         versions=versions(),
         model=model,
         observation=observation,

@@ -637,6 +637,10 @@ class Target:
     entry_point: str | None = None
     # MuJoCo's own warnings while compiling the model (e.g. deprecated attributes)
     warnings: tuple[str, ...] = ()
+    # where the env keeps its MjModel (``env.unwrapped.point_env.model`` …), for env targets
+    physics: str | None = None
+    # MuJoCo steps one env.step makes, counted on a real step (frame skip, substeps, n_sub_steps)
+    substeps: int | None = None
 
 
 @dataclass(frozen=True)

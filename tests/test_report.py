@@ -101,6 +101,8 @@ def test_to_jsonable_nests_dataclasses_field_by_field():
         "noise": None,
         "note": None,
         "threshold": None,
+        "derivation": None,
+        "derivation_minus": None,
     }
     assert type(to_jsonable(row)["element"]) is int
 

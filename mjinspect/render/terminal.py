@@ -145,6 +145,10 @@ def _model_renderables(r: EnvReport) -> list[RenderableType]:
     )
     if r.target.kwargs:
         head += "\nkwargs " + ", ".join(f"{k}={v!r}" for k, v in r.target.kwargs.items())
+    if r.target.physics is not None:
+        n = r.target.substeps
+        steps = f"; one env.step = {n} MuJoCo step{'s' if n != 1 else ''}" if n else ""
+        head += f"\nphysics at {escape(r.target.physics)}{steps}"
     out.append(Panel(head, title="mjinspect describe", expand=False))
 
     o = m.options
