@@ -36,18 +36,9 @@ FAMILIES = {
     "dm_control_composer": ("shimmy", "dm_control/"),
     "metaworld": ("metaworld", "Meta-World/MT1"),
 }
-# The attributed share each family holds (measured with benchmarks/attribution.py; the closing
-# note of issue 17 has the figures). A change that attributes less fails here.
-FLOORS = {
-    "fetch": 0.60,
-    "hand": 0.98,
-    "kitchen": 0.99,
-    "adroit": 0.95,
-    "maze": 0.99,
-    "dm_control": 0.88,
-    "dm_control_composer": 0.99,
-    "metaworld": 0.95,
-}
+# The attributed share each family must hold (measured with benchmarks/attribution.py: 99.85 % for
+# Meta-World, 98.7 % for dm_control, 100 % for the rest; issue 17's note has the figures).
+FLOORS = {family: 0.98 for family in FAMILIES}  # issue 17's target; each measured above it
 
 
 def _entry(spec: gym.envs.registration.EnvSpec) -> str:
