@@ -411,12 +411,12 @@ def to_jsonable(value: Any) -> Any:
 
 @dataclass(frozen=True)
 class CatalogRow:
-    """One registered MuJoCo env id, as ``mjinspect list`` shows it."""
+    """One registered MuJoCo env id (or one task of it), as ``mjinspect list`` shows it."""
 
     id: str
     buildable: bool
-    reason: str | None  # why it does not build (needs mujoco-py, needs mujoco < 3 …)
-    obs_dim: int | None
+    reason: str | None  # why it does not build (needs mujoco-py, another MuJoCo version …)
+    obs_dim: int | None  # flattened: a Dict observation's keys together (``obs_keys``)
     action_dim: int | None
     nbody: int | None
     njnt: int | None
@@ -424,3 +424,7 @@ class CatalogRow:
     dt: float | None
     max_episode_steps: int | None
     entry_point: str | None
+    kwargs: dict[str, Any] = field(default_factory=dict)  # one task's: env_name of Meta-World/MT1
+    family: str | None = None  # its family's title (``families.toml``), if it has one
+    flags: str = ""  # what ``describe`` needs besides the id: ``--import …``, ``--kw …``
+    obs_keys: dict[str, int] | None = None  # a Dict observation's leaves and their sizes

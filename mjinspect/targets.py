@@ -9,12 +9,16 @@ from __future__ import annotations
 import ast
 import contextlib
 import difflib
+import functools
 import importlib
+import importlib.util
 import inspect
 import io
 import os
+import re
 import select
 import signal
+import sys
 import time
 import types
 import typing
@@ -31,6 +35,13 @@ from gymnasium.envs.mujoco import MujocoEnv
 from gymnasium.envs.registration import EnvSpec, load_env_creator
 
 from mjinspect.errors import UserError
+from mjinspect.families import (
+    entry_point_name,
+    family_of,
+    mujoco_version,
+    package_claiming,
+    packages,
+)
 from mjinspect.physics import Physics, find_physics
 from mjinspect.report import Target
 
@@ -76,35 +87,81 @@ class Loaded:
 
 # --------------------------------------------------------------------------- registry
 
+# A line of source that imports a MuJoCo binding: what marks an entry point's code as MuJoCo's.
+_BINDING_IMPORT = re.compile(r"^\s*(?:import|from)\s+(mujoco_py|mujoco|dm_control)\b", re.M)
 
-def _needs_mujoco_py(spec: EnvSpec) -> bool:
+
+def _gymnasium_mujoco_py_marker(spec: EnvSpec) -> bool:
+    """Gymnasium's own v2/v3 ids: an entry point that only raises the mujoco-py error."""
     ep = spec.entry_point
     return callable(ep) and "mujoco_py" in getattr(ep, "__name__", "")
 
 
+def _creator(spec: EnvSpec) -> Any | None:
+    """What the entry point calls (a class or a function; a partial's function), if it loads."""
+    ep = spec.entry_point if spec.entry_point is not None else spec.vector_entry_point
+    if isinstance(ep, str):
+        try:
+            ep = load_env_creator(ep)
+        except Exception:  # noqa: BLE001 - a broken third-party entry point is just "not ours"
+            return None
+    return ep.func if isinstance(ep, functools.partial) else ep
+
+
+@functools.cache
+def _module_bindings(module: str) -> frozenset[str]:
+    """The MuJoCo bindings (``mujoco``, ``mujoco_py``, ``dm_control``) a module's source imports."""
+    try:
+        source = inspect.getsource(sys.modules[module])
+    except (KeyError, OSError, TypeError):
+        return frozenset()
+    return frozenset(_BINDING_IMPORT.findall(source))
+
+
+def bindings(spec: EnvSpec) -> frozenset[str]:
+    """The MuJoCo bindings the code behind ``spec`` imports: its entry point's module, and for a
+    class the modules of every class it derives from (``MujocoEnv``'s imports ``mujoco``)."""
+    creator = _creator(spec)
+    if creator is None:
+        return frozenset()
+    classes = creator.__mro__ if isinstance(creator, type) else (creator,)
+    found: frozenset[str] = frozenset()
+    for obj in classes:
+        found |= _module_bindings(getattr(obj, "__module__", "") or "")
+    return found
+
+
+def _mujoco_py_installed() -> bool:
+    return importlib.util.find_spec("mujoco_py") is not None
+
+
+def needs_mujoco_py(spec: EnvSpec) -> bool:
+    """Whether ``spec``'s env needs mujoco-py, which is not installed: Gymnasium's v2/v3 ids, and
+    ids whose code imports ``mujoco_py`` (Gymnasium-Robotics registers v2/v3 ids and Fetch/Hand
+    ids of that kind)."""
+    if _gymnasium_mujoco_py_marker(spec):
+        return True
+    return "mujoco_py" in bindings(spec) and not _mujoco_py_installed()
+
+
 def env_class(spec: EnvSpec) -> type | None:
     """The class a spec's entry point names, or None when it is not an importable class."""
-    if isinstance(spec.entry_point, type):
-        return spec.entry_point
-    if not isinstance(spec.entry_point, str):
-        return None
-    try:
-        creator = load_env_creator(spec.entry_point)
-    except Exception:  # noqa: BLE001 - a broken third-party entry point is just "not ours"
-        return None
+    creator = _creator(spec) if spec.entry_point is not None else None
     return creator if isinstance(creator, type) else None
 
 
 def is_mujoco_spec(spec: EnvSpec) -> bool:
-    """True for ids whose env is a ``MujocoEnv`` (v4/v5 and users' own) or a v2/v3 mujoco-py id."""
-    if _needs_mujoco_py(spec):
-        return True
-    cls = env_class(spec)
-    return cls is not None and issubclass(cls, MujocoEnv)
+    """Whether ``spec`` is a MuJoCo id, judged without building it: its code imports a MuJoCo
+    binding, it needs mujoco-py, or it belongs to a known MuJoCo family (``families.toml``).
+
+    Whether a built env holds MuJoCo physics is `mjinspect.physics.find_physics`'s to say; this is
+    for ids that are not built (suggestions, ids that fail to build).
+    """
+    return needs_mujoco_py(spec) or bool(bindings(spec)) or family_of(spec) is not None
 
 
 def mujoco_env_ids() -> list[str]:
-    """Every registered id whose env is a MuJoCo env, in registry order."""
+    """Every registered id whose env is a MuJoCo env (`is_mujoco_spec`), in registry order."""
     return [env_id for env_id, spec in gym.registry.items() if is_mujoco_spec(spec)]
 
 
@@ -121,20 +178,46 @@ def stock_env_ids(versions: tuple[str, ...] = ("v4", "v5")) -> list[str]:
 
 
 def buildable_env_ids() -> list[str]:
-    """The MuJoCo ids that build here (v2/v3 need mujoco-py; Pusher-v4 needs mujoco < 3)."""
-    out = []
-    for env_id in mujoco_env_ids():
-        try:
-            load_env(env_id, {}).close()
-        except UserError:
-            continue
-        out.append(env_id)
-    return out
+    """Gymnasium's own MuJoCo ids that build here, in registry order (v2/v3 need mujoco-py;
+    Pusher-v4 needs mujoco < 3). Other packages' ids are `mjinspect.catalog`'s to build."""
+    return [
+        env_id
+        for env_id, spec in gym.registry.items()
+        if isinstance(spec.entry_point, str)
+        and spec.entry_point.startswith("gymnasium.envs.mujoco")
+        and _builds(env_id)
+    ]
+
+
+def required_kwargs(spec: EnvSpec) -> list[str]:
+    """The entry point's parameters that have no default and that the spec does not give
+    (``Meta-World/MT1`` needs ``env_name``); empty when its signature cannot be read."""
+    creator = _creator(spec) if spec.entry_point is not None else None
+    if creator is None:
+        return []
+    target = creator.__init__ if isinstance(creator, type) else creator
+    try:
+        params = list(inspect.signature(target).parameters.values())
+    except (TypeError, ValueError):
+        return []
+    if isinstance(creator, type) and params and params[0].name == "self":
+        params = params[1:]
+    given = set(spec.kwargs)
+    if isinstance(spec.entry_point, functools.partial):
+        given |= set(spec.entry_point.keywords)
+        params = params[len(spec.entry_point.args) :]
+    return [
+        p.name
+        for p in params
+        if p.default is inspect.Parameter.empty
+        and p.kind in (p.POSITIONAL_ONLY, p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)
+        and p.name not in given
+    ]
 
 
 def _builds(env_id: str) -> bool:
     """Whether ``env_id`` builds here: an id worth suggesting (Pusher-v4 needs mujoco < 3)."""
-    if _needs_mujoco_py(gym.spec(env_id)):
+    if needs_mujoco_py(gym.spec(env_id)):
         return False
     try:
         load_env(env_id, {}).close()
@@ -149,10 +232,82 @@ def _suggest_versions(env_id: str) -> str:
     return " or ".join(ids) if ids else "a v4 or v5 id (see `mjinspect list`)"
 
 
-def _close_ids(env_id: str, *, n: int = 3) -> list[str]:
-    """Up to ``n`` MuJoCo ids that build here and are spelled like ``env_id``."""
-    close = difflib.get_close_matches(env_id, mujoco_env_ids(), n=4 * n, cutoff=0.5)
+def _close_ids(env_id: str, pool: list[str], *, n: int = 3) -> list[str]:
+    """Up to ``n`` ids of ``pool`` that build here and are spelled like ``env_id``."""
+    close = difflib.get_close_matches(env_id, pool, n=4 * n, cutoff=0.5)
     return [i for i in close if _builds(i)][:n]
+
+
+def _quiet_import(module: str) -> Exception | None:
+    """Import ``module`` with its prints and warnings swallowed; the exception if it failed."""
+    try:
+        with (
+            warnings.catch_warnings(),
+            contextlib.redirect_stdout(io.StringIO()),
+            contextlib.redirect_stderr(io.StringIO()),
+        ):
+            warnings.simplefilter("ignore")
+            importlib.import_module(module)
+    except Exception as exc:  # noqa: BLE001 - any failure in a third-party import is one line
+        return exc
+    return None
+
+
+def import_installed_packages() -> list[str]:
+    """Import every known package (``families.toml``) that is installed, so that its ids are
+    registered; the modules imported. A package whose import fails is skipped (its ids are then
+    unknown, and `resolve_spec` says why)."""
+    done = []
+    for package in packages():
+        if package.importable and _quiet_import(package.module) is None:
+            done.append(package.module)
+    return done
+
+
+def _package_of(spec: EnvSpec) -> str | None:
+    name = entry_point_name(spec)
+    return name.split(".")[0].split(":")[0] if name else None
+
+
+def _unknown_id(env_id: str) -> str:
+    """The one line for an id that is not registered: the package that registers it (installed
+    or not) and the `--import` it takes, else ids spelled like it."""
+    tail = "Run `mjinspect list` for the MuJoCo ids, or pass a path to an MJCF/URDF file."
+    claimed = package_claiming(env_id)
+    # An installed package that is not imported yet is asked: does its import register the id?
+    for package in packages():
+        if package.module in sys.modules or not package.importable:
+            continue
+        failure = _quiet_import(package.module)
+        if env_id in gym.registry:
+            return (
+                f"unknown env id '{env_id}' until {package.module} is imported: it is registered "
+                f"by {package.pypi} {package.version} (installed); add `--import {package.module}`."
+            )
+        if failure is not None and package is claimed:
+            return (
+                f"unknown env id '{env_id}': it is a {package.pypi} id by its name, and "
+                f"{package.pypi} {package.version} is installed but does not import "
+                f"({type(failure).__name__}: {_one_line(failure)[:120]})."
+            )
+    if claimed is not None and claimed.version is None:
+        return (
+            f"unknown env id '{env_id}': it is a {claimed.pypi} id by its name, and {claimed.pypi} "
+            f"is not installed; install it with {claimed.how_to_install()}, then add "
+            f"`--import {claimed.module}`."
+        )
+    pool = mujoco_env_ids()
+    where = ""
+    if claimed is not None:  # installed and imported: offer its own ids only
+        pool = [i for i in pool if _package_of(gym.spec(i)) == claimed.module]
+        where = f" {claimed.pypi} {claimed.version} (imported) registers no such id."
+    close = _close_ids(env_id, pool)
+    hint = f" Did you mean {', '.join(close)}?" if close else ""
+    return f"unknown env id '{env_id}'.{where}{hint} {tail}"
+
+
+def _mujoco_py_message(env_id: str) -> str:
+    return f"'{env_id}' needs mujoco-py, which no longer builds; use {_suggest_versions(env_id)}."
 
 
 def resolve_spec(env_id: str) -> EnvSpec:
@@ -160,16 +315,9 @@ def resolve_spec(env_id: str) -> EnvSpec:
     try:
         spec = gym.spec(env_id)
     except Exception:  # noqa: BLE001 - gymnasium raises several types here
-        close = _close_ids(env_id)
-        hint = f" Did you mean {', '.join(close)}?" if close else ""
-        raise UserError(
-            f"unknown env id '{env_id}'.{hint} Run `mjinspect list` for the MuJoCo ids, "
-            "or pass a path to an MJCF/URDF file."
-        ) from None
-    if _needs_mujoco_py(spec):
-        raise UserError(
-            f"'{env_id}' needs mujoco-py, which no longer builds; use {_suggest_versions(env_id)}."
-        )
+        raise UserError(_unknown_id(env_id)) from None
+    if needs_mujoco_py(spec):
+        raise UserError(_mujoco_py_message(env_id))
     return spec  # whether it holds MuJoCo physics shows once it is built (`load_env`)
 
 
@@ -288,15 +436,15 @@ def validate_kwargs(env_id: str, cls: type, kwargs: dict[str, Any]) -> None:
 
 
 def import_modules(modules: Iterable[str]) -> None:
-    """Import the modules that register a user's own envs (``--import``)."""
+    """Import the modules that register a user's own envs (``--import``), with what they print
+    at import swallowed (Gymnasium-Robotics prints a notice to stderr)."""
     for name in modules:
-        try:
-            importlib.import_module(name)
-        except Exception as exc:  # noqa: BLE001 - any failure in user code is one line
+        failure = _quiet_import(name)
+        if failure is not None:
             raise UserError(
-                f"could not import '{name}' ({type(exc).__name__}: {exc}); "
+                f"could not import '{name}' ({type(failure).__name__}: {failure}); "
                 "check that it is on PYTHONPATH"
-            ) from None
+            )
 
 
 def _one_line(text: str) -> str:
@@ -315,15 +463,52 @@ def mujoco_warnings() -> typing.Iterator[list[str]]:
         mujoco.set_mju_user_warning(previous)
 
 
+class NotMujocoEnv(UserError):
+    """An id that builds, but whose env holds no MuJoCo model and data."""
+
+
+def _build_failure(env_id: str, spec: EnvSpec, kwargs: dict[str, Any], exc: Exception) -> str:
+    """The one line for an env whose construction raised ``exc``: mujoco-py, a MuJoCo version
+    its family is known not to build on (``compat.toml``), a missing dependency, or the error."""
+    text = _one_line(exc)
+    if "mujoco_py" in text or "mujoco-py" in text:
+        return _mujoco_py_message(env_id)
+    family = family_of(spec)
+    installed = mujoco_version()
+    problem = family.version_problem(env_id, installed) if family is not None else None
+    if problem is not None:
+        return f"'{env_id}' does not build here: {problem} ({type(exc).__name__}: {text[:80]})"
+    if isinstance(exc, ImportError):
+        return f"'{env_id}' cannot be built here (mujoco {installed} installed): {text}"
+    return (
+        f"'{env_id}' failed to build with {kwargs or 'its defaults'}: {type(exc).__name__}: {text}"
+    )
+
+
 def load_env(env_id: str, kwargs: dict[str, Any]) -> gym.Env:
-    """``gymnasium.make(env_id, **kwargs)`` with every failure as one ``UserError`` line."""
+    """``gymnasium.make(env_id, **kwargs)`` with every failure as one ``UserError`` line.
+
+    Raises:
+        NotMujocoEnv: the env builds but holds no MuJoCo physics.
+        UserError: anything else (unknown id, mujoco-py, the wrong MuJoCo version, bad kwargs).
+    """
     spec = resolve_spec(env_id)
+    if spec.entry_point is None:
+        raise UserError(
+            f"'{env_id}' is registered as a vector env only (`gymnasium.make_vec`); "
+            "mjinspect describes single envs"
+        )
+    missing = [k for k in required_kwargs(spec) if k not in kwargs]
+    if missing:
+        flags = " ".join(f"--kw {k}=…" for k in missing)
+        raise UserError(f"'{env_id}' needs {', '.join(missing)} (no default): add {flags}")
     cls = env_class(spec)
     if cls is not None:
         validate_kwargs(env_id, cls, kwargs)
     try:
         with (
             warnings.catch_warnings(),
+            contextlib.redirect_stdout(io.StringIO()),
             contextlib.redirect_stderr(io.StringIO()),
             mujoco_warnings() as caught,
         ):
@@ -331,17 +516,12 @@ def load_env(env_id: str, kwargs: dict[str, Any]) -> gym.Env:
             env = gym.make(env_id, **kwargs)
         with contextlib.suppress(AttributeError):
             env.unwrapped.mjinspect_compiler_warnings = tuple(dict.fromkeys(caught))
-    except ImportError as exc:
-        raise UserError(f"'{env_id}' cannot be built here: {_one_line(exc)}") from None
     except Exception as exc:  # noqa: BLE001 - the env's own constructor failed on these kwargs
-        raise UserError(
-            f"'{env_id}' failed to build with {kwargs or 'its defaults'}: "
-            f"{type(exc).__name__}: {_one_line(exc)}"
-        ) from None
+        raise UserError(_build_failure(env_id, spec, kwargs, exc)) from None
     if find_physics(env) is None:
         what = type(env.unwrapped).__name__
         env.close()
-        raise UserError(
+        raise NotMujocoEnv(
             f"'{env_id}' is not a MuJoCo env (its env {what} holds no MjModel and MjData); "
             "mjinspect describes MuJoCo envs and MJCF/URDF files."
         )

@@ -29,15 +29,29 @@ from mjinspect.errors import UserError
 def list_envs(
     fmt: FormatOpt = Format.rich,
     imports: ImportOpt = None,
+    auto_import: Annotated[
+        bool,
+        typer.Option(
+            "--auto-import/--no-auto-import",
+            help="Also import gymnasium_robotics, shimmy and metaworld where installed.",
+        ),
+    ] = True,
+    cache: Annotated[
+        bool,
+        typer.Option(
+            "--cache/--no-cache",
+            help="Reuse rows cached for these package versions (~/.cache/mjinspect/catalog).",
+        ),
+    ] = True,
 ) -> None:
-    """Every registered MuJoCo env id: sizes, dt, time limit; ids that do not build, and why."""
+    """Every registered MuJoCo env id: sizes, dt, time limit, what `describe` needs; ids that do not build, and why."""  # noqa: E501
     with user_errors():
         from mjinspect.catalog import env_catalog
         from mjinspect.render.markdown import render
         from mjinspect.render.terminal import catalog_table
 
         prepare(None, imports)
-        rows = env_catalog()
+        rows = env_catalog(auto_import=auto_import, use_cache=cache)
         emit_as(
             fmt,
             rows,

@@ -416,7 +416,8 @@ def print_lines(
 
 
 def catalog_table(rows: list) -> Table:
-    """The ``mjinspect list`` table (rows are ``CatalogRow``)."""
+    """The ``mjinspect list`` table (rows are ``CatalogRow``); a Dict observation's size is its
+    keys' together, marked ``dict``; the last column says what ``describe`` needs beside the id."""
     t = _table(
         "Registered MuJoCo envs",
         "id",
@@ -427,24 +428,26 @@ def catalog_table(rows: list) -> Table:
         "actuators",
         "dt (s)",
         "max steps",
-        "note",
+        "describe with / note",
     )
     for r in rows:
+        task = "".join(f" {k}={v}" for k, v in r.kwargs.items())
+        label = escape(r.id) + (f"[dim]{escape(task)}[/]" if task else "")
         if r.buildable:
             t.add_row(
-                escape(r.id),
-                num(r.obs_dim),
+                label,
+                num(r.obs_dim) + (" dict" if r.obs_keys else ""),
                 num(r.action_dim),
                 num(r.nbody),
                 num(r.njnt),
                 num(r.nu),
                 num(r.dt),
                 num(r.max_episode_steps),
-                "",
+                escape(r.flags),
             )
         else:
             t.add_row(
-                f"[dim]{escape(r.id)}[/]",
+                f"[dim]{label}[/]",
                 "-",
                 "-",
                 "-",
