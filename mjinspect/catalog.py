@@ -20,6 +20,7 @@ lambda's kwargs), are built every time.
 from __future__ import annotations
 
 import contextlib
+import fnmatch
 import functools
 import hashlib
 import importlib.metadata
@@ -227,59 +228,65 @@ def cache_dir() -> Path:
     return Path(base) / "mjinspect" / "catalog"
 
 
-@functools.cache
-def _distributions_of_modules() -> dict[str, tuple[str, ...]]:
-    return {k: tuple(v) for k, v in importlib.metadata.packages_distributions().items()}
-
-
 def _canonical(name: str) -> str:
     return re.sub(r"[-_.]+", "-", name).lower()
 
 
 @functools.cache
-def _installed() -> dict[str, str]:
-    """Every installed distribution's version, by canonical name."""
-    out = {}
-    for dist in importlib.metadata.distributions():
-        name = dist.metadata["Name"]
-        if name:
-            out.setdefault(_canonical(name), dist.version)
-    return out
+def _version(name: str) -> str | None:
+    """The installed version of distribution ``name``, or None. (One lookup per name: reading
+    every installed distribution's metadata takes over a second.)"""
+    try:
+        return importlib.metadata.version(name)
+    except importlib.metadata.PackageNotFoundError:
+        return None
+
+
+# Requirements of a package's own test and documentation extras change no env it registers.
+_DEVELOPMENT_EXTRA = re.compile(r"""extra\s*==\s*['"](tests?|testing|dev|docs?|lint|typing)['"]""")
 
 
 @functools.cache
-def _requirements(name: str) -> tuple[str, ...]:
+def _requirements(name: str, *, extras: bool) -> tuple[str, ...]:
+    """The distributions ``name`` requires; with ``extras``, those of its extras too (except
+    its test and documentation extras)."""
     try:
         reqs = importlib.metadata.requires(name) or []
     except importlib.metadata.PackageNotFoundError:
         return ()
-    found = (re.match(r"\s*([A-Za-z0-9][A-Za-z0-9._-]*)", r) for r in reqs)
+    kept = (
+        r
+        for r in reqs
+        if ("extra" not in r.partition(";")[2] or extras) and not _DEVELOPMENT_EXTRA.search(r)
+    )
+    found = (re.match(r"\s*([A-Za-z0-9][A-Za-z0-9._-]*)", r) for r in kept)
     return tuple(_canonical(m.group(1)) for m in found if m)
 
 
 def _closure(name: str) -> dict[str, str]:
-    """``name`` and every installed distribution it requires, transitively, with their versions
-    (requirements of every extra too: only installed ones count)."""
-    installed = _installed()
+    """``name`` and every installed distribution it requires, transitively, with their versions:
+    its extras' requirements too (shimmy's dm-control, gymnasium's mujoco), theirs without their
+    extras (as pip installs them)."""
     out: dict[str, str] = {}
-    todo = [_canonical(name)]
+    todo = [(_canonical(name), True)]
     while todo:
-        dist = todo.pop()
-        if dist in out or dist not in installed:
+        dist, extras = todo.pop()
+        if dist in out or (version := _version(dist)) is None:
             continue
-        out[dist] = installed[dist]
-        todo.extend(_requirements(dist))
+        out[dist] = version
+        todo.extend((r, False) for r in _requirements(dist, extras=extras))
     return dict(sorted(out.items()))
 
 
 def _owner(spec: EnvSpec) -> str | None:
-    """The installed distribution holding the code of ``spec``'s entry point, if one does."""
+    """The installed distribution named like the top-level module of ``spec``'s entry point
+    (``gymnasium_robotics`` → gymnasium-robotics), if there is one. (Asking every distribution
+    which modules it holds, `importlib.metadata.packages_distributions`, takes seconds.)"""
     name = entry_point_name(spec)
     if name is None:
         return None
-    top = re.split(r"[.:]", name, maxsplit=1)[0]
-    dists = _distributions_of_modules().get(top)
-    return _canonical(dists[0]) if dists else None
+    top = _canonical(re.split(r"[.:]", name, maxsplit=1)[0])
+    return top if _version(top) is not None else None
 
 
 @functools.cache
@@ -296,7 +303,7 @@ def cache_key(owner: str) -> dict[str, Any]:
     """What the rows of ids registered by distribution ``owner`` depend on."""
     versions = {**_closure(owner), **_closure("mujoco")}
     for dist in ("gymnasium", "numpy"):
-        versions[dist] = _installed().get(dist, "not installed")
+        versions[dist] = _version(dist) or "not installed"
     return {
         "format": CACHE_FORMAT,
         "owner": owner,
@@ -307,22 +314,34 @@ def cache_key(owner: str) -> dict[str, Any]:
     }
 
 
+def _stable(value: Any) -> Any:
+    """``value`` with functions and classes named by ``module:qualname``, for a repr that is the
+    same in every run (dm_control's locomotion partials hold their task functions)."""
+    if isinstance(value, (list, tuple)):
+        return [_stable(v) for v in value]
+    if isinstance(value, dict):
+        return sorted((str(k), _stable(v)) for k, v in value.items())
+    if callable(value) and hasattr(value, "__qualname__"):
+        return f"{getattr(value, '__module__', '')}:{value.__qualname__}"
+    return value
+
+
 def _fingerprint(entry: Entry) -> str | None:
     """What identifies an entry's registration across runs, or None when nothing does (a repr
     that holds a memory address)."""
     ep = entry.spec.entry_point
-    partial = (
-        [list(ep.args), sorted(ep.keywords.items())] if isinstance(ep, functools.partial) else None
-    )
+    partial = [ep.args, ep.keywords] if isinstance(ep, functools.partial) else None
     text = repr(
-        [
-            entry.id,
-            entry_point_name(entry.spec),
-            partial,
-            sorted(entry.spec.kwargs.items()),
-            sorted(entry.kwargs.items()),
-            entry.spec.max_episode_steps,
-        ]
+        _stable(
+            [
+                entry.id,
+                entry_point_name(entry.spec),
+                partial,
+                entry.spec.kwargs,
+                entry.kwargs,
+                entry.spec.max_episode_steps,
+            ]
+        )
     )
     if re.search(r" at 0x[0-9a-f]+", text):
         return None
@@ -377,10 +396,13 @@ class _CacheFile:
 # --------------------------------------------------------------------------- the catalogue
 
 
-def env_catalog(*, auto_import: bool = True, use_cache: bool = True) -> list[CatalogRow]:
+def env_catalog(
+    pattern: str | None = None, *, auto_import: bool = True, use_cache: bool = True
+) -> list[CatalogRow]:
     """Every registered MuJoCo env id (one row per task of an id with tasks), in registry order.
 
     Args:
+        pattern: only ids matching this shell pattern (``fnmatch``: ``Fetch*``); None for all.
         auto_import: import every known package that is installed first (``families.toml``:
             gymnasium_robotics, shimmy, metaworld), so that its ids are listed.
         use_cache: read and write cached rows; False builds every id again (and writes nothing).
@@ -393,6 +415,8 @@ def env_catalog(*, auto_import: bool = True, use_cache: bool = True) -> list[Cat
     files: dict[str, _CacheFile] = {}
     rows = []
     for entry in entries():
+        if pattern is not None and not fnmatch.fnmatchcase(entry.id, pattern):
+            continue
         owner = _owner(entry.spec) if use_cache else None
         fingerprint = _fingerprint(entry) if owner is not None else None
         cache = None

@@ -81,9 +81,17 @@ class Check:
         """Whether every id of the family built."""
         return self.ids > 0 and self.built == self.ids
 
-    def built_id(self, env_id: str) -> bool:
-        """Whether ``env_id`` built (an id of the family not listed as failed did)."""
-        return self.built > 0 and env_id not in self.failed
+    def built_id(self, label: str) -> bool:
+        """Whether ``label`` built: an id (``FetchReach-v4``) or one task of it
+        (``Meta-World/MT1 env_name=reach-v3``). An id of the family that is not listed as failed
+        did; an id with tasks built when none of its tasks is listed."""
+        env_id = label.split(" ", 1)[0]
+        return (
+            self.built > 0
+            and label not in self.failed
+            and env_id not in self.failed
+            and (label != env_id or not any(f.startswith(env_id + " ") for f in self.failed))
+        )
 
 
 def version_key(version: str) -> tuple[int, ...]:
@@ -136,8 +144,8 @@ class Family:
         return text + (f" (fails on {_versions_text(bad)})" if bad else "")
 
     def version_problem(self, env_id: str, installed: str) -> str | None:
-        """Why ``installed`` is the wrong MuJoCo for ``env_id`` of this family, or None when it is
-        not known to be.
+        """Why ``installed`` is the wrong MuJoCo for ``env_id`` (an id, or an id and one task as
+        `Check.built_id` reads it) of this family, or None when it is not known to be.
 
         A version on which the id was measured to fail, or one outside the range of versions on
         which it was measured to build, is wrong; a version inside that range, or an id never

@@ -15,11 +15,12 @@ import importlib.util
 import inspect
 import io
 import os
-import re
 import select
 import signal
 import sys
+import textwrap
 import time
+import traceback
 import types
 import typing
 import warnings
@@ -87,8 +88,8 @@ class Loaded:
 
 # --------------------------------------------------------------------------- registry
 
-# A line of source that imports a MuJoCo binding: what marks an entry point's code as MuJoCo's.
-_BINDING_IMPORT = re.compile(r"^\s*(?:import|from)\s+(mujoco_py|mujoco|dm_control)\b", re.M)
+# The MuJoCo bindings whose use marks code as MuJoCo's.
+_BINDINGS = frozenset({"mujoco", "mujoco_py", "dm_control"})
 
 
 def _gymnasium_mujoco_py_marker(spec: EnvSpec) -> bool:
@@ -109,25 +110,28 @@ def _creator(spec: EnvSpec) -> Any | None:
 
 
 @functools.cache
-def _module_bindings(module: str) -> frozenset[str]:
-    """The MuJoCo bindings (``mujoco``, ``mujoco_py``, ``dm_control``) a module's source imports."""
+def _names_used(obj: Any) -> frozenset[str]:
+    """The bindings a class body or a function names in its code (not in docstrings or comments:
+    Gymnasium-Robotics' ``BaseRobotEnv`` mentions mujoco_py in one, and uses neither)."""
     try:
-        source = inspect.getsource(sys.modules[module])
-    except (KeyError, OSError, TypeError):
+        source = textwrap.dedent(inspect.getsource(obj))
+        tree = ast.parse(source)
+    except (OSError, TypeError, SyntaxError, IndentationError):
         return frozenset()
-    return frozenset(_BINDING_IMPORT.findall(source))
+    names = {n.id for n in ast.walk(tree) if isinstance(n, ast.Name)}
+    return frozenset(names & _BINDINGS)
 
 
 def bindings(spec: EnvSpec) -> frozenset[str]:
-    """The MuJoCo bindings the code behind ``spec`` imports: its entry point's module, and for a
-    class the modules of every class it derives from (``MujocoEnv``'s imports ``mujoco``)."""
+    """The MuJoCo bindings the code behind ``spec`` uses: its entry point (a function), or the
+    class it names and every class that class derives from (``MujocoEnv`` uses ``mujoco``)."""
     creator = _creator(spec)
     if creator is None:
         return frozenset()
-    classes = creator.__mro__ if isinstance(creator, type) else (creator,)
     found: frozenset[str] = frozenset()
-    for obj in classes:
-        found |= _module_bindings(getattr(obj, "__module__", "") or "")
+    for obj in creator.__mro__ if isinstance(creator, type) else (creator,):
+        if obj is not object:
+            found |= _names_used(obj)
     return found
 
 
@@ -137,7 +141,7 @@ def _mujoco_py_installed() -> bool:
 
 def needs_mujoco_py(spec: EnvSpec) -> bool:
     """Whether ``spec``'s env needs mujoco-py, which is not installed: Gymnasium's v2/v3 ids, and
-    ids whose code imports ``mujoco_py`` (Gymnasium-Robotics registers v2/v3 ids and Fetch/Hand
+    ids whose code uses ``mujoco_py`` (Gymnasium-Robotics registers v2/v3 ids and Fetch/Hand
     ids of that kind)."""
     if _gymnasium_mujoco_py_marker(spec):
         return True
@@ -269,6 +273,13 @@ def _package_of(spec: EnvSpec) -> str | None:
     return name.split(".")[0].split(":")[0] if name else None
 
 
+def _with_import(env_id: str) -> str:
+    """``env_id``, with the ``--import`` it needs when a known package registers it."""
+    module = _package_of(gym.spec(env_id))
+    known = any(p.module == module for p in packages())
+    return f"{env_id} (with --import {module})" if known else env_id
+
+
 def _unknown_id(env_id: str) -> str:
     """The one line for an id that is not registered: the package that registers it (installed
     or not) and the `--import` it takes, else ids spelled like it."""
@@ -301,7 +312,7 @@ def _unknown_id(env_id: str) -> str:
     if claimed is not None:  # installed and imported: offer its own ids only
         pool = [i for i in pool if _package_of(gym.spec(i)) == claimed.module]
         where = f" {claimed.pypi} {claimed.version} (imported) registers no such id."
-    close = _close_ids(env_id, pool)
+    close = [_with_import(i) for i in _close_ids(env_id, pool)]
     hint = f" Did you mean {', '.join(close)}?" if close else ""
     return f"unknown env id '{env_id}'.{where}{hint} {tail}"
 
@@ -467,22 +478,39 @@ class NotMujocoEnv(UserError):
     """An id that builds, but whose env holds no MuJoCo model and data."""
 
 
+def error_line(exc: BaseException) -> str:
+    """``Type: message`` in one line (``AssertionError`` alone when it has no message)."""
+    text = _one_line(exc)
+    return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
+
+
+def raised_at(exc: BaseException) -> str:
+    """Where ``exc`` was raised: ``in set_joint_qpos (gymnasium_robotics/utils/mujoco_utils.py:62)``
+    (the innermost frame, its path from the package root)."""
+    frames = traceback.extract_tb(exc.__traceback__)
+    if not frames:
+        return "raised before any frame"
+    last = frames[-1]
+    parts = Path(last.filename).parts
+    anchor = next((i for i, p in enumerate(parts) if p == "site-packages"), len(parts) - 3)
+    return f"in {last.name} ({'/'.join(parts[anchor + 1 :])}:{last.lineno})"
+
+
 def _build_failure(env_id: str, spec: EnvSpec, kwargs: dict[str, Any], exc: Exception) -> str:
     """The one line for an env whose construction raised ``exc``: mujoco-py, a MuJoCo version
     its family is known not to build on (``compat.toml``), a missing dependency, or the error."""
-    text = _one_line(exc)
+    text = error_line(exc)
     if "mujoco_py" in text or "mujoco-py" in text:
         return _mujoco_py_message(env_id)
     family = family_of(spec)
     installed = mujoco_version()
-    problem = family.version_problem(env_id, installed) if family is not None else None
+    label = " ".join([env_id, *(f"{k}={v}" for k, v in kwargs.items())])
+    problem = family.version_problem(label, installed) if family is not None else None
     if problem is not None:
-        return f"'{env_id}' does not build here: {problem} ({type(exc).__name__}: {text[:80]})"
+        return f"'{env_id}' does not build here: {problem} ({text[:80]} {raised_at(exc)})"
     if isinstance(exc, ImportError):
-        return f"'{env_id}' cannot be built here (mujoco {installed} installed): {text}"
-    return (
-        f"'{env_id}' failed to build with {kwargs or 'its defaults'}: {type(exc).__name__}: {text}"
-    )
+        return f"'{env_id}' cannot be built here (mujoco {installed} installed): {_one_line(exc)}"
+    return f"'{env_id}' failed to build with {kwargs or 'its defaults'}: {text}"
 
 
 def load_env(env_id: str, kwargs: dict[str, Any]) -> gym.Env:

@@ -63,7 +63,7 @@ def test_kwargs_for_a_file_are_refused(sink_path):
 
 
 def test_list_shows_every_mujoco_id_and_why_some_do_not_build():
-    result = run("list", "--format", "json")
+    result = run("list", "--format", "json", "--no-auto-import")
     assert result.exit_code == 0, result.output
     rows = {r["id"]: r for r in json.loads(result.stdout)}
     assert rows["Ant-v5"]["obs_dim"] == 105 and rows["Ant-v4"]["obs_dim"] == 27
@@ -72,9 +72,10 @@ def test_list_shows_every_mujoco_id_and_why_some_do_not_build():
     )
     assert not rows["Ant-v3"]["buildable"] and "mujoco-py" in rows["Ant-v3"]["reason"]
     assert not rows["Pusher-v4"]["buildable"]
-    assert sum(r["buildable"] for r in rows.values()) == 21
+    stock = [r for r in rows.values() if r["family"] == "Gymnasium MuJoCo v4/v5"]
+    assert sum(r["buildable"] for r in stock) == 21
     assert "CartPole-v1" not in rows
-    text = run("list").stdout
+    text = run("list", "--no-auto-import", "*-v[2345]").stdout
     assert "Ant-v5" in text and "not buildable" in text
 
 

@@ -110,7 +110,11 @@ def test_an_existing_file_looks_like_a_path_but_a_registered_id_stays_an_env(tmp
         ("Ant-v2", "'Ant-v2' needs mujoco-py"),
         ("HalfCheetah-v3", "use HalfCheetah-v4 or HalfCheetah-v5"),
         ("CartPole-v1", "is not a MuJoCo env (its env CartPoleEnv holds no MjModel"),
-        ("Pusher-v4", "cannot be built here: `Pusher-v4` is only supported on `mujoco<3`"),
+        (
+            "Pusher-v4",
+            f"cannot be built here (mujoco {mujoco.__version__} installed): `Pusher-v4` is only "
+            "supported on `mujoco<3`",
+        ),
     ],
 )
 def test_bad_ids_are_one_line_user_errors(target, expected):
@@ -132,11 +136,15 @@ def test_a_non_mujoco_id_is_never_offered():
     assert "Pendulum" not in str(err.value) and "CartPole" not in str(err.value)
 
 
-def test_did_you_mean_offers_only_ids_that_build():
+def test_did_you_mean_offers_only_ids_that_build_and_the_import_others_need():
     with pytest.raises(UserError) as err:
         resolve_spec("Antt-v5")
     offered = str(err.value).split("Did you mean ")[1].split("?")[0].split(", ")
-    assert offered and set(offered) <= set(BUILDABLE)
+    assert offered[:2] == ["Ant-v5", "Ant-v4"]
+    for offer in offered[2:]:  # another package's, registered when the lookup imported it
+        env_id, _, flag = offer.partition(" (with --import ")
+        assert flag.rstrip(")") == gym.spec(env_id).entry_point.split(".")[0], offer
+        assert targets.load_env(env_id, {}) is not None
 
 
 OLD_IDS = [i for i in mujoco_env_ids() if i.endswith(("-v2", "-v3"))]

@@ -27,6 +27,12 @@ from mjinspect.errors import UserError
 
 
 def list_envs(
+    pattern: Annotated[
+        str | None,
+        typer.Argument(
+            help="Only ids matching this shell pattern, e.g. 'Fetch*' or 'dm_control/*'."
+        ),
+    ] = None,
     fmt: FormatOpt = Format.rich,
     imports: ImportOpt = None,
     auto_import: Annotated[
@@ -51,7 +57,7 @@ def list_envs(
         from mjinspect.render.terminal import catalog_table
 
         prepare(None, imports)
-        rows = env_catalog(auto_import=auto_import, use_cache=cache)
+        rows = env_catalog(pattern, auto_import=auto_import, use_cache=cache)
         emit_as(
             fmt,
             rows,
