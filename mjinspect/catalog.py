@@ -23,7 +23,6 @@ import contextlib
 import fnmatch
 import functools
 import hashlib
-import importlib.metadata
 import io
 import json
 import logging
@@ -34,7 +33,6 @@ import warnings
 from collections.abc import Iterator
 from dataclasses import asdict, dataclass, field
 from importlib import resources
-from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
@@ -43,6 +41,7 @@ from gymnasium.envs.registration import EnvSpec
 
 from mjinspect.errors import UserError
 from mjinspect.families import entry_point_name, family_of, packages, variants
+from mjinspect.installed import cache_dir, canonical_name, installed_version, requirement_closure
 from mjinspect.physics import count_substeps, find_physics
 from mjinspect.report import CatalogRow
 from mjinspect.targets import (
@@ -222,62 +221,6 @@ def build_row(entry: Entry) -> CatalogRow | None:
 # --------------------------------------------------------------------------- the cache
 
 
-def cache_dir() -> Path:
-    """Where catalogue rows are cached: ``$XDG_CACHE_HOME/mjinspect/catalog`` (``~/.cache``)."""
-    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
-    return Path(base) / "mjinspect" / "catalog"
-
-
-def _canonical(name: str) -> str:
-    return re.sub(r"[-_.]+", "-", name).lower()
-
-
-@functools.cache
-def _version(name: str) -> str | None:
-    """The installed version of distribution ``name``, or None. (One lookup per name: reading
-    every installed distribution's metadata takes over a second.)"""
-    try:
-        return importlib.metadata.version(name)
-    except importlib.metadata.PackageNotFoundError:
-        return None
-
-
-# Requirements of a package's own test and documentation extras change no env it registers.
-_DEVELOPMENT_EXTRA = re.compile(r"""extra\s*==\s*['"](tests?|testing|dev|docs?|lint|typing)['"]""")
-
-
-@functools.cache
-def _requirements(name: str, *, extras: bool) -> tuple[str, ...]:
-    """The distributions ``name`` requires; with ``extras``, those of its extras too (except
-    its test and documentation extras)."""
-    try:
-        reqs = importlib.metadata.requires(name) or []
-    except importlib.metadata.PackageNotFoundError:
-        return ()
-    kept = (
-        r
-        for r in reqs
-        if ("extra" not in r.partition(";")[2] or extras) and not _DEVELOPMENT_EXTRA.search(r)
-    )
-    found = (re.match(r"\s*([A-Za-z0-9][A-Za-z0-9._-]*)", r) for r in kept)
-    return tuple(_canonical(m.group(1)) for m in found if m)
-
-
-def _closure(name: str) -> dict[str, str]:
-    """``name`` and every installed distribution it requires, transitively, with their versions:
-    its extras' requirements too (shimmy's dm-control, gymnasium's mujoco), theirs without their
-    extras (as pip installs them)."""
-    out: dict[str, str] = {}
-    todo = [(_canonical(name), True)]
-    while todo:
-        dist, extras = todo.pop()
-        if dist in out or (version := _version(dist)) is None:
-            continue
-        out[dist] = version
-        todo.extend((r, False) for r in _requirements(dist, extras=extras))
-    return dict(sorted(out.items()))
-
-
 def _owner(spec: EnvSpec) -> str | None:
     """The installed distribution named like the top-level module of ``spec``'s entry point
     (``gymnasium_robotics`` → gymnasium-robotics), if there is one. (Asking every distribution
@@ -285,8 +228,8 @@ def _owner(spec: EnvSpec) -> str | None:
     name = entry_point_name(spec)
     if name is None:
         return None
-    top = _canonical(re.split(r"[.:]", name, maxsplit=1)[0])
-    return top if _version(top) is not None else None
+    top = canonical_name(re.split(r"[.:]", name, maxsplit=1)[0])
+    return top if installed_version(top) is not None else None
 
 
 @functools.cache
@@ -301,13 +244,13 @@ def _sources_digest() -> str:
 
 def cache_key(owner: str) -> dict[str, Any]:
     """What the rows of ids registered by distribution ``owner`` depend on."""
-    versions = {**_closure(owner), **_closure("mujoco")}
+    versions = {**requirement_closure(owner), **requirement_closure("mujoco")}
     for dist in ("gymnasium", "numpy"):
-        versions[dist] = _version(dist) or "not installed"
+        versions[dist] = installed_version(dist) or "not installed"
     return {
         "format": CACHE_FORMAT,
         "owner": owner,
-        "python": platform.python_version(),
+        "python": platform.pythoninstalled_version(),
         "mujoco_gl": os.environ.get("MUJOCO_GL", ""),
         "mjinspect": _sources_digest(),
         "versions": dict(sorted(versions.items())),
@@ -355,7 +298,7 @@ class _CacheFile:
         key = cache_key(owner)
         digest = hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()[:16]
         self.key = key
-        self.path = cache_dir() / f"{owner}-{digest}.json"
+        self.path = cache_dir("catalog") / f"{owner}-{digest}.json"
         self.rows: dict[str, dict[str, Any] | None] = {}
         self.dirty = False
         with contextlib.suppress(OSError, ValueError, TypeError):
@@ -447,7 +390,6 @@ def describe_command(row: CatalogRow) -> str:
 __all__ = [
     "Entry",
     "build_row",
-    "cache_dir",
     "cache_key",
     "describe_command",
     "entries",

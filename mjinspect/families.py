@@ -20,6 +20,8 @@ from typing import Any
 
 from gymnasium.envs.registration import EnvSpec
 
+from mjinspect.installed import installed_version
+
 COMPAT_FILE = "mjinspect/data/compat.toml"
 
 
@@ -37,10 +39,12 @@ class Package:
     @property
     def version(self) -> str | None:
         """The installed version, or None when it is not installed."""
-        try:
-            return importlib.metadata.version(self.pypi)
-        except importlib.metadata.PackageNotFoundError:
-            return None
+        return installed_version(self.pypi)
+
+    @property
+    def label(self) -> str:
+        """``gymnasium-robotics 1.4.2``: its name and installed version (name alone if none)."""
+        return " ".join(filter(None, (self.pypi, self.version)))
 
     @property
     def importable(self) -> bool:
@@ -119,29 +123,48 @@ class Family:
             key=lambda c: version_key(c.mujoco),
         )
 
-    def builds_on(self, env_id: str | None = None) -> list[str]:
-        """The MuJoCo versions this family (or one id of it) was measured to build on."""
-        return [
-            c.mujoco for c in self.checks() if (c.builds if env_id is None else c.built_id(env_id))
-        ]
+    def never_built(self) -> tuple[str, ...]:
+        """Ids that failed on every version on which the rest of the family built (Gymnasium's
+        Pusher-v4 needs mujoco < 3): they say nothing about the family's range."""
+        building = [set(c.failed) for c in self.checks() if c.built > 0]
+        return tuple(sorted(set.intersection(*building))) if building else ()
 
-    def fails_on(self, env_id: str | None = None) -> list[str]:
-        """The MuJoCo versions on which the family (some id of it, or this id) did not build."""
+    def _family_builds(self, c: Check) -> bool:
+        return c.built > 0 and set(c.failed) <= set(self.never_built())
+
+    def builds_on(self, env_id: str | None = None) -> list[str]:
+        """The MuJoCo versions this family (all but `never_built`), or one id of it, was
+        measured to build on, oldest first."""
         return [
             c.mujoco
             for c in self.checks()
-            if (not c.builds if env_id is None else not c.built_id(env_id))
+            if (self._family_builds(c) if env_id is None else c.built_id(env_id))
+        ]
+
+    def fails_on(self, env_id: str | None = None) -> list[str]:
+        """The MuJoCo versions on which the family (all but `never_built`), or this id, did
+        not build."""
+        return [
+            c.mujoco
+            for c in self.checks()
+            if not (self._family_builds(c) if env_id is None else c.built_id(env_id))
         ]
 
     def range_text(self, env_id: str | None = None) -> str:
-        """The measured versions in words: ``3.3.0-3.11.0 (fails on 3.12.0, 4.0.1)``."""
+        """The measured versions in words: ``3.3.0–3.11.0 (fails on 3.12.0, 4.0.1)``; for the
+        family, ``3.3.0–4.0.1 (not Pusher-v4)`` names the ids that never built."""
         good, bad = self.builds_on(env_id), self.fails_on(env_id)
         if not good and not bad:
             return "not measured"
         text = "none measured" if not good else good[0]
         if len(good) > 1:
-            text = f"{good[0]}-{good[-1]}"
-        return text + (f" (fails on {_versions_text(bad)})" if bad else "")
+            text = f"{good[0]}–{good[-1]}"
+        notes = [f"fails on {_versions_text(bad)}"] if bad else []
+        never = self.never_built() if env_id is None and good else ()
+        if never:
+            names = ", ".join(never[:3]) + (f" and {len(never) - 3} more" if len(never) > 3 else "")
+            notes.append(f"not {names}")
+        return text + (f" ({'; '.join(notes)})" if notes else "")
 
     def version_problem(self, env_id: str, installed: str) -> str | None:
         """Why ``installed`` is the wrong MuJoCo for ``env_id`` (an id, or an id and one task as
@@ -182,9 +205,9 @@ class Variants:
         module, _, attribute = self.values_from.partition(":")
         try:
             mapping = getattr(importlib.import_module(module), attribute)
+            return [str(k) for k in mapping.keys()]  # noqa: SIM118 - a mapping, not any iterable
         except Exception:  # noqa: BLE001 - a package that does not import has no tasks here
             return []
-        return [str(k) for k in mapping]
 
 
 @functools.cache
@@ -264,4 +287,4 @@ def package_claiming(env_id: str) -> Package | None:
 
 def mujoco_version() -> str:
     """The installed MuJoCo's version."""
-    return importlib.metadata.version("mujoco")
+    return installed_version("mujoco") or "not installed"

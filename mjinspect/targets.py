@@ -10,13 +10,18 @@ import ast
 import contextlib
 import difflib
 import functools
+import hashlib
 import importlib
 import importlib.util
 import inspect
 import io
+import json
 import os
+import platform
+import re
 import select
 import signal
+import subprocess
 import sys
 import textwrap
 import time
@@ -37,12 +42,14 @@ from gymnasium.envs.registration import EnvSpec, load_env_creator
 
 from mjinspect.errors import UserError
 from mjinspect.families import (
+    Package,
     entry_point_name,
     family_of,
     mujoco_version,
     package_claiming,
     packages,
 )
+from mjinspect.installed import cache_dir, requirement_closure
 from mjinspect.physics import Physics, find_physics
 from mjinspect.report import Target
 
@@ -118,7 +125,14 @@ def _names_used(obj: Any) -> frozenset[str]:
         tree = ast.parse(source)
     except (OSError, TypeError, SyntaxError, IndentationError):
         return frozenset()
-    names = {n.id for n in ast.walk(tree) if isinstance(n, ast.Name)}
+    names = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Name):
+            names.add(node.id)
+        elif isinstance(node, ast.Import):
+            names.update(a.name.split(".")[0] for a in node.names)
+        elif isinstance(node, ast.ImportFrom) and node.module:
+            names.add(node.module.split(".")[0])
     return frozenset(names & _BINDINGS)
 
 
@@ -280,28 +294,101 @@ def _with_import(env_id: str) -> str:
     return f"{env_id} (with --import {module})" if known else env_id
 
 
+# Run in a child process by `registered_ids`: imports one module and prints, as JSON, the ids its
+# import registered and the error it raised, if any.
+_PROBE = """
+import contextlib, importlib, io, json, sys, warnings
+warnings.simplefilter("ignore")
+import gymnasium as gym
+before = set(gym.registry)
+try:
+    with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
+        importlib.import_module(sys.argv[1])
+    error = None
+except Exception as exc:
+    error = " ".join(f"{type(exc).__name__}: {exc}".split())[:200]
+print(json.dumps({"ids": [i for i in gym.registry if i not in before], "error": error}))
+"""
+PROBE_TIMEOUT = 120.0  # s; importing shimmy's dm_control takes seconds on a busy machine
+
+
+@dataclass(frozen=True)
+class Registered:
+    """What importing a package's module registers: its ids, or the error its import raised."""
+
+    ids: tuple[str, ...]
+    error: str | None
+
+
+def registered_ids(package: Package) -> Registered:
+    """The ids importing ``package`` registers, asked in a child process so that this process's
+    registry and modules stay as they were (a lookup that fails should change nothing; `--import`
+    is how a user registers them). Cached under ``~/.cache/mjinspect/registrations`` per version
+    of the package and of what it requires; an import that fails is asked again next time."""
+    key = {
+        "module": package.module,
+        "python": platform.python_version(),
+        "versions": {**requirement_closure(package.pypi), **requirement_closure("gymnasium")},
+    }
+    digest = hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()[:16]
+    path = cache_dir("registrations") / f"{package.pypi}-{digest}.json"
+    with contextlib.suppress(OSError, ValueError, KeyError, TypeError):
+        data = json.loads(path.read_text("utf-8"))
+        if data["key"] == key:
+            return Registered(tuple(data["ids"]), None)
+    try:
+        done = subprocess.run(
+            [sys.executable, "-c", _PROBE, package.module],
+            capture_output=True,
+            text=True,
+            timeout=PROBE_TIMEOUT,
+            check=False,
+        )
+        answer = json.loads(done.stdout.strip().splitlines()[-1])
+    except (OSError, subprocess.TimeoutExpired, ValueError, IndexError) as exc:
+        return Registered((), f"asking {package.module} failed: {error_line(exc)}")
+    if answer["error"] is not None:
+        return Registered(tuple(answer["ids"]), answer["error"])
+    from mjinspect.atomic import atomic_write_text
+
+    with contextlib.suppress(UserError):  # an unwritable cache only costs the next lookup
+        atomic_write_text(path, json.dumps({"key": key, "ids": answer["ids"]}))
+    return Registered(tuple(answer["ids"]), None)
+
+
 def _unknown_id(env_id: str) -> str:
     """The one line for an id that is not registered: the package that registers it (installed
-    or not) and the `--import` it takes, else ids spelled like it."""
+    or not) and the `--import` it takes, else ids spelled like it.
+
+    Installed packages that are not imported are asked (`registered_ids`); the id prefixes of
+    ``families.toml`` only name a package that is not installed.
+    """
     tail = "Run `mjinspect list` for the MuJoCo ids, or pass a path to an MJCF/URDF file."
     claimed = package_claiming(env_id)
-    # An installed package that is not imported yet is asked: does its import register the id?
-    for package in packages():
-        if package.module in sys.modules or not package.importable:
-            continue
-        failure = _quiet_import(package.module)
-        if env_id in gym.registry:
+    waiting = [p for p in packages() if p.module not in sys.modules and p.importable]
+    waiting.sort(key=lambda p: p != claimed)  # the package the id's name points to first
+    for package in waiting:
+        answer = registered_ids(package)
+        if env_id in answer.ids:
             return (
                 f"unknown env id '{env_id}' until {package.module} is imported: it is registered "
-                f"by {package.pypi} {package.version} (installed); add `--import {package.module}`."
+                f"by {package.label} (installed); add `--import {package.module}`."
             )
-        if failure is not None and package is claimed:
+        if package != claimed:
+            continue
+        if answer.error is not None:
             return (
                 f"unknown env id '{env_id}': it is a {package.pypi} id by its name, and "
-                f"{package.pypi} {package.version} is installed but does not import "
-                f"({type(failure).__name__}: {_one_line(failure)[:120]})."
+                f"{package.label} is installed but does not import "
+                f"({answer.error})."
             )
-    if claimed is not None and claimed.version is None:
+        close = difflib.get_close_matches(env_id, answer.ids, n=3, cutoff=0.5)
+        spelled = f" It registers {', '.join(close)}, spelled like it." if close else ""
+        return (
+            f"unknown env id '{env_id}': {package.label} (installed) does not "
+            f"register it.{spelled} See `mjinspect list --import {package.module}`."
+        )
+    if claimed is not None and not claimed.importable:
         return (
             f"unknown env id '{env_id}': it is a {claimed.pypi} id by its name, and {claimed.pypi} "
             f"is not installed; install it with {claimed.how_to_install()}, then add "
@@ -309,9 +396,9 @@ def _unknown_id(env_id: str) -> str:
         )
     pool = mujoco_env_ids()
     where = ""
-    if claimed is not None:  # installed and imported: offer its own ids only
+    if claimed is not None and claimed.module in sys.modules:  # imported: offer its own ids
         pool = [i for i in pool if _package_of(gym.spec(i)) == claimed.module]
-        where = f" {claimed.pypi} {claimed.version} (imported) registers no such id."
+        where = f" {claimed.label} (imported) registers no such id."
     close = [_with_import(i) for i in _close_ids(env_id, pool)]
     hint = f" Did you mean {', '.join(close)}?" if close else ""
     return f"unknown env id '{env_id}'.{where}{hint} {tail}"
@@ -651,13 +738,19 @@ def load_model_file(
         raise UserError(f"cannot compile '{p}': {_one_line(exc)}") from None
 
 
+# A namespaced Gymnasium id: ``dm_control/cheetah-run-v0`` (a path has no ``-vN`` at its end).
+_NAMESPACED_ID = re.compile(r"[\w:.-]+/[\w:.-]+-v\d+")
+
+
 def looks_like_path(target: str) -> bool:
-    return (
-        target.lower().endswith(MODEL_SUFFIXES)
-        or os.sep in target
-        or target.startswith(".")
-        or Path(target).is_file()
-    )
+    """Whether ``target`` names a model file rather than an env id: a model suffix, a path
+    separator or a leading dot, or an existing file; a namespaced id that is no file
+    (``dm_control/cheetah-run-v0``, ``Meta-World/MT1``: a known package's prefix) is an id."""
+    if target.lower().endswith(MODEL_SUFFIXES) or Path(target).is_file():
+        return True
+    if _NAMESPACED_ID.fullmatch(target) or package_claiming(target) is not None:
+        return False
+    return os.sep in target or target.startswith(".")
 
 
 def load(
