@@ -8,6 +8,7 @@ import warnings
 from html.parser import HTMLParser
 
 import pytest
+from registry_fakes import fakes, registry_cache  # noqa: F401 - fixtures of the registry tests
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 warnings.filterwarnings("ignore", category=DeprecationWarning)

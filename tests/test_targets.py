@@ -16,6 +16,7 @@ import mujoco
 import numpy as np
 import pytest
 from conftest import BUILDABLE
+from registry_fakes import FAKEROBOTS
 
 from mjinspect import targets
 from mjinspect.errors import UserError
@@ -261,7 +262,8 @@ def test_import_registers_users_ids_and_factories_are_checked_once_built(user_mo
     assert loaded.max_episode_steps == 7 and loaded.model.nq == 2
     loaded.close()
     with pytest.raises(
-        UserError, match=r"'TargetsCartPole-v0' is not a MuJoCo env \(its env CartPoleEnv holds no MjModel"
+        UserError,
+        match=r"'TargetsCartPole-v0' is not a MuJoCo env \(its env CartPoleEnv holds no MjModel",
     ):
         load("TargetsCartPole-v0")
 
@@ -471,3 +473,113 @@ def test_a_model_file_resets_to_its_default_state_forward_computed(sink_path):
     np.testing.assert_array_equal(data.xpos, fresh.xpos)
     base = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "base")
     np.testing.assert_allclose(data.xpos[base], [0, 0, 1])  # computed, not left at zero
+
+
+# --------------------------------------------------------------------------- other packages' ids
+
+
+@pytest.mark.parametrize(
+    ("env_id", "expected"),
+    [
+        (  # installed, not imported: its import (in a child process) registers the id
+            "FakeTasks-v0",
+            "unknown env id 'FakeTasks-v0' until fakerobots is imported: it is registered by "
+            "fakerobots (installed); add `--import fakerobots`.",
+        ),
+        (  # the package the name points to is installed but registers no such id
+            "FakeTask-v0",
+            "unknown env id 'FakeTask-v0': fakerobots (installed) does not register it. It "
+            "registers FakeTasks-v0, FakeBroken-v0, FakePyArm-v0, spelled like it. See `mjinspect "
+            "list --import fakerobots`.",
+        ),
+        (  # not installed: named by the id prefixes of families.toml
+            "GhostArm-v1",
+            "unknown env id 'GhostArm-v1': it is a ghostrobots id by its name, and ghostrobots is "
+            'not installed; install it with `pip install "mjinspect[ghost]"` (or `ghostrobots==2`); '
+            "pins mujoco==1.0, then add `--import ghostrobots_is_not_installed`.",
+        ),
+        (  # installed, but its import raises
+            "CrashArm-v0",
+            "unknown env id 'CrashArm-v0': it is a crashrobots id by its name, and crashrobots is "
+            "installed but does not import (RuntimeError: boom).",
+        ),
+    ],
+)
+def test_an_unknown_id_names_the_package_and_import_it_needs(fakes, env_id, expected):
+    with pytest.raises(UserError) as err:
+        resolve_spec(env_id)
+    assert str(err.value) == expected
+    assert "fakerobots" not in sys.modules and "FakeTasks-v0" not in gym.registry  # asked aside
+
+
+def test_an_imported_packages_ids_are_offered_only_where_they_build(fakes):
+    import_modules(["fakerobots"])
+    with pytest.raises(UserError) as err:
+        resolve_spec("FakePendulun-v0")
+    assert str(err.value).startswith(
+        "unknown env id 'FakePendulun-v0'. fakerobots (imported) registers no such id. "
+        "Did you mean FakePendulum-v0 (with --import fakerobots)?"
+    )
+
+
+@pytest.mark.parametrize(
+    ("env_id", "kwargs", "expected"),
+    [
+        ("FakeTasks-v0", {}, "'FakeTasks-v0' needs task_name (no default): add --kw task_name=…"),
+        (
+            "FakeVector-v0",
+            {},
+            "'FakeVector-v0' is registered as a vector env only (`gymnasium.make_vec`); "
+            "mjinspect describes single envs",
+        ),
+        ("FakePyArm-v0", {}, "'FakePyArm-v0' needs mujoco-py, which no longer builds; use a v4"),
+        (
+            "FakeBroken-v0",
+            {},
+            "'FakeBroken-v0' failed to build with its defaults: AssertionError",
+        ),
+        (
+            "FakeTasks-v0",
+            {"task_name": "fly"},
+            "'FakeTasks-v0' failed to build with {'task_name': 'fly'}: ValueError: no task 'fly'",
+        ),
+    ],
+)
+def test_ids_that_cannot_be_built_as_registered_say_why(fakes, env_id, kwargs, expected):
+    import_modules(["fakerobots"])
+    with pytest.raises(UserError) as err:
+        load(env_id, kwargs)
+    assert str(err.value).startswith(expected), str(err.value)
+
+
+def test_a_task_kwarg_builds_the_task(fakes):
+    import_modules(["fakerobots"])
+    loaded = load("FakeTasks-v0", {"task_name": "swing"})
+    assert loaded.model.nu == 1 and loaded.target.kwargs == {"task_name": "swing"}
+    loaded.close()
+
+
+def test_a_family_measured_not_to_build_on_this_mujoco_says_so(fakes, monkeypatch):
+    from mjinspect import families
+
+    installed = families.mujoco_version()
+    checks = [
+        families.Check("fakerobots", v, 2, 2 - len(f), f, "", "fakerobots 1", "1.4.0", "3.11", "")
+        for v, f in (("1.0.0", ()), ("1.5.0", ()), (installed, ("FakeBroken-v0",)))
+    ]
+    monkeypatch.setattr(families, "compat_checks", lambda: tuple(checks))
+    import_modules(["fakerobots"])
+    line = 1 + FAKEROBOTS.splitlines().index(
+        "    raise AssertionError  # as Gymnasium-Robotics' set_joint_qpos on mujoco >= 3.12"
+    )
+    with pytest.raises(UserError) as err:
+        load("FakeBroken-v0", {})
+    assert str(err.value) == (
+        f"'FakeBroken-v0' does not build here: Fake robots builds on mujoco 1.0.0–1.5.0 (fails "
+        f"on {installed}), measured (mjinspect/data/compat.toml), and mujoco {installed} is "
+        "installed; use a venv with mujoco==1.5.0 (AssertionError in make_broken "
+        f"({fakes.root.name}/fakerobots.py:{line}))"
+    )
+    # an id of the family that built on this version fails for its own reason
+    with pytest.raises(UserError, match="failed to build with {'task_name': 'fly'}"):
+        load("FakeTasks-v0", {"task_name": "fly"})
