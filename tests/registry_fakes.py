@@ -38,6 +38,12 @@ def make_pendulum(**kwargs):
     return InvertedPendulumEnv(**kwargs)
 
 
+def make_cartpole(**kwargs):
+    from gymnasium.envs.classic_control import CartPoleEnv
+
+    return CartPoleEnv(**kwargs)
+
+
 def make_broken(**kwargs):
     raise AssertionError  # as Gymnasium-Robotics' set_joint_qpos on mujoco >= 3.12
 
@@ -59,6 +65,7 @@ gym.register("FakePyArm-v0", entry_point=PyArmEnv)
 gym.register("FakeBroken-v0", entry_point=make_broken)
 gym.register("FakeVector-v0", entry_point=None, vector_entry_point=make_vector)
 gym.register("FakePendulum-v0", entry_point=make_pendulum, max_episode_steps=9)
+gym.register("FakeCartPole-v0", entry_point=make_cartpole)
 """
 
 PACKAGES = [

@@ -2,9 +2,14 @@
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import os
+import subprocess
+import sys
 
+import gymnasium as gym
+import mujoco
 import pytest
 from conftest import one_error_line
 from typer.testing import CliRunner
@@ -207,3 +212,91 @@ def test_users_own_mujoco_env_via_import(tmp_path, monkeypatch):
     assert {t["key"] for t in data["reward"]["terms"]} == {"reward_up", "reward_ctrl"}
     bad = run("describe", "Swing-v0", "--import", "swing_env_mod", "--kw", "damping_scale=fast")
     assert "expects float" in one_error_line(bad)
+
+
+# --------------------------------------------------------------------------- other packages' ids
+
+
+# Every registry error path, on the fake ecosystem package of registry_fakes.py: one line and
+# exit code 2 (the whole messages are tested in test_targets.py).
+@pytest.mark.parametrize(
+    ("args", "expected"),
+    [
+        (["describe", "FakeTasks-v0"], "registered by fakerobots (installed); add `--import"),
+        (["describe", "FakeTask-v0"], "fakerobots (installed) does not register it"),
+        (["describe", "GhostArm-v1"], "ghostrobots is not installed; install it with"),
+        (["describe", "CrashArm-v0"], "installed but does not import (RuntimeError: boom)"),
+        (["describe", "FakeTasks-v0", "--import", "fakerobots"], "needs task_name (no default)"),
+        (["obs", "FakeTasks-v0", "--import", "fakerobots"], "add --kw task_name=…"),
+        (["describe", "FakeVector-v0", "--import", "fakerobots"], "a vector env only"),
+        (["describe", "FakePyArm-v0", "--import", "fakerobots"], "needs mujoco-py"),
+        (["diff", "FakeTasks-v0", "Ant-v5", "--import", "fakerobots"], "needs task_name"),
+        (["list", "--import", "crashrobots"], "could not import 'crashrobots' (RuntimeError"),
+    ],
+)
+def test_registry_errors_are_one_line_exit_2(fakes, args, expected):
+    assert expected in one_error_line(run(*args))
+
+
+def test_a_family_that_does_not_build_on_this_mujoco_is_one_line(fakes, monkeypatch):
+    from mjinspect import families
+
+    installed = families.mujoco_version()
+    bad = families.Check("fakerobots", installed, 1, 0, ("FakeBroken-v0",), "x", "", "", "", "")
+    good = families.Check("fakerobots", "1.0.0", 1, 1, (), "", "", "", "", "")
+    monkeypatch.setattr(families, "compat_checks", lambda: (good, bad))
+    line = one_error_line(run("describe", "FakeBroken-v0", "--import", "fakerobots"))
+    assert f"builds on mujoco 1.0.0 (fails on {installed})" in line
+    assert f"and mujoco {installed} is installed; use a venv with mujoco==1.0.0" in line
+
+
+def test_fetch_without_import_names_its_package_not_reacher(monkeypatch, registry_cache):
+    monkeypatch.setenv("XDG_CACHE_HOME", str(registry_cache))
+    for env_id in [i for i in gym.registry if i.startswith("Fetch")]:  # whatever ran before
+        monkeypatch.delitem(gym.registry, env_id)
+    line = one_error_line(run("describe", "FetchReach-v4"))
+    assert "`--import gymnasium_robotics`" in line and "Reacher" not in line
+    assert ("(installed)" in line) == (importlib.util.find_spec("gymnasium_robotics") is not None)
+
+
+def test_a_namespaced_id_is_an_id_not_a_missing_file(monkeypatch, registry_cache):
+    monkeypatch.setenv("XDG_CACHE_HOME", str(registry_cache))
+    for env_id in [i for i in gym.registry if i.startswith("dm_control/")]:
+        monkeypatch.delitem(gym.registry, env_id)
+    line = one_error_line(run("describe", "dm_control/cheetah-run-v0"))
+    assert "no such file" not in line and "--import shimmy" in line
+
+
+def _fetch_fails_here() -> bool:
+    from mjinspect import families
+
+    fetch = next(f for f in families.families() if f.name == "fetch")
+    return fetch.version_problem("FetchReach-v4", families.mujoco_version()) is not None
+
+
+@pytest.mark.skipif(
+    importlib.util.find_spec("gymnasium_robotics") is None or not _fetch_fails_here(),
+    reason="needs gymnasium-robotics on a MuJoCo its Fetch envs are measured not to build on",
+)
+def test_fetch_on_a_mujoco_it_does_not_build_on_says_which_it_needs(tmp_path):
+    # a child process: importing gymnasium_robotics here would register ids other tests do not expect
+    done = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "mjinspect",
+            "describe",
+            "FetchReach-v4",
+            "--import",
+            "gymnasium_robotics",
+        ],
+        capture_output=True,
+        text=True,
+        env={**os.environ, "XDG_CACHE_HOME": str(tmp_path)},
+        timeout=300,
+        check=False,
+    )
+    assert done.returncode == 2 and "Traceback" not in done.stderr
+    (line,) = done.stderr.strip().splitlines()
+    assert line.startswith("error: 'FetchReach-v4' does not build here: Gymnasium-Robotics Fetch ")
+    assert f"and mujoco {mujoco.__version__} is installed; use a venv with mujoco==3." in line

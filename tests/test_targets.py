@@ -489,8 +489,8 @@ def test_a_model_file_resets_to_its_default_state_forward_computed(sink_path):
         (  # the package the name points to is installed but registers no such id
             "FakeTask-v0",
             "unknown env id 'FakeTask-v0': fakerobots (installed) does not register it. It "
-            "registers FakeTasks-v0, FakeBroken-v0, FakePyArm-v0, spelled like it. See `mjinspect "
-            "list --import fakerobots`.",
+            "registers FakeTasks-v0, FakeBroken-v0, FakeCartPole-v0, spelled like it. See "
+            "`mjinspect list --import fakerobots`.",
         ),
         (  # not installed: named by the id prefixes of families.toml
             "GhostArm-v1",
