@@ -10,6 +10,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass, field
+from enum import StrEnum
 from typing import Any
 
 # --------------------------------------------------------------------------- model
@@ -79,16 +80,19 @@ class Joint:
 
 @dataclass(frozen=True)
 class Actuator:
-    index: int  # = action index
+    index: int  # actuator id (= action index before mujoco 4, where one actuator = one control)
     label: str
     named: bool
+    ctrl_adr: int  # its first control, MjData.ctrl[ctrl_adr]: action index of a MujocoEnv
+    ctrl_num: int  # its controls (mujoco 4: 3 or 4 for an orientation servo, 3 for a pid …)
+    ctrl_inputs: tuple[str, ...]  # their names when several (expmap_x …, pos/vel/ff); () for one
     trntype: str  # joint, jointinparent, slidercrank, tendon, site, body
     target_type: str  # joint, tendon, site, body
     target: str
     target_id: int
     target_qpos_adr: int | None  # joints only
     target_dof_adr: int | None  # joints only
-    gear: tuple[float, ...]  # the full 6-vector
+    gear: tuple[float, ...]  # the full 6-vector (of its first force output on mujoco 4)
     dyntype: str
     gaintype: str
     biastype: str
@@ -305,28 +309,102 @@ class ObservationReport:
 
 
 @dataclass(frozen=True)
+class ActionBase:
+    """The current ``MjData`` value an action effect starts from (a delta on the state): the
+    entry itself (Meta-World's ``mocap_pos += 0.01·a``), or another value (Fetch's mocap follows
+    ``xpos`` of the body welded to it, its gripper controls ``qpos`` of the finger joints)."""
+
+    field: str  # qpos, xpos, xquat, site_xpos, or the effect's own field
+    element: int  # flat, row-major index into MjData.<field>
+    entity: str | None
+    entity_type: str | None
+    component: str | None
+
+
+@dataclass(frozen=True)
+class ActionEffect:
+    """One ``MjData`` entry an action index moves, found by probing ``env.step``.
+
+    When the step first calls MuJoCo, ``MjData.<field>[element]`` = clip(base + offset +
+    scale·a, clip), where ``base`` is the current value named by `ActionBase` (0 when None) and
+    ``a`` the action entry; other indices in ``shared_with`` add their own scale·a.
+    """
+
+    field: str  # ctrl, mocap_pos, mocap_quat, qfrc_applied, xfrc_applied
+    element: int  # flat, row-major index into MjData.<field>
+    entity: str | None  # the actuator (ctrl), the mocap body, the joint of a dof, the body
+    entity_type: str | None  # actuator, body, joint
+    component: str | None  # x, qw, force_x …; for ctrl the control of a multi-control actuator
+    unit: str
+    scale: float  # d entry / d action (0 for an entry the step sets whatever the action)
+    offset: float
+    base: ActionBase | None = None
+    # True when the offset changes with the state and no MjData value explains it; ``offset``
+    # is then its value in the seeded reset state
+    offset_varies: bool = False
+    clip: tuple[float, float] | None = None  # bounds the entry saturated at (±inf: none seen)
+    shared_with: tuple[int, ...] = ()  # other action indices that move this entry too
+    # for ctrl: what the actuator drives, and its full gear
+    target_type: str | None = None  # joint, tendon, site, body
+    target: str | None = None
+    gear: tuple[float, ...] | None = None
+
+
+@dataclass(frozen=True)
 class ActionRow:
+    """What action index ``index`` does, probed: the entries it moves, and the actuator behind
+    it when it moves exactly one control (None fields otherwise).
+
+    ``mapping``: ``ctrl`` (written to ``ctrl[index]`` unchanged, as Gymnasium's MujocoEnv does),
+    ``affine`` (offset + scale·a), ``delta`` (added to a current ``MjData`` value), ``state``
+    (added to an offset that changes with the env's state, not an ``MjData`` value), ``mixed``,
+    ``none`` (moves nothing), ``nonlinear`` (moves ``unexplained`` entries in a way no fit
+    explains) or ``unprobed`` (see the report's ``note``).
+    """
+
     index: int
-    actuator: str
-    actuator_named: bool
-    target_type: str
-    target: str
-    qpos_adr: int | None
-    dof_adr: int | None
-    gear: float
     low: float  # action space bounds
     high: float
+    mapping: str
+    effects: tuple[ActionEffect, ...]
+    unexplained: tuple[str, ...]  # entries it moves that no fit explains, e.g. "ctrl[3]"
+    actuator: str | None
+    actuator_named: bool
+    control: str | None  # which control of a multi-control actuator (expmap_x, pos, …)
+    target_type: str | None
+    target: str | None
+    qpos_adr: int | None
+    dof_adr: int | None
+    gear: tuple[float, ...] | None  # the actuator's full gear (a site's 6-vector)
     ctrlrange: tuple[float, float] | None
     generalized_force_range: tuple[float, float] | None
-    force_unit: str
+    force_unit: str | None
+
+
+@dataclass(frozen=True)
+class ActionVerification:
+    """The probed layout rebuilding every written entry on spread action vectors."""
+
+    vectors: int  # (state, action vector) pairs
+    max_abs_error: float
+    ok: bool
+    failed: tuple[str, ...] = ()  # entries it did not rebuild, e.g. "ctrl[3]"
 
 
 @dataclass(frozen=True)
 class ActionReport:
     size: int
     rows: tuple[ActionRow, ...]
+    # the model's actuator order note; only when action i is actuator i's control
     order_differs: bool
     order_note: str | None
+    # every index i is written to ctrl[i] unchanged, verified (Gymnasium's MujocoEnv)
+    identity: bool = False
+    probes: int = 0  # env.step calls made (each stopped before the physics advances)
+    verification: ActionVerification | None = None
+    # entries the step sets whatever the action (Meta-World's mocap_quat = (1, 0, 1, 0))
+    set_each_step: tuple[ActionEffect, ...] = ()
+    note: str | None = None  # what could not be probed, and why
 
 
 # --------------------------------------------------------------------------- reward, stats
@@ -375,6 +453,113 @@ class Termination:
 
 
 @dataclass(frozen=True)
+class InfoValue:
+    """A real scalar ``info`` value and its per-step statistics over the rollout."""
+
+    key: str
+    stats: TermStats
+
+
+@dataclass(frozen=True)
+class WeightedSum:
+    """``reward = Σ weights[i] · info[keys[i]] + constant``, as fitted over the rollout."""
+
+    keys: tuple[str, ...]
+    weights: tuple[float, ...]
+    constant: float
+    max_abs_residual: float
+
+
+@dataclass(frozen=True)
+class InfoFit:
+    """Which weighted sums of the scalar ``info`` values (plus a constant) equal the reward.
+
+    Fitted by least squares over every subset of ``keys``, smallest first: ``fits`` are the
+    smallest subsets whose sum equals the reward at every step (best first: no constant, unit
+    weights, info order); ``closest`` is the fit over all of them when none does.
+    """
+
+    keys: tuple[str, ...]  # the keys fitted: non-constant, one of each set of equal columns
+    ok: bool
+    fits: tuple[WeightedSum, ...]
+    closest: WeightedSum | None
+    duplicates: dict[str, str] = field(default_factory=dict)  # key -> the fitted key it equals
+    constants: dict[str, float] = field(default_factory=dict)  # keys constant over the rollout
+
+
+class RewardKind(StrEnum):
+    """How a reward is explained (`RewardReport.kind`)."""
+
+    TERMS = "terms"  # info terms that sum to it (or, reported as such, fail to)
+    GOAL = "goal"  # a goal-conditioned compute_reward(achieved_goal, desired_goal, info)
+    INFO = "info"  # info values, not terms, of which some weighted sum equals it
+    NONE = "none"  # info reports nothing the reward is made of
+
+
+class GoalKind(StrEnum):
+    """How ``compute_reward`` depends on one goal's distance (`GoalShape.kind`)."""
+
+    SPARSE = "sparse"
+    DENSE = "dense"
+    CONSTANT = "constant"
+    UNKNOWN = "unknown"
+
+
+class GoalForm(StrEnum):
+    """The form of a dense goal reward in the distance ``d`` (`GoalShape.form`)."""
+
+    NEGATIVE_DISTANCE = "negative_distance"  # −scale·d
+    EXP_NEGATIVE_DISTANCE = "exp_negative_distance"  # exp(−scale·d)
+    DISTANCE_FUNCTION = "distance_function"  # another function of d alone
+    OTHER = "other"  # depends on more than d
+
+
+@dataclass(frozen=True)
+class GoalShape:
+    """How ``compute_reward`` depends on the distance ``d = ‖achieved − desired‖`` of one goal,
+    found by calling it with goals at controlled distances along several directions.
+
+    ``kind`` is ``sparse`` (two values: ``reached`` within ``threshold``, else
+    ``not_reached``), ``dense`` (``form`` ``negative_distance``: ``−scale·d``;
+    ``exp_negative_distance``: ``exp(−scale·d)``; ``distance_function``: some other function of
+    ``d`` alone, see ``samples``; ``other``: it depends on more than ``d``), ``constant`` (the
+    goal does not change it) or ``unknown`` (values that fit none of these).
+    """
+
+    key: str | None  # the goal's key under achieved_goal/desired_goal; None for an array goal
+    size: int
+    kind: GoalKind
+    form: GoalForm | None = None
+    scale: float | None = None
+    threshold: float | None = None  # sparse, the same along every probed direction
+    inclusive: bool | None = None  # reached at d == threshold (d ≤ t) or not (d < t)
+    # sparse: the reward with the goal reached and not; for one key of a Dict goal, with that
+    # key reached (or not) and every other key away from its goal
+    reached: float | None = None
+    not_reached: float | None = None
+    # sparse whose switch is not at one distance: the switch along each goal axis (None: none)
+    per_axis: tuple[float | None, ...] = ()
+    samples: tuple[tuple[float, float], ...] = ()  # (d, reward) along the first axis
+
+
+@dataclass(frozen=True)
+class GoalReward:
+    """A goal-conditioned reward, ``compute_reward(achieved_goal, desired_goal, info)``."""
+
+    function: str  # how it was called, e.g. env.unwrapped.compute_reward(achieved_goal, …)
+    parts: tuple[GoalShape, ...]  # one for an array goal, one per key of a Dict goal
+    # Dict goals: the reward with every key far from its goal, and whether reaching all keys at
+    # once gives unreached + Σ (reached − unreached)
+    unreached: float | None
+    additive: bool | None
+    steps: int  # rollout steps at which compute_reward was compared with the env's reward
+    mismatches: int
+    max_abs_residual: float
+    ok: bool
+    note: str
+
+
+@dataclass(frozen=True)
 class RewardReport:
     terms: tuple[RewardTerm, ...]
     weights: dict[str, Any]  # every weight-like constructor kwarg and its value
@@ -382,11 +567,26 @@ class RewardReport:
     termination: Termination
     reward_stats: TermStats
     source: dict[str, str]  # "_get_obs", "step", "_get_rew", … -> source text
+    kind: RewardKind = RewardKind.TERMS
+    summary: str = ""  # one plain sentence on what the reward is
+    goal: GoalReward | None = None
+    info_values: tuple[InfoValue, ...] = ()  # kind info or none: every real scalar info value
+    info_fit: InfoFit | None = None
+    info_keys: tuple[str, ...] = ()  # every key of the first step's info, scalar or not
+    # a per-step range the env's family declares (dm_control's suite: [0, 1]) and who declares it
+    declared_range: tuple[float, float] | None = None
+    declared_by: str | None = None
+    not_computed: tuple[str, ...] = ()  # what could not be computed, and the env's exception
 
 
 @dataclass(frozen=True)
 class RolloutStats:
-    """Per observation index statistics over ``steps`` seeded random-policy steps."""
+    """Per observation index statistics over ``steps`` seeded random-policy steps.
+
+    Indices are flat: a ``Dict`` observation is flattened in its space's key order, and then
+    ``key[i]``/``key_index[i]`` name the key of flat index ``i`` and its index within that key
+    (both empty for a ``Box`` observation).
+    """
 
     steps: int
     seed: int
@@ -397,6 +597,9 @@ class RolloutStats:
     episode_lengths: tuple[int, ...]
     episode_returns: tuple[float, ...]
     steps_per_second: float
+    key: tuple[str, ...] = ()
+    key_index: tuple[int, ...] = ()
+    stopped: str | None = None  # why the rollout made fewer than the steps asked (the env raised)
 
 
 # --------------------------------------------------------------------------- the whole report

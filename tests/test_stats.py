@@ -11,6 +11,7 @@ import pytest
 
 from mjinspect.stats import (
     episode_bounds,
+    is_real_scalar,
     random_actions,
     random_policy_return,
     random_rollout,
@@ -125,3 +126,123 @@ def test_episode_bounds() -> None:
 def test_steps_checked() -> None:
     with pytest.raises(ValueError, match="steps"):
         rollout_stats(_make("InvertedPendulum-v5"), steps=0)
+
+
+# --------------------------------------------------------------------------- Dict observations
+
+
+class _NestedDictEnv(gym.Env):
+    """A nested Dict observation whose returned dicts list their keys in another order than the
+    space: the space (Gymnasium sorts a plain dict's keys) holds ``a/c`` (3,), ``a/d`` (1,),
+    ``b`` (2,); the env returns ``b`` first and ``d`` before ``c``."""
+
+    def __init__(self) -> None:
+        self.observation_space = gym.spaces.Dict(
+            {
+                "b": gym.spaces.Box(-10, 10, shape=(2,)),
+                "a": gym.spaces.Dict(
+                    {
+                        "d": gym.spaces.Box(-200, 200, shape=(1,)),
+                        "c": gym.spaces.Box(-200, 200, shape=(3,)),
+                    }
+                ),
+            }
+        )
+        self.action_space = gym.spaces.Box(-1, 1, shape=(1,))
+        self._t = 0
+
+    def _obs(self) -> dict:
+        t = float(self._t)
+        return {
+            "b": np.array([t, -t]),
+            "a": {"d": np.array([100 + t]), "c": np.array([10 + t, 20 + t, 30 + t])},
+        }
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        self._t = 0
+        return self._obs(), {}
+
+    def step(self, action):
+        self._t += 1
+        return self._obs(), float(action[0]), False, self._t >= 4, {}
+
+
+def test_dict_observation_flattened_in_space_order() -> None:
+    env = _NestedDictEnv()
+    assert list(env.observation_space.spaces) == ["a", "b"]
+    stats = rollout_stats(env, steps=8, seed=0)
+    assert stats.key == ("a/c", "a/c", "a/c", "a/d", "b", "b")
+    assert stats.key_index == (0, 1, 2, 0, 0, 1)
+    # two episodes of 4 steps: t = 0..4 twice, each reset observation included
+    t = np.array([0, 1, 2, 3, 4, 0, 1, 2, 3, 4], dtype=np.float64)
+    seen = np.column_stack((10 + t, 20 + t, 30 + t, 100 + t, t, -t))
+    np.testing.assert_allclose(stats.mean, seen.mean(axis=0), rtol=1e-12)
+    np.testing.assert_allclose(stats.std, seen.std(axis=0), rtol=1e-12)
+    assert stats.min == tuple(seen.min(axis=0)) and stats.max == tuple(seen.max(axis=0))
+    assert stats.episode_lengths == (4, 4)
+
+
+def test_box_statistics_name_no_keys() -> None:
+    stats = rollout_stats(_make("Reacher-v5"), steps=20, seed=0)
+    assert stats.key == () and stats.key_index == ()
+
+
+def test_dict_with_a_non_box_leaf_says_which_key() -> None:
+    env = _NestedDictEnv()
+    env.observation_space = gym.spaces.Dict({"n": gym.spaces.Discrete(3)})
+    with pytest.raises(TypeError, match="key 'n' is a Discrete space"):
+        rollout_stats(env, steps=3, seed=0)
+
+
+def test_real_scalars_are_numbers_not_labels() -> None:
+    import enum
+
+    class StepType(enum.IntEnum):  # dm_env's, as shimmy puts it in info
+        FIRST = 0
+        MID = 1
+
+    assert is_real_scalar(1.5) and is_real_scalar(np.float32(2.0)) and is_real_scalar(3)
+    assert not any(map(is_real_scalar, [True, np.bool_(False), StepType.MID, np.zeros(2)]))
+
+
+class _FailsAtStep(_NestedDictEnv):
+    """Raises in its sixth step since construction, as env code can (a simulation that went
+    unstable)."""
+
+    steps_made = 0
+
+    def step(self, action):
+        if self.steps_made == 5:
+            raise RuntimeError("simulation unstable")
+        self.steps_made += 1
+        return super().step(action)
+
+
+def test_env_that_raises_keeps_the_steps_made() -> None:
+    env = _FailsAtStep()
+    stats = rollout_stats(env, steps=10, seed=0)
+    # 5 steps made: an episode of 4 (truncated, then reset) and one more
+    assert stats.steps == 5 and stats.episode_lengths == (4,)
+    assert stats.stopped == "the env raised RuntimeError after 5 of 10 steps: simulation unstable"
+    assert stats.max[-2] == 4.0 and stats.min[-2] == 0.0  # b[0]: t of each observation seen
+    assert len(stats.mean) == 6
+    with pytest.raises(RuntimeError, match="unstable"):  # nothing made: nothing to report
+        random_rollout(env, steps=3, seed=0)
+
+
+class _Holder:
+    def __init__(self, stats) -> None:
+        self.stats = stats
+
+
+def test_markdown_names_keys_only_for_a_dict() -> None:
+    from mjinspect.render.markdown import render
+
+    box = render("partials/stats.md.j2", r=_Holder(rollout_stats(_make("Reacher-v5"), steps=5)))
+    assert "env steps per second" in box and ".\n\n| index | mean | std | min | max |\n" in box
+    text = render("partials/stats.md.j2", r=_Holder(rollout_stats(_NestedDictEnv(), steps=4)))
+    assert "| index | key | index in key | mean | std | min | max |" in text
+    assert "| 4 | b | 0 |" in text and "| 3 | a/d | 0 |" in text
+    stopped = render("partials/stats.md.j2", r=_Holder(rollout_stats(_FailsAtStep(), steps=9)))
+    assert "The rollout stopped early: the env raised RuntimeError after 5 of 9 steps" in stopped

@@ -14,12 +14,14 @@ from rich.table import Table
 from rich.text import Text
 from rich.tree import Tree
 
+from mjinspect.render.fmt import controls, gear, num, observation_notes, rng, sentence, uniform, vec
+from mjinspect.render.fmt import effect as fmt_effect
 from mjinspect.render.fmt import entity as fmt_entity
-from mjinspect.render.fmt import gear, num, observation_notes, rng, uniform, vec
 from mjinspect.render.fmt import obs_index as fmt_obs_index
 from mjinspect.render.fmt import obs_source as fmt_obs_source
+from mjinspect.render.fmt import threshold as fmt_threshold
 from mjinspect.render.fmt import transform as fmt_transform
-from mjinspect.report import EnvReport, ModelReport, ObsRow
+from mjinspect.report import ActionReport, EnvReport, ModelReport, ObsRow, RewardReport
 
 
 def _name(label: str, named: bool) -> str:
@@ -221,7 +223,7 @@ def _model_renderables(r: EnvReport) -> list[RenderableType]:
             if a.generalized_force_range is not None:
                 gen += f" {a.force_unit}"
             t.add_row(
-                str(a.index),
+                controls(a.ctrl_adr, a.ctrl_num),
                 _name(a.label, a.named),
                 f"{a.target_type} {escape(a.target)}",
                 num(a.target_qpos_adr),
@@ -300,6 +302,151 @@ def obs_table(
     return t
 
 
+def _action_renderables(act: ActionReport) -> list[RenderableType]:
+    """The action layout: the actuator table when every index is its ``ctrl`` entry, else what
+    each index writes; then how it was probed."""
+    out: list[RenderableType] = []
+    if act.note is not None:
+        out.append(Panel(escape(act.note), title="⚠ action probing", border_style="yellow"))
+    if act.identity:
+        t = _table(
+            "Action layout",
+            "action",
+            "actuator",
+            "target",
+            "qpos adr",
+            "dof adr",
+            "bounds",
+            "gear",
+            "generalized force",
+        )
+        for a in act.rows:
+            gen = rng(a.generalized_force_range)
+            if a.generalized_force_range is not None:
+                gen += f" {a.force_unit}"
+            t.add_row(
+                str(a.index),
+                escape(a.actuator or "-"),
+                f"{a.target_type} {escape(a.target or '-')}",
+                num(a.qpos_adr),
+                num(a.dof_adr),
+                rng((a.low, a.high)),
+                "-" if a.gear is None else gear(a.gear),
+                gen,
+            )
+    else:
+        t = _table("Action layout", "action", "bounds", "mapping", "writes")
+        for a in act.rows:
+            writes = [fmt_effect(e) for e in a.effects]
+            if a.unexplained:
+                writes.append(f"moves {', '.join(a.unexplained)} in a way no fit explains")
+            t.add_row(
+                str(a.index), rng((a.low, a.high)), a.mapping, escape("\n".join(writes) or "-")
+            )
+    out.append(t)
+    if act.set_each_step:
+        lines = "\n".join(fmt_effect(e) for e in act.set_each_step)
+        out.append(f"Set by every step whatever the action:\n{escape(lines)}")
+    v = act.verification
+    if v is not None:
+        status = "[green]verified[/]" if v.ok else "[red]FAILED[/]"
+        what = "each index i is written to ctrl\\[i] unchanged" if act.identity else "probed"
+        failed = f"; not rebuilt: {escape(', '.join(v.failed))}" if v.failed else ""
+        out.append(
+            f"Action layout {status} ({what}): {act.probes} env.step calls stopped before the "
+            f"physics advanced, rebuilt on {v.vectors} action vectors, largest error "
+            f"{num(v.max_abs_error, 3)}{failed}."
+        )
+    return out
+
+
+def _reward_terms(rw: RewardReport) -> list[RenderableType]:
+    """The info terms that sum to the reward (or fail to), with the sum check."""
+    out: list[RenderableType] = []
+    t = _table("Reward terms", "term", "weight kwarg", "weight", "mean", "std", "min", "max")
+    for term in rw.terms:
+        s = term.stats
+        t.add_row(
+            escape(term.key),
+            escape(term.weight_kwarg or "-"),
+            num(term.weight),
+            num(s.mean),
+            num(s.std),
+            num(s.min),
+            num(s.max),
+        )
+    s = rw.reward_stats
+    t.add_row("[bold]reward[/]", "", "", num(s.mean), num(s.std), num(s.min), num(s.max))
+    out.append(t)
+    sc = rw.sum_check
+    ok = "[green]sum to the reward[/]" if sc.ok else "[red]do NOT sum to the reward[/]"
+    const = f" plus a constant {num(sc.constant)}" if sc.constant else ""
+    note = f" {escape(sc.note)}" if sc.note else ""
+    out.append(
+        f"Terms {ok}{const} over {sc.steps} steps (largest residual "
+        f"{num(sc.max_abs_residual, 3)}).{note}"
+    )
+    return out
+
+
+def _reward_explained(rw: RewardReport) -> list[RenderableType]:
+    """A reward that is not a sum of info terms: goal-conditioned, info values, or nothing."""
+    out: list[RenderableType] = []
+    goal = rw.goal
+    if goal is not None and goal.parts:
+        t = _table(
+            "Goal-conditioned reward (compute_reward probed)",
+            "goal key",
+            "size",
+            "kind",
+            "form",
+            "threshold",
+            "reached",
+            "not reached",
+        )
+        for part in goal.parts:
+            t.add_row(
+                escape(part.key or "-"),
+                str(part.size),
+                part.kind,
+                escape(part.form or "-"),
+                fmt_threshold(part),
+                num(part.reached),
+                num(part.not_reached),
+            )
+        out.append(t)
+    title = "Info values (not reward terms)" if rw.info_values else "Reward"
+    t = _table(title, "info key" if rw.info_values else "", "mean", "std", "min", "max")
+    for value in rw.info_values:
+        s = value.stats
+        t.add_row(escape(value.key), num(s.mean), num(s.std), num(s.min), num(s.max))
+    s = rw.reward_stats
+    t.add_row("[bold]reward[/]", num(s.mean), num(s.std), num(s.min), num(s.max))
+    out.append(t)
+    out.append(escape(sentence(rw.summary)))
+    return out
+
+
+def reward_renderables(rw: RewardReport) -> list[RenderableType]:
+    """The reward section: terms and their sum check, or what else the reward was found to be;
+    what could not be computed; termination and reset facts."""
+    out: list[RenderableType] = []
+    out += _reward_terms(rw) if rw.kind == "terms" else _reward_explained(rw)
+    for problem in rw.not_computed:
+        out.append(f"[yellow]Not computed[/]: {escape(problem)}")
+    term = rw.termination
+    facts = [f"terminate_when_unhealthy {num(term.terminate_when_unhealthy)}"]
+    facts += [f"{k} {v}" for k, v in term.healthy_ranges.items()]
+    facts += [
+        f"max_episode_steps {num(term.max_episode_steps)}",
+        f"reset_noise_scale {num(term.reset_noise_scale)}",
+        f"early termination {num(100 * term.early_termination_fraction, 3)}% of "
+        f"{term.episodes} random episodes",
+    ]
+    out.append(Panel(escape("; ".join(facts)), title="Termination and reset", expand=False))
+    return out
+
+
 def _env_renderables(r: EnvReport) -> list[RenderableType]:
     out: list[RenderableType] = []
     if r.observation is not None:
@@ -314,74 +461,27 @@ def _env_renderables(r: EnvReport) -> list[RenderableType]:
         )
         out.extend(escape(line) for line in observation_notes(o))
     if r.action is not None:
-        t = _table(
-            "Action layout",
-            "action",
-            "actuator",
-            "target",
-            "qpos adr",
-            "dof adr",
-            "bounds",
-            "gear",
-            "generalized force",
-        )
-        for a in r.action.rows:
-            gen = rng(a.generalized_force_range)
-            if a.generalized_force_range is not None:
-                gen += f" {a.force_unit}"
-            t.add_row(
-                str(a.index),
-                escape(a.actuator),
-                f"{a.target_type} {escape(a.target)}",
-                num(a.qpos_adr),
-                num(a.dof_adr),
-                rng((a.low, a.high)),
-                num(a.gear),
-                gen,
-            )
-        out.append(t)
+        out += _action_renderables(r.action)
     if r.reward is not None:
-        rw = r.reward
-        t = _table("Reward terms", "term", "weight kwarg", "weight", "mean", "std", "min", "max")
-        for term in rw.terms:
-            s = term.stats
-            t.add_row(
-                escape(term.key),
-                escape(term.weight_kwarg or "-"),
-                num(term.weight),
-                num(s.mean),
-                num(s.std),
-                num(s.min),
-                num(s.max),
-            )
-        s = rw.reward_stats
-        t.add_row("[bold]reward[/]", "", "", num(s.mean), num(s.std), num(s.min), num(s.max))
-        out.append(t)
-        sc = rw.sum_check
-        ok = "[green]sum to the reward[/]" if sc.ok else "[red]do NOT sum to the reward[/]"
-        const = f" plus a constant {num(sc.constant)}" if sc.constant else ""
-        note = f" {escape(sc.note)}" if sc.note else ""
-        out.append(
-            f"Terms {ok}{const} over {sc.steps} steps (largest residual "
-            f"{num(sc.max_abs_residual, 3)}).{note}"
-        )
-        term = rw.termination
-        facts = [f"terminate_when_unhealthy {num(term.terminate_when_unhealthy)}"]
-        facts += [f"{k} {v}" for k, v in term.healthy_ranges.items()]
-        facts += [
-            f"max_episode_steps {num(term.max_episode_steps)}",
-            f"reset_noise_scale {num(term.reset_noise_scale)}",
-            f"early termination {num(100 * term.early_termination_fraction, 3)}% of "
-            f"{term.episodes} random episodes",
-        ]
-        out.append(Panel(escape("; ".join(facts)), title="Termination and reset", expand=False))
+        out += reward_renderables(r.reward)
     if r.stats is not None:
         s = r.stats
         lengths = s.episode_lengths
         mean_len = num(sum(lengths) / len(lengths)) if lengths else "-"
+        flattened = ""
+        if s.key:  # a Dict observation: its keys in the order the statistics flatten them
+            sizes: dict[str, int] = {}
+            for key in s.key:
+                sizes[key] = sizes.get(key, 0) + 1
+            flattened = (
+                " Dict observation flattened in key order: "
+                + ", ".join(f"{escape(k)} ({n})" for k, n in sizes.items())
+                + "."
+            )
         out.append(
             f"Random policy: {s.steps} steps (seed {s.seed}), {len(lengths)} episodes, "
-            f"mean length {mean_len}, {num(s.steps_per_second, 3)} env steps/s."
+            f"mean length {mean_len}, {num(s.steps_per_second, 3)} env steps/s.{flattened}"
+            + (f" [yellow]The rollout stopped early[/]: {escape(s.stopped)}." if s.stopped else "")
         )
     return out
 
