@@ -250,7 +250,7 @@ def cache_key(owner: str) -> dict[str, Any]:
     return {
         "format": CACHE_FORMAT,
         "owner": owner,
-        "python": platform.pythoninstalled_version(),
+        "python": platform.python_version(),
         "mujoco_gl": os.environ.get("MUJOCO_GL", ""),
         "mjinspect": _sources_digest(),
         "versions": dict(sorted(versions.items())),

@@ -365,8 +365,12 @@ def _unknown_id(env_id: str) -> str:
     """
     tail = "Run `mjinspect list` for the MuJoCo ids, or pass a path to an MJCF/URDF file."
     claimed = package_claiming(env_id)
-    waiting = [p for p in packages() if p.module not in sys.modules and p.importable]
-    waiting.sort(key=lambda p: p != claimed)  # the package the id's name points to first
+    # Packages not imported yet, and the one the id's name points to (first) even if imported:
+    # its ids may have been taken out of the registry since.
+    waiting = [
+        p for p in packages() if p.importable and (p.module not in sys.modules or p == claimed)
+    ]
+    waiting.sort(key=lambda p: p != claimed)
     for package in waiting:
         answer = registered_ids(package)
         if env_id in answer.ids:
@@ -374,8 +378,8 @@ def _unknown_id(env_id: str) -> str:
                 f"unknown env id '{env_id}' until {package.module} is imported: it is registered "
                 f"by {package.label} (installed); add `--import {package.module}`."
             )
-        if package != claimed:
-            continue
+        if package != claimed or package.module in sys.modules and answer.error is None:
+            continue  # an imported package's ids are offered below, if they build
         if answer.error is not None:
             return (
                 f"unknown env id '{env_id}': it is a {package.pypi} id by its name, and "
