@@ -2,7 +2,8 @@
 
 Run: python benchmarks/bench_describe.py [--full]
 
-Targets (issue 2/3): the model section of one env ≤ 0.3 s after imports; `list` ≤ 5 s;
+Targets (issue 2/3): the model section of one env ≤ 0.3 s after imports; `list` of Gymnasium's
+own registry, every id built, ≤ 5 s (other packages' ids: bench_list.py);
 `describe --format json` of all 21 buildable v4/v5 ids, everything included, ≤ 10 s in total.
 """
 
@@ -26,10 +27,11 @@ def main() -> None:
     args = parser.parse_args()
 
     t0 = time.perf_counter()
-    env_catalog()  # first: it pays for importing and compiling every env
+    # first: it pays for importing and compiling every env; Gymnasium's own ids, built (no cache)
+    env_catalog(auto_import=False, use_cache=False)
     t_list = time.perf_counter() - t0
     ids = buildable_env_ids()
-    print(f"list: {t_list:.3f} s for the whole registry (target ≤ 5 s)")
+    print(f"list: {t_list:.3f} s for Gymnasium's registry, uncached (target ≤ 5 s)")
 
     print(f"{'env id':28s} {'model (s)':>10s}" + (f" {'all, json (s)':>14s}" if args.full else ""))
     worst = total = 0.0

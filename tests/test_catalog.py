@@ -26,6 +26,12 @@ from mjinspect.cli import app
 runner = CliRunner()
 
 
+@pytest.fixture(autouse=True)
+def own_cache(monkeypatch, tmp_path):
+    """Rows built here, not read from (or written into) the user's cache."""
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "own-cache"))
+
+
 def list_rows(*args: str) -> list[dict]:
     result = runner.invoke(app, ["list", "--format", "json", "--no-auto-import", *args])
     assert result.exit_code == 0, result.output

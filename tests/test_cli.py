@@ -67,7 +67,8 @@ def test_kwargs_for_a_file_are_refused(sink_path):
     assert "env ids only" in one_error_line(run("describe", str(sink_path), "--kw", "a=1"))
 
 
-def test_list_shows_every_mujoco_id_and_why_some_do_not_build():
+def test_list_shows_every_mujoco_id_and_why_some_do_not_build(monkeypatch, tmp_path):
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))  # rows built, not read from a cache
     result = run("list", "--format", "json", "--no-auto-import")
     assert result.exit_code == 0, result.output
     rows = {r["id"]: r for r in json.loads(result.stdout)}
