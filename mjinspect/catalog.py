@@ -30,7 +30,7 @@ import os
 import platform
 import re
 import warnings
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import asdict, dataclass, field
 from importlib import resources
 from typing import Any
@@ -339,8 +339,16 @@ class _CacheFile:
 # --------------------------------------------------------------------------- the catalogue
 
 
+# A cold catalogue saves what it built this often, so an interrupted one keeps most of its work.
+SAVE_EVERY = 20
+
+
 def env_catalog(
-    pattern: str | None = None, *, auto_import: bool = True, use_cache: bool = True
+    pattern: str | None = None,
+    *,
+    auto_import: bool = True,
+    use_cache: bool = True,
+    on_build: Callable[[int, int, str], None] | None = None,
 ) -> list[CatalogRow]:
     """Every registered MuJoCo env id (one row per task of an id with tasks), in registry order.
 
@@ -349,6 +357,8 @@ def env_catalog(
         auto_import: import every known package that is installed first (``families.toml``:
             gymnasium_robotics, shimmy, metaworld), so that its ids are listed.
         use_cache: read and write cached rows; False builds every id again (and writes nothing).
+        on_build: called as ``on_build(done, total, env_id)`` before each id that is built (not
+            read from the cache), for a progress display.
 
     Returns:
         A row per MuJoCo id: its sizes, or why it does not build.
@@ -356,30 +366,37 @@ def env_catalog(
     if auto_import:
         import_installed_packages()
     files: dict[str, _CacheFile] = {}
-    rows = []
+    slots: list[CatalogRow | Entry | None] = []  # a row, an entry still to build, or no row
+    where: dict[int, tuple[_CacheFile, str]] = {}
     for entry in entries():
         if pattern is not None and not fnmatch.fnmatchcase(entry.id, pattern):
             continue
         owner = _owner(entry.spec) if use_cache else None
         fingerprint = _fingerprint(entry) if owner is not None else None
-        cache = None
         if owner is not None and fingerprint is not None:
             if owner not in files:
                 files[owner] = _CacheFile(owner)
-            cache = files[owner]
-            hit, row = cache.get(fingerprint)
+            hit, row = files[owner].get(fingerprint)
             if hit:
-                if row is not None:
-                    rows.append(row)
+                slots.append(row)
                 continue
-        row = build_row(entry)
-        if cache is not None and fingerprint is not None:
-            cache.put(fingerprint, row)
-        if row is not None:
-            rows.append(row)
+            where[len(slots)] = (files[owner], fingerprint)
+        slots.append(entry)
+    todo = [i for i, slot in enumerate(slots) if isinstance(slot, Entry)]
+    for done, i in enumerate(todo):
+        entry = slots[i]
+        assert isinstance(entry, Entry)
+        if on_build is not None:
+            on_build(done, len(todo), entry.id)
+        slots[i] = build_row(entry)
+        if i in where:
+            cache, fingerprint = where[i]
+            cache.put(fingerprint, slots[i])
+            if (done + 1) % SAVE_EVERY == 0:
+                cache.save()
     for cache in files.values():
         cache.save()
-    return rows
+    return [slot for slot in slots if isinstance(slot, CatalogRow)]
 
 
 def describe_command(row: CatalogRow) -> str:

@@ -6,7 +6,9 @@ Each is a thin wrapper: it parses its options, calls the library and hands the r
 
 from __future__ import annotations
 
+import contextlib
 import sys
+from collections.abc import Callable, Iterator
 from typing import Annotated
 
 import typer
@@ -57,13 +59,36 @@ def list_envs(
         from mjinspect.render.terminal import catalog_table
 
         prepare(None, imports)
-        rows = env_catalog(pattern, auto_import=auto_import, use_cache=cache)
+        with build_progress() as on_build:
+            rows = env_catalog(pattern, auto_import=auto_import, use_cache=cache, on_build=on_build)
         emit_as(
             fmt,
             rows,
             markdown=lambda: render("list.md.j2", rows=rows),
             rich=lambda console: console.print(catalog_table(rows)),
         )
+
+
+@contextlib.contextmanager
+def build_progress() -> Iterator[Callable[[int, int, str], None] | None]:
+    """A progress bar on stderr for the ids `list` builds (a first run builds hundreds), when
+    stderr is a terminal; nothing otherwise."""
+    if not sys.stderr.isatty():
+        yield None
+        return
+    from rich.console import Console
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
+
+    columns = (TextColumn("building {task.description}"), BarColumn(), MofNCompleteColumn())
+    with Progress(*columns, console=Console(stderr=True), transient=True) as progress:
+        task = progress.add_task("", total=None)
+
+        def on_build(done: int, total: int, env_id: str) -> None:
+            progress.update(
+                task, completed=done, total=total, description=f"{env_id} (cached after)"
+            )
+
+        yield on_build
 
 
 def describe(
