@@ -79,14 +79,13 @@ def build_progress() -> Iterator[Callable[[int, int, str], None] | None]:
     from rich.console import Console
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
 
-    columns = (TextColumn("building {task.description}"), BarColumn(), MofNCompleteColumn())
+    columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn())
     with Progress(*columns, console=Console(stderr=True), transient=True) as progress:
-        task = progress.add_task("", total=None)
+        task = progress.add_task("importing packages, reading the cache", total=None)
 
         def on_build(done: int, total: int, env_id: str) -> None:
-            progress.update(
-                task, completed=done, total=total, description=f"{env_id} (cached after)"
-            )
+            text = f"building {env_id} (once: rows are cached)"
+            progress.update(task, completed=done, total=total, description=text)
 
         yield on_build
 
