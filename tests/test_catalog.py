@@ -261,8 +261,10 @@ def test_meta_world_mt1_is_one_row_per_task(tmp_path):
 @pytest.mark.skipif(not _installed("metaworld"), reason="metaworld not installed")
 def test_meta_world_tasks_are_described_with_import_and_kw(tmp_path):
     args = ["Meta-World/MT1", "--import", "metaworld", "--kw", "env_name=reach-v3"]
-    done = cli("describe", *args, "--model-only", "--format", "json", tmp_path=tmp_path)
+    done = cli("describe", *args, "--format", "json", "--steps", "50", tmp_path=tmp_path)
     assert done.returncode == 0, done.stderr
     report = json.loads(done.stdout)
     assert report["target"]["kwargs"] == {"env_name": "reach-v3"}
     assert report["model"]["counts"]["nu"] == 2  # the gripper; the arm moves by mocap
+    assert report["observation"]["size"] == 39 and report["observation"]["verification"]["ok"]
+    assert len(report["action"]["rows"]) == 4
