@@ -17,6 +17,7 @@ import gymnasium
 import mujoco
 import numpy as np
 
+from mjinspect.observation.derived import evaluate
 from mjinspect.observation.fields import flat, random_state
 from mjinspect.observation.probe import derive, observed
 from mjinspect.observation.sources import resolve
@@ -53,6 +54,15 @@ def rebuild(rows: Sequence[ObsRow], data: mujoco.MjData) -> np.ndarray:
         if row.transform == "linear" and row.terms is not None:
             total = sum(t.weight * read(t.field, t.element) for t in row.terms)
             out[position] = total + (row.offset or 0.0)
+            continue
+        if row.transform == "derived" and row.derivation is not None:
+            value = evaluate(data.model, data, row.derivation)
+            if row.derivation_minus is not None:
+                value -= evaluate(data.model, data, row.derivation_minus)
+            value *= row.scale if row.scale is not None else 1.0
+            if row.clip is not None:
+                value = min(max(value, row.clip[0]), row.clip[1])
+            out[position] = value
             continue
         if row.field is None or row.element is None:
             continue
@@ -105,8 +115,10 @@ def check_layout(
     normalized quaternions, random ``qvel``, ``ctrl``, ``act`` and time, then ``mj_forward`` and
     ``mj_rnePostConstraint``); odd-numbered ones also overwrite every field the layout reads
     (except ``keep``, fields the env's code cannot take random numbers in) with spread random
-    numbers, which exercises clip bounds and transforms far from typical states. A state on
-    which the env's own code raises is skipped. ``MjData`` is restored exactly afterwards.
+    numbers, which exercises clip bounds and transforms far from typical states; ``derived`` rows
+    (a velocity, Euler angles, a distance …) are checked on the consistent states only, where
+    those quantities mean what they say. A state on which the env's own code raises is skipped.
+    ``MjData`` is restored exactly afterwards.
 
     The tolerance is 1e-9 (float64 observations) or 1e-9 + 4·eps32·|obs| (float32), plus
     3 × ``noise`` for an observation that adds noise at every call.
@@ -130,6 +142,7 @@ def check_layout(
     saved = snapshot(model, data)
     worst = np.zeros(len(rows))
     within = np.ones(len(rows), dtype=bool)
+    physical = np.array([r.transform == "derived" for r in rows], dtype=bool)
     checked = 0
     try:
         with np.errstate(all="ignore"):
@@ -153,6 +166,8 @@ def check_layout(
                 diff = np.abs(got - expected)
                 diff = np.where((got == expected) | (np.isnan(got) & np.isnan(expected)), 0, diff)
                 diff = np.where(np.isnan(diff), math.inf, diff)  # NaN where a number was due
+                if s % 2:  # a derived quantity is defined on physical states only
+                    diff = np.where(physical, 0.0, diff)
                 worst = np.maximum(worst, diff)
                 scale = np.nan_to_num(np.abs(expected), nan=0.0, posinf=0.0)
                 within &= diff <= 1e-9 + rtol * scale + slack
