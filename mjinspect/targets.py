@@ -145,7 +145,8 @@ def bindings(spec: EnvSpec) -> frozenset[str]:
     found: frozenset[str] = frozenset()
     for obj in creator.__mro__ if isinstance(creator, type) else (creator,):
         if obj is not object:
-            found |= _names_used(obj)
+            with contextlib.suppress(TypeError):  # an unhashable callable: its code is unread
+                found |= _names_used(obj)
     return found
 
 
