@@ -241,6 +241,8 @@ class Derivation:
     """A quantity MuJoCo derives from ``MjData`` for an entity (``obj_type`` body, site or geom):
     ``velocity`` (its Jacobian times ``qvel``, world frame; component 0–2 angular, 3–5 linear),
     ``euler`` (Euler angles of its rotation matrix in the Tait–Bryan convention ``axes``),
+    ``quaternion`` (of its rotation matrix, component order ``axes``: xyzw as scipy, wxyz as
+    MuJoCo),
     ``relative`` (its position minus the ``ref`` entity's, in the ``ref`` entity's frame) or
     ``distance`` (to the ``ref`` entity)."""
 
@@ -635,6 +637,10 @@ class Target:
     entry_point: str | None = None
     # MuJoCo's own warnings while compiling the model (e.g. deprecated attributes)
     warnings: tuple[str, ...] = ()
+    # where the env keeps its MjModel (``env.unwrapped.point_env.model`` …), for env targets
+    physics: str | None = None
+    # MuJoCo steps one env.step makes, counted on a real step (frame skip, substeps, n_sub_steps)
+    substeps: int | None = None
 
 
 @dataclass(frozen=True)

@@ -36,18 +36,9 @@ FAMILIES = {
     "dm_control_composer": ("shimmy", "dm_control/"),
     "metaworld": ("metaworld", "Meta-World/MT1"),
 }
-# The attributed share each family holds (measured with benchmarks/attribution.py; the closing
-# note of issue 17 has the figures). A change that attributes less fails here.
-FLOORS = {
-    "fetch": 0.60,
-    "hand": 0.98,
-    "kitchen": 0.99,
-    "adroit": 0.95,
-    "maze": 0.99,
-    "dm_control": 0.88,
-    "dm_control_composer": 0.99,
-    "metaworld": 0.95,
-}
+# The attributed share each family must hold (measured with benchmarks/attribution.py: 99.85 % for
+# Meta-World, 98.7 % for dm_control, 100 % for the rest; issue 17's note has the figures).
+FLOORS = {family: 0.98 for family in FAMILIES}  # issue 17's target; each measured above it
 
 
 def _entry(spec: gym.envs.registration.EnvSpec) -> str:
@@ -203,3 +194,21 @@ def test_a_dict_observation_env_is_laid_out_per_key(tmp_path):
     assert [r.field for r in observation] == ["qpos"] * 2 + ["qvel"] * 2
     assert report.unattributed == 0 and report.verification.ok
     np.testing.assert_array_equal([r.index for r in report.rows], [0, 1, 2, 0, 1, 2, 0, 1, 2, 3])
+
+
+def test_adroit_door_open_flag_is_an_indicator_at_the_simplest_threshold():
+    if package_specs("gymnasium_robotics") is None:
+        pytest.skip("gymnasium_robotics is not installed")
+    from mjinspect.render.explain import explain
+
+    _SPECS.update(package_specs("gymnasium_robotics"))
+    with _registered("AdroitHandDoor-v1"):
+        loaded = load("AdroitHandDoor-v1", {})
+    try:
+        loaded.reset(0)
+        row = observation_report(loaded.env, states=10).rows[38]
+    finally:
+        loaded.close()
+    # Adroit's door: 1.0 if door_pos > 1.0 else -1.0
+    assert (row.transform, row.threshold, row.scale, row.offset) == ("indicator", 1.0, 2.0, -1.0)
+    assert explain(row).startswith("obs[38] = 1 if qpos[28] > 1 else -1 (door_hinge angle)")

@@ -153,6 +153,22 @@ class _Fit:
     offset: float | None = None
 
 
+def _simplest_between(lo: float, hi: float) -> float:
+    """The number with the fewest decimals in ``[lo, hi)``: an indicator's threshold, known only
+    to lie between the largest probe below it and the smallest above (Adroit's ``door > 1``)."""
+    for digits in range(0, 16):
+        step = 10.0**-digits
+        value = math.ceil(lo / step) * step
+        if lo <= value < hi:
+            return float(f"{value:.{digits}f}")
+    for exponent in range(1, 12):  # a large threshold: round to tens, hundreds …
+        step = 10.0**exponent
+        value = math.ceil(lo / step) * step
+        if lo <= value < hi:
+            return value
+    return lo
+
+
 def _shortest(value: float, fits: Callable[[float], bool]) -> float:
     """The shortest decimal near ``value`` that ``fits`` as well: float32 observations round
     a factor 0.25 or a bound 0.1 to 0.2499999851 or 0.1000000015, which is not what the env says."""
@@ -217,11 +233,22 @@ def _fit_one(x: np.ndarray, y: np.ndarray, rtol: float, atol: float = 0.0) -> _F
             if s == 1.0:
                 return _Fit("offset", offset=c)
             return _Fit("affine", scale=s, offset=c)
-    if set(np.unique(y)) == {0.0, 1.0}:  # an indicator: 1 above a threshold, else 0
-        lo, hi = float(x[y == 0].max()), float(x[y == 1].min())
-        if lo < hi:
-            t = 0.0 if lo < 0.0 <= hi else lo
-            return _Fit("indicator", threshold=t)
+    levels = np.unique(y)
+    if levels.size == 2 and atol == 0:  # an indicator: one level above a threshold, one below
+        low, high = float(levels[0]), float(levels[1])
+        for above in (high, low):
+            below = low if above == high else high
+            lo, hi = float(x[y == below].max()), float(x[y == above].min())
+            if lo < hi:
+                t = _simplest_between(lo, hi)
+                # obs = below + (above − below)·[x > t]; plain 0/1 needs neither
+                scale = above - below
+                return _Fit(
+                    "indicator",
+                    threshold=t,
+                    scale=None if scale == 1.0 else scale,
+                    offset=None if below == 0.0 else below,
+                )
     return None
 
 
@@ -320,7 +347,7 @@ def _dependence(
             saved = array[block].copy()
             column = np.zeros(base.size, dtype=bool)
             try:
-                for v in values if block.size == 1 else (mixed, *values[::2]):
+                for v in values if block.size == 1 else (mixed, *values):
                     array[block] = v[block]
                     column |= differs(observe())
                     if block.size > 1 and column.any():
@@ -513,9 +540,53 @@ def derive(env: gymnasium.Env) -> Derived:
             note = _why(picked.size, bool(hidden[i]), bool(spread[i] > 0))
             row = _unattributed(i, note)
         rows.append(dataclasses.replace(row, index=within, key=key.name))
+    if copies:
+        rows = _stacked_duplicates(obs, rows, raw, copies)
     rows = _derived_rows(obs, rows, elements, fields, depends, spread, copies, held)
     not_probed = {fields[fi].name: why for fi, why in raised.items()}
     return Derived(tuple(rows), not_probed, spread)
+
+
+def _stacked_duplicates(
+    obs: Observed, rows: list[ObsRow], raw: Callable[[], np.ndarray], copies: dict[int, int]
+) -> list[ObsRow]:
+    """In an env that stacks its previous observation, an index fitted exactly as an earlier
+    one may be that index's previous value whose source no random state moved (a door handle's
+    height). Writing a new value into the element and reading twice tells: a copy shows the
+    old value first and the new one only at the second read."""
+    seen: dict[tuple, int] = {}
+    out = list(rows)
+    model, data = obs.physics.model, obs.physics.data
+    saved = snapshot(model, data)
+    try:
+        for i, r in enumerate(rows):
+            if r.field is None or r.element is None or r.transform == "unattributed":
+                continue
+            key = (r.field, r.element, r.transform, r.clip, r.scale, r.offset, r.minus)
+            j = seen.setdefault(key, i)
+            if j == i:
+                continue
+            array = flat(data, r.field)
+            old = float(array[r.element])
+            try:
+                raw()
+                array[r.element] = old + 0.25 * (1.0 + abs(old))
+                first, second = raw(), raw()
+            except _EnvRaised:
+                continue
+            finally:
+                array[r.element] = old
+            if first[j] != first[i] and second[i] == first[j]:
+                src_key, src_index = obs.keys.key_of(j)
+                out[i] = dataclasses.replace(
+                    _special(i, "previous", _name(src_key.name, src_index), "the previous step"),
+                    index=r.index,
+                    key=r.key,
+                )
+                copies[i] = j
+    finally:
+        restore(model, data, saved)
+    return out
 
 
 _ENTITY_KIND = {"nbody": "body", "nsite": "site", "ngeom": "geom"}
