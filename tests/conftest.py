@@ -11,6 +11,7 @@ from html.parser import HTMLParser
 
 import gymnasium as gym
 import pytest
+from registry_fakes import fakes, registry_cache  # noqa: F401 - fixtures of the registry tests
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 warnings.filterwarnings("ignore", category=DeprecationWarning)

@@ -6,7 +6,9 @@ Each is a thin wrapper: it parses its options, calls the library and hands the r
 
 from __future__ import annotations
 
+import contextlib
 import sys
+from collections.abc import Callable, Iterator
 from typing import Annotated
 
 import typer
@@ -27,23 +29,65 @@ from mjinspect.errors import UserError
 
 
 def list_envs(
+    pattern: Annotated[
+        str | None,
+        typer.Argument(
+            help="Only ids matching this shell pattern, e.g. 'Fetch*' or 'dm_control/*'."
+        ),
+    ] = None,
     fmt: FormatOpt = Format.rich,
     imports: ImportOpt = None,
+    auto_import: Annotated[
+        bool,
+        typer.Option(
+            "--auto-import/--no-auto-import",
+            help="Also import gymnasium_robotics, shimmy and metaworld where installed.",
+        ),
+    ] = True,
+    cache: Annotated[
+        bool,
+        typer.Option(
+            "--cache/--no-cache",
+            help="Reuse rows cached for these package versions (~/.cache/mjinspect/catalog).",
+        ),
+    ] = True,
 ) -> None:
-    """Every registered MuJoCo env id: sizes, dt, time limit; ids that do not build, and why."""
+    """Every registered MuJoCo env id: sizes, dt, time limit, what `describe` needs; ids that do not build, and why."""  # noqa: E501
     with user_errors():
         from mjinspect.catalog import env_catalog
         from mjinspect.render.markdown import render
         from mjinspect.render.terminal import catalog_table
 
         prepare(None, imports)
-        rows = env_catalog()
+        with build_progress() as on_build:
+            rows = env_catalog(pattern, auto_import=auto_import, use_cache=cache, on_build=on_build)
         emit_as(
             fmt,
             rows,
             markdown=lambda: render("list.md.j2", rows=rows),
             rich=lambda console: console.print(catalog_table(rows)),
         )
+
+
+@contextlib.contextmanager
+def build_progress() -> Iterator[Callable[[int, int, str], None] | None]:
+    """A progress bar on stderr for the ids `list` builds (a first run builds hundreds), when
+    stderr is a terminal; nothing otherwise."""
+    if not sys.stderr.isatty():
+        yield None
+        return
+    from rich.console import Console
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
+
+    columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn())
+    with Progress(*columns, console=Console(stderr=True), transient=True) as progress:
+        task = progress.add_task("importing packages, reading the cache", total=None)
+
+        def on_build(done: int, total: int, env_id: str) -> None:
+            text = f"building {env_id} (once: rows are cached)"
+            progress.update(task, completed=done, total=total, description=text)
+
+        yield on_build
 
 
 def describe(
