@@ -467,11 +467,11 @@ def restore(model: mujoco.MjModel, data: mujoco.MjData, saved: mujoco.MjData) ->
     if copy_data is not None:
         copy_data(data, model, saved)
         return
+    for name in ("time", "ncon", "nefc", "ne", "nf", "nl", "nisland"):
+        with contextlib.suppress(Exception):
+            setattr(data, name, getattr(saved, name))
     for name in _array_names(saved):
         with contextlib.suppress(Exception):
             dst, src = getattr(data, name), getattr(saved, name)
             if dst.shape == src.shape and dst.flags.writeable:
                 dst[...] = src
-    for name in ("time", "ncon", "nefc", "ne", "nf", "nl"):
-        with contextlib.suppress(Exception):
-            setattr(data, name, getattr(saved, name))

@@ -28,25 +28,16 @@ from mjinspect.report import RewardReport, to_jsonable
 from mjinspect.reward import reward_report
 from mjinspect.schema import shipped_schema
 from mjinspect.targets import load
+from tests.conftest import package_specs
 
 STEPS = 150
 
 
-# Importing a family's package registers hundreds of ids; the other tests expect Gymnasium's
-# registry as it is, so an id is registered only while the test that builds it runs.
-_SPECS: dict[str, gym.envs.registration.EnvSpec] = {}
-
-
 def _spec(package: str, env_id: str) -> gym.envs.registration.EnvSpec | None:
-    if env_id not in _SPECS:
-        before = dict(gym.registry)
-        try:
-            importlib.import_module(package)  # registers its ids the first time only
-            _SPECS.update({k: v for k, v in gym.registry.items() if k not in before})
-        finally:
-            gym.registry.clear()
-            gym.registry.update(before)
-    return _SPECS.get(env_id) or gym.registry.get(env_id)
+    """The registry entry ``package`` adds for ``env_id``; the registry itself is left as it is
+    (`conftest.package_specs`), so an id is registered only while the test that builds it runs."""
+    specs = package_specs(package) or {}
+    return specs.get(env_id) or gym.registry.get(env_id)
 
 
 @pytest.fixture

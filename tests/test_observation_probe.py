@@ -17,6 +17,7 @@ from mjinspect.observation import (
     rebuild,
     verify_layout,
 )
+from mjinspect.observation.fields import FIELD_SIZES
 from mjinspect.observation.probe import observed
 from mjinspect.report import Minus
 
@@ -145,11 +146,18 @@ def test_mutating_one_qpos_element_changes_exactly_its_rows(env_id, element):
 
 
 def _snapshot(data: mujoco.MjData) -> dict[str, np.ndarray]:
-    return {
-        name: getattr(data, name).copy()
+    """Every array of ``data``; without ``mj_copyData`` (mujoco 3.3.0) the arrays sized by the
+    model only, and not the constraint and island arrays or addresses into them: they live in
+    MuJoCo's arena, laid out anew by every ``mj_forward`` (two reads of an unused
+    ``dof_island`` differ), so they hold no state."""
+    names = [
+        name
         for name in dir(data)
         if not name.startswith("_") and isinstance(getattr(data, name), np.ndarray)
-    }
+    ]
+    if not hasattr(mujoco, "mj_copyData"):
+        names = [n for n in names if n in FIELD_SIZES and "island" not in n and "efc" not in n]
+    return {name: getattr(data, name).copy() for name in names}
 
 
 def test_mjdata_is_restored_exactly_and_layout_is_deterministic():

@@ -454,6 +454,7 @@ class Derived:
     rows: tuple[ObsRow, ...]
     not_probed: dict[str, str]
     noise: np.ndarray
+    involved: dict[int, list[tuple[str, int]]] = dataclasses.field(default_factory=dict)
 
 
 _REPEATS = 8  # reads of one state that show an observation adding noise at every call
@@ -542,9 +543,10 @@ def derive(env: gymnasium.Env) -> Derived:
         rows.append(dataclasses.replace(row, index=within, key=key.name))
     if copies:
         rows = _stacked_duplicates(obs, rows, raw, copies)
-    rows = _derived_rows(obs, rows, elements, fields, depends, spread, copies, held)
+    involved = _involvement(elements, fields, depends)
+    rows = _derived_rows(obs, rows, involved, spread, copies, held)
     not_probed = {fields[fi].name: why for fi, why in raised.items()}
-    return Derived(tuple(rows), not_probed, spread)
+    return Derived(tuple(rows), not_probed, spread, involved)
 
 
 def _stacked_duplicates(
@@ -592,12 +594,47 @@ def _stacked_duplicates(
 _ENTITY_KIND = {"nbody": "body", "nsite": "site", "ngeom": "geom"}
 
 
+def refit_derived(
+    env: gymnasium.Env,
+    rows: Sequence[ObsRow],
+    indices: Sequence[int],
+    noise: np.ndarray,
+    involved: dict[int, list[tuple[str, int]]],
+) -> list[ObsRow]:
+    """``rows`` with the unattributed ``indices`` tried again against derived quantities, after
+    random states refuted what the probes had fitted."""
+    out = list(rows)
+    picked = set(indices)
+    if not picked:
+        return out
+    # only the picked rows count as unexplained
+    masked = [
+        r if i in picked else dataclasses.replace(r, transform="-") for i, r in enumerate(out)
+    ]
+    found = _derived_rows(observed(env), masked, involved, noise, {}, {})
+    return [found[i] if i in picked else r for i, r in enumerate(out)]
+
+
+def _involvement(
+    elements: Sequence[tuple[int, int]], fields: Sequence[Field], depends: np.ndarray
+) -> dict[int, list[tuple[str, int]]]:
+    """Per flat index, the (body/site/geom, id) entities whose probed elements it depends on."""
+    involved: dict[int, list[tuple[str, int]]] = {}
+    for i in range(depends.shape[0]):
+        ents = []
+        for n in np.flatnonzero(depends[i]):
+            fi, element = elements[n]
+            kind = _ENTITY_KIND.get(fields[fi].size)
+            if kind is not None:
+                ents.append((kind, element // fields[fi].width))
+        involved[i] = ents
+    return involved
+
+
 def _derived_rows(
     obs: Observed,
     rows: list[ObsRow],
-    elements: Sequence[tuple[int, int]],
-    fields: Sequence[Field],
-    depends: np.ndarray,
+    involved: dict[int, list[tuple[str, int]]],
     spread: np.ndarray,
     copies: dict[int, int],
     held: dict,
@@ -614,15 +651,6 @@ def _derived_rows(
     ]
     if not todo:
         return rows
-    involved: dict[int, list[tuple[str, int]]] = {}
-    for i in todo:
-        ents = []
-        for n in np.flatnonzero(depends[i]):
-            fi, element = elements[n]
-            kind = _ENTITY_KIND.get(fields[fi].size)
-            if kind is not None:
-                ents.append((kind, element // fields[fi].width))
-        involved[i] = ents
     model, data = obs.physics.model, obs.physics.data
     saved = snapshot(model, data)
     try:

@@ -19,7 +19,7 @@ import numpy as np
 
 from mjinspect.observation.derived import evaluate
 from mjinspect.observation.fields import flat, random_state
-from mjinspect.observation.probe import derive, observed
+from mjinspect.observation.probe import derive, observed, refit_derived
 from mjinspect.observation.sources import resolve
 from mjinspect.physics import restore, snapshot
 from mjinspect.report import ObservationReport, ObsKeyReport, ObsRow, RolloutStats, Verification
@@ -258,9 +258,20 @@ def observation_report(
     rows = list(derived.rows)
     keep = tuple(derived.not_probed)
     checked = check_layout(env, rows, states=states, seed=seed, noise=derived.noise, keep=keep)
+    demoted = []
     for i, row in enumerate(rows):
         if _rebuilt(row) and row.transform != "unattributed" and not checked.within[i]:
             rows[i] = _demote(row, float(checked.error[i]))
+            demoted.append(i)
+    if demoted:  # a fit the probes allowed but states refute: try what MuJoCo derives instead
+        retried = refit_derived(env, rows, demoted, derived.noise, derived.involved)
+        changed = [i for i in demoted if retried[i].transform == "derived"]
+        if changed:
+            again = check_layout(env, retried, states=states, seed=seed, keep=keep)
+            for i in changed:
+                if again.within[i]:
+                    rows[i] = retried[i]
+                    checked.error[i] = again.error[i]
     noise = derived.noise
     rows = [
         dataclasses.replace(r, noise=float(noise[i])) if noise[i] > 0 and _rebuilt(r) else r
