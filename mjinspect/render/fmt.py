@@ -160,9 +160,15 @@ def observation_notes(o: Any) -> list[str]:
         for k in keys:
             part = f"{k.name} {k.offset}–{k.offset + k.size - 1} ({k.size}"
             part += f", {k.unattributed} unattributed" if k.unattributed else ""
-            part += f", {k.outside_bounds} outside the space's bounds" if k.outside_bounds else ""
+            part += f", {k.outside_bounds} left the space's bounds" if k.outside_bounds else ""
             parts.append(part + ")")
         lines.append("Keys in the flattened observation: " + "; ".join(parts) + ".")
+    box = [k for k in getattr(o, "keys", ()) if k.name is None and k.outside_bounds]
+    for k in box:
+        lines.append(
+            f"{k.outside_bounds} indices left the observation space's bounds in the rollout: "
+            "the space is not a true range of this env's observations."
+        )
     for item in getattr(o, "not_probed", ()):
         lines.append(f"Not probed (the env's code raised on random values): {item}.")
     lines.extend(getattr(o, "notes", ()))
