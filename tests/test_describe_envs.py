@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 
+import gymnasium as gym
 import jsonschema
 import pytest
 from conftest import BUILDABLE
@@ -31,6 +32,9 @@ def test_describe_every_env_every_format(env_id):
         "kwargs": {},
         "entry_point": report.target.entry_point,
         "warnings": list(report.target.warnings),
+        "physics": "env.unwrapped.model",
+        # MuJoCo steps per env.step, counted: the env's own frame_skip
+        "substeps": gym.make(env_id).unwrapped.frame_skip,
     }
     assert data["versions"] == versions()  # which keys: test_describe.py
     obs, act = data["observation"], data["action"]

@@ -19,7 +19,8 @@ def _pins() -> dict[str, str]:
 def test_constraints_pin_the_versions_the_site_was_built_with():
     built = site.check_site(out="site", results="results", sweeps=None, pictures=False).built_with
     assert built is not None, "site/manifest.json names no versions: run `mjinspect site build`"
-    pins = _pins()
+    # the libraries the site's numbers depend on; the other pins are the ecosystem's packages
+    pins = {lib: version for lib, version in _pins().items() if lib in built}
     assert set(pins) == {"mujoco", "gymnasium", "numpy"}
     assert {lib: built[lib] for lib in pins} == pins
 

@@ -28,6 +28,8 @@ INTROSPECTION_MODULES = (
     "constructor.py",
     "describe.py",
     "errors.py",
+    "families.py",
+    "installed.py",
     "model.py",
     "naming.py",
     "observation/__init__.py",
