@@ -29,6 +29,7 @@ import dataclasses
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import gymnasium
 import mujoco
@@ -50,7 +51,7 @@ from mjinspect.physics import (
 )
 from mjinspect.report import Minus, ObsRow, Term
 
-__all__ = ["Derived", "Observed", "derive", "derive_layout", "observed"]
+__all__ = ["Derived", "Observed", "derive", "derive_layout", "observed", "unattributed"]
 
 # Signed magnitudes every probed element takes once each (shuffled per element) in the fit.
 _MAGNITUDES = np.array(
@@ -426,8 +427,10 @@ def _fit_probes(
     return values[picks], np.stack(ys)
 
 
-def _unattributed(index: int, note: str | None = None) -> ObsRow:
-    return ObsRow(
+def unattributed(index: int, note: str | None = None, **changes: Any) -> ObsRow:
+    """A row that no ``MjData`` element feeds: ``unattributed`` (saying why in ``note``), or,
+    with ``changes``, another sourceless kind (``transform="constant"``, ``"previous"`` …)."""
+    row = ObsRow(
         index=index,
         field=None,
         element=None,
@@ -439,6 +442,7 @@ def _unattributed(index: int, note: str | None = None) -> ObsRow:
         dead=False,
         note=note,
     )
+    return dataclasses.replace(row, **changes) if changes else row
 
 
 @dataclass(frozen=True)
@@ -534,12 +538,10 @@ def derive(env: gymnasium.Env) -> Derived:
             and (y is None or np.all(y[:, i] == base[i]))
             and np.isfinite(base[i])
         ):
-            row = dataclasses.replace(
-                _unattributed(i), transform="constant", offset=float(base[i]), note=None
-            )
+            row = dataclasses.replace(unattributed(i), transform="constant", offset=float(base[i]))
         if row is None:
             note = _why(picked.size, bool(hidden[i]), bool(spread[i] > 0))
-            row = _unattributed(i, note)
+            row = unattributed(i, note)
         rows.append(dataclasses.replace(row, index=within, key=key.name))
     if copies:
         rows = _stacked_duplicates(obs, rows, raw, copies)
@@ -713,16 +715,10 @@ def _linear(
         meaning = semantics.of(fields[fi], element)
         terms.append(Term(fields[fi].name, element, meaning.entity, meaning.component, w))
     units = {semantics.of(fields[elements[n][0]], elements[n][1]).unit for n in picked}
-    return ObsRow(
-        index=index,
-        field=None,
-        element=None,
-        entity=None,
-        entity_type=None,
-        component=None,
+    return unattributed(
+        index,
         transform="linear",
         unit=units.pop() if len(units) == 1 else "-",
-        dead=False,
         terms=tuple(terms),
         offset=c_fit if abs(c_fit) > 1e-6 else None,  # lstsq leaves ~1e-8 where c is 0
     )
@@ -733,17 +729,8 @@ def _name(key: str | None, index: int) -> str:
 
 
 def _special(index: int, transform: str, source: str, entity_type: str) -> ObsRow:
-    return ObsRow(
-        index=index,
-        field=None,
-        element=None,
-        entity=source,
-        entity_type=entity_type,
-        component=None,
-        transform=transform,
-        unit="-",
-        dead=False,
-        source=source,
+    return unattributed(
+        index, transform=transform, entity=source, entity_type=entity_type, source=source
     )
 
 

@@ -19,7 +19,7 @@ import numpy as np
 
 from mjinspect.observation.derived import evaluate
 from mjinspect.observation.fields import flat, random_state
-from mjinspect.observation.probe import derive, observed, refit_derived
+from mjinspect.observation.probe import derive, observed, refit_derived, unattributed
 from mjinspect.observation.sources import resolve
 from mjinspect.physics import restore, snapshot
 from mjinspect.report import ObservationReport, ObsKeyReport, ObsRow, RolloutStats, Verification
@@ -223,19 +223,8 @@ def mark_dead(rows: Sequence[ObsRow], stats: RolloutStats) -> tuple[ObsRow, ...]
 
 def _demote(row: ObsRow, error: float) -> ObsRow:
     """An index whose fit did not rebuild it on random states: unattributed, saying so."""
-    return ObsRow(
-        index=row.index,
-        field=None,
-        element=None,
-        entity=None,
-        entity_type=None,
-        component=None,
-        transform="unattributed",
-        unit="-",
-        dead=row.dead,
-        key=row.key,
-        note=f"the probes fit it ({row.transform}) but random states miss it by {error:.3g}",
-    )
+    note = f"the probes fit it ({row.transform}) but random states miss it by {error:.3g}"
+    return unattributed(row.index, note, dead=row.dead, key=row.key)
 
 
 def observation_report(
