@@ -372,15 +372,15 @@ def env_catalog(
         if pattern is not None and not fnmatch.fnmatchcase(entry.id, pattern):
             continue
         owner = _owner(entry.spec) if use_cache else None
-        fingerprint = _fingerprint(entry) if owner is not None else None
-        if owner is not None and fingerprint is not None:
+        mark = _fingerprint(entry) if owner is not None else None
+        if owner is not None and mark is not None:
             if owner not in files:
                 files[owner] = _CacheFile(owner)
-            hit, row = files[owner].get(fingerprint)
+            hit, row = files[owner].get(mark)
             if hit:
                 slots.append(row)
                 continue
-            where[len(slots)] = (files[owner], fingerprint)
+            where[len(slots)] = (files[owner], mark)
         slots.append(entry)
     todo = [i for i, slot in enumerate(slots) if isinstance(slot, Entry)]
     for done, i in enumerate(todo):
@@ -390,13 +390,23 @@ def env_catalog(
             on_build(done, len(todo), entry.id)
         slots[i] = build_row(entry)
         if i in where:
-            cache, fingerprint = where[i]
-            cache.put(fingerprint, slots[i])
+            cache, mark = where[i]
+            cache.put(mark, slots[i])
             if (done + 1) % SAVE_EVERY == 0:
                 cache.save()
     for cache in files.values():
         cache.save()
     return [slot for slot in slots if isinstance(slot, CatalogRow)]
+
+
+def fingerprint(env_id: str, kwargs: dict[str, Any] | None = None) -> str | None:
+    """What identifies a registered id's registration (entry point, bound arguments, kwargs, time
+    limit) across runs, or None when the id is not registered or nothing does."""
+    try:
+        spec = gym.spec(env_id)
+    except Exception:  # noqa: BLE001 - not registered
+        return None
+    return _fingerprint(Entry(env_id, spec, dict(kwargs or {})))
 
 
 def describe_command(row: CatalogRow) -> str:
@@ -411,4 +421,5 @@ __all__ = [
     "describe_command",
     "entries",
     "env_catalog",
+    "fingerprint",
 ]

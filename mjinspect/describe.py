@@ -108,9 +108,11 @@ def describe_loaded(
     action = None
     if Section.ACTION in sections:
         action = action_report(env, model, seed=seed, physics=loaded.physics)
+    from mjinspect.families import package_versions
+
     return EnvReport(
         target=target,
-        versions=versions(),
+        versions=versions() | package_versions(env.spec),
         model=model,
         observation=observation,
         action=action,

@@ -35,6 +35,7 @@ class Package:
     extra: str
     note: str
     id_prefixes: tuple[str, ...]
+    wraps: tuple[str, ...] = ()
 
     @property
     def version(self) -> str | None:
@@ -226,6 +227,7 @@ def packages() -> tuple[Package, ...]:
             extra=p["extra"],
             note=p.get("note", ""),
             id_prefixes=tuple(p["id_prefixes"]),
+            wraps=tuple(p.get("wraps", ())),
         )
         for p in _families_data()["package"]
     )
@@ -278,6 +280,20 @@ def family_of(spec: EnvSpec) -> Family | None:
         if name.startswith(family.entry_points):
             return family
     return None
+
+
+def package_versions(spec: EnvSpec | None) -> dict[str, str]:
+    """The installed versions of the package that registers ``spec``'s family and of the ones it
+    wraps (``{"shimmy": "2.1.0", "dm-control": "1.0.52"}``); empty for Gymnasium's own ids and
+    ids of no known family."""
+    family = None if spec is None else family_of(spec)
+    package = (
+        None if family is None else next((p for p in packages() if p.pypi == family.package), None)
+    )
+    if package is None:
+        return {}
+    names = (package.pypi, *package.wraps)
+    return {name: installed_version(name) or "not installed" for name in names}
 
 
 def package_claiming(env_id: str) -> Package | None:

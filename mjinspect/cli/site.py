@@ -41,7 +41,8 @@ EnvsOpt = Annotated[
     typer.Option(
         "--envs",
         help="Env ids or MJCF/URDF files to give pages (repeatable, or comma-separated); "
-        "default every buildable v5 id.",
+        "default the atlas: every task of every family, described where its family builds "
+        "here, else rendered from its committed reports (--out/reports).",
         show_default=False,
     ),
 ]
@@ -86,6 +87,24 @@ def build(
         int | None,
         typer.Option("--jobs", help="Worker processes (default: the usable cores).", min=1),
     ] = None,
+    family: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--family",
+            help="Describe only these families (families.toml names: gymnasium, fetch, hand, "
+            "kitchen, adroit, maze, metaworld, dm_control; repeatable or comma-separated); the "
+            "others are rendered from their committed reports.",
+            show_default=False,
+        ),
+    ] = None,
+    reports_only: Annotated[
+        bool,
+        typer.Option(
+            "--reports-only",
+            help="Describe and picture the families that build here and write their reports; "
+            "render no page (the step a venv with other pins runs: scripts/build-site).",
+        ),
+    ] = False,
 ) -> None:
     """Write (or --check) the MkDocs project: mkdocs.yml, pages, pictures, 3D views."""
     # mujoco picks its GL backend when first imported: before the site layer imports it
@@ -126,7 +145,13 @@ def build(
             if check:
                 result = site.check_site(_split(envs), progress=progress, **kwargs)
             else:
-                built = site.build_site(_split(envs), progress=progress, **kwargs)
+                built = site.build_site(
+                    _split(envs),
+                    progress=progress,
+                    only=_split(family),
+                    reports_only=reports_only,
+                    **kwargs,
+                )
     except UserError as exc:
         raise fail(str(exc)) from None
     if check:
@@ -155,6 +180,12 @@ def build(
             file=sys.stderr,
         )
         raise typer.Exit(1)
+    if reports_only:
+        print(
+            f"{out}/reports: {built.described} reports described, {built.rendered} picture sets "
+            f"rendered, in {built.seconds:.1f} s. Next: `mjinspect site build --out {out}`."
+        )
+        return
     print(
         f"{out}: {len(built.tasks)} task pages; {built.described} reports described, "
         f"{built.rendered} picture sets rendered, {len(built.written)} files written, "

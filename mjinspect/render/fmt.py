@@ -291,13 +291,21 @@ def uniform(values: Sequence[float], digits: int = 4) -> str:
 _MD_SPECIAL = re.compile(r"([\\`*_{}\[\]|#!])")
 
 
+def _tuples(value: Any) -> Any:
+    if isinstance(value, (list, tuple)):
+        return tuple(_tuples(v) for v in value)
+    return value
+
+
 def md(text: Any) -> str:
     """Escape text for a Markdown table cell and for the HTML it becomes.
 
     HTML metacharacters become entities (so ``<script>`` renders as text) and Markdown
-    punctuation is backslash-escaped (so ``*bold*`` or a ``|`` stays literal).
+    punctuation is backslash-escaped (so ``*bold*`` or a ``|`` stays literal). A list reads
+    like a tuple, ``(0.2, 1.0)``: a report read back from its JSON holds lists where the live
+    one held tuples, and both must read the same.
     """
-    escaped = html.escape(str(text), quote=False)
+    escaped = html.escape(str(_tuples(text)), quote=False)
     # "~" (strikethrough) as an entity: Python-Markdown, unlike CommonMark, keeps a "\~" as is
     return _MD_SPECIAL.sub(r"\\\1", escaped).replace("~", "&#126;").replace("\n", " ")
 

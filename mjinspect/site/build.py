@@ -9,6 +9,7 @@ what changed. A check makes the same text in memory and compares it with the fil
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import json
 import os
 import re
@@ -16,6 +17,7 @@ import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 from mjinspect.errors import UserError
 from mjinspect.model import model_digest
@@ -25,16 +27,27 @@ from mjinspect.site.cache import (
     introspection_digest,
     pictures_digest,
     pictures_key,
-    read_pickle,
+    registration_hash,
     report_key,
     write_file,
 )
-from mjinspect.site.jobs import Job, JobResult, Outcome, run_jobs, worker_count
+from mjinspect.site.jobs import Job, JobResult, run_jobs, worker_count
 from mjinspect.site.pages import DOCS, MANIFEST, manifest, pages, static_assets
-from mjinspect.site.pictures import PictureSet, pictures_current, plan_pictures
+from mjinspect.site.store import (
+    StoredFamily,
+    TaskMeta,
+    read_family,
+    read_meta,
+    read_report,
+    store_has_report,
+    write_family,
+    write_meta,
+    write_task,
+)
 from mjinspect.site.tasks import (
     Described,
     Family,
+    FamilyId,
     FamilyMember,
     Task,
     default_targets,
@@ -44,7 +57,6 @@ from mjinspect.site.tasks import (
 )
 from mjinspect.versions import versions
 
-CACHE_DIR = ".cache"
 DESCRIBE_STEPS = 5_000
 # the reference sweep file (its [[target]] tables and sweeps), relative to the working directory
 SWEEPS = "benchmarks/reference.toml"
@@ -137,16 +149,28 @@ class _Generated:
 
 @dataclass
 class _Plan:
-    """The tasks with pages, the other family members to describe, and the families."""
+    """The tasks with pages, the companions described for the version pages, the version pages
+    and the families' plans; which tasks this install describes, and the stored meta of the
+    others."""
 
     tasks: list[Task]
-    companions: list[str]
-    families: list[Family]
-    errors: dict[str, str] = field(default_factory=dict)  # companion id → why it cannot build
+    companions: list[Task]
+    families: list[Family]  # version pages (older vs newer of one task)
+    atlases: list[StoredFamily] = field(default_factory=list)
+    here: set[str] = field(default_factory=set)  # slugs described (and pictured) by this install
+    missing: dict[str, str] = field(default_factory=dict)  # family → why the site has none
+    steps: dict[str, int] = field(default_factory=dict)  # slug → random-policy steps
 
 
-def _plan(targets: Sequence[str], *, families: bool) -> _Plan:
-    """Page names for ``targets``, and the families their ids belong to (``families``)."""
+def _steps(max_episode_steps: int | None) -> int:
+    """Random-policy steps for a task's statistics: five episodes, at most `DESCRIBE_STEPS`."""
+    if not max_episode_steps:
+        return DESCRIBE_STEPS
+    return min(DESCRIBE_STEPS, 5 * int(max_episode_steps))
+
+
+def _explicit_plan(targets: Sequence[str], *, families: bool) -> _Plan:
+    """Pages for ``targets`` (all described here), and the v4/v5 version pages of their ids."""
     import gymnasium as gym
 
     from mjinspect.targets import load
@@ -155,7 +179,7 @@ def _plan(targets: Sequence[str], *, families: bool) -> _Plan:
     slugs = [t.slug for t in tasks]
     if len(set(slugs)) != len(slugs):
         raise UserError("two targets map to the same page name; give distinct targets")
-    plan = _Plan(tasks, [], [])
+    plan = _Plan(tasks, [], [], here=set(slugs))
     if not families:
         return plan
     ids = {t.target for t in tasks if t.kind == "env"}
@@ -173,13 +197,133 @@ def _plan(targets: Sequence[str], *, families: bool) -> _Plan:
             if env_id not in ids:
                 try:
                     load(env_id, {}).close()
-                    plan.companions.append(env_id)
+                    companion = task_for(env_id)
+                    plan.companions.append(companion)
+                    plan.here.add(companion.slug)
                 except UserError as exc:
                     error = str(exc)
             members.append(FamilyMember(env_id, slug_of.get(env_id), error))
         if len(members) > 1:
             plan.families.append(Family(name, safe_name(name), tuple(members)))
     return plan
+
+
+def _describes_here(family: Any, stored: StoredFamily | None) -> str | None:
+    """Why this install does not describe ``family`` (None: it does). It does when the family's
+    package is installed, the installed MuJoCo is one the family was measured to build on, and
+    its committed reports were not made on a newer MuJoCo."""
+    from mjinspect.families import mujoco_version, packages, version_key
+
+    package = next((p for p in packages() if p.pypi == family.package), None)
+    if package is not None and not package.importable:
+        return f"{package.pypi} is not installed; {package.how_to_install()}"
+    installed = mujoco_version()
+    good = family.builds_on()
+    if good and not version_key(good[0]) <= version_key(installed) <= version_key(good[-1]):
+        return (
+            f"{family.title} builds on mujoco {family.range_text()} and mujoco {installed} is "
+            f"installed; build it in a venv with its pins (`bash scripts/build-site`)"
+        )
+    made = None if stored is None else stored.versions.get("mujoco")
+    if made is not None and version_key(made) > version_key(installed):
+        return f"its reports were made on the newer mujoco {made}"
+    return None
+
+
+def _atlas_plan(out: Path, *, families: bool, only: Sequence[str] | None, write: bool) -> _Plan:
+    """Pages for every task of every family (`mjinspect.site.atlas`): described here where the
+    family builds here (and ``write``), else read from its committed reports."""
+    from mjinspect import families as registry
+    from mjinspect.catalog import env_catalog
+    from mjinspect.site.atlas import plan_family
+
+    plan = _Plan([], [], [])
+    rows = None
+    known = {f.name for f in registry.families()}
+    unknown = sorted(set(only or ()) - known)
+    if unknown:
+        raise UserError(f"unknown family {unknown[0]!r}; choose from {', '.join(sorted(known))}")
+    for fam in registry.families():
+        stored = read_family(out, fam.name)
+        why_not = _describes_here(fam, stored)
+        here = write and why_not is None and (only is None or fam.name in only)
+        if here:
+            if rows is None:
+                rows = env_catalog()
+            mine = [r for r in rows if r.family == fam.title]
+            package = next((p for p in registry.packages() if p.pypi == fam.package), None)
+            prefixes = package.id_prefixes if package is not None else ()
+            atlas = plan_family(fam.name, fam.title, fam.package, mine, prefixes=prefixes)
+            stored = StoredFamily(atlas, _family_versions(mine))
+        elif stored is None:
+            plan.missing[fam.name] = why_not or "not built yet: run `mjinspect site build`"
+            continue
+        plan.atlases.append(stored)
+        limits = {(r.row.id, repr(sorted(r.row.kwargs.items()))): r.row for r in stored.atlas.rows}
+        for t in stored.atlas.tasks:
+            task = Task(t.env_id, t.slug, t.title, "env", fam.name, tuple(sorted(t.kwargs.items())))
+            plan.tasks.append(task)
+            row = limits.get((t.env_id, repr(sorted(t.kwargs.items()))))
+            plan.steps[t.slug] = _steps(row.max_episode_steps if row is not None else None)
+            if here:
+                plan.here.add(t.slug)
+            if not families or t.companion is None:
+                continue
+            companion = Task(
+                t.companion, safe_name(t.companion), safe_name(t.companion), "env", fam.name
+            )
+            plan.companions.append(companion)
+            crow = limits.get((t.companion, repr([])))
+            plan.steps[companion.slug] = _steps(crow.max_episode_steps if crow else None)
+            if here:
+                plan.here.add(companion.slug)
+            name = (family_of(t.env_id) or FamilyId(t.env_id, 0)).name
+            plan.families.append(
+                Family(
+                    name,
+                    safe_name(name),
+                    (
+                        FamilyMember(t.companion, None, None),
+                        FamilyMember(t.env_id, t.slug, None),
+                    ),
+                )
+            )
+    return plan
+
+
+def _family_versions(rows: Sequence[Any]) -> dict[str, str]:
+    """The versions of this install and of the package the family's ids come from."""
+    import gymnasium as gym
+
+    from mjinspect.families import package_versions
+
+    extra: dict[str, str] = {}
+    for row in rows[:1]:
+        with contextlib.suppress(Exception):
+            extra = package_versions(gym.spec(row.id))
+    return versions() | extra
+
+
+def _task_keys(
+    task: Task, steps: int, code: str, picture_code: str, settings: Any
+) -> tuple[str, str]:
+    """The report key and the pictures inputs hash of a task, without building an env id (its
+    registration stands for its model, `registration_hash`); a model file is compiled."""
+    from mjinspect.targets import load
+
+    mark = None
+    if task.kind == "env":
+        mark = registration_hash(task.target, task.kwargs)
+    if mark is None:
+        loaded = load(task.target, task.kwargs)
+        try:
+            mark = model_digest(loaded.model)
+        finally:
+            loaded.close()
+    return (
+        report_key(task.target, mark, code, steps, DESCRIBE_SEED, task.kwargs),
+        pictures_key(task.target, mark, picture_code, settings, task.kwargs),
+    )
 
 
 def _generate(
@@ -194,28 +338,35 @@ def _generate(
     progress: Progress | None,
     write: bool,
     sweeps: Path | None = None,
+    only: Sequence[str] | None = None,
+    reports_only: bool = False,
 ) -> _Generated:
-    """Describe, picture and render everything (in memory; pictures too when ``write``)."""
+    """Describe, picture and render everything (in memory; reports and pictures are written
+    when ``write``, and for explicit ``targets`` always: the stored reports are the cache)."""
     import warnings
 
     from mjinspect.compare import compare
     from mjinspect.render.images import ImageSettings
-    from mjinspect.targets import load
 
+    from mjinspect.targets import import_installed_packages
+
+    import_installed_packages()  # the ecosystem's ids (gymnasium_robotics, shimmy, metaworld)
     settings = ImageSettings()
-    chosen = list(targets) if targets else default_targets(v4=v4)
-    plan = _plan(chosen, families=families)
+    if targets:
+        plan = _explicit_plan(list(targets), families=families)
+    elif v4:
+        plan = _explicit_plan(default_targets(v4=True), families=families)
+    else:
+        plan = _atlas_plan(out, families=families, only=only, write=write)
+    store = write or bool(targets) or v4
     docs = out / DOCS
-    cache = out / CACHE_DIR
     code = introspection_digest()
     picture_code = pictures_digest()
-    everything = [*(t.target for t in plan.tasks), *plan.companions]
-    task_by_target = {t.target: t for t in plan.tasks}
-    binary: dict[str, bytes] = {}
-    cached: dict[str, Outcome] = {}
-    planned: dict[str, PictureSet] = {}
+    everything = [*plan.tasks, *plan.companions]
+    pages_of = {t.slug for t in plan.tasks}
+    metas: dict[str, TaskMeta | None] = {}
     todo: list[Job] = []
-    sizes: dict[str, int] = {}
+    keys: dict[str, tuple[str, str]] = {}
     total = len(everything)
     finished = 0
 
@@ -227,108 +378,150 @@ def _generate(
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        for target in everything:
-            loaded = load(target, {})
-            try:
-                mhash = model_digest(loaded.model)
-                sizes[target] = int(loaded.model.nbody) + int(loaded.model.ngeom)
-                rkey = report_key(target, mhash, code, DESCRIBE_STEPS, DESCRIBE_SEED)
-                rpath = cache / "reports" / f"{rkey}.pickle"
-                hit = read_pickle(rpath) if rpath.is_file() else None
-                if not isinstance(hit, Outcome):
-                    hit = None
-                if hit is not None:
-                    cached[target] = hit
-                task = task_by_target.get(target)
-                need_pictures: PictureSet | None = None
-                if task is not None and pictures:
-                    pkey = pictures_key(target, mhash, picture_code, settings)
-                    pset, glb_bytes = plan_pictures(loaded, task, settings, pkey)
-                    planned[target] = pset
-                    binary[pset.glb.path] = glb_bytes
-                    record = cache / "pictures" / f"{task.slug}.json"
-                    if write and not pictures_current(docs, record, pset):
-                        need_pictures = pset
-            finally:
-                loaded.close()
-            if hit is None or need_pictures is not None:
-                todo.append(
-                    Job(
-                        target=target,
-                        slug=task.slug if task is not None else safe_name(target),
-                        report_cache=str(rpath) if hit is None else None,
-                        pictures=need_pictures,
-                        docs=str(docs),
-                        settings=settings,
-                        steps=DESCRIBE_STEPS,
-                        seed=DESCRIBE_SEED,
-                    )
+        for task in everything:
+            meta = read_meta(out, task.family, task.slug)
+            metas[task.slug] = meta
+            if task.slug not in plan.here:
+                tick(task.target)
+                continue
+            steps = plan.steps.get(task.slug, DESCRIBE_STEPS)
+            rkey, pkey = _task_keys(task, steps, code, picture_code, settings)
+            keys[task.slug] = (rkey, pkey)
+            stored = (
+                meta is not None
+                and meta.key == rkey
+                and meta.steps == steps
+                and (meta.error is not None or store_has_report(out, task.family, task.slug))
+            )
+            want_pictures = (
+                pictures and task.slug in pages_of and (meta is None or meta.error is None)
+            )
+            current = (
+                not want_pictures
+                or (
+                    meta is not None
+                    and meta.pictures is not None
+                    and meta.pictures.inputs == pkey
+                    and all((docs / f).is_file() for f in meta.pictures.files())
                 )
-            else:
-                tick(target)
+                or not write
+            )
+            if stored and current:
+                tick(task.target)
+                continue
+            todo.append(
+                Job(
+                    task=task,
+                    describe=not stored,
+                    pictures=pkey if want_pictures and not current else None,
+                    docs=str(docs),
+                    settings=settings,
+                    steps=steps,
+                    seed=DESCRIBE_SEED,
+                )
+            )
 
-    described_count = sum(j.report_cache is not None for j in todo)
+    described_count = sum(j.describe for j in todo)
     rendered_count = sum(j.pictures is not None for j in todo)
-    todo.sort(key=lambda j: (j.pictures is None, -sizes[j.target]))
+    todo.sort(key=lambda j: (j.pictures is None, not j.describe))
 
     def done(result: JobResult) -> None:
-        if result.outcome is not None:
-            cached[result.target] = result.outcome
-        job = next(j for j in todo if j.target == result.target)
-        if job.pictures is not None:
-            task = task_by_target[result.target]
-            write_file(
-                cache / "pictures" / f"{task.slug}.json",
-                (json.dumps({"inputs": job.pictures.inputs}) + "\n").encode(),
+        task = result.task
+        old = metas.get(task.slug)
+        rkey, _ = keys[task.slug]
+        outcome = result.outcome
+        report = None
+        if outcome is not None:
+            meta = TaskMeta(
+                target=task.target,
+                kwargs=task.kwargs,
+                steps=plan.steps.get(task.slug, DESCRIBE_STEPS),
+                seed=DESCRIBE_SEED,
+                key=rkey,
+                layout_error=outcome.layout_error,
+                error=outcome.error,
+                pictures=old.pictures if old is not None else None,
             )
-        tick(result.target)
+            report = outcome.report
+        else:
+            assert old is not None
+            meta = old
+        if result.pictures is not None:
+            meta = dataclasses.replace(meta, pictures=result.pictures)
+            if result.glb is not None and write:
+                write_file(docs / result.pictures.glb.path, result.glb)
+        if store:
+            if outcome is not None:
+                write_task(out, task.family, task.slug, meta, report)
+            else:
+                write_meta(out, task.family, task.slug, meta)
+        metas[task.slug] = meta
+        tick(task.target)
 
     run_jobs(todo, worker_count(jobs, len(todo)), done)
+    if write:
+        for stored_family in plan.atlases:
+            if stored_family.atlas.name in {t.family for t in everything if t.slug in plan.here}:
+                write_family(out, stored_family)
+    if reports_only:
+        return _Generated({}, {}, [], described_count, rendered_count)
 
-    described = [
-        Described(t, cached[t.target].report, planned.get(t.target), cached[t.target].layout_error)
-        for t in plan.tasks
-    ]
-    companions = {
-        c: Described(task_for(c), cached[c].report, None, cached[c].layout_error)
-        for c in plan.companions
-    }
+    def described_of(task: Task, with_pictures: bool) -> Described:
+        meta = metas.get(task.slug)
+        report = read_report(out, task.family, task.slug) if meta is not None else None
+        return Described(
+            task,
+            report,
+            meta.pictures if (with_pictures and meta is not None and pictures) else None,
+            meta.layout_error if meta is not None else None,
+            error=None
+            if meta is not None and report is not None
+            else (
+                meta.error if meta is not None and meta.error else "no report: not described yet"
+            ),
+        )
+
+    described = [described_of(t, True) for t in plan.tasks]
+    companions = {c.target: described_of(c, False) for c in plan.companions}
     reports = {d.task.target: d for d in described} | companions
     comparisons = {}
     for fam in plan.families:
         ok = [m.env_id for m in fam.members if m.error is None]
-        if len(ok) == 2:
+        if len(ok) == 2 and all(reports.get(i) is not None and reports[i].report for i in ok):
             a, b = reports[ok[0]], reports[ok[1]]
             comparisons[fam.name] = compare(
                 a.report, b.report, kwargs_a=a.report.constructor, kwargs_b=b.report.constructor
             )
+    good = [d for d in described if d.report is not None]
     bench = load_benchmarks(
         results, docs if write else None, curves_for={t.target for t in plan.tasks}
     )
     texts = pages(
-        described,
-        companions,
-        plan.families,
+        good,
+        {k: v for k, v in companions.items() if v.report is not None},
+        [f for f in plan.families if f.name in comparisons or not plan.atlases],
         comparisons,
         bench,
         settings=settings,
         pictures=pictures,
         results=results,
         sweeps=sweeps,
+        atlases=plan.atlases,
+        all_described=described,
+        missing=plan.missing,
     )
-    for path, data in static_assets().items():
-        binary[path] = data
+    binary: dict[str, bytes] = dict(static_assets())
     for path, data in bench.files:  # the run records, so the records page can link them
         binary[path] = data
     if sweeps is not None and sweeps.is_file():
         binary[sweep_asset(sweeps)] = sweeps.read_bytes()
     assets = [
         *binary,
-        *(f for d in described if d.pictures is not None for f in d.pictures.files()),
+        *(f for d in good if d.pictures is not None for f in d.pictures.files()),
         *(p for t in bench.tasks.values() for _, p in t.curves),
     ]
-    texts[MANIFEST] = manifest(described, texts, sorted(set(assets)))
-    return _Generated(texts, binary, described, described_count, rendered_count)
+    texts[MANIFEST] = manifest(good, texts, sorted(set(assets)))
+    return _Generated(texts, binary, good, described_count, rendered_count)
 
 
 def build_site(
@@ -342,11 +535,15 @@ def build_site(
     jobs: int | None = None,
     progress: Progress | None = None,
     sweeps: str | os.PathLike[str] | None = SWEEPS,
+    only: Sequence[str] | None = None,
+    reports_only: bool = False,
 ) -> BuildResult:
     """Write the MkDocs project for ``targets`` under ``out`` (see the module docstring).
 
     Args:
-        targets: env ids or model files; default every buildable v5 id (and v4 with ``v4``).
+        targets: env ids or model files; default the atlas: every task of every family
+            (`mjinspect.site.atlas`), described where the family builds here, else rendered
+            from its committed reports (``out/reports``).
         out: the project directory.
         results: the run-records directory (a missing one means no runs yet).
         pictures: render pictures, animations and GLB files (False: pages say they were not).
@@ -356,6 +553,9 @@ def build_site(
         progress: called after each target is done.
         sweeps: a sweep file whose ``[[target]]`` tables and sweeps the benchmark page checks
             against the records (skipped if the file does not exist).
+        only: describe only these families (names from ``families.toml``); the others are
+            rendered from their committed reports.
+        reports_only: describe and picture, write the reports, render no page.
 
     Returns:
         A ``BuildResult``.
@@ -376,8 +576,20 @@ def build_site(
         progress=progress,
         write=True,
         sweeps=None if sweeps is None else Path(sweeps),
+        only=only,
+        reports_only=reports_only,
     )
     written = []
+    if reports_only:
+        return BuildResult(
+            out=root,
+            tasks=(),
+            written=(),
+            removed=(),
+            described=made.described_count,
+            rendered=made.rendered_count,
+            seconds=time.perf_counter() - start,
+        )
     files = {p: s.encode("utf-8") for p, s in made.texts.items()}
     files.update({f"{DOCS}/{p}": b for p, b in made.binary.items()})
     old = _previous_files(root)

@@ -74,7 +74,9 @@ def pictures_digest() -> str:
     return source_digest(PICTURE_MODULES)
 
 
-def _key(target: str, model_hash: str, code: str, **settings: Any) -> str:
+def _key(
+    target: str, model_hash: str, code: str, kwargs: dict[str, Any] | None = None, **settings: Any
+) -> str:
     from mjinspect.versions import versions
 
     return digest(
@@ -82,23 +84,48 @@ def _key(target: str, model_hash: str, code: str, **settings: Any) -> str:
             "versions": versions(),
             "code": code,
             "target": target,
-            "kwargs": {},
+            "kwargs": dict(kwargs or {}),
             "model": model_hash,
             **settings,
         }
     )
 
 
-def report_key(target: str, model_hash: str, code: str, steps: int, seed: int) -> str:
-    """The cache key of a target's described report."""
+def registration_hash(env_id: str, kwargs: dict[str, Any]) -> str | None:
+    """What stands for an env id's model in its keys without building it: its registration and
+    the versions of the package that registers it (an installed package's model files change
+    only with its version). None when nothing identifies the registration."""
+    import gymnasium as gym
+
+    from mjinspect.catalog import fingerprint
+    from mjinspect.families import package_versions
+
+    mark = fingerprint(env_id, kwargs)
+    if mark is None:
+        return None
+    return digest({"registration": mark, "packages": package_versions(gym.spec(env_id))})
+
+
+def report_key(
+    target: str,
+    model_hash: str,
+    code: str,
+    steps: int,
+    seed: int,
+    kwargs: dict[str, Any] | None = None,
+) -> str:
+    """The cache key of a target's described report (``model_hash``: its compiled model's, or
+    an env id's `registration_hash`)."""
     from mjinspect.describe import SECTIONS
 
-    return _key(target, model_hash, code, steps=steps, seed=seed, sections=list(SECTIONS))
+    return _key(target, model_hash, code, kwargs, steps=steps, seed=seed, sections=list(SECTIONS))
 
 
-def pictures_key(target: str, model_hash: str, code: str, settings: Any) -> str:
+def pictures_key(
+    target: str, model_hash: str, code: str, settings: Any, kwargs: dict[str, Any] | None = None
+) -> str:
     """The inputs hash of a target's pictures (``settings``: an ``ImageSettings``)."""
-    return _key(target, model_hash, code, settings=dataclasses.asdict(settings))
+    return _key(target, model_hash, code, kwargs, settings=dataclasses.asdict(settings))
 
 
 def write_file(path: Path, data: bytes) -> None:

@@ -15,18 +15,17 @@ from typing import Any
 
 from mjinspect.errors import UserError
 from mjinspect.report import EnvReport
-from mjinspect.site.cache import write_pickle
 from mjinspect.site.pictures import PictureSet, render_pictures
+from mjinspect.site.tasks import Task
 
 
 @dataclass(frozen=True)
 class Job:
-    """Work for one target, done in a worker process (or inline)."""
+    """Work for one task, done in a worker process (or inline)."""
 
-    target: str
-    slug: str
-    report_cache: str | None  # write the described report here; None: already cached
-    pictures: PictureSet | None  # render these files; None: nothing to render
+    task: Task
+    describe: bool  # describe it (False: its stored report is current; pictures only)
+    pictures: str | None  # render its pictures with this inputs hash; None: none to render
     docs: str
     settings: Any  # ImageSettings
     steps: int
@@ -35,18 +34,22 @@ class Job:
 
 @dataclass(frozen=True)
 class Outcome:
-    """A described report (what the report cache holds)."""
+    """A described task: its report, or why describing it was refused."""
 
-    report: EnvReport
+    report: EnvReport | None
     layout_error: str | None
+    error: str | None = None  # describe refused the task (one line): no report
 
 
 @dataclass(frozen=True)
 class JobResult:
-    """What a job made: the described report (None if it only rendered) and how long it took."""
+    """What a job made: the described outcome (None if it only rendered), the picture set and
+    its GLB bytes (None if none was rendered), and how long it took."""
 
-    target: str
+    task: Task
     outcome: Outcome | None
+    pictures: PictureSet | None
+    glb: bytes | None
     seconds: float
 
 
@@ -55,7 +58,8 @@ class RenderError(UserError):
 
 
 def describe_for_site(loaded: Any, *, steps: int, seed: int) -> Outcome:
-    """Every section; without the observation layout (and saying why) when it fails to verify."""
+    """Every section; without the observation layout (and saying why) when it fails to verify;
+    no report at all (and saying why) when describe refuses the task."""
     from mjinspect.describe import SECTIONS, Section, describe_loaded
     from mjinspect.errors import LayoutError
 
@@ -65,35 +69,46 @@ def describe_for_site(loaded: Any, *, steps: int, seed: int) -> Outcome:
         sections = tuple(s for s in SECTIONS if s is not Section.OBSERVATION)
         report = describe_loaded(loaded, steps=steps, seed=seed, sections=sections)
         return Outcome(report, str(exc))
+    except UserError as exc:
+        return Outcome(None, None, str(exc))
 
 
 def run_job(job: Job) -> JobResult:
-    """Describe and/or render one target (runs in a worker process)."""
+    """Describe and/or render one task (runs in a worker process)."""
     import warnings
 
-    from mjinspect.targets import load
+    from mjinspect.site.pictures import plan_pictures
+    from mjinspect.targets import import_installed_packages, load
 
     start = time.perf_counter()
+    import_installed_packages()  # a spawned worker has not registered the ecosystem's ids
+    task = job.task
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        loaded = load(job.target, {})
+        try:
+            loaded = load(task.target, task.kwargs)
+        except UserError as exc:
+            if not job.describe:
+                raise
+            return JobResult(task, Outcome(None, None, str(exc)), None, None, 0.0)
         try:
             outcome = None
-            if job.report_cache is not None:
+            if job.describe:
                 outcome = describe_for_site(loaded, steps=job.steps, seed=job.seed)
-                write_pickle(Path(job.report_cache), outcome)
-            if job.pictures is not None:
+            pictures = glb = None
+            if job.pictures is not None and (outcome is None or outcome.error is None):
                 try:
-                    render_pictures(loaded, job.pictures, Path(job.docs), job.settings)
+                    pictures, glb = plan_pictures(loaded, task, job.settings, job.pictures)
+                    render_pictures(loaded, pictures, Path(job.docs), job.settings)
                 except Exception as exc:  # noqa: BLE001 - GL and codec failures, in one line
                     raise RenderError(
-                        f"cannot render the pictures of '{job.target}' "
+                        f"cannot render the pictures of '{task.target}' "
                         f"(MUJOCO_GL={os.environ.get('MUJOCO_GL', 'unset')}): "
                         f"{type(exc).__name__}: {exc}; build with --no-pictures to skip them"
                     ) from None
         finally:
             loaded.close()
-    return JobResult(job.target, outcome, time.perf_counter() - start)
+    return JobResult(task, outcome, pictures, glb, time.perf_counter() - start)
 
 
 def worker_count(jobs: int | None, work: int) -> int:

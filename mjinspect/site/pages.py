@@ -41,15 +41,27 @@ def pages(
     pictures: bool,
     results: Path,
     sweeps: Path | None = None,
+    atlases: Sequence[Any] = (),
+    all_described: Sequence[Described] | None = None,
+    missing: Mapping[str, str] | None = None,
 ) -> dict[str, str]:
-    """Every text file of the project, by path relative to the project directory."""
+    """Every text file of the project, by path relative to the project directory.
+
+    ``described`` are the tasks with a report (each gets a page), ``all_described`` every task
+    of the families' plans ``atlases`` (`mjinspect.site.store.StoredFamily`), reported or not,
+    and ``missing`` the families the site has no plan of, with why."""
     from mjinspect.diff import diff_reports
+    from mjinspect.site.atlas import family_rows
 
     by_family = {m.env_id: f for f in families for m in f.members}
     families_by_slug = {f.slug: f for f in families}
     source = paper()
     tabular, ddpg = paper_rows(bench, source)
+    described_by_slug = {d.task.slug: d for d in (all_described or described)}
+    family_pages = [family_rows(stored, described_by_slug) for stored in atlases]
     common = {
+        "family_pages": family_pages,
+        "missing_families": dict(missing or {}),
         "site": {
             "name": SITE_NAME,
             "description": "Every MuJoCo task described from the live model and env: body tree, "
@@ -67,19 +79,24 @@ def pages(
     out["mkdocs.yml"] = _render("mkdocs.yml.j2", **common)
     out[".gitignore"] = _render("gitignore.j2")
     out[f"{DOCS}/index.md"] = _render("index.md.j2", described=described, **common)
+    page_of_family = {f.name: f for f in family_pages}
     for d in described:
         fam = by_family.get(d.task.target)
         out[f"{DOCS}/tasks/{d.task.slug}.md"] = _render(
             "task.md.j2",
             r=d.report,
+            task=d.task,
             pictures=d.pictures,
             layout_error=d.layout_error,
             family=fam,
+            atlas=page_of_family.get(d.task.family),
             bench_task=bench.tasks.get(d.task.target),
             **common,
         )
+    for fp in family_pages:
+        out[f"{DOCS}/families/{fp.name}/index.md"] = _render("family_index.md.j2", f=fp, **common)
     if families:
-        out[f"{DOCS}/families/index.md"] = _render(
+        out[f"{DOCS}/versions/index.md"] = _render(
             "families.md.j2", comparisons=comparisons, **common
         )
     everything = {d.task.target: d for d in described} | dict(companions)
@@ -88,7 +105,7 @@ def pages(
         d = None
         if c is not None:  # what `mjinspect diff` says beyond the layout, terms and kwargs
             d = diff_reports(everything[c.a_id].report, everything[c.b_id].report)
-        out[f"{DOCS}/families/{slug}.md"] = _render(
+        out[f"{DOCS}/versions/{slug}.md"] = _render(
             "family.md.j2",
             family=fam,
             c=c,

@@ -8,7 +8,7 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Literal, NamedTuple
+from typing import TYPE_CHECKING, Any, Literal, NamedTuple
 
 from mjinspect.digest import sha256_hex
 from mjinspect.report import EnvReport
@@ -32,6 +32,13 @@ class Task:
     slug: str  # file-name stem of its page and asset folder
     title: str  # navigation title (safe characters only)
     kind: Literal["env", "file"]
+    family: str = "other"  # families.toml name (``gymnasium``, ``fetch`` …); ``files``, ``other``
+    task_kwargs: tuple[tuple[str, Any], ...] = ()  # one task of an id with tasks (Meta-World)
+
+    @property
+    def kwargs(self) -> dict[str, Any]:
+        """The constructor kwargs the task is built with."""
+        return dict(self.task_kwargs)
 
 
 @dataclass(frozen=True)
@@ -39,10 +46,12 @@ class Described:
     """A described target: its report and pictures (task pages only)."""
 
     task: Task
-    report: EnvReport
+    report: EnvReport | None
     pictures: PictureSet | None = None
     # why the observation section is missing: the derived layout failed its verification
     layout_error: str | None = None
+    # why there is no report at all (describe refused the task, or it was not described yet)
+    error: str | None = None
 
 
 @dataclass(frozen=True)
@@ -80,15 +89,28 @@ def default_targets(*, v4: bool = False) -> list[str]:
 
 
 def task_for(target: str) -> Task:
-    """The page name of a target: the env id itself, or ``file-<stem>-<hash>`` for a file."""
+    """The page name of a target: the env id itself, or ``file-<stem>-<hash>`` for a file; its
+    family is the one ``families.toml`` matches its entry point to (``other`` if none)."""
     from mjinspect.targets import looks_like_path
 
     if looks_like_path(target):
         stem = safe_name(Path(target).stem) or "model"
         slug = f"file-{stem}-{sha256_hex(target)[:8]}"
-        return Task(target, slug, f"{stem} (file)", "file")
+        return Task(target, slug, f"{stem} (file)", "file", "files")
     slug = safe_name(target)
-    return Task(target, slug, slug, "env")
+    return Task(target, slug, slug, "env", _family_name(target))
+
+
+def _family_name(env_id: str) -> str:
+    import gymnasium as gym
+
+    from mjinspect import families
+
+    try:
+        family = families.family_of(gym.spec(env_id))
+    except Exception:  # noqa: BLE001 - an id that does not resolve: described (and refused) later
+        return "other"
+    return family.name if family is not None else "other"
 
 
 def family_of(env_id: str) -> FamilyId | None:
