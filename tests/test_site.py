@@ -147,8 +147,8 @@ def test_project_layout(built):
         ".gitignore",
         "docs/index.md",
         "docs/tasks/InvertedPendulum-v5.md",
-        "docs/families/index.md",
-        "docs/families/InvertedPendulum.md",
+        "docs/versions/index.md",
+        "docs/versions/InvertedPendulum.md",
         "docs/benchmarks.md",
         "docs/paper.md",
         "docs/faq.md",
@@ -407,7 +407,7 @@ def test_removed_target_pages_are_deleted(built, tmp_path):
     result = site.build_site([ENV], out=copy, results=built["results"], families=False)
     evil_page = f"docs/tasks/{site.task_for(str(built['evil'])).slug}.md"
     assert evil_page in result.removed and not (copy / evil_page).exists()
-    assert "docs/families/InvertedPendulum.md" in result.removed
+    assert "docs/versions/InvertedPendulum.md" in result.removed
     assert result.described == 0 and result.rendered == 0
 
 
@@ -575,7 +575,7 @@ def test_pages_without_runs_say_so(tmp_path):
 
 
 def test_family_page_compares_v4_and_v5(built):
-    text = (built["out"] / "docs" / "families" / "InvertedPendulum.md").read_text()
+    text = (built["out"] / "docs" / "versions" / "InvertedPendulum.md").read_text()
     assert "| observation | 4 | 4 |" in text
     # every one of the 4 observation rows reads the same field the same way in both versions
     assert "4 indices read the same thing the same way" in text

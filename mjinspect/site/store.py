@@ -4,8 +4,8 @@ Under ``<out>/reports/<family>/`` (``site/reports/fetch/`` …)::
 
     family.json        the family's plan (`mjinspect.site.atlas.FamilyAtlas`) and the versions
                        of the install that made it
-    <slug>.json        a task's report: exactly `mjinspect describe --format json`'s output,
-                       checked against the shipped describe schema when read
+    <slug>.json        a task's report: `mjinspect describe --format json`'s data (compact),
+                       checked against the shipped describe schema when written and read
     <slug>.site.json   how it was made (target, kwargs, steps, seed, the cache key of its inputs),
                        why a section is missing, and its picture set's names and sizes
 
@@ -90,7 +90,8 @@ def write_task(
     if report is not None:
         data = to_jsonable(report)
         _validator().validate(data)
-        write_file(root / f"{slug}.json", (json.dumps(data, indent=1) + "\n").encode())
+        text = json.dumps(data, separators=(",", ":"))  # compact: ~200 reports are committed
+        write_file(root / f"{slug}.json", (text + "\n").encode())
         written.append(f"{REPORTS}/{family}/{slug}.json")
     write_file(root / f"{slug}.site.json", _dump(meta))
     written.append(f"{REPORTS}/{family}/{slug}.site.json")
