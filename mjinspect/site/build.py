@@ -347,7 +347,6 @@ def _generate(
 
     from mjinspect.compare import compare
     from mjinspect.render.images import ImageSettings
-
     from mjinspect.targets import import_installed_packages
 
     import_installed_packages()  # the ecosystem's ids (gymnasium_robotics, shimmy, metaworld)
