@@ -25,6 +25,7 @@ vector) serve ``mjinspect.observation.verify`` as well.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import math
 from collections.abc import Callable, Sequence
@@ -39,7 +40,7 @@ from mjinspect.errors import LayoutError
 from mjinspect.observation.derived import component_name, fit_derived
 from mjinspect.observation.derived import unit as derived_unit
 from mjinspect.observation.fields import Field, Semantics, catalogue, flat, random_state
-from mjinspect.observation.sources import attributes, history
+from mjinspect.observation.sources import attributes, drawn_at, history, resolve
 from mjinspect.physics import (
     Observer,
     ObsKeys,
@@ -505,9 +506,14 @@ def derive(env: gymnasium.Env) -> Derived:
                 for i in range(base.size)
                 if not depends[i].any() and not field_reads[:, i].any() and i not in copies
             ]
-            held = attributes(getattr(env, "unwrapped", env), observe, unexplained, base)
+            root = getattr(env, "unwrapped", env)
+            held = attributes(root, observe, unexplained, base)
     finally:
         restore(model, data, saved)
+    drawn = {}  # an attribute (a goal) that equals where a site or body is, in this state
+    for path in dict.fromkeys(a.path for a in held.values()):
+        with contextlib.suppress(Exception):  # an attribute the env replaced meanwhile
+            drawn[path] = drawn_at(model, data, resolve(root, path))
 
     semantics = Semantics(model)
     # A field whose filling changed index i although none of its elements did alone: the index
@@ -525,6 +531,11 @@ def derive(env: gymnasium.Env) -> Derived:
             row = _special(i, "previous", _name(src_key.name, src_index), "the previous step")
         elif i in held:
             row = _special(i, "attribute", held[i].source, "env attribute")
+            place = drawn.get(held[i].path)
+            if place is not None:
+                row = dataclasses.replace(
+                    row, note=f"{held[i].path} equals the position of {place} in this state"
+                )
         elif not hidden[i] and picked.size in (1, 2) and y is not None:
             row = _row(i, picked, elements, fields, semantics, x, y[:, i], obs.rtol, float(tol[i]))
             if row is None and picked.size == 2:

@@ -22,7 +22,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
-__all__ = ["Attribute", "attributes", "history", "resolve"]
+__all__ = ["Attribute", "attributes", "drawn_at", "history", "resolve"]
 
 _MAX_DEPTH = 2
 _MAX_SIZE = 4096
@@ -157,6 +157,38 @@ def attributes(
                     out[i] = Attribute(path, element)
                     todo.discard(i)
     return out
+
+
+# Where a goal the env holds may be drawn: positions of sites, bodies and mocap bodies.
+_PLACES = (
+    ("site_xpos", mujoco.mjtObj.mjOBJ_SITE, "site"),
+    ("xpos", mujoco.mjtObj.mjOBJ_BODY, "body"),
+    ("mocap_pos", None, "mocap body"),
+)
+
+
+def drawn_at(model: Any, data: Any, values: np.ndarray) -> str | None:
+    """Which site, body or mocap body ``values`` (an env attribute of 1–3 numbers, a goal)
+    equals in position now, in words (``site 'target' (site_xpos[0], first 2 components)``), or
+    None when none does, or more than one (no single place it is drawn at)."""
+    values = np.asarray(values, dtype=float).reshape(-1)
+    k = values.size
+    if not 1 <= k <= 3 or not np.all(np.isfinite(values)) or not np.any(values):
+        return None
+    found = []
+    for field, kind, label in _PLACES:
+        table = np.asarray(getattr(data, field)).reshape(-1, 3)
+        for row in np.flatnonzero(np.all(np.abs(table[:, :k] - values) <= 1e-9, axis=1)):
+            if kind is None:
+                body = int(np.flatnonzero(model.body_mocapid == row)[0])
+                name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, body) or f"#{body}"
+            else:
+                name = mujoco.mj_id2name(model, kind, int(row)) or f"#{row}"
+            found.append(
+                f"{label} {name!r} ({field}[{row}]" + (f", first {k} components)" if k < 3 else ")")
+            )
+    # a site on a mocap body sits where the body does: one place, named by the site
+    return found[0] if len(found) == 1 or (len(found) == 2 and "mocap" in found[1]) else None
 
 
 def resolve(root: Any, path: str) -> np.ndarray:
