@@ -175,6 +175,62 @@ def observation_notes(o: Any) -> list[str]:
     return lines
 
 
+def _spans(indices: list[int]) -> list[tuple[int, int]]:
+    """Consecutive runs of ``indices``: ``[0, 1, 2, 5]`` → ``[(0, 2), (5, 5)]``."""
+    out: list[tuple[int, int]] = []
+    for i in indices:
+        if out and i == out[-1][1] + 1:
+            out[-1] = (out[-1][0], i)
+        else:
+            out.append((i, i))
+    return out
+
+
+def _span_text(key: str | None, lo: int, hi: int) -> str:
+    name = f"{key}" if key is not None else "index"
+    if key is None:
+        return f"index {lo}" if lo == hi else f"indices {lo}–{hi}"
+    return f"{name}[{lo}]" if lo == hi else f"{name}[{lo}–{hi}]"
+
+
+def row_notes(o: Any) -> list[str]:
+    """What the rows of an observation report are, said in words for the kinds a table reads
+    badly: previous-step copies (a frame stack), constants (padding), env attributes (a goal,
+    and where it is drawn), and each note the rows carry, over runs of consecutive indices."""
+    groups: dict[tuple[Any, ...], list[int]] = {}
+    for row in o.rows:
+        if row.transform == "previous":
+            what = ("previous", row.key, "")
+        elif row.transform == "constant":
+            what = ("constant", row.key, num(row.offset))
+        elif row.transform == "attribute":
+            what = ("attribute", row.key, (row.source or "").rsplit("[", 1)[0], row.note or "")
+        elif row.note:
+            what = ("note", row.key, row.note)
+        else:
+            continue
+        groups.setdefault(what, []).append(row.index)
+    lines = []
+    by_index = {(row.key, row.index): row for row in o.rows}
+    for what, indices in groups.items():
+        kind, key = what[0], what[1]
+        for lo, hi in _spans(indices):
+            span = _span_text(key, lo, hi)
+            first, last = by_index[(key, lo)], by_index[(key, hi)]
+            if kind == "previous":
+                src = first.source if lo == hi else f"{first.source} … {last.source}"
+                lines.append(f"{span}: the previous step's {src} (a frame stack).")
+            elif kind == "constant":
+                lines.append(f"{span}: constant {what[2]} (padding: no state moves it).")
+            elif kind == "attribute":
+                src = first.source if lo == hi else f"{first.source} … {last.source}"
+                extra = f"; {what[3]}" if what[3] else ""
+                lines.append(f"{span}: the env's attribute {src}{extra}.")
+            else:
+                lines.append(f"{span}: {what[2]}.")
+    return lines
+
+
 def obs_index(row: Any) -> str:
     """An observation row's index, with its ``Dict`` key when it has one: ``desired_goal[2]``."""
     key = getattr(row, "key", None)

@@ -45,6 +45,7 @@ def environment() -> jinja2.Environment:
         obs_index=fmt.obs_index,
         obs_source=fmt.obs_source,
         observation_notes=fmt.observation_notes,
+        row_notes=fmt.row_notes,
     )
     return env
 
