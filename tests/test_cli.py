@@ -303,3 +303,27 @@ def test_fetch_on_a_mujoco_it_does_not_build_on_says_which_it_needs(tmp_path):
     (line,) = done.stderr.strip().splitlines()
     assert line.startswith("error: 'FetchReach-v4' does not build here: Gymnasium-Robotics Fetch ")
     assert f"and mujoco {mujoco.__version__} is installed; use a venv with mujoco==3." in line
+
+
+# A module of the `site` extra that is not installed: `None` in sys.modules makes its import fail.
+@pytest.mark.parametrize("module", ["trimesh", "PIL"])
+def test_site_build_without_the_site_extra_names_the_extra(tmp_path, monkeypatch, module):
+    monkeypatch.setitem(sys.modules, module, None)
+    for name in [m for m in sys.modules if m.startswith("mjinspect.render.")]:
+        monkeypatch.delitem(sys.modules, name)  # imported again, as in a fresh process
+    args = ["site", "build", "--envs", "InvertedPendulum-v5", "--no-families", "--jobs", "1"]
+    line = one_error_line(run(*args, "--out", str(tmp_path / "s"), "--results", str(tmp_path)))
+    assert f"{module} is not installed" in line
+    assert 'pip install "mjinspect[site]"' in line and "--no-pictures" in line
+
+
+def test_site_build_names_the_extra_when_a_module_of_it_is_missing_midway(tmp_path, monkeypatch):
+    from mjinspect import site
+
+    def missing(*args, **kwargs):
+        raise ModuleNotFoundError("No module named 'zensical'", name="zensical")
+
+    monkeypatch.setattr(site, "build_site", missing)
+    args = ["site", "build", "--envs", "InvertedPendulum-v5", "--no-pictures"]
+    line = one_error_line(run(*args, "--out", str(tmp_path / "s"), "--results", str(tmp_path)))
+    assert "zensical is not installed" in line and 'pip install "mjinspect[site]"' in line

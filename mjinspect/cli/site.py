@@ -1,7 +1,9 @@
 """``mjinspect site``: write the MkDocs documentation site (``build``) and serve it (``serve``).
 
 Thin wrappers over `mjinspect.site`. A user mistake prints one line to stderr and exits with
-code 2; ``build --check`` on pages that are not current lists them and exits with code 1.
+code 2; ``build --check`` on pages that are not current lists them and exits with code 1. So does a
+module of the ``site`` extra that is not installed (trimesh and Pillow for the pictures, MkDocs to
+serve): the line names the extra to install.
 """
 
 from __future__ import annotations
@@ -56,6 +58,19 @@ SweepsOpt = Annotated[
     ),
 ]
 OutOpt = Annotated[Path, typer.Option("--out", help="The MkDocs project directory.")]
+# The importable modules of the `site` extra (pyproject.toml); those a build with pictures needs.
+SITE_EXTRA_MODULES = frozenset({"trimesh", "PIL", "mkdocs", "material", "zensical"})
+PICTURE_MODULES = ("trimesh", "PIL")
+
+
+def _missing_extra(module: str, *, pictures: bool) -> typer.Exit:
+    skip = " (or build with --no-pictures)" if pictures else ""
+    return fail(
+        f'{module} is not installed: the site needs the `site` extra, pip install "mjinspect[site]"'
+        + skip
+    )
+
+
 ResultsOpt = Annotated[
     Path, typer.Option("--results", help="Directory of benchmark run records (may not exist).")
 ]
@@ -109,6 +124,10 @@ def build(
         "v4": v4,
         "jobs": jobs,
     }
+    if pictures:  # before a minute of describing, not at the first picture
+        for module in PICTURE_MODULES:
+            if not _has_module(module):
+                raise _missing_extra(module, pictures=True)
     busy = None if check else site.busy_note()  # before the build's own workers load the cores
     try:
         with (
@@ -129,6 +148,11 @@ def build(
                 built = site.build_site(_split(envs), progress=progress, **kwargs)
     except UserError as exc:
         raise fail(str(exc)) from None
+    except ModuleNotFoundError as exc:
+        top = (exc.name or "").partition(".")[0]
+        if top not in SITE_EXTRA_MODULES:
+            raise
+        raise _missing_extra(top, pictures=pictures) from None
     if check:
         if result.ok:
             print(f"{out}: up to date")
@@ -177,7 +201,7 @@ def serve(
     if not config.is_file():
         raise fail(f"no {config}: run `mjinspect site build --out {out}` first")
     if not _has_module("mkdocs"):
-        raise fail("mkdocs is not installed: pip install mkdocs-material")
+        raise _missing_extra("mkdocs", pictures=False)
     command = [sys.executable, "-m", "mkdocs", "serve", "-f", str(config), "-a", addr]
     print(f"serving {out} on http://{addr}/ (Ctrl-C to stop)", file=sys.stderr)
     sys.stderr.flush()
@@ -188,7 +212,10 @@ def serve(
 def _has_module(name: str) -> bool:
     import importlib.util
 
-    return importlib.util.find_spec(name) is not None
+    try:
+        return importlib.util.find_spec(name) is not None
+    except (ImportError, ValueError):  # a broken install, or None in sys.modules
+        return False
 
 
 if __name__ == "__main__":
