@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import Any
 
 from mjinspect.site.benchmarks import Benchmarks, reference_facts
+from mjinspect.site.claims import judge_paper
 from mjinspect.site.faq import faq
 from mjinspect.site.paper import paper, paper_rows
 from mjinspect.site.tasks import Described, Family
@@ -106,7 +107,7 @@ def pages(
         cheetah=None if cheetah is None else {"report": cheetah.report, "slug": cheetah.task.slug},
         tabular=tabular,
         ddpg=ddpg,
-        quotes=source.tabular_quotes,
+        judged=judge_paper(bench, source),
         title=source.title,
         **common,
     )
