@@ -22,6 +22,7 @@ from typer.testing import CliRunner
 
 from mjinspect import site
 from mjinspect.cli.site import app
+from mjinspect.site import claims
 from mjinspect.site.cache import INTROSPECTION_MODULES
 from mjinspect.versions import versions
 
@@ -414,10 +415,11 @@ def test_removed_target_pages_are_deleted(built, tmp_path):
 # --------------------------------------------------------------------------- benchmarks
 
 
-def _stat_text(values: list[float]) -> str:
-    mean = float(np.mean(values))
-    std = float(np.std(values, ddof=1))
-    return f"{mean:.1f} ± {std:.1f}"
+def _stat_cells(values: list[float]) -> str:
+    """``mean | sd``: the two table cells of a mean and sample standard deviation over seeds."""
+    from mjinspect.render import fmt
+
+    return f"{fmt.num(float(np.mean(values)))} | {fmt.num(float(np.std(values, ddof=1)))}"
 
 
 def test_task_page_shows_recorded_runs(built):
@@ -427,13 +429,21 @@ def test_task_page_shows_recorded_runs(built):
         returns = rec["episodes"]["returns"]
         n = max(1, math.ceil(0.1 * len(returns)))
         finals.append(float(np.mean(returns[-n:])))
+    evals = [float(np.mean(rec["evaluations"][-1]["returns"])) for rec in records]
     page = (built["out"] / "docs" / "benchmarks.md").read_text()
     row = next(line for line in page.splitlines() if line.startswith(f"| [{ENV}]"))
-    assert row.endswith(f", 3 episodes: {_stat_text(finals)} (2 seeds) | ")  # budget in the cell
+    # one value per cell: the evaluation return first, each mean beside its sd
+    assert row.endswith(
+        f"| qlearning | default stats\\_steps=300 eval\\_episodes=1 | - | 3 episodes | 2 | "
+        f"{_stat_cells(evals)} | "
+        f"{_stat_cells(finals)} |"
+    )
+    assert "| final evaluation return | ± sd | final training return | ± sd |" in page
+    assert "*Final evaluation return*: the mean over seeds of each run's last evaluation" in page
     page = _page(built, ENV)
     bench = page.split("## Benchmarks", 1)[1]
     assert "From 2 recorded runs" in bench
-    assert f"| {_stat_text(finals)} |" in bench
+    assert f"| {_stat_cells(evals)} | {_stat_cells(finals)} |" in bench
     assert "3 episodes" in bench and "mujoco " in bench
     curve = next(p for p in (built["out"] / "docs" / "assets" / "bench").glob("*qlearning*.png"))
     assert f"(../assets/bench/{curve.name})" in bench
@@ -468,7 +478,7 @@ def test_benchmark_page_checks_the_sweeps_and_targets(built):
     assert f"| {row.split('|', 2)[1].strip()} | **met** |" in task  # the same row on the task page
     runs = _page(built, ENV).split("## Benchmarks", 1)[1].split("### ", 1)[0]
     # which sweep reruns them, and that it plans a third seed of the same setting
-    assert "`test`<br>sweep `tiny` plans 3 runs of this setting: 2 recorded, 1 to run |" in runs
+    assert "| `test` | sweep `tiny` plans 3 runs of this setting: 2 recorded, 1 to run |" in runs
     # the command that recorded both runs, and the sweep that plans the same two runs
     assert "| `test` | 2 | tiny (2) |" in page
     curve = next((built["out"] / "docs" / "assets" / "bench").glob("*qlearning*.png"))
@@ -508,21 +518,23 @@ def test_tabular_runs_are_compared_with_the_random_policy(built):
     page = _page(built, ENV).split("### Tabular agents against a random policy", 1)[1]
     row = next(line for line in page.splitlines() if line.startswith(f"| {ENV} | qlearning"))
     cells = [c.strip() for c in row.strip("|").split("|")]
-    assert cells[6].startswith(f"{fmt.num(baseline.mean)} ± {fmt.num(baseline.std)} (")
-    assert f"({len(stats.episode_returns)} episodes in {site.DESCRIBE_STEPS} steps)" in cells[6]
-    assert cells[7] == ("yes" if final_eval > baseline.mean else "no")
+    assert cells[4] == fmt.num(final_eval)  # the evaluation return first
+    assert cells[8:10] == [fmt.num(baseline.mean), fmt.num(baseline.std)]
+    assert cells[10:12] == [str(len(stats.episode_returns)), str(site.DESCRIBE_STEPS)]
+    assert cells[12] == ("yes" if final_eval > baseline.mean else "no")
 
 
 def test_published_numbers_and_other_libraries_sit_beside_ours(built):
     page = _page(built, ENV)
     published = page.split("### Next to published numbers", 1)[1]
     assert "https://arxiv.org/abs/1802.09477" in published
-    assert "| InvertedPendulum-v5 | td3-table1 | Our DDPG | 1000000 steps" in published
+    assert "| InvertedPendulum-v5 | td3-table1 | Our DDPG | - | 1000000 steps |" in published
     assert "no recorded run of these algorithms yet" in published  # no DDPG run of this task
     side = page.split("### Side by side with other libraries", 1)[1]
     assert "**otherlib qlearning on InvertedPendulum-v5" in side
-    assert "| 20000 | - | - | 12 (1) | 31.5 |" in side  # (11 + 13) / 2, one run: no std
-    assert "| 40000 | - | - | 17 (1) | 64.25 |" in side
+    # (11 + 13) / 2, one run: no std
+    assert "| 20000 | - | - | 0 | - | 0 | 0 | 12 | - | 1 | 31.5 |" in side
+    assert "| 40000 | - | - | 0 | - | 0 | 0 | 17 | - | 1 | 64.25 |" in side
     assert "No run of ours was trained at the same time as a otherlib run" in side  # no `beside`
 
 
@@ -541,7 +553,7 @@ def test_a_best_point_before_the_first_update_is_marked_as_the_untrained_actor(t
     page = (out / "docs" / "tasks" / f"{ENV}.md").read_text()
     published = page.split("### Next to published numbers", 1)[1]
     row = next(line for line in published.splitlines() if "mjinspect (recorded here)" in line)
-    assert "before the first update at 1000: the untrained actor)" in row
+    assert row.endswith("| yes | 1000 |")  # the untrained actor, and the first update's step
     assert "says nothing about learning" in published
     # updates from step 100 on, evaluations at 100, 200, 300: every point has had an update
     trained = tmp_path / "trained"
@@ -552,7 +564,8 @@ def test_a_best_point_before_the_first_update_is_marked_as_the_untrained_actor(t
     bench.run_sweep(plan, command="test")
     site.build_site([ENV], out=out, results=trained, pictures=False, families=False)
     page = (out / "docs" / "tasks" / f"{ENV}.md").read_text()
-    assert "mjinspect (recorded here) | ddpg" in page and "untrained actor" not in page
+    row = next(line for line in page.splitlines() if "mjinspect (recorded here) | ddpg" in line)
+    assert row.endswith("| no | - |") and "says nothing about learning" not in page
 
 
 def test_pages_without_runs_say_so(tmp_path):
@@ -567,6 +580,9 @@ def test_pages_without_runs_say_so(tmp_path):
     paper = (docs / "paper.md").read_text()
     # both cells of every α row, and both DDPG architectures
     assert paper.count(" no recorded run |") == 2 * 5 + 2
+    # every finding of the paper is untested, and says how to record its runs
+    assert f"0 supported, 0 not supported, {len(claims.SPECS)} not tested here" in paper
+    assert "then rebuild the site" in paper.split("## Q-learning vs SARSA", 1)[0]
     assert "-1200" in paper and "-0.401" in paper  # the paper's own numbers, quoted
     assert "Pictures were not built" in (docs / "tasks" / "InvertedPendulum-v5.md").read_text()
 
