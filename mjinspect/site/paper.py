@@ -1,5 +1,9 @@
 """The paper page's data: what the seed paper reports (``mjinspect/data/paper.toml``, verbatim)
 next to the recorded HalfCheetah runs that repeat its experiments.
+
+`mjinspect.site.claims` judges each of its findings against those runs; this module gives the
+quotes and numbers (`paper`) and the page's tables of our runs per learning rate and per DDPG
+architecture (`paper_rows`).
 """
 
 from __future__ import annotations
