@@ -23,6 +23,7 @@ from mjinspect.site.store import (
     write_family,
     write_task,
 )
+from tests.conftest import use_package
 
 ENV = "InvertedPendulum-v5"
 
@@ -37,18 +38,9 @@ def pendulum() -> EnvReport:
 @pytest.fixture(scope="module")
 def maze() -> EnvReport:
     from mjinspect.describe import describe
-    from mjinspect.targets import import_installed_packages
 
-    import_installed_packages()
-    if importlib_missing("gymnasium_robotics"):
-        pytest.skip("gymnasium-robotics is not installed")
+    use_package("gymnasium_robotics")
     return describe("PointMaze_UMaze-v3", steps=300)
-
-
-def importlib_missing(module: str) -> bool:
-    import importlib.util
-
-    return importlib.util.find_spec(module) is None
 
 
 # --------------------------------------------------------------------------- JSON round trip

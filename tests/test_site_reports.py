@@ -23,6 +23,7 @@ import pytest
 from mjinspect.families import families, mujoco_version
 from mjinspect.report import to_jsonable
 from mjinspect.site.store import read_family, read_meta
+from tests.conftest import use_package
 
 ROOT = Path(__file__).resolve().parents[1]
 SITE = ROOT / "site"
@@ -89,9 +90,11 @@ def test_committed_report_is_what_describe_says_now(family, slug):
 
     from mjinspect.describe import SECTIONS, Section, describe
     from mjinspect.errors import LayoutError, UserError
-    from mjinspect.targets import import_installed_packages
+    from mjinspect.families import packages
 
-    import_installed_packages()
+    for package in packages():  # register the ecosystem's ids for this test module
+        if package.importable:
+            use_package(package.module)
     meta = read_meta(SITE, family, slug)
     assert meta is not None, f"site/reports/{family}/{slug}.site.json is missing"
     committed = SITE / "reports" / family / f"{slug}.json"

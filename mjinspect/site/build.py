@@ -34,8 +34,10 @@ from mjinspect.site.cache import (
 from mjinspect.site.jobs import Job, JobResult, run_jobs, worker_count
 from mjinspect.site.pages import DOCS, MANIFEST, manifest, pages, static_assets
 from mjinspect.site.store import (
+    FAMILY_FILE,
     StoredFamily,
     TaskMeta,
+    family_dir,
     read_family,
     read_meta,
     read_report,
@@ -459,9 +461,22 @@ def _generate(
 
     run_jobs(todo, worker_count(jobs, len(todo)), done)
     if write:
+        described_here = {t.family for t in everything if t.slug in plan.here}
         for stored_family in plan.atlases:
-            if stored_family.atlas.name in {t.family for t in everything if t.slug in plan.here}:
-                write_family(out, stored_family)
+            name = stored_family.atlas.name
+            if name not in described_here:
+                continue
+            write_family(out, stored_family)
+            # reports of ids the family no longer plans a page (or comparison) for
+            keep = {
+                f"{t.slug}{ext}"
+                for t in everything
+                if t.family == name
+                for ext in (".json", ".site.json")
+            }
+            for path in family_dir(out, name).glob("*.json"):
+                if path.name != FAMILY_FILE and path.name not in keep:
+                    path.unlink()
     if reports_only:
         return _Generated({}, {}, [], described_count, rendered_count)
 

@@ -62,6 +62,7 @@ def pages(
     family_pages = [family_rows(stored, described_by_slug) for stored in atlases]
     common = {
         "family_pages": family_pages,
+        "family_titles": {fp.name: fp.title for fp in family_pages},
         "missing_families": dict(missing or {}),
         "site": {
             "name": SITE_NAME,
