@@ -263,7 +263,7 @@ def _layout(d: Any) -> str:
     if d is None or d.report is None:
         return "not described" + (f": {d.error}" if d is not None and d.error else "")
     if d.layout_error is not None:
-        return "no layout (failed verification)"
+        return f"no layout: {d.layout_error}"
     obs = d.report.observation
     if obs is None:
         return "-"

@@ -63,6 +63,14 @@ def describe_for_site(loaded: Any, *, steps: int, seed: int) -> Outcome:
     from mjinspect.describe import SECTIONS, Section, describe_loaded
     from mjinspect.errors import LayoutError
 
+    images = camera_images(loaded)
+    if images:  # describe would refuse its observation after a rollout that renders every step
+        report = describe_loaded(loaded, steps=steps, seed=seed, sections=())
+        return Outcome(
+            report,
+            f"{images}; mjinspect lays out observations computed from MjData, not rendered "
+            "pixels, so this page describes the model alone",
+        )
     try:
         return Outcome(describe_loaded(loaded, steps=steps, seed=seed), None)
     except LayoutError as exc:
@@ -71,6 +79,24 @@ def describe_for_site(loaded: Any, *, steps: int, seed: int) -> Outcome:
         return Outcome(report, str(exc))
     except UserError as exc:
         return Outcome(None, None, str(exc))
+
+
+def camera_images(loaded: Any) -> str | None:
+    """Which key of the env's observation is a camera image (uint8, 3 or more dimensions), in
+    words, or None when none is (or the target is a model file)."""
+    from mjinspect.physics import ObsKeys
+
+    if loaded.env is None:
+        return None
+    try:
+        keys = ObsKeys(loaded.env.observation_space).keys
+    except TypeError:
+        return None
+    for k in keys:
+        if k.dtype == "uint8" and len(k.shape) >= 3:
+            where = f"key '{k.name}'" if k.name is not None else "the observation"
+            return f"{where} is a camera image {k.shape} of {k.dtype}"
+    return None
 
 
 def run_job(job: Job) -> JobResult:
