@@ -171,17 +171,20 @@ def _steps(max_episode_steps: int | None) -> int:
     return min(DESCRIBE_STEPS, 5 * int(max_episode_steps))
 
 
-def _explicit_plan(targets: Sequence[str], *, families: bool) -> _Plan:
+def _explicit_plan(targets: Sequence[Any], *, families: bool) -> _Plan:
     """Pages for ``targets`` (all described here), and the v4/v5 version pages of their ids."""
     import gymnasium as gym
 
     from mjinspect.targets import load
 
-    tasks = [task_for(t) for t in dict.fromkeys(targets)]
+    tasks = list(dict.fromkeys(_explicit_task(t) for t in targets))
     slugs = [t.slug for t in tasks]
     if len(set(slugs)) != len(slugs):
         raise UserError("two targets map to the same page name; give distinct targets")
     plan = _Plan(tasks, [], [], here=set(slugs))
+    for t in tasks:
+        if t.kind == "env" and t.target in gym.registry:
+            plan.steps[t.slug] = _steps(gym.spec(t.target).max_episode_steps)
     if not families:
         return plan
     ids = {t.target for t in tasks if t.kind == "env"}
@@ -202,12 +205,30 @@ def _explicit_plan(targets: Sequence[str], *, families: bool) -> _Plan:
                     companion = task_for(env_id)
                     plan.companions.append(companion)
                     plan.here.add(companion.slug)
+                    plan.steps[companion.slug] = _steps(gym.spec(env_id).max_episode_steps)
                 except UserError as exc:
                     error = str(exc)
             members.append(FamilyMember(env_id, slug_of.get(env_id), error))
         if len(members) > 1:
             plan.families.append(Family(name, safe_name(name), tuple(members)))
     return plan
+
+
+def _explicit_task(target: Any) -> Task:
+    """The page of a target given as a string (env id or model file) or as ``(env id, task
+    kwargs)`` (``("Meta-World/MT1", {"env_name": "reach-v3"})``)."""
+    from mjinspect.site.atlas import task_slug, task_title
+
+    if isinstance(target, str):
+        return task_for(target)
+    env_id, kwargs = target
+    task = task_for(env_id)
+    return dataclasses.replace(
+        task,
+        slug=task_slug(env_id, kwargs),
+        title=task_title(env_id, kwargs),
+        task_kwargs=tuple(sorted(kwargs.items())),
+    )
 
 
 def _describes_here(family: Any, stored: StoredFamily | None) -> str | None:
@@ -329,7 +350,7 @@ def _task_keys(
 
 
 def _generate(
-    targets: Sequence[str] | None,
+    targets: Sequence[Any] | None,
     *,
     out: Path,
     results: Path,
@@ -342,6 +363,7 @@ def _generate(
     sweeps: Path | None = None,
     only: Sequence[str] | None = None,
     reports_only: bool = False,
+    steps: int | None = None,
 ) -> _Generated:
     """Describe, picture and render everything (in memory; reports and pictures are written
     when ``write``, and for explicit ``targets`` always: the stored reports are the cache)."""
@@ -359,6 +381,8 @@ def _generate(
         plan = _explicit_plan(default_targets(v4=True), families=families)
     else:
         plan = _atlas_plan(out, families=families, only=only, write=write)
+    if steps is not None:
+        plan.steps = {t.slug: steps for t in [*plan.tasks, *plan.companions]}
     store = write or bool(targets) or v4
     docs = out / DOCS
     code = introspection_digest()
@@ -385,13 +409,13 @@ def _generate(
             if task.slug not in plan.here:
                 tick(task.target)
                 continue
-            steps = plan.steps.get(task.slug, DESCRIBE_STEPS)
-            rkey, pkey = _task_keys(task, steps, code, picture_code, settings)
+            n_steps = plan.steps.get(task.slug, DESCRIBE_STEPS)
+            rkey, pkey = _task_keys(task, n_steps, code, picture_code, settings)
             keys[task.slug] = (rkey, pkey)
             stored = (
                 meta is not None
                 and meta.key == rkey
-                and meta.steps == steps
+                and meta.steps == n_steps
                 and (meta.error is not None or store_has_report(out, task.family, task.slug))
             )
             want_pictures = (
@@ -417,7 +441,7 @@ def _generate(
                     pictures=pkey if want_pictures and not current else None,
                     docs=str(docs),
                     settings=settings,
-                    steps=steps,
+                    steps=n_steps,
                     seed=DESCRIBE_SEED,
                 )
             )
@@ -539,7 +563,7 @@ def _generate(
 
 
 def build_site(
-    targets: Sequence[str] | None = None,
+    targets: Sequence[Any] | None = None,
     *,
     out: str | os.PathLike[str] = "site",
     results: str | os.PathLike[str] = "results",
@@ -551,11 +575,14 @@ def build_site(
     sweeps: str | os.PathLike[str] | None = SWEEPS,
     only: Sequence[str] | None = None,
     reports_only: bool = False,
+    steps: int | None = None,
 ) -> BuildResult:
     """Write the MkDocs project for ``targets`` under ``out`` (see the module docstring).
 
     Args:
-        targets: env ids or model files; default the atlas: every task of every family
+        targets: env ids or model files, or ``(env id, task kwargs)`` pairs (a Meta-World
+            task: ``("Meta-World/MT1", {"env_name": "reach-v3"})``); default the atlas: every
+            task of every family
             (`mjinspect.site.atlas`), described where the family builds here, else rendered
             from its committed reports (``out/reports``).
         out: the project directory.
@@ -570,6 +597,7 @@ def build_site(
         only: describe only these families (names from ``families.toml``); the others are
             rendered from their committed reports.
         reports_only: describe and picture, write the reports, render no page.
+        steps: random-policy steps per task (default: five episodes, at most 5000).
 
     Returns:
         A ``BuildResult``.
@@ -592,6 +620,7 @@ def build_site(
         sweeps=None if sweeps is None else Path(sweeps),
         only=only,
         reports_only=reports_only,
+        steps=steps,
     )
     written = []
     if reports_only:
@@ -651,7 +680,7 @@ def mask_measured(text: str) -> str:
 
 
 def check_site(
-    targets: Sequence[str] | None = None,
+    targets: Sequence[Any] | None = None,
     *,
     out: str | os.PathLike[str] = "site",
     results: str | os.PathLike[str] = "results",

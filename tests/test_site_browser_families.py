@@ -1,0 +1,109 @@
+"""A page of every family this venv describes, in headless Chromium: no console errors, every
+picture and the animation load, the 3D viewer loads its model, and search finds the task by one
+of its joint names.
+
+The families are those whose committed reports (site/reports) were made on this venv's MuJoCo:
+Gymnasium, Adroit, Maze and dm_control in the main venv, Fetch, Shadow Hand, Franka Kitchen and
+Meta-World in the mujoco 3.3 venv of .ci/run. Each family's first committed task is described
+again here (200 random steps) with its pictures, into a small site built with mkdocs.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from mjinspect import site
+from mjinspect.families import families, mujoco_version
+from mjinspect.site.store import read_family, read_meta
+from tests.conftest import use_package
+from tests.test_site_browser import _IMAGES_DONE, _VIEWER_LOADED, _errors, _serve, _wait, driver
+from tests.test_site_browser import pytestmark as browser_marks
+
+ROOT = Path(__file__).resolve().parents[1]
+SITE = ROOT / "site"
+pytestmark = browser_marks
+
+__all__ = ["driver"]  # the fixture, shared with test_site_browser
+
+
+def _first_tasks() -> dict[str, tuple[str, dict]]:
+    """family → (env id, task kwargs) of its first committed task with a report, for the families
+    whose reports were made on this venv's MuJoCo."""
+    out = {}
+    for fam in families():
+        stored = read_family(SITE, fam.name)
+        if stored is None or stored.versions.get("mujoco") != mujoco_version():
+            continue
+        for task in stored.atlas.tasks:
+            meta = read_meta(SITE, fam.name, task.slug)
+            if meta is not None and meta.error is None and meta.layout_error is None:
+                out[fam.name] = (task.env_id, dict(task.kwargs))
+                break
+    return out
+
+
+FIRST = _first_tasks()
+
+
+@pytest.fixture(scope="module")
+def family_site(tmp_path_factory):
+    from mjinspect.families import packages
+
+    for package in packages():
+        if package.importable:
+            use_package(package.module)
+    targets = [env_id if not kwargs else (env_id, kwargs) for env_id, kwargs in FIRST.values()]
+    root = tmp_path_factory.mktemp("families")
+    out = root / "site"
+    site.build_site(targets, out=out, results=root / "none", families=False, steps=200)
+    html = root / "html"
+    result = subprocess.run(
+        [sys.executable, "-m", "mkdocs", "build", "--strict", "-q", "-f", str(out / "mkdocs.yml")]
+        + ["-d", str(html)],
+        capture_output=True,
+        text=True,
+        env={"NO_MKDOCS_2_WARNING": "1", "PATH": "/usr/bin:/bin"},
+        check=False,
+    )
+    assert result.returncode == 0, result.stdout + result.stderr
+    with _serve(html) as url:
+        yield url, out, dict(FIRST)
+
+
+@pytest.mark.skipif(not FIRST, reason="no committed family was made on this venv's MuJoCo")
+def test_a_page_of_every_family_loads_in_chromium(family_site, driver):
+    import json
+
+    url, out, tasks = family_site
+    from mjinspect.site.atlas import task_slug
+
+    for family, (env_id, kwargs) in tasks.items():
+        slug = task_slug(env_id, kwargs)
+        driver.get_log("browser")
+        driver.get(f"{url}/tasks/{slug}.html")
+        assert driver.title.startswith(env_id), (family, driver.title)
+        driver.execute_script("document.querySelectorAll('img').forEach(i => i.loading = 'eager')")
+        assert _wait(driver, _IMAGES_DONE, 30), family
+        sizes = driver.execute_script(
+            "return [...document.images].map(i => [i.getAttribute('src'), i.naturalWidth])"
+        )
+        assert len(sizes) >= 2 and all(w > 0 for _, w in sizes), (family, sizes)
+        assert any("rollout" in src for src, _ in sizes), (family, sizes)
+        assert _wait(driver, _VIEWER_LOADED, 90), f"{family}: model-viewer did not load its model"
+        assert _errors(driver) == [], family
+
+        # search finds the page by one of its joint names
+        report = json.loads((out / "reports" / family / f"{slug}.json").read_text())
+        joint = next(j["label"] for j in report["model"]["joints"] if j["named"])
+        driver.get(f"{url}/index.html?q={joint}")
+        found = _wait(
+            driver,
+            "return [...document.querySelectorAll('.md-search-result__link')]"
+            f".some(a => a.href.includes('tasks/{slug}.html'))",
+            30,
+        )
+        assert found, f"{family}: searching {joint!r} does not find {slug}"
