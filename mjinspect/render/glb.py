@@ -1,17 +1,27 @@
-"""The geoms of a model at one state, as a binary glTF (GLB) scene, through trimesh.
+"""The geoms of a model at one state, as a binary glTF (GLB) scene sized for a web page, through
+trimesh.
 
-Each visible geom becomes one mesh at its world pose (``data.geom_xpos``/``geom_xmat``, so call
-``mj_forward`` first) with a PBR material of its colour (converted from the display values MuJoCo
-draws to glTF's linear colour space): the geom's rgba, or its material's rgba
-when it has a material, times the mean colour of the material's texture (textures themselves are
-not exported: a checkered floor becomes its average grey-green). Shapes:
+Each visible geom becomes one node at its world pose (``data.geom_xpos``/``geom_xmat``, so call
+``mj_forward`` first) that references a *shape*, with a PBR material of its colour (converted
+from the display values MuJoCo draws to glTF's linear colour space): the geom's rgba, or its
+material's rgba when it has a material, times the mean colour of the material's texture (textures
+themselves are not exported: a checkered floor becomes its average grey-green). Shapes:
 
-* box, sphere, capsule, cylinder, ellipsoid: trimesh primitives of the geom's ``size``;
-* mesh: the compiled vertices and faces (``model.mesh_vert``/``mesh_face``), which MuJoCo stores in
-  the geom's frame;
+* box, sphere, ellipsoid, cylinder: one unit trimesh primitive each, scaled to the geom's
+  ``size`` by its node's transform, so every sphere of the model shares one stored sphere;
+* capsule: a trimesh capsule per distinct (radius, half-length), which no scale maps onto another;
+* mesh: the compiled vertices and faces (``model.mesh_vert``/``mesh_face``, which MuJoCo stores in
+  the geom's frame), stored once however many geoms use the mesh. When the meshes drawn hold more
+  than ``face_budget`` triangles together they are decimated to share that budget
+  (`mjinspect.render.meshes`); ``GlbExport`` says how many triangles there were and are;
 * plane: a finite quad. A plane's ``size`` gives its half-extents, 0 meaning infinite; the quad is
   clipped to ``plane_scale`` × the radius of the other geoms around their centre, so that a viewer
   that frames the whole scene does not shrink the robot to a dot on a 40 m floor.
+
+Geoms of one shape and one colour are one glTF mesh that several nodes instance; geoms of one
+shape in other colours are meshes of their own whose vertex and index data the file holds once
+(trimesh's exporter stores identical buffers once). Normals are not stored: glTF viewers then
+shade flat, which is what MuJoCo's meshes look like too, and a third of the bytes is saved.
 
 Skipped (and counted in ``GlbExport.skipped``): geoms with alpha 0, geoms in a group that
 ``mjvOption`` hides by default (groups 3-5: MuJoCo's collision-only convention), and heightfield and
@@ -30,12 +40,17 @@ import numpy as np
 import trimesh
 
 from mjinspect.render.images import framing
+from mjinspect.render.meshes import face_targets, simplify
 
 _G = mujoco.mjtGeom
 # (x, y, z) in MuJoCo's Z-up frame → glTF's Y-up frame: (x, z, -y)
 _Z_UP_TO_Y_UP = np.array(
     [[1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, -1.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0]]
 )
+
+
+FACE_BUDGET = 24_000
+"""Triangles the meshes of a model keep together (about 19 bytes each in the file)."""
 
 
 @dataclass(frozen=True)
@@ -45,6 +60,19 @@ class GlbExport:
     data: bytes
     exported: int  # geoms written
     skipped: dict[str, int]  # reason -> number of geoms
+    faces_before: int = 0  # triangles of the stored shapes at the model's own resolution
+    faces_after: int = 0  # triangles the file stores (each shape once)
+    shapes: int = 0  # shapes stored (geoms of one shape share it)
+    simplified: int = 0  # meshes decimated to fit the face budget
+
+
+@dataclass
+class _Shape:
+    """A shape stored once, and its triangles at the model's own resolution."""
+
+    mesh: trimesh.Trimesh
+    faces_before: int
+    simplified: bool = False
 
 
 def _plane_halves(
@@ -56,35 +84,76 @@ def _plane_halves(
     return full, np.minimum(full, plane_half)
 
 
-def _primitive(model: mujoco.MjModel, g: int, plane_half: float) -> trimesh.Trimesh | None:
+def _shape_key(model: mujoco.MjModel, g: int, plane_half: float) -> tuple | None:
+    """What identifies the stored shape of geom ``g`` (None: a kind not exported)."""
+    kind = int(model.geom_type[g])
+    size = tuple(float(x) for x in model.geom_size[g])
+    if kind in (_G.mjGEOM_BOX, _G.mjGEOM_SPHERE, _G.mjGEOM_ELLIPSOID, _G.mjGEOM_CYLINDER):
+        return (kind,)
+    if kind == _G.mjGEOM_CAPSULE:
+        return (kind, size[0], size[1])
+    if kind == _G.mjGEOM_PLANE:
+        return (kind, *(float(h) for h in _plane_halves(model, g, plane_half)[1]))
+    if kind == _G.mjGEOM_MESH:
+        return (kind, int(model.geom_dataid[g]))
+    return None
+
+
+def _scale(model: mujoco.MjModel, g: int) -> np.ndarray:
+    """The scale that makes a unit primitive geom ``g``'s shape (ones for the others)."""
     kind = int(model.geom_type[g])
     size = np.asarray(model.geom_size[g], dtype=float)
     if kind == _G.mjGEOM_BOX:
-        return trimesh.creation.box(extents=2 * size)
+        return size.copy()
     if kind == _G.mjGEOM_SPHERE:
-        return trimesh.creation.icosphere(subdivisions=2, radius=size[0])
+        return np.full(3, size[0])
     if kind == _G.mjGEOM_ELLIPSOID:
-        mesh = trimesh.creation.icosphere(subdivisions=2, radius=1.0)
-        mesh.apply_scale(size)
-        return mesh
-    if kind == _G.mjGEOM_CAPSULE:
-        return trimesh.creation.capsule(height=2 * size[1], radius=size[0], count=[16, 8])
+        return size.copy()
     if kind == _G.mjGEOM_CYLINDER:
-        return trimesh.creation.cylinder(radius=size[0], height=2 * size[1], sections=24)
+        return np.array([size[0], size[0], size[1]])
+    return np.ones(3)
+
+
+def _shape(model: mujoco.MjModel, key: tuple) -> trimesh.Trimesh:
+    """The stored mesh of a shape key (unit primitives: half-size 1, scaled by ``_scale``)."""
+    kind = key[0]
+    if kind == _G.mjGEOM_BOX:
+        return trimesh.creation.box(extents=(2.0, 2.0, 2.0))
+    if kind in (_G.mjGEOM_SPHERE, _G.mjGEOM_ELLIPSOID):
+        return trimesh.creation.icosphere(subdivisions=2, radius=1.0)
+    if kind == _G.mjGEOM_CYLINDER:
+        return trimesh.creation.cylinder(radius=1.0, height=2.0, sections=24)
+    if kind == _G.mjGEOM_CAPSULE:
+        return trimesh.creation.capsule(height=2 * key[2], radius=key[1], count=[16, 8])
     if kind == _G.mjGEOM_PLANE:
-        hx, hy = _plane_halves(model, g, plane_half)[1]
+        hx, hy = key[1], key[2]
         vertices = np.array([[-hx, -hy, 0], [hx, -hy, 0], [hx, hy, 0], [-hx, hy, 0]], dtype=float)
         return trimesh.Trimesh(vertices=vertices, faces=[[0, 1, 2], [0, 2, 3]], process=False)
-    if kind == _G.mjGEOM_MESH:
-        m = int(model.geom_dataid[g])
-        v0, nv = int(model.mesh_vertadr[m]), int(model.mesh_vertnum[m])
-        f0, nf = int(model.mesh_faceadr[m]), int(model.mesh_facenum[m])
-        return trimesh.Trimesh(
-            vertices=np.array(model.mesh_vert[v0 : v0 + nv], dtype=float),
-            faces=np.array(model.mesh_face[f0 : f0 + nf], dtype=np.int64),
-            process=False,
-        )
-    return None
+    m = key[1]
+    v0, nv = int(model.mesh_vertadr[m]), int(model.mesh_vertnum[m])
+    f0, nf = int(model.mesh_faceadr[m]), int(model.mesh_facenum[m])
+    return trimesh.Trimesh(
+        vertices=np.array(model.mesh_vert[v0 : v0 + nv], dtype=float),
+        faces=np.array(model.mesh_face[f0 : f0 + nf], dtype=np.int64),
+        process=False,
+    )
+
+
+def _shapes(model: mujoco.MjModel, keys: list[tuple], face_budget: int) -> dict[tuple, _Shape]:
+    """Each distinct shape once; the meshes among them decimated to share ``face_budget``."""
+    shapes = {}
+    for key in dict.fromkeys(keys):
+        mesh = _shape(model, key)
+        shapes[key] = _Shape(mesh, len(mesh.faces))
+    meshes = [k for k in shapes if k[0] == _G.mjGEOM_MESH]
+    targets = face_targets([shapes[k].faces_before for k in meshes], face_budget)
+    for key, target in zip(meshes, targets, strict=True):
+        shape = shapes[key]
+        if target < shape.faces_before:
+            vertices, faces = simplify(shape.mesh.vertices, shape.mesh.faces, target)
+            shape.mesh = trimesh.Trimesh(vertices=vertices, faces=faces, process=False)
+            shape.simplified = len(faces) < shape.faces_before
+    return shapes
 
 
 def _texture_mean(model: mujoco.MjModel, tex: int) -> np.ndarray:
@@ -114,8 +183,39 @@ def _rgba(model: mujoco.MjModel, g: int) -> np.ndarray:
     return np.clip(rgba, 0.0, 1.0)
 
 
+def _material(rgba: np.ndarray) -> trimesh.visual.material.PBRMaterial:
+    colour = np.concatenate([_srgb_to_linear(rgba[:3]), rgba[3:]])
+    return trimesh.visual.material.PBRMaterial(
+        baseColorFactor=np.round(colour * 255).astype(np.uint8),
+        metallicFactor=0.0,
+        roughnessFactor=0.75,
+        doubleSided=True,
+        alphaMode="BLEND" if rgba[3] < 1 else "OPAQUE",
+    )
+
+
+def _pose(
+    model: mujoco.MjModel, data: mujoco.MjData, g: int, centre: np.ndarray, plane_half: float
+) -> np.ndarray:
+    """The geom's world pose (4 x 4); a plane's clipped quad slid under the model."""
+    pose = np.eye(4)
+    pose[:3, :3] = np.asarray(data.geom_xmat[g], dtype=float).reshape(3, 3)
+    pose[:3, 3] = data.geom_xpos[g]
+    if int(model.geom_type[g]) == _G.mjGEOM_PLANE:
+        # Slide a clipped quad under the model, staying inside the plane's own extent.
+        full, quad = _plane_halves(model, g, plane_half)
+        local = (pose[:3, :3].T @ (centre - pose[:3, 3]))[:2]
+        shift = np.clip(local, -(full - quad), full - quad)
+        pose[:3, 3] += pose[:3, :3] @ np.array([shift[0], shift[1], 0.0])
+    return pose
+
+
 def export_glb(
-    model: mujoco.MjModel, data: mujoco.MjData, *, plane_scale: float = 1.5
+    model: mujoco.MjModel,
+    data: mujoco.MjData,
+    *,
+    plane_scale: float = 1.5,
+    face_budget: int = FACE_BUDGET,
 ) -> GlbExport:
     """The visible geoms at the state in ``data`` as GLB bytes.
 
@@ -123,51 +223,57 @@ def export_glb(
         model: the compiled model.
         data: its data after ``mj_forward`` (world poses of the geoms are read from it).
         plane_scale: half-size of a plane's quad, in radii of the other geoms (see module doc).
+        face_budget: triangles the model's meshes keep together; more are decimated.
 
     Returns:
-        ``GlbExport`` with the file bytes, the number of geoms written and the skipped ones.
+        ``GlbExport`` with the file bytes, the number of geoms written and the skipped ones, and
+        the triangles before and after simplification.
     """
     groups = np.asarray(mujoco.MjvOption().geomgroup, dtype=bool)
     centre, radius = framing(model, data)
     plane_half = plane_scale * radius
-    scene = trimesh.Scene()
     skipped: dict[str, int] = {}
-    exported = 0
+    drawn: list[tuple[int, tuple, np.ndarray]] = []
     for g in range(model.ngeom):
         group = int(model.geom_group[g])
         rgba = _rgba(model, g)
+        key = None
         if not (0 <= group < len(groups) and groups[group]):
             reason = f"group {group} hidden by default"
         elif rgba[3] <= 0:
             reason = "transparent (alpha 0)"
         else:
-            mesh = _primitive(model, g, plane_half)
-            reason = "" if mesh is not None else f"{_G(int(model.geom_type[g])).name} not exported"
-        if reason:
+            key = _shape_key(model, g, plane_half)
+            reason = "" if key is not None else f"{_G(int(model.geom_type[g])).name} not exported"
+        if key is None:
             skipped[reason] = skipped.get(reason, 0) + 1
             continue
-        pose = np.eye(4)
-        pose[:3, :3] = np.asarray(data.geom_xmat[g], dtype=float).reshape(3, 3)
-        pose[:3, 3] = data.geom_xpos[g]
-        if int(model.geom_type[g]) == _G.mjGEOM_PLANE:
-            # Slide a clipped quad under the model, staying inside the plane's own extent.
-            full, quad = _plane_halves(model, g, plane_half)
-            local = (pose[:3, :3].T @ (centre - pose[:3, 3]))[:2]
-            shift = np.clip(local, -(full - quad), full - quad)
-            pose[:3, 3] += pose[:3, :3] @ np.array([shift[0], shift[1], 0.0])
-        mesh.apply_transform(_Z_UP_TO_Y_UP @ pose)
-        colour = np.concatenate([_srgb_to_linear(rgba[:3]), rgba[3:]])
-        mesh.visual = trimesh.visual.TextureVisuals(
-            material=trimesh.visual.material.PBRMaterial(
-                baseColorFactor=np.round(colour * 255).astype(np.uint8),
-                metallicFactor=0.0,
-                roughnessFactor=0.75,
-                doubleSided=True,
-                alphaMode="BLEND" if rgba[3] < 1 else "OPAQUE",
+        drawn.append((g, key, rgba))
+    shapes = _shapes(model, [key for _, key, _ in drawn], face_budget)
+    names = {key: f"shape_{i}" for i, key in enumerate(shapes)}
+    scene = trimesh.Scene()
+    for g, key, rgba in drawn:
+        name = f"{names[key]}_{bytes(np.round(rgba * 255).astype(np.uint8)).hex()}"
+        if name not in scene.geometry:
+            # a copy per colour; the exporter stores the identical vertex and index data once
+            mesh = trimesh.Trimesh(
+                vertices=shapes[key].mesh.vertices, faces=shapes[key].mesh.faces, process=False
             )
+            mesh.visual = trimesh.visual.TextureVisuals(material=_material(rgba))
+            scene.geometry[name] = mesh
+        transform = _Z_UP_TO_Y_UP @ _pose(model, data, g, centre, plane_half)
+        transform[:3, :3] = transform[:3, :3] * _scale(model, g)
+        scene.graph.update(
+            frame_to=f"geom_{g}", matrix=transform, geometry=name, geometry_flags={"visible": True}
         )
-        scene.add_geometry(mesh, node_name=f"geom_{g}", geom_name=f"geom_{g}")
-        exported += 1
     buf = io.BytesIO()
-    scene.export(file_obj=buf, file_type="glb")
-    return GlbExport(data=buf.getvalue(), exported=exported, skipped=skipped)
+    scene.export(file_obj=buf, file_type="glb", include_normals=False)
+    return GlbExport(
+        data=buf.getvalue(),
+        exported=len(drawn),
+        skipped=skipped,
+        faces_before=sum(s.faces_before for s in shapes.values()),
+        faces_after=sum(len(s.mesh.faces) for s in shapes.values()),
+        shapes=len(shapes),
+        simplified=sum(s.simplified for s in shapes.values()),
+    )

@@ -69,6 +69,9 @@ class ImageSettings:
     """Seed of the random policy (and of the env reset) for the stills and the animation."""
     quality: int = 70
     """WebP quality of the animation (0-100)."""
+    still_quality: int = 90
+    """WebP quality of the stills and the thumbnail (0-100): 5-9x smaller than PNG, and at 90
+    not told apart from it at this size."""
 
 
 @dataclass(frozen=True)
@@ -102,21 +105,27 @@ def _visible_geoms(model: mujoco.MjModel) -> np.ndarray:
     return np.flatnonzero(shown & (model.geom_rgba[:, 3] > 0))
 
 
-def framing(model: mujoco.MjModel, data: mujoco.MjData) -> tuple[np.ndarray, float]:
-    """Centre and radius (m) of a sphere around the visible geoms of the non-world bodies.
+def _moving_bodies(model: mujoco.MjModel) -> np.ndarray:
+    """Per body, whether it is one of what the task moves: it can move (joints on its way to the
+    world, or mocap: ``body_weldid`` is the world's for a body welded to it) and its kinematic
+    tree (a child of the world and its descendants, ``body_rootid``) collides (a moving body of
+    it has a geom with ``contype`` or ``conaffinity``): an arm whose visual links collide with
+    nothing but whose gripper does counts whole. Trees that move but collide with nothing are
+    markers (a goal drawn beside a hand, the axes of a mocap target); bodies that cannot move
+    are the scenery (a table, a maze, an arm's pedestal)."""
+    movable = (np.asarray(model.body_weldid) != 0) | (np.asarray(model.body_mocapid) >= 0)
+    colliding = (np.asarray(model.geom_contype) != 0) | (np.asarray(model.geom_conaffinity) != 0)
+    body = np.asarray(model.geom_bodyid)
+    root = np.asarray(model.body_rootid)
+    trees = np.unique(root[body[colliding & movable[body]]])
+    subject = movable & np.isin(root, trees)
+    subject[0] = False
+    return subject
 
-    Falls back to every visible geom, then to ``model.stat`` when there are none. Needs
-    ``mj_forward`` (or a step) to have filled ``data.geom_xpos``.
 
-    Returns:
-        ``(centre (3,), radius)``.
-    """
-    ids = _visible_geoms(model)
-    moving = ids[model.geom_bodyid[ids] != 0]
-    ids = moving if moving.size else ids
-    ids = ids[model.geom_type[ids] != mujoco.mjtGeom.mjGEOM_PLANE]
-    if not ids.size:
-        return np.array(model.stat.center, dtype=float), float(model.stat.extent)
+def _sphere(
+    model: mujoco.MjModel, data: mujoco.MjData, ids: np.ndarray
+) -> tuple[np.ndarray, float]:
     pos = data.geom_xpos[ids]
     rb = model.geom_rbound[ids]
     lo = (pos - rb[:, None]).min(axis=0)
@@ -126,13 +135,64 @@ def framing(model: mujoco.MjModel, data: mujoco.MjData) -> tuple[np.ndarray, flo
     return centre, max(radius, 1e-3)
 
 
+def framing(
+    model: mujoco.MjModel, data: mujoco.MjData, *, moving: bool = False
+) -> tuple[np.ndarray, float]:
+    """Centre and radius (m) of a sphere around the visible geoms of the non-world bodies.
+
+    Falls back to every visible geom, then to ``model.stat`` when there are none. Planes are never
+    framed. With ``moving``, only the geoms of bodies that can move (`_moving_bodies`: the robot
+    and the objects it acts on, not a table or a maze welded to the world) when there are any.
+    Needs ``mj_forward`` (or a step) to have filled ``data.geom_xpos``.
+
+    Returns:
+        ``(centre (3,), radius)``.
+    """
+    ids = _visible_geoms(model)
+    ids = ids[model.geom_type[ids] != mujoco.mjtGeom.mjGEOM_PLANE]
+    if moving:
+        movers = ids[_moving_bodies(model)[model.geom_bodyid[ids]]]
+        if movers.size:
+            return _sphere(model, data, movers)
+    bodies = ids[model.geom_bodyid[ids] != 0]
+    ids = bodies if bodies.size else ids
+    if not ids.size:
+        return np.array(model.stat.center, dtype=float), float(model.stat.extent)
+    return _sphere(model, data, ids)
+
+
+def subject_framing(
+    model: mujoco.MjModel, data: mujoco.MjData, *, small: float = 0.2
+) -> tuple[np.ndarray, float]:
+    """What a still frames: the bodies that move, or the whole scene when they are smaller than
+    ``small`` × its radius (a point mass in a maze: the maze is the task)."""
+    scene = framing(model, data)
+    subject = framing(model, data, moving=True)
+    return subject if subject[1] >= small * scene[1] else scene
+
+
+def animation_framing(
+    model: mujoco.MjModel, data: mujoco.MjData, *, context: float = 0.25
+) -> tuple[np.ndarray, float]:
+    """What the animation frames: the bodies that move, with at least ``context`` × the scene's
+    radius around them so that a small robot is seen moving against its surroundings."""
+    scene = framing(model, data)
+    centre, radius = framing(model, data, moving=True)
+    return centre, max(radius, context * scene[1])
+
+
 def framed_free_camera(
-    model: mujoco.MjModel, data: mujoco.MjData, *, margin: float = 1.15
+    model: mujoco.MjModel,
+    data: mujoco.MjData,
+    *,
+    margin: float = 1.15,
+    frame: tuple[np.ndarray, float] | None = None,
 ) -> mujoco.MjvCamera:
-    """``mjv_defaultFreeCamera``, re-aimed at the non-world bodies and moved to fit them."""
+    """``mjv_defaultFreeCamera``, re-aimed at ``frame`` (centre, radius; default `framing`) and
+    moved to fit it, seen from 135° azimuth and 20° above."""
     cam = mujoco.MjvCamera()
     mujoco.mjv_defaultFreeCamera(model, cam)
-    centre, radius = framing(model, data)
+    centre, radius = frame if frame is not None else framing(model, data)
     fovy = math.radians(float(model.vis.global_.fovy))
     cam.lookat[:] = centre
     cam.distance = margin * radius / math.sin(fovy / 2)
@@ -190,12 +250,13 @@ def render_stills(
         renderer = _renderer(model, settings.still_height, settings.still_width)
     finally:
         quality.shadowsize = shadow
+    free = framed_free_camera(model, data, frame=subject_framing(model, data))
     try:
         out = [
             Still(
                 "free",
                 "free camera",
-                _draw(renderer, data, framed_free_camera(model, data), fast=False),
+                _draw(renderer, data, free, fast=False),
             )
         ]
         for i in range(model.ncam):
@@ -211,6 +272,28 @@ def frame_stride(dt: float, fps: float) -> int:
     return max(1, round(1.0 / (fps * dt)))
 
 
+def _moving_com(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
+    """Centre of mass of the bodies that can move (of the whole model when none has mass)."""
+    moving = _moving_bodies(model)
+    mass = np.where(moving, model.body_mass, 0.0)
+    if mass.sum() <= 0:
+        return np.array(data.subtree_com[0], dtype=float)
+    return (mass[:, None] * data.xipos).sum(axis=0) / mass.sum()
+
+
+def follow(lookat: np.ndarray, target: np.ndarray, dead_zone: float) -> np.ndarray:
+    """``lookat`` moved just enough that ``target`` is within ``dead_zone`` of it.
+
+    A camera that follows a jittering robot exactly moves the whole floor in every frame, which
+    WebP cannot compress; within the dead zone the background stays still.
+    """
+    offset = target - lookat
+    distance = float(np.linalg.norm(offset))
+    if distance <= dead_zone:
+        return lookat
+    return lookat + offset * (1 - dead_zone / distance)
+
+
 def render_animation(
     model: mujoco.MjModel,
     data: mujoco.MjData,
@@ -218,8 +301,12 @@ def render_animation(
     *,
     dt: float,
     settings: ImageSettings,
+    physics: Callable[[], tuple[mujoco.MjModel, mujoco.MjData]] | None = None,
 ) -> Animation:
     """Frames of a rollout driven by ``step``.
+
+    The free camera frames the moving bodies (`animation_framing`) and follows their centre of
+    mass, keeping still while it stays within a fifth of the framed radius (`follow`).
 
     Args:
         model: the compiled model.
@@ -228,30 +315,32 @@ def render_animation(
             and the state was reset.
         dt: simulated seconds per ``step`` call.
         settings: frame count, size and rate.
+        physics: the model and data to draw after a reset, for envs that compile a new model
+            when an episode starts (dm_control's composer tasks); default ``(model, data)``.
 
     Returns:
         The ``Animation``; the first frame is the state before any step.
     """
     stride = frame_stride(dt, settings.fps)
     mujoco.mj_forward(model, data)
-    cam = framed_free_camera(model, data, margin=1.4)
-    # No multisampling and a smaller shadow map keep frames cheap with llvmpipe (2-3x faster at
-    # this size, hardly visible); the model's settings are restored afterwards.
-    quality = model.vis.quality
-    shadow, samples = int(quality.shadowsize), int(quality.offsamples)
-    quality.shadowsize, quality.offsamples = min(shadow, 512), 0
-    try:
-        renderer = _renderer(model, settings.anim_height, settings.anim_width)
-    finally:
-        quality.shadowsize, quality.offsamples = shadow, samples
+    centre, radius = animation_framing(model, data)
+    cam = framed_free_camera(model, data, margin=1.4, frame=(centre, radius))
+    offset = centre - _moving_com(model, data)
+    renderer = _animation_renderer(model, settings)
     frames: list[np.ndarray] = []
     resets = 0
     try:
         for i in range(settings.frames):
             if i:
-                for _ in range(stride):
-                    resets += bool(step())
-            cam.lookat[:] = data.subtree_com[0]
+                ended = sum(bool(step()) for _ in range(stride))
+                resets += ended
+                if ended and physics is not None:
+                    now, data = physics()
+                    if now is not model:
+                        renderer.close()
+                        model, renderer = now, _animation_renderer(now, settings)
+            target = _moving_com(model, data) + offset
+            cam.lookat[:] = follow(np.array(cam.lookat), target, 0.2 * radius)
             frames.append(_draw(renderer, data, cam, fast=True))
     finally:
         renderer.close()
@@ -264,20 +353,45 @@ def render_animation(
     )
 
 
+def _animation_renderer(model: mujoco.MjModel, settings: ImageSettings) -> mujoco.Renderer:
+    """A renderer for animation frames: no multisampling and a shadow map of at most 512 pixels
+    keep frames cheap with llvmpipe (2-3x faster at this size, hardly visible); the model's own
+    settings are restored afterwards."""
+    quality = model.vis.quality
+    shadow, samples = int(quality.shadowsize), int(quality.offsamples)
+    quality.shadowsize, quality.offsamples = min(shadow, 512), 0
+    try:
+        return _renderer(model, settings.anim_height, settings.anim_width)
+    finally:
+        quality.shadowsize, quality.offsamples = shadow, samples
+
+
 def env_stepper(env, actions_rng: np.random.Generator) -> Callable[[], bool]:  # noqa: ANN001
     """A ``step`` for ``render_animation`` that plays a uniform random policy in a Gymnasium env.
 
     Args:
-        env: the env (already reset); its action space must be a bounded ``Box``.
-        actions_rng: draws each action uniformly within the action space bounds.
+        env: the env (already reset), of any family: Gymnasium's, Gymnasium-Robotics', shimmy's
+            dm_control, Meta-World.
+        actions_rng: draws each action uniformly within a bounded ``Box`` action space (an
+            unbounded side is drawn from [-1, 1]); any other space is seeded from it once and
+            sampled.
     """
-    low = np.asarray(env.action_space.low, dtype=float)
-    high = np.asarray(env.action_space.high, dtype=float)
-    dtype = env.action_space.dtype
+    import gymnasium as gym
+
+    space = env.action_space
+    if isinstance(space, gym.spaces.Box):
+        low = np.where(np.isfinite(space.low), space.low, -1.0).astype(float)
+        high = np.where(np.isfinite(space.high), space.high, 1.0).astype(float)
+
+        def action() -> np.ndarray:
+            return actions_rng.uniform(low, high).astype(space.dtype)
+
+    else:
+        space.seed(int(actions_rng.integers(2**31)))
+        action = space.sample
 
     def step() -> bool:
-        action = actions_rng.uniform(low, high).astype(dtype)
-        _, _, terminated, truncated, _ = env.step(action)
+        _, _, terminated, truncated, _ = env.step(action())
         if terminated or truncated:
             env.reset()
             return True
@@ -318,6 +432,19 @@ def png_bytes(pixels: np.ndarray, *, width: int | None = None) -> bytes:
         image = image.resize((width, height), Image.Resampling.LANCZOS)
     buf = io.BytesIO()
     image.save(buf, format="PNG", optimize=False, compress_level=6)
+    return buf.getvalue()
+
+
+def webp_still_bytes(pixels: np.ndarray, *, quality: int, width: int | None = None) -> bytes:
+    """A lossy WebP of ``pixels`` ((h x w x 3) uint8), scaled to ``width`` when given."""
+    from PIL import Image
+
+    image = Image.fromarray(pixels)
+    if width is not None and width != image.width:
+        height = max(1, round(image.height * width / image.width))
+        image = image.resize((width, height), Image.Resampling.LANCZOS)
+    buf = io.BytesIO()
+    image.save(buf, format="WEBP", quality=quality, method=6)
     return buf.getvalue()
 
 

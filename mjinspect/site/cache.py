@@ -47,7 +47,7 @@ INTROSPECTION_MODULES = (
     "targets.py",
     "versions.py",
 )
-PICTURE_MODULES = ("render/images.py", "render/glb.py")
+PICTURE_MODULES = ("render/images.py", "render/glb.py", "render/meshes.py", "site/pictures.py")
 
 
 def _package_dir() -> Path:

@@ -41,11 +41,16 @@ class AnimationFile:
 
 @dataclass(frozen=True)
 class GlbFile:
-    """The 3D model: how many geoms it holds and which kinds it had to leave out."""
+    """The 3D model: how many geoms it holds, which kinds it had to leave out, and how far its
+    meshes were simplified."""
 
     path: str
     exported: int
     skipped: dict[str, int]
+    faces_before: int = 0  # triangles of its shapes at the model's own resolution
+    faces_after: int = 0  # triangles the file stores (meshes decimated to the face budget)
+    shapes: int = 0  # shapes stored once each; geoms of one shape share it
+    simplified: int = 0  # meshes decimated
 
 
 @dataclass(frozen=True)
@@ -66,21 +71,86 @@ class PictureSet:
         return (*(s.path for s in self.stills), self.thumb, self.animation.path, self.glb.path)
 
 
-def plan_pictures(loaded: Any, task: Task, settings: Any, inputs: str) -> tuple[PictureSet, bytes]:
-    """The picture set of a task (names, sizes, timing) and its GLB bytes, without rendering."""
+def current_physics(loaded: Any) -> tuple[Any, Any]:
+    """The ``(MjModel, MjData)`` the env of ``loaded`` steps now: searched again
+    (`mjinspect.physics.find_physics`), since dm_control's composer tasks compile a new model at
+    every reset; ``loaded.model``/``loaded.data`` for a model file."""
+    from mjinspect.physics import find_physics
+
+    if loaded.env is None:
+        return loaded.model, loaded.data
+    physics = find_physics(loaded.env)
+    if physics is None:
+        return loaded.model, loaded.data
+    return physics.model, physics.data
+
+
+def control_substeps(loaded: Any, seed: int) -> int:
+    """MuJoCo steps one ``env.step`` of ``loaded`` makes (``frame_skip``, Fetch's ``n_substeps``,
+    dm_control's control timestep over the physics timestep), counted on one real step as
+    `mjinspect.describe` counts it for the report's ``target.substeps``; the env is reset with
+    ``seed`` afterwards. Falls back to the env's ``frame_skip`` (else 1) when its step raises or
+    makes no MuJoCo step it can count."""
+    import gymnasium as gym
+    import numpy as np
+
+    from mjinspect.physics import count_substeps
+
+    env, physics = loaded.env, loaded.physics
+    counted = 0
+    try:
+        loaded.reset(seed)
+        space = env.action_space
+        if isinstance(space, gym.spaces.Box):
+            action = np.clip(np.zeros(space.shape), space.low, space.high).astype(space.dtype)
+        else:
+            space.seed(seed)
+            action = space.sample()
+        counted = count_substeps(env, physics, action).n
+    except Exception:  # noqa: BLE001 - the env's own step; the fallback below says enough
+        counted = 0
+    finally:
+        loaded.reset(seed)
+    return counted if counted > 0 else loaded.frame_skip or 1
+
+
+def plan_pictures(
+    loaded: Any,
+    task: Task,
+    settings: Any,
+    inputs: str,
+    *,
+    substeps: int | None = None,
+) -> tuple[PictureSet, bytes]:
+    """The picture set of a task (names, sizes, timing) and its GLB bytes, without rendering.
+
+    Args:
+        loaded: any loaded target (`mjinspect.targets.load`): an env of any family, or a file.
+        task: its page.
+        settings: an ``ImageSettings``.
+        inputs: the inputs hash the set is recorded under.
+        substeps: MuJoCo steps per ``env.step`` when the caller knows them (a describe report's
+            ``target.substeps``); counted on one step of the env otherwise.
+    """
+    import mujoco
+
     from mjinspect.naming import Labels
     from mjinspect.render.glb import export_glb
     from mjinspect.render.images import frame_stride
 
     base = f"assets/tasks/{task.slug}"
-    labels = Labels(loaded.model)
-    stills = [StillFile("free", "free camera", None, f"{base}/free.png")]
+    if loaded.env is not None:
+        substeps = substeps if substeps is not None else control_substeps(loaded, settings.seed)
+    loaded.reset(settings.seed)
+    model, data = current_physics(loaded)
+    labels = Labels(model)
+    stills = [StillFile("free", "free camera", None, f"{base}/free.webp")]
     stills += [
-        StillFile(f"camera-{i}", labels.camera(i)[0], i, f"{base}/camera-{i}.png")
-        for i in range(loaded.model.ncam)
+        StillFile(f"camera-{i}", labels.camera(i)[0], i, f"{base}/camera-{i}.webp")
+        for i in range(model.ncam)
     ]
     if loaded.env is not None:
-        dt, substeps = float(loaded.env.unwrapped.dt), int(loaded.env.unwrapped.frame_skip)
+        dt = substeps * float(model.opt.timestep)
         policy = f"uniform random actions (seed {settings.seed}); an episode that ends is reset"
     else:
         timestep = float(loaded.model.opt.timestep)
@@ -103,17 +173,25 @@ def plan_pictures(loaded: Any, task: Task, settings: Any, inputs: str) -> tuple[
         height=settings.anim_height,
         policy=policy,
     )
-    loaded.reset(settings.seed)
-    glb = export_glb(loaded.model, loaded.data)
+    mujoco.mj_forward(model, data)
+    glb = export_glb(model, data)
     pictures = PictureSet(
         inputs=inputs,
         seed=settings.seed,
         still_width=settings.still_width,
         still_height=settings.still_height,
         stills=tuple(stills),
-        thumb=f"{base}/thumb.png",
+        thumb=f"{base}/thumb.webp",
         animation=animation,
-        glb=GlbFile(f"{base}/model.glb", glb.exported, dict(sorted(glb.skipped.items()))),
+        glb=GlbFile(
+            f"{base}/model.glb",
+            glb.exported,
+            dict(sorted(glb.skipped.items())),
+            faces_before=glb.faces_before,
+            faces_after=glb.faces_after,
+            shapes=glb.shapes,
+            simplified=glb.simplified,
+        ),
     )
     return pictures, glb.data
 
@@ -125,25 +203,34 @@ def render_pictures(loaded: Any, pictures: PictureSet, docs: Path, settings: Any
     from mjinspect.render import images
 
     loaded.reset(settings.seed)
-    stills = images.render_stills(loaded.model, loaded.data, settings)
+    model, data = current_physics(loaded)
+    stills = images.render_stills(model, data, settings)
     for still, planned in zip(stills, pictures.stills, strict=True):
-        write_file(docs / planned.path, images.png_bytes(still.pixels))
+        write_file(
+            docs / planned.path,
+            images.webp_still_bytes(still.pixels, quality=settings.still_quality),
+        )
     write_file(
-        docs / pictures.thumb, images.png_bytes(stills[0].pixels, width=settings.thumb_width)
+        docs / pictures.thumb,
+        images.webp_still_bytes(
+            stills[0].pixels, width=settings.thumb_width, quality=settings.still_quality
+        ),
     )
     loaded.reset(settings.seed)
+    model, data = current_physics(loaded)
     rng = np.random.default_rng(settings.seed)
     anim = pictures.animation
     if loaded.env is not None:
         step = images.env_stepper(loaded.env, rng)
     else:
-        step = images.model_stepper(loaded.model, loaded.data, rng, substeps=anim.substeps)
+        step = images.model_stepper(model, data, rng, substeps=anim.substeps)
     clip = images.render_animation(
-        loaded.model,
-        loaded.data,
+        model,
+        data,
         step,
         dt=anim.frame_seconds / anim.stride,
         settings=settings,
+        physics=lambda: current_physics(loaded),
     )
     write_file(
         docs / anim.path,
