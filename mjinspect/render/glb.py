@@ -33,6 +33,8 @@ glTF is Y-up and MuJoCo Z-up: the scene is rotated by -90° about x, so up stays
 from __future__ import annotations
 
 import io
+import json
+import struct
 from dataclasses import dataclass
 
 import mujoco
@@ -210,6 +212,68 @@ def _pose(
     return pose
 
 
+_UINT32, _UINT16 = 5125, 5123  # glTF componentType
+
+
+def _chunks(glb: bytes) -> tuple[dict, bytes]:
+    """The JSON tree and the binary chunk of a GLB file."""
+    (json_len,) = struct.unpack_from("<I", glb, 12)
+    tree = json.loads(glb[20 : 20 + json_len])
+    start = 20 + json_len
+    if len(glb) < start + 8:
+        return tree, b""
+    (bin_len,) = struct.unpack_from("<I", glb, start)
+    return tree, glb[start + 8 : start + 8 + bin_len]
+
+
+def _pad(data: bytes, fill: bytes) -> bytes:
+    return data + fill * (-len(data) % 4)
+
+
+def narrow_indices(glb: bytes) -> bytes:
+    """``glb`` with its triangle indices stored as 16-bit integers where every index fits.
+
+    trimesh writes indices as 32-bit integers, 12 of the about 19 bytes a triangle takes; glTF
+    allows 16-bit ones (``componentType`` 5123), which every viewer reads, for any mesh of fewer
+    than 65,536 vertices. Buffer views that anything but 32-bit index accessors read are kept.
+    """
+    tree, binary = _chunks(glb)
+    views = tree.get("bufferViews", [])
+    accessors = tree.get("accessors", [])
+    indices: dict[int, list[dict]] = {}
+    others: set[int] = {int(i["bufferView"]) for i in tree.get("images", []) if "bufferView" in i}
+    for acc in accessors:
+        if "bufferView" not in acc:
+            continue
+        view = int(acc["bufferView"])
+        if acc.get("componentType") == _UINT32 and acc.get("type") == "SCALAR":
+            indices.setdefault(view, []).append(acc)
+        else:
+            others.add(view)
+    out, offset = [], 0
+    for i, view in enumerate(views):
+        start = int(view.get("byteOffset", 0))
+        data = binary[start : start + int(view["byteLength"])]
+        if i in indices and i not in others and all(not a.get("byteOffset") for a in indices[i]):
+            values = np.frombuffer(data[: len(data) // 4 * 4], dtype="<u4")
+            if values.size and int(values.max()) < 2**16:
+                data = values.astype("<u2").tobytes()
+                for acc in indices[i]:
+                    acc["componentType"] = _UINT16
+        view["byteOffset"], view["byteLength"] = offset, len(data)
+        data = _pad(data, b"\0")
+        out.append(data)
+        offset += len(data)
+    buffer = b"".join(out)
+    if tree.get("buffers"):
+        tree["buffers"][0]["byteLength"] = len(buffer)
+    content = _pad(json.dumps(tree, separators=(",", ":")).encode(), b" ")
+    chunks = struct.pack("<II", len(content), 0x4E4F534A) + content
+    if buffer:
+        chunks += struct.pack("<II", len(buffer), 0x004E4942) + buffer
+    return struct.pack("<III", 0x46546C67, 2, 12 + len(chunks)) + chunks
+
+
 def export_glb(
     model: mujoco.MjModel,
     data: mujoco.MjData,
@@ -269,7 +333,7 @@ def export_glb(
     buf = io.BytesIO()
     scene.export(file_obj=buf, file_type="glb", include_normals=False)
     return GlbExport(
-        data=buf.getvalue(),
+        data=narrow_indices(buf.getvalue()),
         exported=len(drawn),
         skipped=skipped,
         faces_before=sum(s.faces_before for s in shapes.values()),
