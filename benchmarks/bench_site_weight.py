@@ -38,19 +38,20 @@ def _family_ids(name: str, count: int) -> list[str]:
     import gymnasium as gym
 
     from mjinspect.families import family_of, variants
+    from mjinspect.targets import needs_mujoco_py, required_kwargs
 
+    tasks = {v.id: v for v in variants()}
     ids: list[str] = []
     for env_id, spec in gym.registry.items():
         family = family_of(spec)
-        if family is None or family.name != name:
+        if family is None or family.name != name or needs_mujoco_py(spec):
             continue
         if name == "gymnasium" and not env_id.endswith("-v5"):
             continue
-        ids.append(env_id)
-    for v in variants():
-        if v.id in ids:
-            ids.remove(v.id)
-            ids += [f"{v.id}:{value}" for value in v.values()]
+        if env_id in tasks:
+            ids += [f"{env_id}:{value}" for value in tasks[env_id].values()]
+        elif not required_kwargs(spec) and "Dense" not in env_id:  # Dense: the same scene
+            ids.append(env_id)
     if name == "dm_control":
         # the suite's tasks and the manipulation tasks' state variants (not their camera ones)
         suite = [i for i in ids if "_features" not in i and i.count("-") >= 2]

@@ -1,7 +1,9 @@
-"""Tests of mjinspect.render.glb: the geoms of a model as a GLB scene, checked against MuJoCo.
+"""Tests of mjinspect.render.glb and mjinspect.render.meshes: the geoms of a model as a GLB scene
+sized for the web, checked against MuJoCo.
 
 Read back with trimesh; positions are compared with ``data.geom_xpos``/``geom_xmat`` and the mesh
-with ``model.mesh_vert``. (Hidden groups, alpha 0 and plane clipping: test_site.py.)
+with ``model.mesh_vert``; a simplified mesh with the bounds of the whole one; shared shapes with the
+file's own glTF tree. (Hidden groups, alpha 0 and plane clipping: test_site.py.)
 """
 
 from __future__ import annotations
@@ -14,7 +16,8 @@ import pytest
 import trimesh
 from PIL import Image
 
-from mjinspect.render.glb import export_glb
+from mjinspect.render.glb import _chunks, export_glb, narrow_indices
+from mjinspect.render.meshes import face_targets, simplify
 
 TET = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n"
 
@@ -63,11 +66,26 @@ def geom_id(model, name: str) -> int:
     return mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, name)
 
 
+def world_mesh(scene: trimesh.Scene, node: str) -> trimesh.Trimesh:
+    """The geometry a node draws, moved to where the node puts it (the glTF frame)."""
+    transform, name = scene.graph[node]
+    return scene.geometry[name].copy().apply_transform(transform)
+
+
+def material(scene: trimesh.Scene, node: str):
+    return scene.geometry[scene.graph[node][1]].visual.material
+
+
 def test_every_geom_is_exported_or_counted_as_skipped(exported):
     model, _, out, scene = exported
     assert out.skipped == {"mjGEOM_HFIELD not exported": 1}
-    assert out.exported == model.ngeom - 1 == len(scene.geometry)
-    assert set(scene.geometry) == {f"geom_{geom_id(model, n)}" for n in ("box", "tet", "glass")}
+    assert out.exported == model.ngeom - 1 == len(scene.graph.nodes_geometry)
+    assert set(scene.graph.nodes_geometry) == {
+        f"geom_{geom_id(model, n)}" for n in ("box", "tet", "glass")
+    }
+    # three shapes (box, tetrahedron, sphere), none simplified: 12 + 4 + 320 triangles
+    assert (out.shapes, out.simplified) == (3, 0)
+    assert out.faces_before == out.faces_after == 12 + 4 + 320
 
 
 def test_a_mesh_geom_is_its_compiled_vertices_at_its_world_pose(exported):
@@ -77,7 +95,7 @@ def test_a_mesh_geom_is_its_compiled_vertices_at_its_world_pose(exported):
     start, count = int(model.mesh_vertadr[mesh]), int(model.mesh_vertnum[mesh])
     local = model.mesh_vert[start : start + count]
     world = local @ data.geom_xmat[g].reshape(3, 3).T + data.geom_xpos[g]
-    got = scene.geometry[f"geom_{g}"]
+    got = world_mesh(scene, f"geom_{g}")
     assert len(got.faces) == model.mesh_facenum[mesh] == 4
     np.testing.assert_allclose(
         np.sort(got.vertices, axis=0), np.sort(world @ TO_Y_UP.T, axis=0), atol=1e-6
@@ -87,7 +105,7 @@ def test_a_mesh_geom_is_its_compiled_vertices_at_its_world_pose(exported):
 def test_a_primitive_sits_at_its_geom_pose_in_y_up(exported):
     model, data, _, scene = exported
     g = geom_id(model, "box")
-    box = scene.geometry[f"geom_{g}"]
+    box = world_mesh(scene, f"geom_{g}")
     np.testing.assert_allclose(box.centroid, TO_Y_UP @ data.geom_xpos[g], atol=1e-6)
     # the box's long axis (x, half-size 0.1) keeps its direction from geom_xmat
     corners = (box.vertices - box.centroid) @ TO_Y_UP  # back to MuJoCo's frame
@@ -105,6 +123,143 @@ def test_a_primitive_sits_at_its_geom_pose_in_y_up(exported):
 )
 def test_colours_are_linear_and_take_the_materials_texture(exported, name, colour, mode):
     model, _, _, scene = exported
-    material = scene.geometry[f"geom_{geom_id(model, name)}"].visual.material
-    assert list(material.baseColorFactor) == colour
-    assert material.alphaMode == mode
+    got = material(scene, f"geom_{geom_id(model, name)}")
+    assert list(got.baseColorFactor) == colour
+    assert got.alphaMode == mode
+
+
+# --------------------------------------------------------------------------- shared shapes
+
+
+def _ellipsoid_obj(subdivisions: int) -> str:
+    """An OBJ of a fine ellipsoid (0.3 × 0.1 × 0.05 m half-axes): 20 × 4**subdivisions faces."""
+    mesh = trimesh.creation.icosphere(subdivisions=subdivisions)
+    mesh.apply_scale([0.3, 0.1, 0.05])
+    lines = [f"v {x:.6f} {y:.6f} {z:.6f}" for x, y, z in mesh.vertices]
+    lines += [f"f {a + 1} {b + 1} {c + 1}" for a, b, c in mesh.faces]
+    return "\n".join(lines) + "\n"
+
+
+SHARED = """<mujoco model="shared">
+  <compiler meshdir="."/>
+  <asset><mesh name="egg" file="egg.obj"/></asset>
+  <worldbody>
+    <body name="a" pos="0 0 1"><freejoint/>
+      <geom name="egg1" type="mesh" mesh="egg" rgba="1 0 0 1"/>
+      <geom name="egg2" type="mesh" mesh="egg" rgba="1 0 0 1" pos="0.5 0 0" euler="0 0 90"/>
+      <geom name="egg3" type="mesh" mesh="egg" rgba="0 0 1 1" pos="-0.5 0 0"/>
+      <geom name="s1" type="sphere" size="0.05" pos="0 0.5 0" rgba="0 1 0 1"/>
+      <geom name="s2" type="sphere" size="0.2" pos="0 -0.5 0" rgba="0 1 0 1"/>
+      <geom name="s3" type="ellipsoid" size="0.1 0.2 0.3" pos="0 0 0.5" rgba="0 1 0 1"/>
+    </body>
+  </worldbody>
+</mujoco>"""
+
+
+@pytest.fixture(scope="module")
+def shared(tmp_path_factory):
+    root = tmp_path_factory.mktemp("shared")
+    (root / "egg.obj").write_text(_ellipsoid_obj(4))  # 5120 triangles
+    (root / "shared.xml").write_text(SHARED)
+    model = mujoco.MjModel.from_xml_path(str(root / "shared.xml"))
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    return model, data
+
+
+def _positions(tree: dict, node: str) -> int:
+    """The bufferView of the POSITION data of the mesh a glTF node draws."""
+    index = next(i for i, n in enumerate(tree["nodes"]) if n.get("name") == node)
+    mesh = tree["meshes"][tree["nodes"][index]["mesh"]]
+    return tree["accessors"][mesh["primitives"][0]["attributes"]["POSITION"]]["bufferView"]
+
+
+def test_geoms_of_one_mesh_store_it_once(shared):
+    model, data = shared
+    out = export_glb(model, data)
+    tree, binary = _chunks(out.data)
+    views = {n: _positions(tree, f"geom_{geom_id(model, n)}") for n in ("egg1", "egg2", "egg3")}
+    # one vertex buffer for the three eggs, red or blue; one mesh for the two red ones
+    assert len(set(views.values())) == 1
+    assert len(tree["meshes"]) == 3  # red egg, blue egg, green sphere
+    spheres = {_positions(tree, f"geom_{geom_id(model, n)}") for n in ("s1", "s2", "s3")}
+    assert len(spheres) == 1  # one unit sphere, scaled by each node
+    assert (out.exported, out.shapes) == (6, 2)
+    mesh = int(model.geom_dataid[geom_id(model, "egg1")])
+    egg_bytes = int(model.mesh_vertnum[mesh]) * 12 + int(model.mesh_facenum[mesh]) * 3 * 2
+    assert len(binary) < 1.2 * egg_bytes  # the egg once (16-bit indices), and a small sphere
+
+
+def test_scaled_spheres_have_their_geom_sizes(shared):
+    model, data = shared
+    scene = trimesh.load(io.BytesIO(export_glb(model, data).data), file_type="glb")
+    for name in ("s1", "s2", "s3"):
+        g = geom_id(model, name)
+        got = world_mesh(scene, f"geom_{g}")
+        extent = TO_Y_UP.T @ (got.bounds[1] - got.bounds[0])  # back to MuJoCo's axes
+        size = model.geom_size[g] if name == "s3" else np.full(3, model.geom_size[g][0])
+        np.testing.assert_allclose(np.abs(extent), 2 * size, rtol=0.02)
+
+
+def test_meshes_over_the_budget_are_decimated_and_keep_their_bounds(shared):
+    model, data = shared
+    whole = export_glb(model, data)
+    small = export_glb(model, data, face_budget=600)
+    mesh = int(model.geom_dataid[geom_id(model, "egg1")])
+    assert whole.simplified == 0 and whole.faces_after == whole.faces_before
+    assert small.faces_before == whole.faces_before == int(model.mesh_facenum[mesh]) + 320
+    assert small.simplified == 1
+    assert 500 <= small.faces_after - 320 <= 600  # the egg's share; the sphere is no mesh
+    assert len(small.data) < len(whole.data) / 4
+    scene_whole = trimesh.load(io.BytesIO(whole.data), file_type="glb")
+    scene_small = trimesh.load(io.BytesIO(small.data), file_type="glb")
+    np.testing.assert_allclose(scene_small.bounds, scene_whole.bounds, atol=0.02 * 0.6)
+    for name in ("egg1", "egg2", "egg3"):
+        node = f"geom_{geom_id(model, name)}"
+        a, b = world_mesh(scene_whole, node).bounds, world_mesh(scene_small, node).bounds
+        np.testing.assert_allclose(b, a, atol=0.03 * 0.6)  # within 3 % of the egg's length
+
+
+def test_indices_are_16_bit_and_read_back_the_same(shared):
+    model, data = shared
+    out = export_glb(model, data)
+    tree, _ = _chunks(out.data)
+    kinds = {
+        tree["accessors"][p["indices"]]["componentType"]
+        for m in tree["meshes"]
+        for p in m["primitives"]
+    }
+    assert kinds == {5123}
+    wide = trimesh.Scene()
+    wide.add_geometry(trimesh.creation.icosphere(subdivisions=1), geom_name="ball")
+    raw = wide.export(file_type="glb")
+    narrow = narrow_indices(raw)
+    assert len(narrow) < len(raw)
+    a = trimesh.load(io.BytesIO(raw), file_type="glb").geometry["ball"]
+    b = trimesh.load(io.BytesIO(narrow), file_type="glb").geometry["ball"]
+    np.testing.assert_array_equal(a.faces, b.faces)
+    np.testing.assert_array_equal(a.vertices, b.vertices)
+
+
+@pytest.mark.parametrize(
+    ("counts", "budget", "expected"),
+    [
+        ([100, 200], 1000, [100, 200]),  # within the budget: kept whole
+        ([1000, 3000], 2000, [500, 1500]),  # the same fraction of each
+        ([10, 1000, 3000], 2010, [10, 500, 1500]),  # a mesh at the floor keeps all it has
+        ([100, 100_000], 1000, [64, 936]),  # the floor, and the rest of the budget
+    ],
+)
+def test_face_targets_share_the_budget(counts, budget, expected):
+    assert face_targets(counts, budget) == expected
+
+
+def test_simplify_keeps_a_small_mesh_and_decimates_a_large_one():
+    ball = trimesh.creation.icosphere(subdivisions=4)  # 5120 faces
+    v, f = simplify(ball.vertices, ball.faces, 10_000)
+    assert f is ball.faces
+    v, f = simplify(ball.vertices, ball.faces, 500)
+    assert 400 <= len(f) <= 500
+    assert trimesh.Trimesh(v, f).is_watertight
+    np.testing.assert_allclose(v.min(axis=0), -1, atol=0.05)
+    np.testing.assert_allclose(v.max(axis=0), 1, atol=0.05)

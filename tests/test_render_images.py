@@ -19,7 +19,9 @@ from PIL import Image
 
 from mjinspect.render.images import (
     ImageSettings,
+    animation_framing,
     env_stepper,
+    follow,
     frame_stride,
     framed_free_camera,
     framing,
@@ -27,7 +29,9 @@ from mjinspect.render.images import (
     png_bytes,
     render_animation,
     render_stills,
+    subject_framing,
     webp_bytes,
+    webp_still_bytes,
 )
 from mjinspect.targets import load
 
@@ -184,6 +188,159 @@ def test_png_and_animated_webp_files():
     webp.seek(2)
     webp.load()
     assert (webp.info["timestamp"], webp.info["duration"], webp.info["loop"]) == (80, 40, 0)
+
+
+def test_webp_stills_and_thumbnails():
+    pixels = np.zeros((36, 48, 3), dtype=np.uint8)
+    pixels[:, 24:] = (200, 40, 10)
+    still = Image.open(io.BytesIO(webp_still_bytes(pixels, quality=90)))
+    assert still.format == "WEBP" and still.size == (48, 36)
+    got = np.asarray(still.convert("RGB"), dtype=int)
+    assert np.abs(got[5:-5, 30:] - (200, 40, 10)).max() < 12  # lossy, but the same colour
+    thumb = Image.open(io.BytesIO(webp_still_bytes(pixels, quality=90, width=24)))
+    assert thumb.size == (24, 18)
+    assert len(webp_still_bytes(pixels, quality=90)) < len(png_bytes(pixels))
+
+
+# --------------------------------------------------------------------------- what is framed
+
+# A table welded to the world, a two-link arm on it, a goal marker that moves (a free joint)
+# but collides with nothing, far away, and a ball the arm can push.
+WORKSHOP = """<mujoco>
+  <worldbody>
+    <geom type="plane" size="5 5 .1"/>
+    <body name="table" pos="0 0 0.4"><geom type="box" size="1 1 0.4"/></body>
+    <body name="base" pos="0 0 0.85">
+      <geom type="cylinder" size="0.05 0.05" contype="0" conaffinity="0"/>
+      <body name="link" pos="0 0 0.05">
+        <joint type="hinge" axis="0 0 1"/>
+        <geom type="capsule" fromto="0 0 0 0.3 0 0" size="0.02" contype="0" conaffinity="0"/>
+        <body name="finger" pos="0.3 0 0">
+          <joint type="hinge" axis="0 1 0"/>
+          <geom name="tip" type="sphere" size="0.02"/>
+        </body>
+      </body>
+    </body>
+    <body name="ball" pos="0.2 0.2 0.83"><freejoint/><geom type="sphere" size="0.03"/></body>
+    <body name="goal" pos="3 3 0.5"><freejoint/>
+      <geom type="sphere" size="0.05" contype="0" conaffinity="0" rgba="0 1 0 1"/>
+    </body>
+  </worldbody>
+</mujoco>"""
+
+
+def _forwarded(xml: str) -> tuple[mujoco.MjModel, mujoco.MjData]:
+    model = mujoco.MjModel.from_xml_string(xml)
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    return model, data
+
+
+def test_the_moving_framing_holds_the_arm_and_the_ball_not_the_table_or_the_marker():
+    model, data = _forwarded(WORKSHOP)
+    centre, radius = framing(model, data, moving=True)
+    # the link (whose own geoms collide with nothing: its tree's fingertip does) and the ball:
+    # not the fixed base (y ±0.05): x from the link's start (-0.02) to the tip (0.32), y from
+    # the link (-0.02) to the ball (0.23), z from the ball (0.80) to the tip (0.92)
+    lo, hi = np.array([-0.02, -0.02, 0.80]), np.array([0.32, 0.23, 0.92])
+    np.testing.assert_allclose(centre, (lo + hi) / 2, atol=1e-6)
+    assert radius == pytest.approx(np.linalg.norm(hi - lo) / 2)
+    scene_centre, scene_radius = framing(model, data)
+    # the table, 2 × 2 × 0.8 m, and what stands on it; not the goal 3 m away: it is a marker
+    np.testing.assert_allclose(scene_centre, (0, 0, 0.46), atol=1e-6)
+    assert scene_radius == pytest.approx(np.linalg.norm([2, 2, 0.92]) / 2)
+    assert subject_framing(model, data)[1] == radius
+    assert animation_framing(model, data)[1] == pytest.approx(max(radius, 0.25 * scene_radius))
+
+
+def test_a_point_mass_in_a_maze_is_framed_with_its_maze():
+    walls = "".join(
+        f"<body pos='{x} {y} 0.5'><geom type='box' size='0.5 0.5 0.5'/></body>"
+        for x in (-4, 4)
+        for y in (-4, 0, 4)
+    )
+    ball = "<body pos='0 0 0.1'><joint type='slide' axis='1 0 0'/><geom size='0.1'/></body>"
+    model, data = _forwarded(f"<mujoco><worldbody>{walls}{ball}</worldbody></mujoco>")
+    ball_radius = framing(model, data, moving=True)[1]
+    maze = framing(model, data)
+    assert ball_radius == pytest.approx(0.1 * math.sqrt(3))
+    assert subject_framing(model, data)[1] == maze[1] > 5  # the maze is the task
+    # the animation keeps a quarter of the maze's radius around the ball
+    assert animation_framing(model, data)[1] == pytest.approx(0.25 * maze[1])
+
+
+@pytest.mark.parametrize(
+    ("target", "expected"),
+    [
+        ((0.1, 0.0, 0.0), (0.0, 0.0, 0.0)),  # within the dead zone: the camera keeps still
+        ((1.0, 0.0, 0.0), (0.8, 0.0, 0.0)),  # beyond: moved until the target is at its edge
+        ((0.0, -3.0, 4.0), (0.0, -2.88, 3.84)),
+    ],
+)
+def test_the_camera_follows_out_of_a_dead_zone(target, expected):
+    got = follow(np.zeros(3), np.array(target), 0.2)
+    np.testing.assert_allclose(got, expected)
+    assert np.linalg.norm(np.array(target) - got) <= 0.2 + 1e-12
+
+
+def test_an_animation_draws_the_model_an_env_compiled_at_its_reset(model):
+    # dm_control's composer tasks compile a new model at each reset: `physics` hands it over
+    data = mujoco.MjData(model)
+    other = mujoco.MjModel.from_xml_string(PICTURES.replace('rgba="1 0 0 1"', 'rgba="0 1 0 1"'))
+    other_data = mujoco.MjData(other)
+    mujoco.mj_forward(other, other_data)  # as an env's reset leaves it
+    calls = []
+
+    def step() -> bool:
+        calls.append(1)
+        return len(calls) == 2  # the second step ends the episode
+
+    settings = ImageSettings(anim_width=32, anim_height=24, frames=3, fps=500)
+    anim = render_animation(
+        model,
+        data,
+        step,
+        dt=model.opt.timestep,
+        settings=settings,
+        physics=lambda: (other, other_data),
+    )
+    assert anim.resets == 1 and len(calls) == 2
+    first, _, last = (f.astype(int) for f in anim.frames)
+    # the ball was red, and is drawn green after the reset: more green, less red
+    assert last[..., 1].sum() > first[..., 1].sum() and last[..., 0].sum() < first[..., 0].sum()
+
+
+class _Discrete(__import__("gymnasium").Env):
+    """A Discrete-action env that ends its episode at every third step."""
+
+    def __init__(self):
+        import gymnasium as gym
+
+        self.action_space = gym.spaces.Discrete(4)
+        self.observation_space = gym.spaces.Box(-1, 1, (1,))
+        self.actions, self.resets, self.t = [], 0, 0
+
+    def reset(self, *, seed=None, options=None):
+        self.resets += 1
+        self.t = 0
+        return np.zeros(1, np.float32), {}
+
+    def step(self, action):
+        self.actions.append(int(action))
+        self.t += 1
+        return np.zeros(1, np.float32), 0.0, False, self.t == 3, {}
+
+
+def test_the_env_stepper_samples_any_action_space_reproducibly():
+    runs = []
+    for _ in range(2):
+        env = _Discrete()
+        step = env_stepper(env, np.random.default_rng(3))
+        ended = [step() for _ in range(9)]
+        assert ended == [False, False, True] * 3 and env.resets == 3
+        runs.append(env.actions)
+    assert runs[0] == runs[1] and len(set(runs[0])) > 1
+    assert all(0 <= a < 4 for a in runs[0])
 
 
 def test_ensure_gl_backend_only_defaults_the_variable(monkeypatch):

@@ -90,7 +90,9 @@ def _shape_key(model: mujoco.MjModel, g: int, plane_half: float) -> tuple | None
     """What identifies the stored shape of geom ``g`` (None: a kind not exported)."""
     kind = int(model.geom_type[g])
     size = tuple(float(x) for x in model.geom_size[g])
-    if kind in (_G.mjGEOM_BOX, _G.mjGEOM_SPHERE, _G.mjGEOM_ELLIPSOID, _G.mjGEOM_CYLINDER):
+    if kind in (_G.mjGEOM_SPHERE, _G.mjGEOM_ELLIPSOID):
+        return (int(_G.mjGEOM_SPHERE),)  # one unit sphere, scaled evenly or not
+    if kind in (_G.mjGEOM_BOX, _G.mjGEOM_CYLINDER):
         return (kind,)
     if kind == _G.mjGEOM_CAPSULE:
         return (kind, size[0], size[1])
@@ -121,7 +123,7 @@ def _shape(model: mujoco.MjModel, key: tuple) -> trimesh.Trimesh:
     kind = key[0]
     if kind == _G.mjGEOM_BOX:
         return trimesh.creation.box(extents=(2.0, 2.0, 2.0))
-    if kind in (_G.mjGEOM_SPHERE, _G.mjGEOM_ELLIPSOID):
+    if kind == _G.mjGEOM_SPHERE:
         return trimesh.creation.icosphere(subdivisions=2, radius=1.0)
     if kind == _G.mjGEOM_CYLINDER:
         return trimesh.creation.cylinder(radius=1.0, height=2.0, sections=24)

@@ -105,31 +105,47 @@ def _visible_geoms(model: mujoco.MjModel) -> np.ndarray:
     return np.flatnonzero(shown & (model.geom_rgba[:, 3] > 0))
 
 
-def _moving_bodies(model: mujoco.MjModel) -> np.ndarray:
-    """Per body, whether it is one of what the task moves: it can move (joints on its way to the
-    world, or mocap: ``body_weldid`` is the world's for a body welded to it) and its kinematic
-    tree (a child of the world and its descendants, ``body_rootid``) collides (a moving body of
-    it has a geom with ``contype`` or ``conaffinity``): an arm whose visual links collide with
-    nothing but whose gripper does counts whole. Trees that move but collide with nothing are
-    markers (a goal drawn beside a hand, the axes of a mocap target); bodies that cannot move
-    are the scenery (a table, a maze, an arm's pedestal)."""
+def _body_roles(model: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray]:
+    """Per body, whether it is one of what the task moves, and whether it is a marker.
+
+    A body *moves* when it can (joints on its way to the world, or mocap: ``body_weldid`` is the
+    world's for a body welded to it) and its kinematic tree (a child of the world and its
+    descendants, ``body_rootid``) collides: a moving body of it has a geom with ``contype`` or
+    ``conaffinity`` (an arm whose visual links collide with nothing but whose gripper does counts
+    whole). A movable body of a tree that collides with nothing is a *marker*: a goal drawn beside
+    a hand, the axes of a mocap target. Bodies that cannot move are the scenery: a table, a maze,
+    an arm's pedestal.
+
+    Returns:
+        ``(moving (nbody,), marker (nbody,))`` booleans; the world body is neither.
+    """
     movable = (np.asarray(model.body_weldid) != 0) | (np.asarray(model.body_mocapid) >= 0)
+    movable[0] = False
     colliding = (np.asarray(model.geom_contype) != 0) | (np.asarray(model.geom_conaffinity) != 0)
     body = np.asarray(model.geom_bodyid)
     root = np.asarray(model.body_rootid)
     trees = np.unique(root[body[colliding & movable[body]]])
-    subject = movable & np.isin(root, trees)
-    subject[0] = False
-    return subject
+    moving = movable & np.isin(root, trees)
+    return moving, movable & ~moving
+
+
+def _moving_bodies(model: mujoco.MjModel) -> np.ndarray:
+    """Per body, whether it is one of what the task moves (`_body_roles`)."""
+    return _body_roles(model)[0]
 
 
 def _sphere(
     model: mujoco.MjModel, data: mujoco.MjData, ids: np.ndarray
 ) -> tuple[np.ndarray, float]:
-    pos = data.geom_xpos[ids]
-    rb = model.geom_rbound[ids]
-    lo = (pos - rb[:, None]).min(axis=0)
-    hi = (pos + rb[:, None]).max(axis=0)
+    """The sphere through the corners of the world-axis box around geoms ``ids``: each geom's
+    own bounding box (``geom_aabb``, in its frame) turned to the world, which fits a capsule or a
+    long mesh far closer than its bounding sphere (``geom_rbound``)."""
+    corners = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], float)
+    aabb = np.asarray(model.geom_aabb[ids], dtype=float)  # (n x 6): centre, half-size
+    local = aabb[:, None, :3] + corners[None] * aabb[:, None, 3:]  # (n x 8 x 3)
+    xmat = np.asarray(data.geom_xmat[ids], dtype=float).reshape(-1, 3, 3)
+    world = np.einsum("nij,nkj->nki", xmat, local) + data.geom_xpos[ids][:, None, :]
+    lo, hi = world.reshape(-1, 3).min(axis=0), world.reshape(-1, 3).max(axis=0)
     centre = (lo + hi) / 2
     radius = float(np.linalg.norm(hi - lo) / 2)
     return centre, max(radius, 1e-3)
@@ -138,11 +154,12 @@ def _sphere(
 def framing(
     model: mujoco.MjModel, data: mujoco.MjData, *, moving: bool = False
 ) -> tuple[np.ndarray, float]:
-    """Centre and radius (m) of a sphere around the visible geoms of the non-world bodies.
+    """Centre and radius (m) of a sphere around the visible geoms of the non-world bodies, markers
+    left out (`_body_roles`: a goal drawn far from the robot does not widen the picture).
 
     Falls back to every visible geom, then to ``model.stat`` when there are none. Planes are never
-    framed. With ``moving``, only the geoms of bodies that can move (`_moving_bodies`: the robot
-    and the objects it acts on, not a table or a maze welded to the world) when there are any.
+    framed. With ``moving``, only the geoms of bodies that move (`_body_roles`: the robot and the
+    objects it acts on, not a table or a maze welded to the world) when there are any.
     Needs ``mj_forward`` (or a step) to have filled ``data.geom_xpos``.
 
     Returns:
@@ -150,11 +167,12 @@ def framing(
     """
     ids = _visible_geoms(model)
     ids = ids[model.geom_type[ids] != mujoco.mjtGeom.mjGEOM_PLANE]
+    movers, markers = _body_roles(model)
     if moving:
-        movers = ids[_moving_bodies(model)[model.geom_bodyid[ids]]]
-        if movers.size:
-            return _sphere(model, data, movers)
-    bodies = ids[model.geom_bodyid[ids] != 0]
+        subject = ids[movers[model.geom_bodyid[ids]]]
+        if subject.size:
+            return _sphere(model, data, subject)
+    bodies = ids[(model.geom_bodyid[ids] != 0) & ~markers[model.geom_bodyid[ids]]]
     ids = bodies if bodies.size else ids
     if not ids.size:
         return np.array(model.stat.center, dtype=float), float(model.stat.extent)
@@ -162,7 +180,7 @@ def framing(
 
 
 def subject_framing(
-    model: mujoco.MjModel, data: mujoco.MjData, *, small: float = 0.2
+    model: mujoco.MjModel, data: mujoco.MjData, *, small: float = 0.1
 ) -> tuple[np.ndarray, float]:
     """What a still frames: the bodies that move, or the whole scene when they are smaller than
     ``small`` × its radius (a point mass in a maze: the maze is the task)."""
@@ -324,7 +342,7 @@ def render_animation(
     stride = frame_stride(dt, settings.fps)
     mujoco.mj_forward(model, data)
     centre, radius = animation_framing(model, data)
-    cam = framed_free_camera(model, data, margin=1.4, frame=(centre, radius))
+    cam = framed_free_camera(model, data, margin=1.25, frame=(centre, radius))
     offset = centre - _moving_com(model, data)
     renderer = _animation_renderer(model, settings)
     frames: list[np.ndarray] = []

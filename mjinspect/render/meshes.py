@@ -32,14 +32,23 @@ def face_targets(face_counts: Sequence[int], budget: int, *, floor: int = 64) ->
     Returns:
         One target per mesh, each at most its count.
     """
-    total = sum(face_counts)
-    if total <= budget:
+    if sum(face_counts) <= budget:
         return list(face_counts)
-    # the meshes held at the floor take their triangles off the budget first
-    fixed = sum(min(n, floor) for n in face_counts)
-    scalable = sum(n for n in face_counts if n > floor)
-    share = max(0, budget - fixed) / scalable if scalable else 1.0
-    return [n if n <= floor else max(floor, min(n, math.ceil(n * share))) for n in face_counts]
+    # Meshes whose proportional share falls below the floor keep the floor (or all they have);
+    # the others share what is left, in proportion: repeated until no more fall below it.
+    held: set[int] = set()
+    while True:
+        rest = budget - sum(min(face_counts[i], floor) for i in held)
+        free = sum(n for i, n in enumerate(face_counts) if i not in held)
+        share = max(0, rest) / free if free else 0.0
+        below = {i for i, n in enumerate(face_counts) if i not in held and n * share < floor}
+        if not below:
+            break
+        held |= below
+    return [
+        min(n, floor) if i in held else min(n, math.floor(n * share))
+        for i, n in enumerate(face_counts)
+    ]
 
 
 def simplify(vertices: np.ndarray, faces: np.ndarray, target: int) -> tuple[np.ndarray, np.ndarray]:
