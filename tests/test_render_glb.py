@@ -247,7 +247,8 @@ def test_indices_are_16_bit_and_read_back_the_same(shared):
         ([100, 200], 1000, [100, 200]),  # within the budget: kept whole
         ([1000, 3000], 2000, [500, 1500]),  # the same fraction of each
         ([10, 1000, 3000], 2010, [10, 500, 1500]),  # a mesh at the floor keeps all it has
-        ([100, 100_000], 1000, [64, 936]),  # the floor, and the rest of the budget
+        ([100, 100_000], 1000, [100, 900]),  # below the floor: whole; the rest of the budget
+        ([2000, 100_000], 1000, [500, 500]),  # held at the floor, though the budget is spent
     ],
 )
 def test_face_targets_share_the_budget(counts, budget, expected):

@@ -175,15 +175,18 @@ def _srgb_to_linear(rgb: np.ndarray) -> np.ndarray:
     return np.where(rgb <= 0.04045, rgb / 12.92, ((rgb + 0.055) / 1.055) ** 2.4)
 
 
-def _rgba(model: mujoco.MjModel, g: int) -> np.ndarray:
-    """The geom's rgba, or its material's, times the mean colour of the material's texture."""
+def _rgba(model: mujoco.MjModel, g: int, means: dict[int, np.ndarray]) -> np.ndarray:
+    """The geom's rgba, or its material's, times the mean colour of the material's texture
+    (``means``: texture id → mean, filled as textures are first met)."""
     mat = int(model.geom_matid[g])
     if mat < 0:
         return np.clip(np.asarray(model.geom_rgba[g], dtype=float), 0.0, 1.0)
     rgba = np.array(model.mat_rgba[mat], dtype=float)
     tex = int(model.mat_texid[mat, int(mujoco.mjtTextureRole.mjTEXROLE_RGB)])
     if tex >= 0:
-        rgba[:3] *= _texture_mean(model, tex)
+        if tex not in means:
+            means[tex] = _texture_mean(model, tex)
+        rgba[:3] *= means[tex]
     return np.clip(rgba, 0.0, 1.0)
 
 
@@ -299,10 +302,11 @@ def export_glb(
     centre, radius = framing(model, data)
     plane_half = plane_scale * radius
     skipped: dict[str, int] = {}
+    means: dict[int, np.ndarray] = {}
     drawn: list[tuple[int, tuple, np.ndarray]] = []
     for g in range(model.ngeom):
         group = int(model.geom_group[g])
-        rgba = _rgba(model, g)
+        rgba = _rgba(model, g, means)
         key = None
         if not (0 <= group < len(groups) and groups[group]):
             reason = f"group {group} hidden by default"

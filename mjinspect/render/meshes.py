@@ -10,7 +10,6 @@ removal moves the surface least, so silhouettes and bounding boxes survive.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -18,11 +17,13 @@ import numpy as np
 __all__ = ["face_targets", "simplify"]
 
 
-def face_targets(face_counts: Sequence[int], budget: int, *, floor: int = 64) -> list[int]:
+def face_targets(face_counts: Sequence[int], budget: int, *, floor: int = 500) -> list[int]:
     """Triangles to keep of each mesh so that they add up to about ``budget``.
 
     Every mesh keeps the same fraction of its triangles, but no fewer than ``floor`` (or all it
-    has, when that is fewer); meshes within the budget altogether are kept whole.
+    has, when that is fewer): a mesh of a few hundred triangles is already drawn coarsely, and
+    decimating it further breaks its shape (a table top loses its rim) for few bytes. Meshes
+    within the budget altogether are kept whole.
 
     Args:
         face_counts: triangles of each mesh, each mesh once.
@@ -38,16 +39,15 @@ def face_targets(face_counts: Sequence[int], budget: int, *, floor: int = 64) ->
     # the others share what is left, in proportion: repeated until no more fall below it.
     held: set[int] = set()
     while True:
-        rest = budget - sum(min(face_counts[i], floor) for i in held)
+        rest = max(0, budget - sum(min(face_counts[i], floor) for i in held))
         free = sum(n for i, n in enumerate(face_counts) if i not in held)
-        share = max(0, rest) / free if free else 0.0
-        below = {i for i, n in enumerate(face_counts) if i not in held and n * share < floor}
+        # n * rest // free: the proportional share in whole triangles, without rounding error
+        below = {i for i, n in enumerate(face_counts) if i not in held and n * rest < floor * free}
         if not below:
             break
         held |= below
     return [
-        min(n, floor) if i in held else min(n, math.floor(n * share))
-        for i, n in enumerate(face_counts)
+        min(n, floor) if i in held else min(n, n * rest // free) for i, n in enumerate(face_counts)
     ]
 
 
