@@ -102,8 +102,12 @@ def test_a_composer_task_is_drawn_from_the_model_it_compiles_at_reset(tmp_path):
         assert model is not loaded.model
         pictures, _ = _plan(loaded)
         render_pictures(loaded, pictures, tmp_path, SMALL)
+        task = loaded.env.unwrapped._env
+        expected = round(task.control_timestep() / task.physics.timestep())
     finally:
         loaded.close()
+    # counted on the physics of the episode, not the one compiled with the env
+    assert pictures.animation.substeps == expected == 20
     assert _moved(_frames(tmp_path / pictures.animation.path)) > 20  # the arm moved
 
 

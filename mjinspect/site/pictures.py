@@ -94,12 +94,14 @@ def control_substeps(loaded: Any, seed: int) -> int:
     import gymnasium as gym
     import numpy as np
 
-    from mjinspect.physics import count_substeps
+    from mjinspect.physics import count_substeps, find_physics
 
-    env, physics = loaded.env, loaded.physics
+    env = loaded.env
     counted = 0
     try:
         loaded.reset(seed)
+        # the physics the env steps after its reset (a composer task compiles a new one)
+        physics = find_physics(env) or loaded.physics
         space = env.action_space
         if isinstance(space, gym.spaces.Box):
             action = np.clip(np.zeros(space.shape), space.low, space.high).astype(space.dtype)
