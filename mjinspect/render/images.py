@@ -9,12 +9,21 @@ What is drawn:
 
 * **stills** of the reset state (``mj_forward`` after the env's seeded reset, or after
   ``mj_resetData`` for a model file): one per camera of the model, plus a free camera
-  (``mjv_defaultFreeCamera``) re-aimed to frame the bodies that are not the world body, since the
-  default one frames the whole model extent (a 40 m floor plane makes the robot a dot);
+  (``mjv_defaultFreeCamera``) re-aimed to frame what the task moves (`subject_framing`), since the
+  default one frames the whole model extent (a 40 m floor plane makes the robot a dot). What moves
+  is read from the model (`_body_roles`): bodies with joints or mocap in a kinematic tree that
+  collides — the robot and the objects it acts on, not the table, the kitchen or the maze welded
+  to the world, nor a goal marker that collides with nothing. When those are small against the
+  scenery (a point mass in a maze) the scenery is framed instead;
 * an **animation**: ``frames`` pictures of a rollout under a uniform random policy drawn from
   ``numpy.random.default_rng(seed)`` (one action per env step, reset when an episode ends), taken
-  every ``stride`` env steps so the clip plays at about real time; the free camera follows the
-  model's centre of mass.
+  every ``stride`` env steps so the clip plays at about real time. The free camera frames the
+  moving bodies with some of the scenery around them (`animation_framing`) and follows their
+  centre of mass out of a dead zone (`follow`): a camera glued to a jittering robot moves the whole
+  floor in every frame, which costs WebP several times the bytes.
+
+Files: stills and thumbnails are lossy WebP (quality 90: 5-9x smaller than PNG, alike at this
+size), the animation an animated WebP.
 
 Quality: stills use the model's own visual settings (shadows, reflections, multisampling), with a
 shadow map of at most 2048 pixels; animation frames are drawn without reflections or multisampling

@@ -1,6 +1,12 @@
 """The pictures of a task page — stills of every camera, a thumbnail, a rollout animation and a
 3D model (GLB) — planned (names, sizes, timing) without rendering, then rendered with mujoco's own
-`Renderer` (`mjinspect.render.images`).
+`Renderer` (`mjinspect.render.images`), for a loaded target of any family.
+
+Nothing here knows a family: the env's control step is counted on one real step
+(`control_substeps`, as the describe report's ``target.substeps``), and the model and data are
+searched for again after every reset (`current_physics`), since dm_control's composer tasks
+compile a new model when an episode starts. File sizes per family are measured by
+``benchmarks/bench_site_weight.py`` against the page budget (1.5 MB of pictures per task).
 """
 
 from __future__ import annotations
