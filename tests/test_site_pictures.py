@@ -40,7 +40,7 @@ def _load(package: str, env_id: str, kwargs: dict | None = None):
     try:
         return load(env_id, kwargs or {})
     except UserError as exc:  # another MuJoCo than the family builds on: its one-line reason
-        pytest.skip(f"{env_id} does not build here: {exc}")
+        pytest.skip(str(exc).splitlines()[0])
 
 
 def _plan(loaded, settings: ImageSettings = SMALL) -> tuple[PictureSet, bytes]:
