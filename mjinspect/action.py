@@ -837,6 +837,8 @@ def action_report(
         found, note = None, None
         try:
             env.reset(seed=seed)
+            # the physics the env steps after its reset (a dm_control composer task compiles anew)
+            physics = find_physics(env) or physics
             prober = _Prober(env, physics)
             with intercept_step(prober.hook):
                 found = _probe_layout(prober, low, high, seed)

@@ -48,14 +48,18 @@ def _sections(sections: Collection[str]) -> frozenset[Section]:
         ) from None
 
 
-def _substeps(loaded: Loaded, seed: int) -> int | None:
+def env_substeps(loaded: Loaded, seed: int) -> int | None:
     """MuJoCo steps per ``env.step``, counted on one real step (then the env is reset with
     ``seed``); None when the env's step raises."""
-    env, physics = loaded.env, loaded.physics
-    assert env is not None and physics is not None
+    from mjinspect.physics import find_physics
+
+    env = loaded.env
+    assert env is not None and loaded.physics is not None
     space = env.action_space
     try:
         loaded.reset(seed)
+        # the physics the env steps after its reset (a dm_control composer task compiles anew)
+        physics = find_physics(env) or loaded.physics
         if isinstance(space, gym.spaces.Box):
             action = np.clip(np.zeros(space.shape), space.low, space.high).astype(space.dtype)
         else:
@@ -83,7 +87,7 @@ def describe_loaded(
     target = loaded.target
     skip = loaded.frame_skip
     if env is not None and loaded.physics is not None:
-        substeps = _substeps(loaded, seed)
+        substeps = env_substeps(loaded, seed)
         target = dataclasses.replace(target, physics=loaded.physics.where, substeps=substeps)
         skip = substeps if substeps is not None else skip
     model = model_report(loaded.model, frame_skip=skip, max_episode_steps=loaded.max_episode_steps)

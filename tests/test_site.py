@@ -179,7 +179,7 @@ def test_pictures_are_real_images(built):
 
     docs = built["out"] / "docs"
     base = docs / "assets" / "tasks" / "InvertedPendulum-v5"
-    still = np.asarray(Image.open(base / "free.png"))
+    still = np.asarray(Image.open(base / "free.webp"))
     assert still.shape == (360, 480, 3)
     assert still.std() > 5  # not a blank frame
     anim = Image.open(base / "rollout.webp")

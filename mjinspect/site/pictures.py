@@ -97,28 +97,9 @@ def control_substeps(loaded: Any, seed: int) -> int:
     `mjinspect.describe` counts it for the report's ``target.substeps``; the env is reset with
     ``seed`` afterwards. Falls back to the env's ``frame_skip`` (else 1) when its step raises or
     makes no MuJoCo step it can count."""
-    import gymnasium as gym
-    import numpy as np
+    from mjinspect.describe import env_substeps
 
-    from mjinspect.physics import count_substeps, find_physics
-
-    env = loaded.env
-    counted = 0
-    try:
-        loaded.reset(seed)
-        # the physics the env steps after its reset (a composer task compiles a new one)
-        physics = find_physics(env) or loaded.physics
-        space = env.action_space
-        if isinstance(space, gym.spaces.Box):
-            action = np.clip(np.zeros(space.shape), space.low, space.high).astype(space.dtype)
-        else:
-            space.seed(seed)
-            action = space.sample()
-        counted = count_substeps(env, physics, action).n
-    except Exception:  # noqa: BLE001 - the env's own step; the fallback below says enough
-        counted = 0
-    finally:
-        loaded.reset(seed)
+    counted = env_substeps(loaded, seed) or 0
     return counted if counted > 0 else loaded.frame_skip or 1
 
 
