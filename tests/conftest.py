@@ -176,7 +176,9 @@ class HtmlTables(HTMLParser):
 # Gymnasium's v2/v3 ones); the other tests expect Gymnasium's registry as it is. So the ids a
 # package registers are recorded at its first import and the registry put back, and a test adds
 # them for the duration of its module (`_registry_as_it_was` takes them out again).
-_PACKAGE_SPECS: dict[str, dict] = {}
+# Shared by every copy of this module: pytest imports it as ``conftest`` and the tests as
+# ``tests.conftest``, and a package can be recorded only before its first import.
+_PACKAGE_SPECS: dict[str, dict] = gym.__dict__.setdefault("_mjinspect_test_package_specs", {})
 
 
 def package_specs(name: str) -> dict | None:
@@ -211,3 +213,14 @@ def _registry_as_it_was():
     yield
     gym.registry.clear()
     gym.registry.update(before)
+
+
+@pytest.fixture(autouse=True, scope="session")
+def _record_package_specs():
+    """Record what each known package registers before any test imports it: code under test
+    (the site build's `import_installed_packages`) imports them too, and a package imported
+    before it is recorded would register nothing `use_package` could add back."""
+    from mjinspect.families import packages
+
+    for package in packages():
+        package_specs(package.module)
