@@ -13,6 +13,7 @@ from typing import Any
 
 from mjinspect.site.benchmarks import Benchmarks, reference_facts
 from mjinspect.site.faq import faq
+from mjinspect.site.overview import overview
 from mjinspect.site.paper import paper, paper_rows
 from mjinspect.site.tasks import Described, Family
 from mjinspect.versions import versions
@@ -111,6 +112,7 @@ def pages(
         **common,
     )
     out[f"{DOCS}/faq.md"] = _render("faq.md.j2", faq=faq(described, comparisons), **common)
+    out[f"{DOCS}/overview.md"] = _render("overview.md.j2", ov=overview(described), **common)
     out[f"{DOCS}/about.md"] = _render(
         "about.md.j2",
         settings=settings,
