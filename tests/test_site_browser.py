@@ -271,3 +271,188 @@ def test_records_page_links_load_and_curves_render(served, driver):
     assert widths and all(w > 100 for w in widths)
     driver.save_screenshot(str(ARTIFACTS / "benchmarks.png"))
     assert _errors(driver) == []
+
+
+# --------------------------------------------------------------------------- search, overview
+
+# Names as Gymnasium-Robotics' Fetch and Shadow Hand write them: prefixes with colons, parts
+# joined by underscores.
+COLON_XML = """
+<mujoco model="colon-names">
+  <worldbody>
+    <light pos="0 0 3"/>
+    <geom name="floor" type="plane" size="1 1 0.1"/>
+    <body name="robot0:gripper_link" pos="0 0 0.5">
+      <joint name="robot0:l_gripper_finger_joint" type="slide" axis="1 0 0" range="-0.1 0.1"/>
+      <geom name="robot0:finger_geom" type="box" size=".05 .05 .05"/>
+      <site name="robot0:grip" pos="0 0 0.1"/>
+    </body>
+    <body name="object0" pos="0.3 0 0.5">
+      <joint name="object0:joint" type="free"/>
+      <geom type="box" size=".02 .02 .02"/>
+    </body>
+  </worldbody>
+  <tendon>
+    <fixed name="robot0:finger_tendon"><joint joint="robot0:l_gripper_finger_joint" coef="1"/></fixed>
+  </tendon>
+  <actuator><position name="robot0:A_slide" joint="robot0:l_gripper_finger_joint" kp="30"/></actuator>
+  <sensor><touch name="robot0:ST_Tch_fftip" site="robot0:grip"/></sensor>
+</mujoco>
+"""
+MAZE = "PointMaze_UMaze-v3"
+# query → the page that must come first ("first") or at least appear ("listed")
+SEARCHES = {
+    "ball_x": (MAZE, "first"),  # PointMaze's joint: one word, not "ball" and "x"
+    "robot0:gripper_link": ("colon", "first"),  # a body, by its full name
+    "gripper": ("colon", "first"),  # … and by a part between the colon and an underscore
+    "robot0:grip": ("colon", "first"),  # a site
+    "fftip": ("colon", "first"),  # the last part of a sensor's name
+    "robot0:l_gripper_finger_joint": ("colon", "listed"),  # a joint, by its full name
+    "finger_tendon": ("colon", "listed"),  # a tendon, by its parts after the colon
+    "pole": (ENV, "first"),  # InvertedPendulum's body
+}
+
+
+@pytest.fixture(scope="module")
+def search_sites(tmp_path_factory) -> Iterator[dict[str, str]]:
+    """A small site (InvertedPendulum, PointMaze, a model with Fetch-like names) built by mkdocs
+    and, when it is installed, by zensical; served, by builder name."""
+    from tests.conftest import use_package
+
+    use_package("gymnasium_robotics")
+    root = tmp_path_factory.mktemp("search")
+    colon = root / "colon.xml"
+    colon.write_text(COLON_XML)
+    out = root / "site"
+    # one job: a spawned worker would not see the ids gymnasium_robotics registers
+    site.build_site([ENV, MAZE, str(colon)], out=out, results=root / "results", pictures=False,
+                    families=False, jobs=1)  # fmt: skip
+    built = {"mkdocs": root / "html"}
+    result = subprocess.run(
+        [sys.executable, "-m", "mkdocs", "build", "--strict", "-q", "-f", str(out / "mkdocs.yml")]
+        + ["-d", str(built["mkdocs"])],
+        capture_output=True,
+        text=True,
+        env={"NO_MKDOCS_2_WARNING": "1", "PATH": "/usr/bin:/bin"},
+        check=False,
+    )
+    assert result.returncode == 0, result.stdout + result.stderr
+    zensical = shutil.which("zensical")
+    if zensical is not None:
+        result = subprocess.run(
+            [zensical, "build", "--strict", "--clean"],
+            cwd=out,
+            capture_output=True,
+            text=True,
+            check=False,
+        )
+        assert result.returncode == 0, result.stdout + result.stderr
+        built["zensical"] = out / "_build"
+    with contextlib.ExitStack() as stack:
+        yield {name: stack.enter_context(_serve(path)) for name, path in built.items()}
+
+
+def _page(href: str) -> str:
+    """The task a result links to: ``colon`` for the model file, else its page's stem."""
+    stem = href.split("?")[0].split("#")[0].rsplit("/", 1)[-1].removesuffix(".html")
+    return "colon" if stem.startswith("file-colon-") else stem
+
+
+def _material_search(drv, url: str, query: str) -> list[str]:
+    """Type ``query`` into MkDocs-material's search box; the result pages, best first."""
+    from selenium.webdriver.common.by import By
+
+    drv.get(f"{url}/index.html")
+    drv.execute_script("document.getElementById('__search').checked = true")
+    box = drv.find_element(By.CSS_SELECTOR, "input.md-search__input")
+    assert _wait(drv, "return !!document.querySelector('.md-search__input:not([disabled])')", 30)
+    box.send_keys(query)
+    done = (
+        "const m = document.querySelector('.md-search-result__meta');"
+        "return !!m && /matching|No matching/.test(m.textContent)"
+    )
+    assert _wait(drv, done, 30), f"no search results for {query!r}"
+    hrefs = drv.execute_script(
+        "return [...document.querySelectorAll('.md-search-result__item > a')]"
+        ".map(a => a.getAttribute('href'))"
+    )
+    return list(dict.fromkeys(_page(h) for h in hrefs))
+
+
+def _zensical_search(drv, url: str, query: str) -> list[str]:
+    """Type ``query`` into zensical's search dialog (in a shadow root); the result pages."""
+    from selenium.webdriver.common.by import By
+
+    drv.get(f"{url}/index.html")
+    drv.find_element(By.CSS_SELECTOR, "button.md-search__button").click()
+    host = "return [...document.body.children].find(e => e.shadowRoot && e.shadowRoot.querySelector('input[name=search]'))"
+    assert _wait(drv, host + " !== undefined", 30)
+    root = drv.execute_script(host + ".shadowRoot")
+    root.find_element(By.CSS_SELECTOR, "input[name=search]").send_keys(query)
+    links = "return [...arguments[0].querySelectorAll('ol[role=listbox] a[href]')].map(a => a.getAttribute('href'))"  # noqa: E501
+    end = time.monotonic() + 30
+    hrefs: list[str] = []
+    while time.monotonic() < end and not hrefs:
+        time.sleep(0.3)
+        hrefs = drv.execute_script(links, root)
+    return list(dict.fromkeys(_page(h) for h in hrefs))
+
+
+@pytest.mark.parametrize("query", list(SEARCHES))
+def test_search_finds_a_task_by_a_name_in_its_model(search_sites, driver, query):
+    page, where = SEARCHES[query]
+    driver.get_log("browser")
+    pages = _material_search(driver, search_sites["mkdocs"], query)
+    assert page in pages, pages
+    if where == "first":
+        assert pages[0] == page, pages
+    assert _errors(driver) == []
+
+
+@pytest.mark.parametrize("query", list(SEARCHES))
+def test_zensical_search_finds_a_task_by_a_name_in_its_model(search_sites, driver, query):
+    if "zensical" not in search_sites:
+        pytest.skip("zensical is not installed")
+    page, _ = SEARCHES[query]
+    pages = _zensical_search(driver, search_sites["zensical"], query)
+    assert page in pages, pages
+
+
+def test_search_index_uses_the_configured_separator(search_sites):
+    import json
+    import urllib.request
+
+    with urllib.request.urlopen(f"{search_sites['mkdocs']}/search/search_index.json") as f:
+        config = json.load(f)["config"]
+    assert "(?<=[^\\W_]{3})_(?=[^\\W_]{3})" in config["separator"] and ":" in config["separator"]
+
+
+def test_overview_page_links_every_task(search_sites, driver):
+    url = search_sites["mkdocs"]
+    driver.get_log("browser")
+    driver.get(f"{url}/overview.html")
+    headings = driver.execute_script(
+        "return [...document.querySelectorAll('h2')].map(h => h.textContent.replace('¶', '').trim())"
+    )
+    assert headings[0] == "Sizes and control rates" and len(headings) == 9, headings
+    links = driver.execute_script(
+        "const t = document.querySelector('table');"
+        "return [...t.querySelectorAll('tbody tr td:first-child a')].map(a => a.href)"
+    )
+    assert [_page(h) for h in links] == [ENV, MAZE, "colon"]
+    statuses = driver.execute_async_script(
+        "const done = arguments[arguments.length - 1];"
+        "Promise.all(arguments[0].map(h => fetch(h).then(r => r.status))).then(done);",
+        links,
+    )
+    assert statuses == [200, 200, 200]
+    keys = driver.execute_script(
+        "return [...document.querySelectorAll('h2')].filter(h => h.id.startsWith('which-tasks-have-dict'))"
+        ".map(h => h.nextElementSibling.nextElementSibling.textContent)"
+    )
+    assert keys and "desired_goal" in keys[0] and "goal[0]" in keys[0]
+    driver.get(f"{url}/index.html")
+    assert "overview.html" in driver.execute_script(
+        "return [...document.querySelectorAll('a')].map(a => a.getAttribute('href'))"
+    )
+    assert _errors(driver) == []
