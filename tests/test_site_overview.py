@@ -186,7 +186,12 @@ def test_families_group_tasks_in_the_order_of_their_first_task():
         (NO_FAMILY, ["PointMaze_UMaze-v3"]),
     ]
     assert _slugs(ov.cfrc) == ["Ant-v5"]  # fact tables follow the same order
-    assert [f.family for f in overview(described).families] == [ALL_TASKS]
+    text = render("site/overview.md.j2", ov=ov)
+    assert "### Gymnasium" in text and f"### {NO_FAMILY}" in text
+    assert "| [Ant-v5](tasks/Ant-v5.md) | Gymnasium | 78 |" in text  # the family column
+    flat = overview(described)
+    assert [f.family for f in flat.families] == [ALL_TASKS] and not flat.grouped
+    assert "| [Ant-v5](tasks/Ant-v5.md) | 78 |" in render("site/overview.md.j2", ov=flat)
 
 
 # --------------------------------------------------------------------------- edited reports

@@ -202,7 +202,8 @@ class Overview:
     """Everything the overview page shows."""
 
     tasks: int
-    observed: int  # tasks with a verified observation layout
+    observed: int  # tasks with an observation layout
+    grouped: bool  # tasks are grouped by the families ``family_of`` names
     families: tuple[FamilySizes, ...]
     cfrc: tuple[CfrcRow, ...]
     contact: tuple[ContactRow, ...]
@@ -241,6 +242,7 @@ def overview(
 
     return Overview(
         tasks=len(described),
+        grouped=family_of is not None,
         observed=sum(d.report.observation is not None for d in described),
         families=tuple(
             FamilySizes(fam, tuple(size_row(d.task, d.report) for d in ds))
