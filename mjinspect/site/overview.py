@@ -11,8 +11,9 @@ the site is answered for without an edit here.
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
+from typing import TypeVar
 
 from mjinspect.report import ActionRow, EnvReport, ObsRow
 from mjinspect.site.tasks import Described, Task
@@ -37,6 +38,7 @@ MAPPING_WORDS = {
     "mixed": "mixed",
     "nonlinear": "nonlinear",
 }
+T = TypeVar("T")
 NO_FAMILY = "Other tasks"  # the tasks ``family_of`` does not name
 ALL_TASKS = "All tasks"  # the one group without ``family_of``
 
@@ -237,7 +239,7 @@ def overview(
         groups.setdefault(fam, []).append(d)
     ordered = [(fam, d) for fam, ds in groups.items() for d in ds]
 
-    def rows(build):  # one fact for every task it holds for
+    def rows(build: Callable[[Task, str, EnvReport], list[T]]) -> tuple[T, ...]:
         return tuple(row for fam, d in ordered for row in build(d.task, fam, d.report))
 
     return Overview(
