@@ -260,7 +260,7 @@ def test_names_that_are_markup_are_escaped():
         for r in obs.rows
     )
     evil = dataclasses.replace(report, observation=dataclasses.replace(obs, keys=keys, rows=rows))
-    task = Task(EVIL, "evil", "evil", "env")
+    task = Task(EVIL, "evil", EVIL, "env")
     ov = overview([Described(task, evil)], family_of={"evil": EVIL})
     text = render("site/overview.md.j2", ov=ov)
     assert "<script>" not in text and "&lt;script&gt;" in text

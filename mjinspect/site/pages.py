@@ -131,7 +131,9 @@ def pages(
         **common,
     )
     out[f"{DOCS}/faq.md"] = _render("faq.md.j2", faq=faq(described, comparisons), **common)
-    out[f"{DOCS}/overview.md"] = _render("overview.md.j2", ov=overview(described), **common)
+    titled = {d.task.slug: common["family_titles"].get(d.task.family) for d in described}
+    ov = overview(described, family_of={k: v for k, v in titled.items() if v} or None)
+    out[f"{DOCS}/overview.md"] = _render("overview.md.j2", ov=ov, **common)
     out[f"{DOCS}/about.md"] = _render(
         "about.md.j2",
         settings=settings,
