@@ -317,9 +317,9 @@ SEARCHES = {
 def search_sites(tmp_path_factory) -> Iterator[dict[str, str]]:
     """A small site (InvertedPendulum, PointMaze, a model with Fetch-like names) built by mkdocs
     and, when it is installed, by zensical; served, by builder name."""
-    from tests.conftest import use_package
+    from tests.test_site_overview import use_registered
 
-    use_package("gymnasium_robotics")
+    use_registered("gymnasium_robotics")
     root = tmp_path_factory.mktemp("search")
     colon = root / "colon.xml"
     colon.write_text(COLON_XML)

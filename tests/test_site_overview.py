@@ -9,8 +9,11 @@ build on the installed MuJoCo (they do in CI's second venv).
 from __future__ import annotations
 
 import dataclasses
+import importlib
+import sys
 import warnings
 
+import gymnasium as gym
 import pytest
 
 from mjinspect.describe import describe
@@ -23,8 +26,22 @@ from tests.conftest import use_package
 
 STEPS = 400
 PACKAGES = {"PointMaze": "gymnasium_robotics", "Adroit": "gymnasium_robotics", "Fetch": "gymnasium_robotics", "dm_control/": "shimmy", "Meta-World/": "metaworld"}  # fmt: skip
+# one id each package registers, to see whether its ids are in the registry
+REGISTERS = {"gymnasium_robotics": "PointMaze_UMaze-v3", "shimmy": "dm_control/walker-walk-v0", "metaworld": "Meta-World/MT1"}  # fmt: skip
 EVIL = "<script>alert(1)</script>|*x*"
 _REPORTS: dict[tuple[str, tuple], EnvReport] = {}
+
+
+def use_registered(package: str) -> None:
+    """Register ``package``'s ids until the end of the test module (conftest's `use_package`),
+    or skip when it is not installed. When another test module imported it first (a site build
+    does), its import here registered nothing for conftest to record: run it again."""
+    use_package(package)
+    if REGISTERS[package] not in gym.registry:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            importlib.reload(sys.modules[package])
+    assert REGISTERS[package] in gym.registry, f"{package} registered nothing"
 
 
 def _report(target: str, **kwargs) -> EnvReport:
@@ -32,13 +49,15 @@ def _report(target: str, **kwargs) -> EnvReport:
     if key not in _REPORTS:
         for prefix, package in PACKAGES.items():
             if target.startswith(prefix):
-                use_package(package)
+                use_registered(package)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             try:
                 _REPORTS[key] = describe(target, kwargs, steps=STEPS, seed=0)
-            except UserError as exc:  # a family that does not build on this MuJoCo
-                pytest.skip(f"{target} does not build here: {exc}")
+            except UserError as exc:
+                if "unknown env id" in str(exc):
+                    raise
+                pytest.skip(f"{target} does not build here: {exc}")  # another MuJoCo's family
     return _REPORTS[key]
 
 
