@@ -14,6 +14,7 @@ from typing import Any
 from mjinspect.site.benchmarks import Benchmarks, reference_facts
 from mjinspect.site.claims import judge_paper
 from mjinspect.site.faq import faq
+from mjinspect.site.overview import overview
 from mjinspect.site.paper import paper, paper_rows
 from mjinspect.site.tasks import Described, Family
 from mjinspect.versions import versions
@@ -130,6 +131,9 @@ def pages(
         **common,
     )
     out[f"{DOCS}/faq.md"] = _render("faq.md.j2", faq=faq(described, comparisons), **common)
+    titled = {d.task.slug: common["family_titles"].get(d.task.family) for d in described}
+    ov = overview(described, family_of={k: v for k, v in titled.items() if v} or None)
+    out[f"{DOCS}/overview.md"] = _render("overview.md.j2", ov=ov, **common)
     out[f"{DOCS}/about.md"] = _render(
         "about.md.j2",
         settings=settings,
