@@ -242,21 +242,12 @@ def observation_sizes(report: Any) -> str:
 
 
 def action_kinds(report: Any) -> str:
-    """How the action acts, from the probed action layout: ``ctrl`` (written unchanged), else
-    each index's mapping and the ``MjData`` fields it writes, e.g. ``delta mocap_pos; affine
-    ctrl``."""
+    """How the action acts, from the probed action layout (`mjinspect.site.overview`'s words):
+    ``ctrl``, ``scaled ctrl``, ``mocap``, one shared label such as ``delta ctrl``, or ``mixed``."""
+    from mjinspect.site.overview import action_kind
+
     action = report.action
-    if action is None:
-        return "-"
-    if action.identity:
-        return "ctrl"
-    kinds = dict.fromkeys(
-        row.mapping
-        if row.mapping == "ctrl"
-        else " ".join([row.mapping, ", ".join(dict.fromkeys(e.field for e in row.effects))]).strip()
-        for row in action.rows
-    )
-    return "; ".join(kinds) or "-"
+    return (action_kind(action.rows) if action is not None else None) or "-"
 
 
 def _layout(d: Any) -> str:
