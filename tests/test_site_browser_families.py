@@ -20,7 +20,15 @@ from mjinspect import site
 from mjinspect.families import families, mujoco_version
 from mjinspect.site.store import read_family, read_meta
 from tests.conftest import use_package
-from tests.test_site_browser import _IMAGES_DONE, _VIEWER_LOADED, _errors, _serve, _wait, driver
+from tests.test_site_browser import (
+    _IMAGES_DONE,
+    _VIEWER_LOADED,
+    _errors,
+    _material_search,
+    _serve,
+    _wait,
+    driver,
+)
 from tests.test_site_browser import pytestmark as browser_marks
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -99,11 +107,5 @@ def test_a_page_of_every_family_loads_in_chromium(family_site, driver):
         # search finds the page by one of its joint names
         report = json.loads((out / "reports" / family / f"{slug}.json").read_text())
         joint = next(j["label"] for j in report["model"]["joints"] if j["named"])
-        driver.get(f"{url}/index.html?q={joint}")
-        found = _wait(
-            driver,
-            "return [...document.querySelectorAll('.md-search-result__link')]"
-            f".some(a => a.href.includes('tasks/{slug}.html'))",
-            30,
-        )
-        assert found, f"{family}: searching {joint!r} does not find {slug}"
+        pages = _material_search(driver, url, joint)
+        assert slug in pages, f"{family}: searching {joint!r} finds {pages}, not {slug}"

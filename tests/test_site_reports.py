@@ -88,9 +88,10 @@ MADE_HERE = _made_here() if SITE.is_dir() else []
 def test_committed_report_is_what_describe_says_now(family, slug):
     import warnings
 
-    from mjinspect.describe import SECTIONS, Section, describe
-    from mjinspect.errors import LayoutError, UserError
+    from mjinspect.errors import UserError
     from mjinspect.families import packages
+    from mjinspect.site.jobs import describe_for_site
+    from mjinspect.targets import load
 
     for package in packages():  # register the ecosystem's ids for this test module
         if package.importable:
@@ -101,17 +102,18 @@ def test_committed_report_is_what_describe_says_now(family, slug):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         try:
-            report = describe(meta.target, meta.kwargs, steps=meta.steps, seed=meta.seed)
-            layout_error = None
-        except LayoutError as exc:
-            sections = tuple(s for s in SECTIONS if s is not Section.OBSERVATION)
-            report = describe(
-                meta.target, meta.kwargs, steps=meta.steps, seed=meta.seed, sections=sections
-            )
-            layout_error = str(exc)
+            loaded = load(meta.target, meta.kwargs)
         except UserError as exc:
             assert meta.error == str(exc) and not committed.exists()
             return
+        try:  # as the site build describes it (camera images, failed layouts and all)
+            outcome = describe_for_site(loaded, steps=meta.steps, seed=meta.seed)
+        finally:
+            loaded.close()
+    if outcome.error is not None:
+        assert meta.error == outcome.error and not committed.exists()
+        return
+    report, layout_error = outcome.report, outcome.layout_error
     assert meta.error is None
     assert layout_error == meta.layout_error
     now = json.loads(json.dumps(to_jsonable(report)))
