@@ -17,6 +17,7 @@ interrupted build keeps what it finished.
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import json
 from dataclasses import dataclass
@@ -92,6 +93,7 @@ def write_task(
         _validator().validate(data)
         text = json.dumps(data, separators=(",", ":"))  # compact: ~200 reports are committed
         write_file(root / f"{slug}.json", (text + "\n").encode())
+        _validated(out).add(root / f"{slug}.json")
         written.append(f"{REPORTS}/{family}/{slug}.json")
     write_file(root / f"{slug}.site.json", _dump(meta))
     written.append(f"{REPORTS}/{family}/{slug}.site.json")
@@ -128,13 +130,57 @@ def read_report(out: Path, family: str, slug: str) -> EnvReport | None:
         return None
     data = _read_json(path)
     try:
-        _validator().validate(data)
+        if not _validated(out).seen(path):
+            _validator().validate(data)
+            _validated(out).add(path)
         return from_jsonable(EnvReport, data)
     except (jsonschema.ValidationError, TypeError) as exc:
         message = exc.message if isinstance(exc, jsonschema.ValidationError) else str(exc)
         raise UserError(
             f"{path} is not a describe report ({message}); rebuild it with `mjinspect site build`"
         ) from None
+
+
+class _Validated:
+    """Hashes of report files already checked against this describe schema (``.cache/``), so
+    a rebuild does not validate 200 unchanged reports again (half a second each)."""
+
+    def __init__(self, out: Path) -> None:
+        from mjinspect.digest import digest
+        from mjinspect.schema import shipped_schema
+
+        self.path = out / ".cache" / "validated.json"
+        self.schema = digest(shipped_schema("describe"))
+        try:
+            data = json.loads(self.path.read_text())
+            self.hashes = set(data["hashes"]) if data.get("schema") == self.schema else set()
+        except (OSError, ValueError, KeyError, TypeError):
+            self.hashes = set()
+
+    @staticmethod
+    def _hash(path: Path) -> str:
+        import hashlib
+
+        return hashlib.sha256(path.read_bytes()).hexdigest()
+
+    def seen(self, path: Path) -> bool:
+        return self._hash(path) in self.hashes
+
+    def add(self, path: Path) -> None:
+        self.hashes.add(self._hash(path))
+        data = {"schema": self.schema, "hashes": sorted(self.hashes)}
+        with contextlib.suppress(OSError):  # a read-only project is validated every time
+            write_file(self.path, (json.dumps(data) + "\n").encode())
+
+
+_VALIDATED: dict[Path, _Validated] = {}
+
+
+def _validated(out: Path) -> _Validated:
+    key = out.resolve()
+    if key not in _VALIDATED:
+        _VALIDATED[key] = _Validated(out)
+    return _VALIDATED[key]
 
 
 def write_family(out: Path, stored: StoredFamily) -> str:
