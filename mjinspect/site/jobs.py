@@ -15,7 +15,7 @@ from typing import Any
 
 from mjinspect.errors import UserError
 from mjinspect.report import EnvReport
-from mjinspect.site.pictures import PictureSet, render_pictures
+from mjinspect.site.pictures import PictureSet, camera_images, render_pictures
 from mjinspect.site.tasks import Task
 
 
@@ -79,24 +79,6 @@ def describe_for_site(loaded: Any, *, steps: int, seed: int) -> Outcome:
         return Outcome(report, str(exc))
     except UserError as exc:
         return Outcome(None, None, str(exc))
-
-
-def camera_images(loaded: Any) -> str | None:
-    """Which key of the env's observation is a camera image (uint8, 3 or more dimensions), in
-    words, or None when none is (or the target is a model file)."""
-    from mjinspect.physics import ObsKeys
-
-    if loaded.env is None:
-        return None
-    try:
-        keys = ObsKeys(loaded.env.observation_space).keys
-    except TypeError:
-        return None
-    for k in keys:
-        if k.dtype == "uint8" and len(k.shape) >= 3:
-            where = f"key '{k.name}'" if k.name is not None else "the observation"
-            return f"{where} is a camera image {k.shape} of {k.dtype}"
-    return None
 
 
 def run_job(job: Job) -> JobResult:

@@ -91,6 +91,24 @@ def current_physics(loaded: Any) -> tuple[Any, Any]:
     return physics.model, physics.data
 
 
+def camera_images(loaded: Any) -> str | None:
+    """Which key of the env's observation is a camera image (uint8, 3 or more dimensions), in
+    words, or None when none is (or the target is a model file)."""
+    from mjinspect.physics import ObsKeys
+
+    if loaded.env is None:
+        return None
+    try:
+        keys = ObsKeys(loaded.env.observation_space).keys
+    except TypeError:
+        return None
+    for k in keys:
+        if k.dtype == "uint8" and len(k.shape) >= 3:
+            where = f"key '{k.name}'" if k.name is not None else "the observation"
+            return f"{where} is a camera image {k.shape} of {k.dtype}"
+    return None
+
+
 def control_substeps(loaded: Any, seed: int) -> int:
     """MuJoCo steps one ``env.step`` of ``loaded`` makes (``frame_skip``, Fetch's ``n_substeps``,
     dm_control's control timestep over the physics timestep), counted on one real step as
@@ -138,9 +156,17 @@ def plan_pictures(
         StillFile(f"camera-{i}", labels.camera(i)[0], i, f"{base}/camera-{i}.webp")
         for i in range(model.ncam)
     ]
-    if loaded.env is not None:
+    images = camera_images(loaded)
+    if loaded.env is not None and images is None:
         dt = substeps * float(model.opt.timestep)
         policy = f"uniform random actions (seed {settings.seed}); an episode that ends is reset"
+    elif loaded.env is not None:
+        dt = substeps * float(model.opt.timestep)
+        policy = (
+            f"uniform random controls within ctrlrange (seed {settings.seed}), {substeps} "
+            f"mj_step calls per frame step, stepped by MuJoCo directly: the env's step renders "
+            f"its camera observation ({images}) at every step"
+        )
     else:
         timestep = float(loaded.model.opt.timestep)
         substeps = max(1, round(0.01 / timestep))  # about 10 ms of simulated time per step
@@ -209,7 +235,7 @@ def render_pictures(loaded: Any, pictures: PictureSet, docs: Path, settings: Any
     model, data = current_physics(loaded)
     rng = np.random.default_rng(settings.seed)
     anim = pictures.animation
-    if loaded.env is not None:
+    if loaded.env is not None and camera_images(loaded) is None:
         step = images.env_stepper(loaded.env, rng)
     else:
         step = images.model_stepper(model, data, rng, substeps=anim.substeps)
