@@ -63,6 +63,7 @@ DESCRIBE_STEPS = 5_000
 # the reference sweep file (its [[target]] tables and sweeps), relative to the working directory
 SWEEPS = "benchmarks/reference.toml"
 DESCRIBE_SEED = 0
+UNLIMITED_STEPS = 1_000
 
 
 def busy_note(load: float | None = None, cores: int | None = None) -> str | None:
@@ -165,9 +166,11 @@ class _Plan:
 
 
 def _steps(max_episode_steps: int | None) -> int:
-    """Random-policy steps for a task's statistics: five episodes, at most `DESCRIBE_STEPS`."""
+    """Random-policy steps for a task's statistics: five episodes, at most `DESCRIBE_STEPS`;
+    `UNLIMITED_STEPS` when the registry states no time limit (dm_control keeps its own inside
+    the env, and a composer task's rollout of 5000 steps takes minutes)."""
     if not max_episode_steps:
-        return DESCRIBE_STEPS
+        return UNLIMITED_STEPS
     return min(DESCRIBE_STEPS, 5 * int(max_episode_steps))
 
 
