@@ -11,6 +11,9 @@ Read from the registry and `mjinspect list`'s catalog rows only, never a per-env
   for the page comparing the two (``mjinspect diff``).
 - Ids with one required task kwarg (Meta-World's ``MT1``, ``families.toml [[variants]]``) have a
   page per task.
+- An env whose constructor takes a ``seed`` that defaults to None (Meta-World's: with None it
+  samples its goal and object positions unseeded, so no two processes describe the same reset
+  state) is described with ``seed=0``; its page says so in its kwargs.
 
 Everything else a family registers is listed on its index page with why it has no page.
 """
@@ -123,6 +126,26 @@ def _spec_kwargs(env_id: str) -> dict[str, Any]:
     return out
 
 
+SEED_KWARG = "seed"
+
+
+@functools.cache
+def takes_seed(env_id: str) -> bool:
+    """Whether the id's entry point takes a ``seed`` keyword that defaults to None."""
+    import inspect
+
+    import gymnasium as gym
+
+    from mjinspect.targets import _creator
+
+    try:
+        creator = _creator(gym.spec(env_id))
+        parameter = inspect.signature(creator).parameters.get(SEED_KWARG)
+    except Exception:  # noqa: BLE001 - unresolvable or not introspectable: no seed to give
+        return False
+    return parameter is not None and parameter.default is None
+
+
 def _version(env_id: str) -> FamilyId:
     fid = family_of(env_id)
     return fid if fid is not None else FamilyId(env_id, 0)
@@ -142,6 +165,7 @@ def plan_family(
     ``spec_kwargs(env_id)`` gives an id's registered kwargs (default: the Gymnasium registry's).
     """
     kwargs_of = spec_kwargs or _spec_kwargs
+    seed_of = takes_seed if spec_kwargs is None else (lambda _id: False)
     prefixes = tuple(prefixes)
     # 1. reward variants: one head per (entry point, version, kwargs but reward_type, task)
     first: dict[str, int] = {}
@@ -167,9 +191,10 @@ def plan_family(
             (h for h, m in newest_of.items() if m == n and h != n),
             key=lambda h: -_version(rows[h].id).version,
         )
+        seeded = {SEED_KWARG: 0} if seed_of(row.id) and SEED_KWARG not in row.kwargs else {}
         tasks[n] = AtlasTask(
             env_id=row.id,
-            kwargs=dict(row.kwargs),
+            kwargs=dict(row.kwargs) | seeded,
             slug=task_slug(row.id, row.kwargs),
             title=task_title(row.id, row.kwargs, prefixes),
             variants=tuple(rows[i].id for i in range(len(rows)) if head[i] == n and i != n),
