@@ -87,13 +87,13 @@ def test_a_page_of_every_family_loads_in_chromium(family_site, driver):
     import json
 
     url, out, tasks = family_site
-    from mjinspect.site.atlas import task_slug
+    from mjinspect.site.atlas import task_slug, task_title
 
     for family, (env_id, kwargs) in tasks.items():
         slug = task_slug(env_id, kwargs)
         driver.get_log("browser")
         driver.get(f"{url}/tasks/{slug}.html")
-        assert driver.title.startswith(env_id), (family, driver.title)
+        assert driver.title.startswith(task_title(env_id, kwargs)), (family, driver.title)
         driver.execute_script("document.querySelectorAll('img').forEach(i => i.loading = 'eager')")
         assert _wait(driver, _IMAGES_DONE, 30), family
         sizes = driver.execute_script(

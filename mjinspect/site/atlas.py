@@ -93,16 +93,21 @@ def _stable(value: Any) -> str:
     return json.dumps(clean(value), sort_keys=True)
 
 
+def _naming(kwargs: dict[str, Any]) -> list[str]:
+    """The kwargs values that name a task (not the seed it is described with)."""
+    return [str(v) for k, v in kwargs.items() if k != "seed"]
+
+
 def task_slug(env_id: str, kwargs: dict[str, Any]) -> str:
     """The page name of an id and its task kwargs: ``Meta-World_MT1_reach-v3``."""
-    return safe_name("_".join([env_id, *(str(v) for v in kwargs.values())]))
+    return safe_name("_".join([env_id, *_naming(kwargs)]))
 
 
 def task_title(env_id: str, kwargs: dict[str, Any], prefixes: Iterable[str] = ()) -> str:
     """The navigation title: the task's kwargs value where it has one (``reach-v3``), else the id
     without a package's ``dm_control/``-style prefix."""
-    if kwargs:
-        return safe_name(" ".join(str(v) for v in kwargs.values()))
+    if _naming(kwargs):
+        return safe_name(" ".join(_naming(kwargs)))
     for prefix in prefixes:
         if prefix.endswith("/") and env_id.startswith(prefix):
             return safe_name(env_id[len(prefix) :])
