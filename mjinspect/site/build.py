@@ -432,6 +432,8 @@ def _generate(
                     and meta.pictures.inputs == pkey
                     and all((docs / f).is_file() for f in meta.pictures.files())
                 )
+                # the env's own step failed while animating: tried again with a new report
+                or (stored and meta is not None and meta.pictures_error is not None)
                 or not write
             )
             if stored and current:
@@ -474,8 +476,10 @@ def _generate(
         else:
             assert old is not None
             meta = old
+        if result.pictures_error is not None:
+            meta = dataclasses.replace(meta, pictures=None, pictures_error=result.pictures_error)
         if result.pictures is not None:
-            meta = dataclasses.replace(meta, pictures=result.pictures)
+            meta = dataclasses.replace(meta, pictures=result.pictures, pictures_error=None)
             if result.glb is not None and write:
                 write_file(docs / result.pictures.glb.path, result.glb)
         if store:
@@ -515,6 +519,7 @@ def _generate(
             report,
             meta.pictures if (with_pictures and meta is not None and pictures) else None,
             meta.layout_error if meta is not None else None,
+            pictures_error=meta.pictures_error if meta is not None and pictures else None,
             error=None
             if meta is not None and report is not None
             else (

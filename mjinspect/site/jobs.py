@@ -51,6 +51,7 @@ class JobResult:
     pictures: PictureSet | None
     glb: bytes | None
     seconds: float
+    pictures_error: str | None = None  # the env's own step failed while animating
 
 
 class RenderError(UserError):
@@ -81,6 +82,21 @@ def describe_for_site(loaded: Any, *, steps: int, seed: int) -> Outcome:
         return Outcome(None, None, str(exc))
 
 
+def _one_line(exc: BaseException) -> str:
+    return " ".join(str(exc).split())
+
+
+def _in_env_step(exc: BaseException) -> bool:
+    """Whether ``exc`` was raised inside the animation's env or physics step (the env's own
+    code or MuJoCo's state checks), not by the renderer."""
+    import traceback
+
+    return any(
+        frame.name == "step" and frame.filename.replace("\\", "/").endswith("render/images.py")
+        for frame in traceback.extract_tb(exc.__traceback__)
+    )
+
+
 def run_job(job: Job) -> JobResult:
     """Describe and/or render one task (runs in a worker process)."""
     import warnings
@@ -103,12 +119,16 @@ def run_job(job: Job) -> JobResult:
             outcome = None
             if job.describe:
                 outcome = describe_for_site(loaded, steps=job.steps, seed=job.seed)
-            pictures = glb = None
+            pictures = glb = failed = None
             if job.pictures is not None and (outcome is None or outcome.error is None):
                 try:
                     pictures, glb = plan_pictures(loaded, task, job.settings, job.pictures)
                     render_pictures(loaded, pictures, Path(job.docs), job.settings)
                 except Exception as exc:  # noqa: BLE001 - GL and codec failures, in one line
+                    if _in_env_step(exc):  # the env's physics, not the renderer: this task only
+                        failed = f"the env's step raised {type(exc).__name__}: {_one_line(exc)}"
+                        pictures = glb = None
+                        return JobResult(task, outcome, None, None, 0.0, failed)
                     raise RenderError(
                         f"cannot render the pictures of '{task.target}' "
                         f"(MUJOCO_GL={os.environ.get('MUJOCO_GL', 'unset')}): "

@@ -90,6 +90,7 @@ def pages(
             r=d.report,
             task=d.task,
             pictures=d.pictures,
+            pictures_error=d.pictures_error,
             layout_error=d.layout_error,
             family=fam,
             atlas=page_of_family.get(d.task.family),

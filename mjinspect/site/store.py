@@ -46,6 +46,7 @@ class TaskMeta:
     layout_error: str | None = None  # the observation layout failed its verification
     error: str | None = None  # describe refused the task (one line); the report is absent
     pictures: PictureSet | None = None
+    pictures_error: str | None = None  # why the pictures could not be made (the env's step)
 
 
 @dataclass(frozen=True)

@@ -52,6 +52,8 @@ class Described:
     layout_error: str | None = None
     # why there is no report at all (describe refused the task, or it was not described yet)
     error: str | None = None
+    # why its pictures could not be made (the env's own step failed while animating)
+    pictures_error: str | None = None
 
 
 @dataclass(frozen=True)
