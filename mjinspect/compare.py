@@ -1,7 +1,7 @@
 """Comparing two task reports: observation layout index by index, reward terms, constructor kwargs.
 
 Works on two ``EnvReport`` objects (and, for kwargs, the two ``{name: value}`` maps of
-``mjinspect.constructor.constructor_kwargs``), so the site's v4-vs-v5 family pages and a ``diff``
+``mjinspect.constructor.constructor_kwargs``), so the site's version pages (v4 vs v5) and a ``diff``
 command can share it. It never touches mujoco.
 
 Observation rows are matched by what they read — ``(field, entity type, entity, component)`` —

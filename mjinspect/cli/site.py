@@ -23,8 +23,9 @@ from mjinspect.cli.common import fail
 from mjinspect.errors import UserError
 
 app = typer.Typer(
-    help="Write the documentation site (one page per task, v4-vs-v5 pages, benchmarks, the "
-    "paper's experiments) as a MkDocs-material project, and serve it locally.",
+    help="Write the documentation site — the atlas of MuJoCo tasks: a section per env family, "
+    "one page per task, version pages, an overview, benchmarks, the paper's findings judged — "
+    "as a MkDocs-material project, and serve it locally.",
     no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,
@@ -96,7 +97,12 @@ def build(
         bool, typer.Option("--pictures/--no-pictures", help="Render pictures, animations, GLB.")
     ] = True,
     families: Annotated[
-        bool, typer.Option("--families/--no-families", help="Write the v4-vs-v5 family pages.")
+        bool,
+        typer.Option(
+            "--families/--no-families",
+            help="Write the version pages (a task's older version against its newest: v4 vs "
+            "v5), describing the older version too.",
+        ),
     ] = True,
     jobs: Annotated[
         int | None,

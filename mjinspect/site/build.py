@@ -596,7 +596,8 @@ def build_site(
         out: the project directory.
         results: the run-records directory (a missing one means no runs yet).
         pictures: render pictures, animations and GLB files (False: pages say they were not).
-        families: write the v4-vs-v5 family pages (describing the other version too).
+        families: write the version pages (an older version against the newest, v4 vs v5),
+            describing the older version too.
         v4: add the v4 ids to the default targets.
         jobs: worker processes for describing and rendering (default: the usable cores).
         progress: called after each target is done.
