@@ -140,11 +140,12 @@ def takes_seed(env_id: str) -> bool:
     import inspect
 
     import gymnasium as gym
-
-    from mjinspect.targets import _creator
+    from gymnasium.envs.registration import load_env_creator
 
     try:
-        creator = _creator(gym.spec(env_id))
+        ep = gym.spec(env_id).entry_point
+        creator = load_env_creator(ep) if isinstance(ep, str) else ep
+        creator = creator.func if isinstance(creator, functools.partial) else creator
         parameter = inspect.signature(creator).parameters.get(SEED_KWARG)
     except Exception:  # noqa: BLE001 - unresolvable or not introspectable: no seed to give
         return False
