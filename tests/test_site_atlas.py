@@ -253,3 +253,19 @@ def test_the_stored_report_is_the_cache(tmp_path):
         site.build_site([ENV], out=out, results=tmp_path, pictures=False, families=False).described
         == 1
     )
+
+
+def test_the_index_links_only_pages_that_exist(pendulum):
+    from mjinspect.site.atlas import family_rows
+    from mjinspect.site.tasks import Described, Task
+
+    rows = (_row("Made-v1"), _row("Failed-v1"), _row("FailedDense-v1"))
+    kwargs = {"Made-v1": {}, "Failed-v1": {"reward_type": "sparse", "task": "other"}}
+    kwargs["FailedDense-v1"] = {"reward_type": "dense", "task": "other"}
+    atlas = plan_family("demo", "Demo", "pkg", rows, spec_kwargs=kwargs.__getitem__)
+    made = Described(Task("Made-v1", "Made-v1", "Made-v1", "env", "demo"), pendulum)
+    failed = Described(Task("Failed-v1", "Failed-v1", "Failed-v1", "env", "demo"), None, error="x")
+    page = family_rows(StoredFamily(atlas, {}), {"Made-v1": made, "Failed-v1": failed})
+    assert page.pages == {"Made-v1"}
+    dense = next(a for a in page.registered if a.row.id == "FailedDense-v1")
+    assert dense.page == "Failed-v1" and dense.page not in page.pages  # listed, not linked

@@ -259,6 +259,7 @@ class FamilyPage:
     versions: dict[str, str]
     rows: tuple[IndexRow, ...]
     registered: tuple[AtlasRow, ...]  # every id the family registers
+    pages: frozenset[str] = frozenset()  # the slugs that have a page (a report) on this site
 
 
 def observation_sizes(report: Any) -> str:
@@ -313,8 +314,15 @@ def family_rows(stored: Any, described: dict[str, Any]) -> FamilyPage:
             )
         )
     atlas = stored.atlas
+    pages = frozenset(r.task.slug for r in rows if r.described is not None and r.described.report)
     return FamilyPage(
-        atlas.name, atlas.title, atlas.package, dict(stored.versions), tuple(rows), atlas.rows
+        atlas.name,
+        atlas.title,
+        atlas.package,
+        dict(stored.versions),
+        tuple(rows),
+        atlas.rows,
+        pages,
     )
 
 
