@@ -73,6 +73,20 @@ def _serve(root: Path) -> Iterator[str]:
         thread.join(timeout=5)
 
 
+def mkdocs_html(out: Path, html: Path) -> Path:
+    """``mkdocs build --strict`` of the project ``out`` into ``html`` (asserted to succeed)."""
+    result = subprocess.run(
+        [sys.executable, "-m", "mkdocs", "build", "--strict", "-q", "-f", str(out / "mkdocs.yml")]
+        + ["-d", str(html)],
+        capture_output=True,
+        text=True,
+        env={"NO_MKDOCS_2_WARNING": "1", "PATH": "/usr/bin:/bin"},
+        check=False,
+    )
+    assert result.returncode == 0, result.stdout + result.stderr
+    return html
+
+
 @pytest.fixture(scope="module")
 def served(tmp_path_factory) -> Iterator[tuple[str, Path]]:
     root = tmp_path_factory.mktemp("browser")
@@ -87,17 +101,7 @@ def served(tmp_path_factory) -> Iterator[tuple[str, Path]]:
                             results_dir=results)  # fmt: skip
     bench.run_sweep(plan, command="test")
     site.build_site([ENV, str(evil)], out=out, results=results, families=False)
-    html = root / "html"
-    result = subprocess.run(
-        [sys.executable, "-m", "mkdocs", "build", "--strict", "-q", "-f", str(out / "mkdocs.yml")]
-        + ["-d", str(html)],
-        capture_output=True,
-        text=True,
-        env={"NO_MKDOCS_2_WARNING": "1", "PATH": "/usr/bin:/bin"},
-        check=False,
-    )
-    assert result.returncode == 0, result.stdout + result.stderr
-    with _serve(html) as url:
+    with _serve(mkdocs_html(out, root / "html")) as url:
         yield url, evil
 
 

@@ -10,8 +10,6 @@ again here (200 random steps) with its pictures, into a small site built with mk
 
 from __future__ import annotations
 
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
@@ -28,6 +26,7 @@ from tests.test_site_browser import (
     _serve,
     _wait,
     driver,
+    mkdocs_html,
 )
 from tests.test_site_browser import pytestmark as browser_marks
 
@@ -68,17 +67,7 @@ def family_site(tmp_path_factory):
     root = tmp_path_factory.mktemp("families")
     out = root / "site"
     site.build_site(targets, out=out, results=root / "none", families=False, steps=200)
-    html = root / "html"
-    result = subprocess.run(
-        [sys.executable, "-m", "mkdocs", "build", "--strict", "-q", "-f", str(out / "mkdocs.yml")]
-        + ["-d", str(html)],
-        capture_output=True,
-        text=True,
-        env={"NO_MKDOCS_2_WARNING": "1", "PATH": "/usr/bin:/bin"},
-        check=False,
-    )
-    assert result.returncode == 0, result.stdout + result.stderr
-    with _serve(html) as url:
+    with _serve(mkdocs_html(out, root / "html")) as url:
         yield url, out, dict(FIRST)
 
 

@@ -286,10 +286,12 @@ def _atlas_plan(out: Path, *, families: bool, only: Sequence[str] | None, write:
             continue
         plan.atlases.append(stored)
         limits = {(r.row.id, repr(sorted(r.row.kwargs.items()))): r.row for r in stored.atlas.rows}
+        pages = {r.page: r.row for r in stored.atlas.rows if r.relation == "page"}
         for t in stored.atlas.tasks:
             task = Task(t.env_id, t.slug, t.title, "env", fam.name, tuple(sorted(t.kwargs.items())))
             plan.tasks.append(task)
-            row = limits.get((t.env_id, repr(sorted(t.kwargs.items()))))
+            # the page's own row (its kwargs are the task's, without the seed it is described with)
+            row = pages.get(t.slug)
             plan.steps[t.slug] = _steps(row.max_episode_steps if row is not None else None)
             if here:
                 plan.here.add(t.slug)

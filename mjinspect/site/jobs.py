@@ -82,10 +82,6 @@ def describe_for_site(loaded: Any, *, steps: int, seed: int) -> Outcome:
         return Outcome(None, None, str(exc))
 
 
-def _one_line(exc: BaseException) -> str:
-    return " ".join(str(exc).split())
-
-
 def _in_env_step(exc: BaseException) -> bool:
     """Whether ``exc`` was raised inside the animation's env or physics step (the env's own
     code or MuJoCo's state checks), not by the renderer."""
@@ -102,7 +98,7 @@ def run_job(job: Job) -> JobResult:
     import warnings
 
     from mjinspect.site.pictures import plan_pictures
-    from mjinspect.targets import import_installed_packages, load
+    from mjinspect.targets import error_line, import_installed_packages, load
 
     start = time.perf_counter()
     import_installed_packages()  # a spawned worker has not registered the ecosystem's ids
@@ -126,7 +122,7 @@ def run_job(job: Job) -> JobResult:
                     render_pictures(loaded, pictures, Path(job.docs), job.settings)
                 except Exception as exc:  # noqa: BLE001 - GL and codec failures, in one line
                     if _in_env_step(exc):  # the env's physics, not the renderer: this task only
-                        failed = f"the env's step raised {type(exc).__name__}: {_one_line(exc)}"
+                        failed = f"the env's step raised {error_line(exc)}"
                         pictures = glb = None
                         return JobResult(task, outcome, None, None, 0.0, failed)
                     raise RenderError(
