@@ -309,7 +309,7 @@ def diff(
     Raises:
         UserError: either target or kwarg set is bad.
     """
-    from mjinspect.describe import describe
+    from mjinspect.inspection import describe
 
     sections = ("model", "observation", "action", "reward")
     a = describe(target_a, kwargs_a, steps=steps, seed=seed, sections=sections)

@@ -19,7 +19,7 @@ from gymnasium.envs.mujoco import MujocoEnv
 from gymnasium.spaces import Box
 
 from mjinspect.action import action_report
-from mjinspect.describe import describe_loaded
+from mjinspect.inspection import describe_loaded
 from mjinspect.model import model_report
 from mjinspect.naming import trn_obj
 from mjinspect.physics import find_physics

@@ -64,7 +64,7 @@ def test_align_rows_matches_by_source_not_index():
 def test_compare_reports_humanoid_drops_the_world_body(tmp_path):
     """v5 dropped Humanoid's world-body rows (Gymnasium#204): 376 → 348, nothing else."""
     from mjinspect.constructor import constructor_kwargs
-    from mjinspect.describe import describe_loaded
+    from mjinspect.inspection import describe_loaded
     from mjinspect.targets import load
 
     reports = {}

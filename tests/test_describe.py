@@ -1,11 +1,11 @@
-"""Tests of mjinspect.describe: the whole report of a target, section by section."""
+"""Tests of mjinspect.inspection: the whole report of a target, section by section."""
 
 from __future__ import annotations
 
 import mujoco
 import pytest
 
-from mjinspect.describe import SECTIONS, Section, describe, describe_loaded
+from mjinspect.inspection import SECTIONS, Section, describe, describe_loaded
 from mjinspect.report import EnvReport
 from mjinspect.targets import load
 from mjinspect.versions import versions

@@ -11,7 +11,7 @@ from conftest import BUILDABLE
 from typer.testing import CliRunner
 
 from mjinspect.cli import app
-from mjinspect.describe import describe
+from mjinspect.inspection import describe
 from mjinspect.render.jsonout import describe_json
 from mjinspect.render.markdown import describe_markdown
 from mjinspect.render.terminal import render

@@ -17,7 +17,7 @@ import mujoco
 import pytest
 from conftest import HtmlTables, to_html
 
-from mjinspect.describe import describe
+from mjinspect.inspection import describe
 from mjinspect.render import fmt
 from mjinspect.render.markdown import describe_markdown, environment, render
 

@@ -8,7 +8,7 @@ import re
 import pytest
 from rich.console import Console
 
-from mjinspect.describe import describe
+from mjinspect.inspection import describe
 from mjinspect.render.terminal import SHORT_CELL, fit_columns, obs_table, render
 
 

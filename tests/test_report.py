@@ -13,7 +13,7 @@ import pytest
 from conftest import obs_row
 
 from mjinspect import report
-from mjinspect.describe import describe
+from mjinspect.inspection import describe
 from mjinspect.render.jsonout import describe_json
 from mjinspect.report import Minus, Target, TermStats, to_jsonable
 

@@ -333,7 +333,7 @@ def test_rebuild_with_nothing_changed_does_nothing(built):
 _IMPORTS_OF_DESCRIBE = """
 import pathlib, sys
 import mjinspect
-from mjinspect.describe import describe
+from mjinspect.inspection import describe
 describe("InvertedPendulum-v5", steps=20)
 describe(sys.argv[1], steps=20)
 root = pathlib.Path(mjinspect.__file__).resolve().parent
@@ -355,7 +355,9 @@ def test_the_report_cache_key_hashes_the_source_of_what_describe_imports(tmp_pat
         [sys.executable, "-c", _IMPORTS_OF_DESCRIBE, str(model)],
         check=True, capture_output=True, text=True,
     ).stdout.split()  # fmt: skip
-    assert sorted(out) == sorted(INTROSPECTION_MODULES)
+    # __init__.py holds the lazy public API and __version__ (hashed through versions()) only
+    assert "__init__.py" in out
+    assert sorted(set(out) - {"__init__.py"}) == sorted(INTROSPECTION_MODULES)
 
 
 def test_check_passes_then_fails_on_a_stale_page(built, tmp_path):

@@ -16,8 +16,8 @@ import warnings
 import gymnasium as gym
 import pytest
 
-from mjinspect.describe import describe
 from mjinspect.errors import UserError
+from mjinspect.inspection import describe
 from mjinspect.render.markdown import render
 from mjinspect.report import ActionEffect, EnvReport, ObsRow
 from mjinspect.site.overview import ALL_TASKS, NO_FAMILY, Overview, overview

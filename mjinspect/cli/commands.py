@@ -112,8 +112,8 @@ def describe(
 ) -> None:
     """Describe a task: body tree, joints, actuators, tendons, sensors, options and, for an env, the verified observation layout, action layout, reward terms and rollout statistics."""  # noqa: E501
     with user_errors():
-        from mjinspect.describe import SECTIONS, Section
-        from mjinspect.describe import describe as run_describe
+        from mjinspect.inspection import SECTIONS, Section
+        from mjinspect.inspection import describe as run_describe
         from mjinspect.render.markdown import describe_markdown
         from mjinspect.render.terminal import render
 

@@ -22,13 +22,14 @@ from mjinspect.digest import digest
 
 # The modules whose code decides what a report contains: those `describe` imports (its cache key
 # hashes their source; tests/test_site.py checks this list against a real describe's imports).
+# The package's ``__init__.py`` is left out: it only re-exports the public API, lazily, and holds
+# ``__version__``, which the key has through `mjinspect.versions.versions`.
 INTROSPECTION_MODULES = (
-    "__init__.py",
     "action.py",
     "constructor.py",
-    "describe.py",
     "errors.py",
     "families.py",
+    "inspection.py",
     "installed.py",
     "model.py",
     "naming.py",
@@ -116,7 +117,7 @@ def report_key(
 ) -> str:
     """The cache key of a target's described report (``model_hash``: its compiled model's, or
     an env id's `registration_hash`)."""
-    from mjinspect.describe import SECTIONS
+    from mjinspect.inspection import SECTIONS
 
     return _key(target, model_hash, code, kwargs, steps=steps, seed=seed, sections=list(SECTIONS))
 

@@ -61,8 +61,8 @@ class RenderError(UserError):
 def describe_for_site(loaded: Any, *, steps: int, seed: int) -> Outcome:
     """Every section; without the observation layout (and saying why) when it fails to verify;
     no report at all (and saying why) when describe refuses the task."""
-    from mjinspect.describe import SECTIONS, Section, describe_loaded
     from mjinspect.errors import LayoutError
+    from mjinspect.inspection import SECTIONS, Section, describe_loaded
 
     images = camera_images(loaded)
     if images:  # describe would refuse its observation after a rollout that renders every step

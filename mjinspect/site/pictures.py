@@ -112,10 +112,10 @@ def camera_images(loaded: Any) -> str | None:
 def control_substeps(loaded: Any, seed: int) -> int:
     """MuJoCo steps one ``env.step`` of ``loaded`` makes (``frame_skip``, Fetch's ``n_substeps``,
     dm_control's control timestep over the physics timestep), counted on one real step as
-    `mjinspect.describe` counts it for the report's ``target.substeps``; the env is reset with
+    `mjinspect.inspection` counts it for the report's ``target.substeps``; the env is reset with
     ``seed`` afterwards. Falls back to the env's ``frame_skip`` (else 1) when its step raises or
     makes no MuJoCo step it can count."""
-    from mjinspect.describe import env_substeps
+    from mjinspect.inspection import env_substeps
 
     counted = env_substeps(loaded, seed) or 0
     return counted if counted > 0 else loaded.frame_skip or 1
