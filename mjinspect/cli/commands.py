@@ -7,8 +7,10 @@ Each is a thin wrapper: it parses its options, calls the library and hands the r
 from __future__ import annotations
 
 import contextlib
+import json
 import sys
 from collections.abc import Callable, Iterator
+from enum import StrEnum
 from typing import Annotated
 
 import typer
@@ -21,6 +23,7 @@ from mjinspect.cli.common import (
     OutputOpt,
     TargetArg,
     check_output,
+    emit,
     emit_as,
     prepare,
     user_errors,
@@ -135,6 +138,16 @@ def describe(
         )
 
 
+class ObsFormat(StrEnum):
+    """The output formats of ``obs``: the inspecting ones, CSV and bare column names."""
+
+    rich = "rich"
+    markdown = "markdown"
+    json = "json"
+    csv = "csv"
+    names = "names"
+
+
 def obs(
     target: TargetArg,
     index: Annotated[
@@ -142,46 +155,74 @@ def obs(
     ] = None,
     kw: KwOpt = None,
     imports: ImportOpt = None,
-    fmt: FormatOpt = Format.rich,
+    fmt: Annotated[
+        ObsFormat,
+        typer.Option(
+            "--format",
+            "-f",
+            help="rich table, markdown (one line per index), json (rows with names), csv "
+            "(one record per column) or names (one column name per line).",
+        ),
+    ] = ObsFormat.rich,
+    output: OutputOpt = None,
     steps: Annotated[
         int, typer.Option(min=1, help="Random steps for the dead-index check.")
     ] = 1_000,
     seed: Annotated[int, typer.Option(help="Seed of that rollout.")] = 0,
+    no_cache: Annotated[
+        bool, typer.Option("--no-cache", help="Derive the layout afresh; keep nothing.")
+    ] = False,
 ) -> None:
-    """Explain observation indices in one line each, e.g. obs[27] = clip(cfrc_ext[1].torque_x, -1, 1) — body torso, N·m."""  # noqa: E501
+    """Explain observation indices in one line each, e.g. obs[27] = clip(cfrc_ext[1].torque_x, -1, 1) — body torso, N·m; or print the named columns as CSV, JSON or names (the names mjinspect.layout(env).names gives)."""  # noqa: E501
     with user_errors():
-        from mjinspect.observation import observation_report
+        from mjinspect.api import layout
         from mjinspect.render.explain import explain
         from mjinspect.render.terminal import obs_table
-        from mjinspect.stats import rollout_stats
+        from mjinspect.report import to_jsonable
         from mjinspect.targets import load
 
+        check_output(output)
         loaded = load(target, prepare(kw, imports))
         if loaded.env is None:
             raise UserError(
                 f"'{target}' is a model file: it has no observation; give a registered env id"
             )
         try:
-            stats = rollout_stats(loaded.env, steps=steps, seed=seed)
-            report = observation_report(loaded.env, stats=stats, seed=seed)
+            lay = layout(loaded.env, steps=steps, seed=seed, cache=not no_cache)
+            rows = lay.rows  # runs the dead-index rollout (on a copy of the env)
         finally:
             loaded.close()
-        rows = list(report.rows)
+        chosen = list(range(lay.size))
         if index:
-            bad = [i for i in index if not 0 <= i < report.size]
+            bad = [i for i in index if not 0 <= i < lay.size]
             if bad:
                 raise UserError(
                     f"observation index {bad[0]} is out of range: '{target}' has indices "
-                    f"0..{report.size - 1}"
+                    f"0..{lay.size - 1}"
                 )
-            rows = [report.rows[i] for i in index]
-        title = f"{target}: observation layout ({report.size})"
+            chosen = list(index)
+        if fmt is ObsFormat.csv:
+            emit(lay.take(chosen).to_csv() if index else lay.to_csv(), output)
+            return
+        if fmt is ObsFormat.names:
+            emit("".join(lay.names[i] + "\n" for i in chosen), output)
+            return
+        if fmt is ObsFormat.json:
+            records = [
+                {"flat_index": i, "name": lay.names[i], **to_jsonable(rows[i])} for i in chosen
+            ]
+            emit(json.dumps(records, indent=2, ensure_ascii=False) + "\n", output)
+            return
+        picked = [rows[i] for i in chosen]
+        names = [lay.names[i] for i in chosen]
+        title = f"{target}: observation layout ({lay.size})"
         emit_as(
             # the one-line explanations are what a list of indices asks for, in any text format
-            Format.markdown if index and fmt is Format.rich else fmt,
-            rows,
-            markdown=lambda: "".join(explain(r) + "\n" for r in rows),
-            rich=lambda console: console.print(obs_table(rows, title=title)),
+            Format.markdown if index or fmt is ObsFormat.markdown else Format.rich,
+            picked,
+            markdown=lambda: "".join(explain(r) + "\n" for r in picked),
+            rich=lambda console: console.print(obs_table(picked, title=title, names=names)),
+            output=output,
         )
 
 

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import re
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 
 from rich.cells import cell_len
 from rich.console import Console, Group, RenderableType
@@ -280,8 +280,13 @@ def obs_table(
     *,
     title: str = "Observation layout",
     stats: tuple[tuple[float, ...], tuple[float, ...]] | None = None,
+    names: Sequence[str] | None = None,
 ) -> Table:
+    """The observation layout as a table; ``names``: the rows' column names
+    (`mjinspect.columns`), shown beside the index when given."""
     columns = ["index", "field[element]", "entity", "component", "transform", "unit", "dead"]
+    if names is not None:
+        columns.insert(1, "name")
     if stats is not None:
         columns += ["mean", "std"]
     t = _table(title, *columns)
@@ -300,6 +305,8 @@ def obs_table(
             escape(row.unit),
             "[yellow]dead[/]" if row.dead else "",
         ]
+        if names is not None:
+            cells.insert(1, escape(names[position]))
         if stats is not None:
             cells += [num(stats[0][position]), num(stats[1][position])]
         t.add_row(*cells)

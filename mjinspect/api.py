@@ -1,0 +1,368 @@
+"""The public entry points behind ``mjinspect.describe`` and ``mjinspect.layout``, and their cache.
+
+Both cache what they derive on disk (``$XDG_CACHE_HOME/mjinspect/reports`` and ``…/layouts``,
+by default under ``~/.cache``; ``cache=<dir>`` picks another directory, ``cache=False`` none),
+keyed on the compiled model (`mjinspect.model.model_digest`), the env's class, registration and
+constructor kwargs in use, the observation space, the versions of mjinspect, MuJoCo, Gymnasium,
+NumPy and the env's package, and the source of mjinspect's introspection modules. A cached layout
+is checked again against the live env on two random states before it is used; one that does not
+rebuild the observation is derived again.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import copy
+import functools
+import json
+import warnings
+from collections.abc import Callable, Collection
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from mjinspect.columns import Layout
+from mjinspect.report import EnvReport, ObservationReport
+
+__all__ = ["describe", "layout"]
+
+CacheArg = bool | str | Path
+
+
+def _cache_dir(cache: CacheArg, name: str) -> Path | None:
+    if cache is False:
+        return None
+    if cache is True:
+        from mjinspect.installed import cache_dir
+
+        return cache_dir(name)
+    return Path(cache) / name
+
+
+@functools.cache
+def _code() -> str:
+    from mjinspect.site.cache import introspection_digest
+
+    return introspection_digest()
+
+
+def _read(path: Path) -> Any | None:
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+
+
+def _write(path: Path, value: Any) -> None:
+    from mjinspect.atomic import atomic_write_text
+    from mjinspect.errors import UserError
+
+    # an unwritable cache only costs the next call its time
+    with contextlib.suppress(UserError):
+        atomic_write_text(path, json.dumps(value, allow_nan=False, separators=(",", ":")))
+
+
+def _env_identity(env: gym.Env) -> dict[str, Any]:
+    """What, beside the compiled model, decides an env's observation: its class, registration,
+    constructor kwargs in use and observation space."""
+    from mjinspect.constructor import constructor_kwargs, plain
+    from mjinspect.families import package_versions
+
+    inner = env.unwrapped
+    spec = inner.spec
+    return {
+        "class": f"{type(inner).__module__}.{type(inner).__qualname__}",
+        "spec": None if spec is None else spec.id,
+        "spec_kwargs": {} if spec is None else plain(dict(spec.kwargs)),
+        "constructor": constructor_kwargs(inner),
+        "space": repr(inner.observation_space),
+        "packages": package_versions(spec),
+    }
+
+
+# --------------------------------------------------------------------------- describe
+
+
+def describe(
+    target: str,
+    *,
+    kwargs: dict[str, Any] | None = None,
+    steps: int = 1_000,
+    seed: int = 0,
+    sections: Collection[str] | None = None,
+    cache: CacheArg = True,
+) -> EnvReport:
+    """Describe a task: an env id (with constructor ``kwargs``) or an MJCF/URDF file.
+
+    The report holds the model (bodies, joints, actuators in action order, tendons, sensors,
+    options) and, for an env, the verified observation layout, the action layout, the reward
+    terms and the statistics of a seeded random-policy rollout — what ``mjinspect describe``
+    prints.
+
+    Args:
+        target: a registered env id (``"Ant-v5"``, ``"dm_control/cheetah-run-v0"`` once
+            ``shimmy`` is imported) or a model file path.
+        kwargs: the env's constructor kwargs (``{"use_contact_forces": True}``).
+        steps: random-policy steps for the statistics and the reward check.
+        seed: the seed of that rollout and of the reset states.
+        sections: which parts to compute besides the model (``"observation"``, ``"action"``,
+            ``"reward"``, ``"stats"``); None: all.
+        cache: True to reuse (and keep) reports in mjinspect's cache directory, a directory to
+            use instead, False to describe afresh and keep nothing.
+
+    Returns:
+        The `EnvReport`; ``mjinspect.render.markdown.describe_markdown(report)`` renders it,
+        ``mjinspect.report.to_jsonable(report)`` is the JSON of ``describe --format json``.
+
+    Example:
+        >>> report = mjinspect.describe("Ant-v4")
+        >>> report.observation.size, report.model.counts.nu
+        (27, 8)
+
+    Raises:
+        UserError: an unknown id, a bad kwarg, a file MuJoCo cannot compile (one line; a
+            subclass of ``Exception``).
+        ValueError: a section name that is not one.
+    """
+    from mjinspect.digest import digest
+    from mjinspect.inspection import SECTIONS, _sections, describe_loaded
+    from mjinspect.model import model_digest
+    from mjinspect.report import from_jsonable, to_jsonable
+    from mjinspect.targets import load
+    from mjinspect.versions import versions
+
+    chosen = tuple(sorted(_sections(SECTIONS if sections is None else sections)))
+    loaded = load(target, dict(kwargs or {}))
+    try:
+        folder = _cache_dir(cache, "reports")
+        path = None
+        if folder is not None:
+            key = digest(
+                {
+                    "target": target,
+                    "kwargs": dict(kwargs or {}),
+                    "model": model_digest(loaded.model),
+                    "env": None if loaded.env is None else _env_identity(loaded.env),
+                    "versions": versions(),
+                    "code": _code(),
+                    "steps": steps,
+                    "seed": seed,
+                    "sections": list(chosen),
+                }
+            )
+            path = folder / f"{key}.json"
+            data = _read(path)
+            if data is not None:
+                with contextlib.suppress(TypeError, ValueError, KeyError):
+                    return from_jsonable(EnvReport, data)
+        report = describe_loaded(loaded, steps=steps, seed=seed, sections=chosen)
+    finally:
+        loaded.close()
+    if path is not None:
+        _write(path, to_jsonable(report))
+    return report
+
+
+# --------------------------------------------------------------------------- layout
+
+
+def _chain(env: gym.Env) -> list[gym.Env]:
+    """The wrappers around ``env``'s unwrapped env, outermost first."""
+    out = []
+    e: Any = env
+    while isinstance(e, gym.Wrapper):
+        out.append(e)
+        e = e.env
+    return out
+
+
+def _flat_size(space: gym.Space) -> int:
+    return int(gym.spaces.flatdim(space))
+
+
+def _dead_maker(env: gym.Env, steps: int, seed: int) -> Callable[[], np.ndarray]:
+    """A function that runs the dead-column rollout on a copy of ``env``'s unwrapped env (a
+    fresh build from its registration, else a deep copy taken now), never on ``env`` itself."""
+    from mjinspect.constructor import max_episode_steps
+    from mjinspect.stats import rollout_stats
+
+    inner = env.unwrapped
+    spec = inner.spec
+    if spec is not None:
+
+        def build() -> gym.Env:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                return gym.make(spec)
+
+    else:
+        try:
+            twin = copy.deepcopy(inner)
+        except Exception as exc:  # noqa: BLE001 - the env holds something that does not copy
+            problem = f"{type(exc).__name__}: {exc}"
+
+            def fail() -> np.ndarray:
+                raise ValueError(
+                    f"cannot tell the dead columns: the env has no registration to build a copy "
+                    f"from and does not deep-copy ({problem}); register it and make it with "
+                    "gymnasium.make"
+                )
+
+            return fail
+        limit = max_episode_steps(env)
+
+        def build() -> gym.Env:
+            made = copy.deepcopy(twin)
+            return gym.wrappers.TimeLimit(made, limit) if limit else made
+
+    def run() -> np.ndarray:
+        copy_ = build()
+        try:
+            stats = rollout_stats(copy_, steps=steps, seed=seed)
+        finally:
+            copy_.close()
+        return np.asarray(stats.min) == np.asarray(stats.max)
+
+    return run
+
+
+def _base_layout(env: gym.Env, *, steps: int, seed: int, cache: CacheArg, target: str) -> Layout:
+    """The layout of ``env.unwrapped``'s own observation, from the cache when it still holds."""
+    from mjinspect.digest import digest
+    from mjinspect.model import model_digest
+    from mjinspect.observation import observation_report
+    from mjinspect.observation.verify import check_layout
+    from mjinspect.physics import find_physics
+    from mjinspect.report import from_jsonable, to_jsonable
+    from mjinspect.versions import versions
+
+    inner = env.unwrapped
+    physics = find_physics(inner)
+    if physics is None:
+        raise ValueError(
+            f"{type(inner).__name__} holds no MjModel and MjData: mjinspect lays out the "
+            "observations of MuJoCo envs"
+        )
+    folder = _cache_dir(cache, "layouts")
+    path = None
+    report: ObservationReport | None = None
+    dead: np.ndarray | None = None
+    if folder is not None:
+        key = digest(
+            {
+                "model": model_digest(physics.model),
+                "env": _env_identity(inner),
+                "versions": versions(),
+                "code": _code(),
+                "steps": steps,
+                "seed": seed,
+            }
+        )
+        path = folder / f"{key}.json"
+        data = _read(path)
+        if data is not None:
+            with contextlib.suppress(TypeError, ValueError, KeyError):
+                cached = from_jsonable(ObservationReport, data["report"])
+                # still the env's observation? rebuilt on two random states, or derived again
+                if check_layout(inner, cached.rows, states=2, seed=seed).within.all():
+                    report = cached
+                    if data.get("dead") is not None:
+                        dead = np.asarray(data["dead"], dtype=bool)
+    if report is None:
+        report = observation_report(inner, seed=seed)
+        if path is not None:
+            _write(path, {"report": to_jsonable(report), "dead": None})
+    if dead is not None:
+        return Layout.from_report(report, target=target, dead=dead)
+    run = _dead_maker(env, steps, seed)
+
+    def dead_and_keep() -> np.ndarray:
+        mask = run()
+        if path is not None:
+            _write(path, {"report": to_jsonable(report), "dead": mask.tolist()})
+        return mask
+
+    return Layout.from_report(report, target=target, dead=dead_and_keep)
+
+
+def layout(
+    env_or_id: gym.Env | Any | str,
+    *,
+    kwargs: dict[str, Any] | None = None,
+    steps: int = 1_000,
+    seed: int = 0,
+    cache: CacheArg = True,
+) -> Layout:
+    """The named, verified observation columns of an env (or of an env id, built for the call).
+
+    ``layout(env).names[i]`` names index ``i`` of the flattened observation (``qpos.rootz``,
+    ``cfrc_ext.torso.torque_x``, ``desired_goal.x`` …; see `mjinspect.columns`). The layout of
+    a wrapped env is true of what the wrapper returns: mjinspect's own wrappers
+    (`mjinspect.wrappers`) select or regroup columns, and any other wrapper that keeps the
+    observation's flat size (``TimeLimit``, ``NormalizeObservation``, ``FlattenObservation`` of a
+    ``Dict``) leaves the names as they are. A ``SyncVectorEnv`` has its envs' layout (columns are
+    the last axis of its batches).
+
+    The env itself is not stepped or reset: probing restores its ``MjData`` exactly, and the
+    rollout that tells the dead columns (``layout.dead``, ``select(dead=…)``) runs on a copy,
+    the first time they are asked for.
+
+    Args:
+        env_or_id: a Gymnasium env (wrapped or not) or a registered id.
+        kwargs: constructor kwargs, for an id only.
+        steps: random-policy steps of the dead-column rollout (as ``mjinspect obs --steps``).
+        seed: the seed of the probe's random states and of that rollout.
+        cache: True to reuse layouts in mjinspect's cache directory, a directory to use
+            instead, False for none.
+
+    Example:
+        >>> import mjinspect
+        >>> mjinspect.layout("HalfCheetah-v5").names[:3]
+        ('qpos.rootz', 'qpos.rooty', 'qpos.bthigh')
+
+    Raises:
+        ValueError: kwargs given with an env; an env with no MuJoCo physics; a wrapper that
+            changes the observation's size in a way mjinspect cannot follow.
+        UserError: an unknown id or a bad kwarg (one line).
+        LayoutError: an observation mjinspect cannot lay out (camera images …).
+    """
+    if isinstance(env_or_id, str):
+        from mjinspect.targets import load_env
+
+        built = load_env(env_or_id, dict(kwargs or {}))
+        try:
+            return layout(built, steps=steps, seed=seed, cache=cache)
+        finally:
+            built.close()
+    if kwargs:
+        raise ValueError("kwargs apply to an env id; this env is already built with its own")
+    env = env_or_id
+    if isinstance(env, gym.vector.VectorEnv):
+        envs = getattr(env, "envs", None)
+        if not envs:
+            raise ValueError(
+                f"{type(env).__name__} keeps its envs in other processes: give layout() the id "
+                "and kwargs, or one env made the same way"
+            )
+        return layout(envs[0], steps=steps, seed=seed, cache=cache)
+    if not isinstance(env, gym.Env):
+        raise ValueError(f"layout() takes a Gymnasium env or an env id, not {type(env).__name__}")
+    target = (
+        env.unwrapped.spec.id if env.unwrapped.spec is not None else type(env.unwrapped).__name__
+    )
+    lay = _base_layout(env, steps=steps, seed=seed, cache=cache, target=target)
+    for wrapper in reversed(_chain(env)):
+        follow = getattr(wrapper, "mjinspect_layout", None)
+        if callable(follow):
+            lay = follow(lay)
+            continue
+        size = _flat_size(wrapper.observation_space)
+        if size != lay.size:
+            raise ValueError(
+                f"{type(wrapper).__name__} changes the observation from {lay.size} to {size} "
+                "values, which mjinspect cannot name; apply mjinspect.wrappers outside it or "
+                "call layout() on the env inside it"
+            )
+    return lay

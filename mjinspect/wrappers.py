@@ -1,0 +1,252 @@
+"""Gymnasium wrappers that name or select observation columns, by what they read.
+
+- `SelectObservation` keeps (or drops) columns of the flattened observation, chosen by name,
+  field, entity, Dict key, index or deadness: ``SelectObservation(env, drop="cfrc_ext")``.
+- `NamedObservation` returns the observation as a ``Dict`` of named groups (``{"qpos": …,
+  "qvel": …}``), or leaves it flat and puts the column names in ``info``.
+
+Both have a correct ``observation_space``, pass ``gymnasium.utils.env_checker.check_env``, work
+inside ``gymnasium.vector`` envs and keep `mjinspect.layout` true of what they return:
+``layout(SelectObservation(env, …)).names`` are the names of the columns kept.
+
+Example:
+    >>> import gymnasium as gym
+    >>> from mjinspect.wrappers import SelectObservation
+    >>> env = SelectObservation(gym.make("Ant-v5"), drop="cfrc_ext")
+    >>> env.observation_space.shape
+    (27,)
+"""
+
+from __future__ import annotations
+
+from collections import OrderedDict
+from collections.abc import Mapping, Sequence
+from typing import Any, SupportsFloat
+
+import gymnasium as gym
+import numpy as np
+
+from mjinspect.columns import Layout
+
+__all__ = ["NamedObservation", "SelectObservation"]
+
+Columns = str | int | Sequence[str | int] | Mapping[str, Any] | np.ndarray
+
+
+def _flatten(space: gym.Space, obs: Any) -> np.ndarray:
+    if isinstance(space, gym.spaces.Box):
+        return np.asarray(obs).reshape(-1)
+    return np.asarray(gym.spaces.flatten(space, obs))
+
+
+def columns_mask(lay: Layout, columns: Columns) -> np.ndarray:
+    """The columns ``columns`` names, as a boolean mask over ``lay``.
+
+    ``columns`` is a string (a column name, a dotted prefix of names — ``"cfrc_ext"``,
+    ``"cfrc_ext.torso"``, a Dict key ``"observation"`` — or an ``fnmatch`` pattern
+    ``"*.torque_x"``), an index, a sequence of those, a boolean mask or index array, or a mapping
+    of `Layout.select` criteria (``{"field": "cfrc_ext"}``, ``{"dead": True}``).
+
+    Raises:
+        ValueError: something no column matches (the message names what exists).
+    """
+    if isinstance(columns, Mapping):
+        m = lay.mask(**dict(columns))
+        if not m.any():
+            lay.select(**dict(columns))  # raises, naming the criteria
+        return m
+    if isinstance(columns, np.ndarray) and columns.dtype == bool:
+        if columns.shape != (lay.size,):
+            raise ValueError(f"mask: shape {columns.shape}, the layout has ({lay.size},) columns")
+        return columns.copy()
+    items = [columns] if isinstance(columns, (str, int, np.integer)) else list(columns)
+    if not items:
+        raise ValueError("no columns given: name at least one (a name, prefix, pattern or index)")
+    m = np.zeros(lay.size, dtype=bool)
+    names = lay.names
+    for item in items:
+        if isinstance(item, (int, np.integer)):
+            i = int(item)
+            if not -lay.size <= i < lay.size:
+                raise ValueError(
+                    f"observation index {i} is out of range: this layout has indices "
+                    f"0..{lay.size - 1}"
+                )
+            m[i] = True
+            continue
+        if not isinstance(item, str):
+            raise ValueError(f"columns: {item!r} is neither a name, a pattern nor an index")
+        hit = np.fromiter(
+            (n == item or n.startswith(item + ".") for n in names), dtype=bool, count=lay.size
+        )
+        if not hit.any():
+            hit = lay.mask(name=item)  # a pattern; raises naming close names when none match
+        m |= hit
+    return m
+
+
+class SelectObservation(
+    gym.ObservationWrapper[np.ndarray, Any, Any], gym.utils.RecordConstructorArgs
+):
+    """The columns of the flattened observation chosen by ``keep`` or ``drop`` (exactly one),
+    as one ``Box`` in the observation's order.
+
+    Args:
+        env: a MuJoCo env (wrapped or not; a ``Dict`` observation is flattened first).
+        keep: the columns to keep (see `columns_mask`: names, prefixes such as ``"qpos"``,
+            patterns, indices, a mask, or ``{"field": …, "dead": …}`` criteria).
+        drop: the columns to leave out, given the same ways (``"cfrc_ext"``,
+            ``{"dead": True}``).
+        layout: the env's `mjinspect.Layout`, when you have it already.
+
+    Raises:
+        ValueError: both or neither of ``keep``/``drop``; columns that do not exist; a selection
+            that keeps nothing.
+    """
+
+    def __init__(
+        self,
+        env: gym.Env,
+        keep: Columns | None = None,
+        drop: Columns | None = None,
+        *,
+        layout: Layout | None = None,
+    ) -> None:
+        if (keep is None) == (drop is None):
+            raise ValueError("SelectObservation: give exactly one of keep= and drop=")
+        gym.utils.RecordConstructorArgs.__init__(self, keep=keep, drop=drop)
+        gym.ObservationWrapper.__init__(self, env)
+        if layout is None:
+            from mjinspect.api import layout as make_layout
+
+            layout = make_layout(env)
+        inner = env.observation_space
+        if layout.size != gym.spaces.flatdim(inner):
+            raise ValueError(
+                f"layout: {layout.size} columns, the env's observation has "
+                f"{gym.spaces.flatdim(inner)}"
+            )
+        chosen = columns_mask(layout, keep if keep is not None else drop)  # type: ignore[arg-type]
+        if drop is not None:
+            chosen = ~chosen
+        if not chosen.any():
+            raise ValueError("SelectObservation: the selection leaves no column")
+        self.indices = np.flatnonzero(chosen).astype(np.int64)
+        self._inner_space = inner
+        self._layout = layout.take(self.indices)
+        lo, hi = int(self.indices[0]), int(self.indices[-1]) + 1
+        self._slice = slice(lo, hi) if hi - lo == len(self.indices) else None
+        flat = gym.spaces.flatten_space(inner)
+        assert isinstance(flat, gym.spaces.Box)
+        self.observation_space = gym.spaces.Box(
+            low=flat.low[self.indices],
+            high=flat.high[self.indices],
+            dtype=flat.dtype,
+        )
+
+    def observation(self, observation: Any) -> np.ndarray:
+        flat = _flatten(self._inner_space, observation)
+        if self._slice is not None:
+            return flat[self._slice].copy()
+        return flat.take(self.indices)
+
+    def mjinspect_layout(self, inner: Layout) -> Layout:
+        """The layout of what this wrapper returns, given the layout of what it wraps."""
+        return inner.take(self.indices)
+
+    @property
+    def layout(self) -> Layout:
+        """The layout of the selected columns."""
+        return self._layout
+
+
+class NamedObservation(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstructorArgs):
+    """The observation with its columns named.
+
+    ``as_dict=True`` (the default): a ``Dict`` observation of the contiguous groups of
+    `mjinspect.Layout.slices` (``by="field"``: ``{"qpos": …, "qvel": …, "cfrc_ext": …}``;
+    ``by="entity"``: ``{"qpos.root": …, "cfrc_ext.torso": …}``), in the observation's order, so
+    flattening it gives back the flat observation. ``as_dict=False``: the flat observation (a
+    ``Dict`` one flattened) with ``info["observation_names"]``, the names of its columns, in
+    every ``reset`` and ``step`` info.
+
+    Args:
+        env: a MuJoCo env (wrapped or not).
+        as_dict: the observation as named groups, or flat with the names in ``info``.
+        by: how `Layout.slices` groups the columns (``field``, ``entity`` or ``key``).
+        layout: the env's `mjinspect.Layout`, when you have it already.
+    """
+
+    INFO_KEY = "observation_names"
+
+    def __init__(
+        self,
+        env: gym.Env,
+        *,
+        as_dict: bool = True,
+        by: str = "field",
+        layout: Layout | None = None,
+    ) -> None:
+        gym.utils.RecordConstructorArgs.__init__(self, as_dict=as_dict, by=by)
+        gym.Wrapper.__init__(self, env)
+        if layout is None:
+            from mjinspect.api import layout as make_layout
+
+            layout = make_layout(env)
+        inner = env.observation_space
+        if layout.size != gym.spaces.flatdim(inner):
+            raise ValueError(
+                f"layout: {layout.size} columns, the env's observation has "
+                f"{gym.spaces.flatdim(inner)}"
+            )
+        self._inner_space = inner
+        self._layout = layout
+        self.as_dict = as_dict
+        flat = gym.spaces.flatten_space(inner)
+        assert isinstance(flat, gym.spaces.Box)
+        if as_dict:
+            self.groups = layout.slices(by)
+            self.observation_space = gym.spaces.Dict(
+                OrderedDict(
+                    (
+                        g.name,
+                        gym.spaces.Box(
+                            low=flat.low[g.slice], high=flat.high[g.slice], dtype=flat.dtype
+                        ),
+                    )
+                    for g in self.groups
+                )
+            )
+        else:
+            self.groups = ()
+            self.observation_space = flat
+        self.names = layout.names
+
+    def _observe(self, observation: Any) -> Any:
+        flat = _flatten(self._inner_space, observation)
+        if not self.as_dict:
+            return flat
+        return OrderedDict((g.name, flat[g.slice]) for g in self.groups)
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[Any, dict[str, Any]]:
+        obs, info = self.env.reset(seed=seed, options=options)
+        if not self.as_dict:
+            info[self.INFO_KEY] = self.names
+        return self._observe(obs), info
+
+    def step(self, action: Any) -> tuple[Any, SupportsFloat, bool, bool, dict[str, Any]]:
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        if not self.as_dict:
+            info[self.INFO_KEY] = self.names
+        return self._observe(obs), reward, terminated, truncated, info
+
+    def mjinspect_layout(self, inner: Layout) -> Layout:
+        """The layout of this wrapper's flattened observation: the wrapped one's (the groups are
+        in its order)."""
+        return inner
+
+    @property
+    def layout(self) -> Layout:
+        return self._layout
