@@ -1,7 +1,8 @@
 """The public entry points behind ``mjinspect.describe`` and ``mjinspect.layout``, and their cache.
 
 Both cache what they derive on disk (``$XDG_CACHE_HOME/mjinspect/reports`` and ``…/layouts``,
-by default under ``~/.cache``; ``cache=<dir>`` picks another directory, ``cache=False`` none),
+by default under ``~/.cache``, or under ``$MJINSPECT_CACHE_DIR`` when it is set; ``cache=<dir>``
+picks another directory, ``cache=False`` none),
 keyed on the compiled model (`mjinspect.model.model_digest`), the env's class, registration and
 constructor kwargs in use, the observation space, the versions of mjinspect, MuJoCo, Gymnasium,
 NumPy and the env's package, and the source of mjinspect's introspection modules. A cached layout
@@ -15,6 +16,7 @@ import contextlib
 import copy
 import functools
 import json
+import os
 import warnings
 from collections.abc import Callable, Collection
 from pathlib import Path
@@ -35,6 +37,9 @@ def _cache_dir(cache: CacheArg, name: str) -> Path | None:
     if cache is False:
         return None
     if cache is True:
+        root = os.environ.get("MJINSPECT_CACHE_DIR")
+        if root:
+            return Path(root) / name
         from mjinspect.installed import cache_dir
 
         return cache_dir(name)
@@ -82,6 +87,22 @@ def _env_identity(env: gym.Env) -> dict[str, Any]:
     }
 
 
+def _register(target: str) -> None:
+    """Import the installed package that registers ``target`` (by its id prefix, as
+    ``families.toml`` lists them) when the id is not registered yet, as ``import
+    gymnasium_robotics`` would; ``mjinspect.targets`` says what to do when that is not enough."""
+    from mjinspect.families import package_claiming
+    from mjinspect.targets import looks_like_path
+
+    if target in gym.registry or looks_like_path(target):
+        return
+    package = package_claiming(target)
+    if package is not None and package.importable:
+        from mjinspect.targets import _quiet_import
+
+        _quiet_import(package.module)
+
+
 # --------------------------------------------------------------------------- describe
 
 
@@ -102,8 +123,8 @@ def describe(
     prints.
 
     Args:
-        target: a registered env id (``"Ant-v5"``, ``"dm_control/cheetah-run-v0"`` once
-            ``shimmy`` is imported) or a model file path.
+        target: a registered env id (``"Ant-v5"``, ``"dm_control/cheetah-run-v0"``: the
+            installed package that registers an id is imported when needed) or a model file.
         kwargs: the env's constructor kwargs (``{"use_contact_forces": True}``).
         steps: random-policy steps for the statistics and the reward check.
         seed: the seed of that rollout and of the reset states.
@@ -134,6 +155,7 @@ def describe(
     from mjinspect.versions import versions
 
     chosen = tuple(sorted(_sections(SECTIONS if sections is None else sections)))
+    _register(target)
     loaded = load(target, dict(kwargs or {}))
     try:
         folder = _cache_dir(cache, "reports")
@@ -182,11 +204,14 @@ def _flat_size(space: gym.Space) -> int:
     return int(gym.spaces.flatdim(space))
 
 
-def _dead_maker(env: gym.Env, steps: int, seed: int) -> Callable[[], np.ndarray]:
-    """A function that runs the dead-column rollout on a copy of ``env``'s unwrapped env (a
-    fresh build from its registration, else a deep copy taken now), never on ``env`` itself."""
+def _twin_maker(env: gym.Env) -> Callable[[], gym.Env]:
+    """A function that builds a copy of ``env``'s unwrapped env, never touching ``env``: a fresh
+    build from its registration (with its time limit), else a deep copy taken now.
+
+    Raises (when called):
+        ValueError: the env has no registration and does not deep-copy.
+    """
     from mjinspect.constructor import max_episode_steps
-    from mjinspect.stats import rollout_stats
 
     inner = env.unwrapped
     spec = inner.spec
@@ -197,25 +222,31 @@ def _dead_maker(env: gym.Env, steps: int, seed: int) -> Callable[[], np.ndarray]
                 warnings.simplefilter("ignore")
                 return gym.make(spec)
 
-    else:
-        try:
-            twin = copy.deepcopy(inner)
-        except Exception as exc:  # noqa: BLE001 - the env holds something that does not copy
-            problem = f"{type(exc).__name__}: {exc}"
+        return build
+    try:
+        twin = copy.deepcopy(inner)
+    except Exception as exc:  # noqa: BLE001 - the env holds something that does not copy
+        problem = f"{type(exc).__name__}: {exc}"
 
-            def fail() -> np.ndarray:
-                raise ValueError(
-                    f"cannot tell the dead columns: the env has no registration to build a copy "
-                    f"from and does not deep-copy ({problem}); register it and make it with "
-                    "gymnasium.make"
-                )
+        def fail() -> gym.Env:
+            raise ValueError(
+                "the env has no registration to build a copy from and does not deep-copy "
+                f"({problem}); make it with gymnasium.make from a registered id"
+            )
 
-            return fail
-        limit = max_episode_steps(env)
+        return fail
+    limit = max_episode_steps(env)
 
-        def build() -> gym.Env:
-            made = copy.deepcopy(twin)
-            return gym.wrappers.TimeLimit(made, limit) if limit else made
+    def build_copy() -> gym.Env:
+        made = copy.deepcopy(twin)
+        return gym.wrappers.TimeLimit(made, limit) if limit else made
+
+    return build_copy
+
+
+def _dead_maker(build: Callable[[], gym.Env], steps: int, seed: int) -> Callable[[], np.ndarray]:
+    """A function that runs the dead-column rollout on a copy from ``build``."""
+    from mjinspect.stats import rollout_stats
 
     def run() -> np.ndarray:
         copy_ = build()
@@ -228,15 +259,28 @@ def _dead_maker(env: gym.Env, steps: int, seed: int) -> Callable[[], np.ndarray]
     return run
 
 
+def _readable(env: gym.Env) -> bool:
+    """Whether ``env``'s observation can be read as it is (not before its first reset, for
+    envs that set their goal there).
+
+    Raises:
+        LayoutError: an observation mjinspect cannot lay out whatever the state (images …).
+    """
+    from mjinspect.errors import LayoutError
+    from mjinspect.observation.probe import observed
+
+    try:
+        observed(env)
+    except LayoutError:
+        raise
+    except Exception:  # noqa: BLE001 - the env's own code, e.g. an attribute set by reset()
+        return False
+    return True
+
+
 def _base_layout(env: gym.Env, *, steps: int, seed: int, cache: CacheArg, target: str) -> Layout:
     """The layout of ``env.unwrapped``'s own observation, from the cache when it still holds."""
-    from mjinspect.digest import digest
-    from mjinspect.model import model_digest
-    from mjinspect.observation import observation_report
-    from mjinspect.observation.verify import check_layout
     from mjinspect.physics import find_physics
-    from mjinspect.report import from_jsonable, to_jsonable
-    from mjinspect.versions import versions
 
     inner = env.unwrapped
     physics = find_physics(inner)
@@ -245,6 +289,42 @@ def _base_layout(env: gym.Env, *, steps: int, seed: int, cache: CacheArg, target
             f"{type(inner).__name__} holds no MjModel and MjData: mjinspect lays out the "
             "observations of MuJoCo envs"
         )
+    build = _twin_maker(env)
+    probe_env: gym.Env = inner
+    twin: gym.Env | None = None
+    if not _readable(inner):  # probe a copy, reset with the seed: ``env`` is not touched
+        twin = build()
+        twin.reset(seed=seed)
+        probe_env = twin.unwrapped
+    try:
+        return _probed_layout(
+            inner, probe_env, build, steps=steps, seed=seed, cache=cache, target=target
+        )
+    finally:
+        if twin is not None:
+            twin.close()
+
+
+def _probed_layout(
+    inner: gym.Env,
+    probe_env: gym.Env,
+    build: Callable[[], gym.Env],
+    *,
+    steps: int,
+    seed: int,
+    cache: CacheArg,
+    target: str,
+) -> Layout:
+    from mjinspect.digest import digest
+    from mjinspect.model import model_digest
+    from mjinspect.observation import observation_report
+    from mjinspect.observation.verify import check_layout
+    from mjinspect.physics import find_physics
+    from mjinspect.report import from_jsonable, to_jsonable
+    from mjinspect.versions import versions
+
+    physics = find_physics(inner)
+    assert physics is not None
     folder = _cache_dir(cache, "layouts")
     path = None
     report: ObservationReport | None = None
@@ -266,17 +346,17 @@ def _base_layout(env: gym.Env, *, steps: int, seed: int, cache: CacheArg, target
             with contextlib.suppress(TypeError, ValueError, KeyError):
                 cached = from_jsonable(ObservationReport, data["report"])
                 # still the env's observation? rebuilt on two random states, or derived again
-                if check_layout(inner, cached.rows, states=2, seed=seed).within.all():
+                if check_layout(probe_env, cached.rows, states=2, seed=seed).within.all():
                     report = cached
                     if data.get("dead") is not None:
                         dead = np.asarray(data["dead"], dtype=bool)
     if report is None:
-        report = observation_report(inner, seed=seed)
+        report = observation_report(probe_env, seed=seed)
         if path is not None:
             _write(path, {"report": to_jsonable(report), "dead": None})
     if dead is not None:
         return Layout.from_report(report, target=target, dead=dead)
-    run = _dead_maker(env, steps, seed)
+    run = _dead_maker(build, steps, seed)
 
     def dead_and_keep() -> np.ndarray:
         mask = run()
@@ -331,8 +411,10 @@ def layout(
     if isinstance(env_or_id, str):
         from mjinspect.targets import load_env
 
+        _register(env_or_id)
         built = load_env(env_or_id, dict(kwargs or {}))
         try:
+            built.reset(seed=seed)  # this env is ours: its reset state is the seeded one
             return layout(built, steps=steps, seed=seed, cache=cache)
         finally:
             built.close()

@@ -79,10 +79,25 @@ def columns_mask(lay: Layout, columns: Columns) -> np.ndarray:
         hit = np.fromiter(
             (n == item or n.startswith(item + ".") for n in names), dtype=bool, count=lay.size
         )
-        if not hit.any():
+        if not hit.any() and any(c in item for c in "*?["):
             hit = lay.mask(name=item)  # a pattern; raises naming close names when none match
+        if not hit.any():
+            raise ValueError(_no_column(lay, item))
         m |= hit
     return m
+
+
+def _no_column(lay: Layout, item: str) -> str:
+    import difflib
+
+    prefixes = {".".join(n.split(".")[:k]) for n in lay.names for k in range(1, n.count(".") + 1)}
+    close = difflib.get_close_matches(item, sorted(prefixes | set(lay.names)), n=3)
+    hint = f"; did you mean {', '.join(map(repr, close))}?" if close else ""
+    heads = ", ".join(dict.fromkeys(n.split(".")[0] for n in lay.names))
+    return (
+        f"no column {item!r}: no name, dotted prefix of names or pattern matches it{hint} "
+        f"(names begin with {heads}; see mjinspect.layout(env).names)"
+    )
 
 
 class SelectObservation(

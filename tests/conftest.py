@@ -6,6 +6,7 @@ import dataclasses
 import importlib
 import importlib.util
 import os
+import tempfile
 import warnings
 from html.parser import HTMLParser
 
@@ -14,6 +15,8 @@ import pytest
 from registry_fakes import fakes, registry_cache  # noqa: F401 - fixtures of the registry tests
 
 os.environ.setdefault("MUJOCO_GL", "egl")
+# mjinspect.describe / mjinspect.layout keep what they derive here, not in ~/.cache
+os.environ.setdefault("MJINSPECT_CACHE_DIR", tempfile.mkdtemp(prefix="mjinspect-test-cache-"))
 warnings.filterwarnings("ignore", category=DeprecationWarning)
 
 # Every v4/v5 id that builds on mujoco >= 3 (Pusher-v4 refuses; v2/v3 need mujoco-py).
