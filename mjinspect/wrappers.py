@@ -158,12 +158,18 @@ class SelectObservation(
             high=flat.high[self.indices],
             dtype=flat.dtype,
         )
+        # a 1-D Box observation is indexed as it comes (no flattening on the hot path)
+        self._as_is = isinstance(inner, gym.spaces.Box) and len(inner.shape) == 1
 
     def observation(self, observation: Any) -> np.ndarray:
-        flat = _flatten(self._inner_space, observation)
+        flat = observation if self._as_is else _flatten(self._inner_space, observation)
         if self._slice is not None:
             return flat[self._slice].copy()
         return flat.take(self.indices)
+
+    def step(self, action: Any) -> tuple[np.ndarray, SupportsFloat, bool, bool, dict[str, Any]]:
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        return self.observation(obs), reward, terminated, truncated, info
 
     def mjinspect_layout(self, inner: Layout) -> Layout:
         """The layout of what this wrapper returns, given the layout of what it wraps."""
@@ -236,12 +242,15 @@ class NamedObservation(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstruc
             self.groups = ()
             self.observation_space = flat
         self.names = layout.names
+        self._as_is = isinstance(inner, gym.spaces.Box) and len(inner.shape) == 1
+        self._cuts = [(g.name, g.slice) for g in self.groups]
 
     def _observe(self, observation: Any) -> Any:
-        flat = _flatten(self._inner_space, observation)
         if not self.as_dict:
-            return flat
-        return OrderedDict((g.name, flat[g.slice]) for g in self.groups)
+            return observation if self._as_is else _flatten(self._inner_space, observation)
+        # views into one copy (an env may reuse its observation buffer), in the space's order
+        flat = observation.copy() if self._as_is else _flatten(self._inner_space, observation)
+        return {name: flat[cut] for name, cut in self._cuts}
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
