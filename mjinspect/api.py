@@ -98,9 +98,9 @@ def _register(target: str) -> None:
         return
     package = package_claiming(target)
     if package is not None and package.importable:
-        from mjinspect.targets import _quiet_import
+        from mjinspect.targets import quiet_import
 
-        _quiet_import(package.module)
+        quiet_import(package.module)
 
 
 # --------------------------------------------------------------------------- describe
@@ -137,24 +137,24 @@ def describe(
         The `EnvReport`; ``mjinspect.render.markdown.describe_markdown(report)`` renders it,
         ``mjinspect.report.to_jsonable(report)`` is the JSON of ``describe --format json``.
 
-    Example:
+    Examples:
         >>> report = mjinspect.describe("Ant-v4")
         >>> report.observation.size, report.model.counts.nu
         (27, 8)
 
     Raises:
         UserError: an unknown id, a bad kwarg, a file MuJoCo cannot compile (one line; a
-            subclass of ``Exception``).
+            ``ValueError``).
         ValueError: a section name that is not one.
     """
     from mjinspect.digest import digest
-    from mjinspect.inspection import SECTIONS, _sections, describe_loaded
+    from mjinspect.inspection import SECTIONS, describe_loaded, parse_sections
     from mjinspect.model import model_digest
     from mjinspect.report import from_jsonable, to_jsonable
     from mjinspect.targets import load
     from mjinspect.versions import versions
 
-    chosen = tuple(sorted(_sections(SECTIONS if sections is None else sections)))
+    chosen = tuple(sorted(parse_sections(SECTIONS if sections is None else sections)))
     _register(target)
     loaded = load(target, dict(kwargs or {}))
     try:
@@ -397,7 +397,7 @@ def layout(
         cache: True to reuse layouts in mjinspect's cache directory, a directory to use
             instead, False for none.
 
-    Example:
+    Examples:
         >>> import mjinspect
         >>> mjinspect.layout("HalfCheetah-v5").names[:3]
         ('qpos.rootz', 'qpos.rooty', 'qpos.bthigh')

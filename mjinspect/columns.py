@@ -436,7 +436,7 @@ class Layout:
         (column names or ``fnmatch`` patterns, ``"cfrc_ext.*"``), ``dead`` (True: only the
         columns constant over the rollout; False: only the others).
 
-        Example:
+        Examples:
             >>> import mjinspect
             >>> lay = mjinspect.layout("Ant-v5")
             >>> lay.select(field="cfrc_ext", entity="torso").tolist()
@@ -502,9 +502,9 @@ class Layout:
         """The observation cut into contiguous runs of one ``field`` (or one ``entity``, or one
         Dict ``key``), each a `Slice` with its name and the names of its columns.
 
-        Example:
-            >>> [(s.name, s.start, s.stop) for s in mjinspect.layout("HalfCheetah-v5").slices()]
-            [('qpos', 0, 8), ('qvel', 8, 17)]
+        Examples:
+            >>> {s.name: (s.start, s.stop) for s in mjinspect.layout("HalfCheetah-v5").slices()}
+            {'qpos': (0, 8), 'qvel': (8, 17)}
 
         Raises:
             ValueError: ``by`` is not ``field``, ``entity`` or ``key``.

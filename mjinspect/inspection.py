@@ -36,7 +36,7 @@ class Section(StrEnum):
 SECTIONS: tuple[Section, ...] = tuple(Section)
 
 
-def _sections(sections: Collection[str]) -> frozenset[Section]:
+def parse_sections(sections: Collection[str]) -> frozenset[Section]:
     """``sections`` as `Section` members; a name that is none of them raises."""
     try:
         return frozenset(Section(s) for s in sections)
@@ -82,7 +82,7 @@ def describe_loaded(
     sections: Collection[str] = SECTIONS,
 ) -> EnvReport:
     """Describe an already loaded target (see ``describe``)."""
-    sections = _sections(sections)
+    sections = parse_sections(sections)
     env = loaded.env
     target = loaded.target
     skip = loaded.frame_skip

@@ -257,7 +257,7 @@ def _close_ids(env_id: str, pool: list[str], *, n: int = 3) -> list[str]:
     return [i for i in close if _builds(i)][:n]
 
 
-def _quiet_import(module: str) -> Exception | None:
+def quiet_import(module: str) -> Exception | None:
     """Import ``module`` with its prints and warnings swallowed; the exception if it failed."""
     try:
         with (
@@ -278,7 +278,7 @@ def import_installed_packages() -> list[str]:
     unknown, and `resolve_spec` says why)."""
     done = []
     for package in packages():
-        if package.importable and _quiet_import(package.module) is None:
+        if package.importable and quiet_import(package.module) is None:
             done.append(package.module)
     return done
 
@@ -542,7 +542,7 @@ def import_modules(modules: Iterable[str]) -> None:
     """Import the modules that register a user's own envs (``--import``), with what they print
     at import swallowed (Gymnasium-Robotics prints a notice to stderr)."""
     for name in modules:
-        failure = _quiet_import(name)
+        failure = quiet_import(name)
         if failure is not None:
             raise UserError(
                 f"could not import '{name}' ({type(failure).__name__}: {failure}); "

@@ -9,7 +9,7 @@ Both have a correct ``observation_space``, pass ``gymnasium.utils.env_checker.ch
 inside ``gymnasium.vector`` envs and keep `mjinspect.layout` true of what they return:
 ``layout(SelectObservation(env, …)).names`` are the names of the columns kept.
 
-Example:
+Examples:
     >>> import gymnasium as gym
     >>> from mjinspect.wrappers import SelectObservation
     >>> env = SelectObservation(gym.make("Ant-v5"), drop="cfrc_ext")

@@ -8,6 +8,7 @@ from typing import Any
 
 import jinja2
 
+from mjinspect.columns import column_names
 from mjinspect.render import fmt
 from mjinspect.report import EnvReport
 
@@ -46,6 +47,7 @@ def environment() -> jinja2.Environment:
         obs_source=fmt.obs_source,
         observation_notes=fmt.observation_notes,
         row_notes=fmt.row_notes,
+        column_names=column_names,
     )
     return env
 

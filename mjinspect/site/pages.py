@@ -95,6 +95,7 @@ def pages(
             family=fam,
             atlas=page_of_family.get(d.task.family),
             bench_task=bench.tasks.get(d.task.target),
+            use_in_code="../use-in-code.md",
             **common,
         )
     for fp in family_pages:
@@ -132,6 +133,8 @@ def pages(
         **common,
     )
     out[f"{DOCS}/faq.md"] = _render("faq.md.j2", faq=faq(described, comparisons), **common)
+    out[f"{DOCS}/use-in-code.md"] = _render("use_in_code.md.j2", **common)
+    out[f"{DOCS}/api.md"] = _render("api.md.j2", **common)
     titled = {d.task.slug: common["family_titles"].get(d.task.family) for d in described}
     ov = overview(described, family_of={k: v for k, v in titled.items() if v} or None)
     out[f"{DOCS}/overview.md"] = _render("overview.md.j2", ov=ov, **common)
