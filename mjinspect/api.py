@@ -190,9 +190,9 @@ def describe(
 # --------------------------------------------------------------------------- layout
 
 
-def _chain(env: gym.Env) -> list[gym.Env]:
+def _chain(env: gym.Env) -> list[gym.Wrapper]:
     """The wrappers around ``env``'s unwrapped env, outermost first."""
-    out = []
+    out: list[gym.Wrapper] = []
     e: Any = env
     while isinstance(e, gym.Wrapper):
         out.append(e)
