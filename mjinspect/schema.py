@@ -1,10 +1,10 @@
 """The JSON Schemas of mjinspect's JSON, generated from the dataclasses that hold it: describe
-and diff reports (``mjinspect.report``, ``mjinspect.diff``) and bench run records
-(``mjinspect.bench.record``).
+and diff reports (``mjinspect.report``, ``mjinspect.diff``), bench run records
+(``mjinspect.bench.record``) and audits of an env's documentation (``mjinspect.audit``).
 
 The shipped file ``mjinspect/schema/describe.schema.json`` is this module's output
 (``python -m mjinspect.schema describe > mjinspect/schema/describe.schema.json``, the same for
-``diff`` and ``run``); a test keeps them equal, so the schemas cannot drift from the code.
+``diff``, ``run`` and ``audit``); a test keeps them equal, so the schemas cannot drift from the code.
 """
 
 from __future__ import annotations
@@ -157,7 +157,19 @@ def run_schema() -> dict[str, Any]:
     return _schema(RunRecord, "run", "mjinspect bench run record")
 
 
-SCHEMAS = {"describe": describe_schema, "diff": diff_schema, "run": run_schema}
+def audit_schema() -> dict[str, Any]:
+    """The JSON Schema (draft 2020-12) of ``mjinspect audit --format json``."""
+    from mjinspect.audit.result import AuditReport
+
+    return _schema(AuditReport, "audit", "mjinspect audit report")
+
+
+SCHEMAS = {
+    "describe": describe_schema,
+    "diff": diff_schema,
+    "run": run_schema,
+    "audit": audit_schema,
+}
 
 
 def schema_text(name: str = "describe") -> str:
@@ -165,7 +177,7 @@ def schema_text(name: str = "describe") -> str:
 
 
 def shipped_schema(name: str = "describe") -> dict[str, Any]:
-    """A schema file shipped in the package (``describe``, ``diff`` or ``run``)."""
+    """A schema file shipped in the package (``describe``, ``diff``, ``run`` or ``audit``)."""
     path = resources.files("mjinspect").joinpath(f"schema/{name}.schema.json")
     return json.loads(path.read_text("utf-8"))
 

@@ -1,6 +1,7 @@
 """The ``mjinspect`` command line: a typer app of thin wrappers over the library.
 
-`commands` holds ``list``, ``describe``, ``obs``, ``diff`` and ``schema``; `bench` and `site` are
+`commands` holds ``list``, ``describe``, ``obs``, ``diff`` and ``schema``, `audit` the command
+of that name; `bench` and `site` are
 sub-apps; `common` has the error helper and the output-format switch they share.
 """
 
@@ -12,6 +13,7 @@ import typer
 
 from mjinspect import __version__
 from mjinspect.cli import commands
+from mjinspect.cli.audit import audit as audit_command
 from mjinspect.cli.bench import app as bench_app
 from mjinspect.cli.site import app as site_app
 
@@ -48,6 +50,7 @@ app.command()(commands.describe)
 app.command()(commands.obs)
 app.command()(commands.diff)
 app.command()(commands.schema)
+app.command("audit")(audit_command)
 app.add_typer(bench_app, name="bench")
 app.add_typer(site_app, name="site")
 

@@ -268,9 +268,9 @@ def diff(
 
 
 def schema(
-    name: Annotated[str, typer.Argument(help="describe or diff.")] = "describe",
+    name: Annotated[str, typer.Argument(help="describe, diff, run or audit.")] = "describe",
 ) -> None:
-    """Print the JSON Schema of `describe --format json` (or of `diff`)."""
+    """Print the JSON Schema of `describe --format json` (or of `diff`, a bench run, `audit`)."""
     from mjinspect.schema import SCHEMAS, schema_text
 
     with user_errors():

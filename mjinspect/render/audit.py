@@ -1,0 +1,119 @@
+"""The audit of an env's documentation as display rows (shared by the rich table, the Markdown
+template and the site's pages) and as rich renderables.
+
+The rows are plain dicts of strings, so the templates hold no logic beyond loops.
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from collections.abc import Sequence
+from typing import Any
+
+from rich.console import RenderableType
+from rich.table import Table
+from rich.text import Text
+
+from mjinspect.audit.result import AuditReport, AuditStatus, Finding, FindingKind
+
+KIND_TITLES = {
+    FindingKind.OBSERVATION_SIZE: "observation size",
+    FindingKind.PART_SIZE: "size of a part",
+    FindingKind.MISSING_ROWS: "rows missing from the table",
+    FindingKind.EXTRA_ROWS: "rows past the end",
+    FindingKind.NAME: "name that does not exist",
+    FindingKind.ENTITY: "another element",
+    FindingKind.QUANTITY: "position vs velocity",
+    FindingKind.UNIT: "unit",
+    FindingKind.TRANSFORM: "transform not said (clip, sin, cos)",
+    FindingKind.COMPONENT_ORDER: "component order",
+    FindingKind.JOINT_TYPE: "joint type",
+    FindingKind.ACTION_SIZE: "action size",
+    FindingKind.ACTION_RANGE: "action range",
+    FindingKind.ACTION_UNIT: "action unit (gear × action)",
+    FindingKind.INFO_MISSING: "info key promised, missing",
+    FindingKind.INFO_UNDOCUMENTED: "info keys not documented",
+    FindingKind.ARGUMENT_DEFAULT: "argument default",
+    FindingKind.ARGUMENT_UNKNOWN: "argument the constructor does not take",
+    FindingKind.ARGUMENT_UNDOCUMENTED: "arguments not documented",
+}
+
+
+def _spans(indices: Sequence[int]) -> str:
+    out: list[list[int]] = []
+    for i in indices:
+        if out and i == out[-1][1] + 1:
+            out[-1][1] = i
+        else:
+            out.append([i, i])
+    return ", ".join(str(a) if a == b else f"{a}–{b}" for a, b in out)
+
+
+def index_text(f: Finding) -> str:
+    """``obs[27–104]``, ``action[1]``, ``desired_goal[0]``, or "" for a finding of no index."""
+    if not f.indices:
+        return ""
+    name = f.key or ("action" if f.space == "action" else "obs")
+    return f"{name}[{_spans(f.indices)}]"
+
+
+def finding_rows(a: AuditReport) -> list[dict[str, Any]]:
+    """One display row per finding: kind title, where, indices, the docs' words, the truth."""
+    return [
+        {
+            "kind": KIND_TITLES[f.kind],
+            "line": f.line,
+            "section": f.section,
+            "where": f"line {f.line}" + (f" ({f.section})" if f.section else ""),
+            "index": index_text(f),
+            "docs": f.docs,
+            "truth": f.truth,
+        }
+        for f in a.findings
+    ]
+
+
+def kind_counts(a: AuditReport) -> list[tuple[str, int]]:
+    """Findings per kind, in the kinds' order."""
+    counts = Counter(f.kind for f in a.findings)
+    return [(KIND_TITLES[k], counts[k]) for k in FindingKind if counts[k]]
+
+
+def summary(a: AuditReport) -> str:
+    """One sentence: what was read, what was found."""
+    if a.status is AuditStatus.NO_DOCSTRING:
+        return f"Not audited: {a.note}."
+    if a.status is AuditStatus.NO_CLAIMS:
+        return f"Not audited: {a.note}."
+    found = len(a.findings)
+    tables = sum(1 for t in a.tables if t.kind != "other")
+    head = f"{found} finding{'s' if found != 1 else ''}" if found else "The documentation agrees"
+    return (
+        f"{head}: {a.claims_checked} claims of {tables} tables and the prose of "
+        f"{a.documented_by} checked against the env; {len(a.unparsed)} rows or cells not "
+        f"read, {len(a.not_judged)} claims not judged (the truth unknown)."
+    )
+
+
+def audit_renderables(a: AuditReport) -> list[RenderableType]:
+    """The audit for a terminal: a summary line, the findings table, what was not read."""
+    title = a.target + "".join(f" {k}={v}" for k, v in a.kwargs.items())
+    out: list[RenderableType] = [Text(f"{title}: where the documentation differs", style="bold")]
+    if a.note and a.status is AuditStatus.AUDITED:
+        out.append(Text(f"Note: {a.note}."))
+    out.append(Text(summary(a)))
+    if a.findings:
+        table = Table(header_style="bold cyan", show_lines=False)
+        for col in ("kind", "where", "index", "the documentation says", "the env has"):
+            table.add_column(col, overflow="fold")
+        for r in finding_rows(a):
+            table.add_row(r["kind"], r["where"], r["index"], r["docs"], r["truth"])
+        out.append(table)
+    if a.unparsed:
+        table = Table(title="Not read (shown, not guessed)", title_justify="left")
+        for col in ("line", "text", "why"):
+            table.add_column(col, overflow="fold")
+        for u in a.unparsed:
+            table.add_row(str(u.line), u.text, u.why)
+        out.append(table)
+    return out
