@@ -40,6 +40,7 @@ __all__ = [
     "TableSummary",
     "Unparsed",
     "audit",
+    "audit_of",
     "audit_report",
     "documentation",
 ]
@@ -199,6 +200,29 @@ def audit(
     if re.search(r"\.(xml|urdf|mjcf)$", target, re.I):
         raise UserError(f"'{target}' is a model file: it has no documentation; give an env id")
     report = describe(target, kwargs=kwargs, cache=cache)
-    if report.target.kind != "env" or not report.target.entry_point:
+    if report.target.kind != "env":
         raise UserError(f"'{target}' is not a registered env: it has no documentation to audit")
-    return audit_report(report, documentation(report.target.entry_point, report.target.id))
+    return audit_of(report)
+
+
+def audit_of(report: EnvReport) -> AuditReport:
+    """The audit of an env's report against the docstring of the env's class (imported).
+
+    An env a function makes (shimmy's dm_control ids, Meta-World's MT1) has no class docstring:
+    its audit says so.
+
+    Raises:
+        UserError: the env's class cannot be imported here.
+    """
+    entry = report.target.entry_point
+    if not entry:
+        return AuditReport(
+            report.target.id,
+            dict(report.target.kwargs),
+            AuditStatus.NO_DOCSTRING,
+            None,
+            "the env is made by a function, not by an env class (its registration names no "
+            "class): there is no class docstring to audit",
+            None,
+        )
+    return audit_report(report, documentation(entry, report.target.id))
