@@ -155,7 +155,7 @@ def audit_report(report: EnvReport, docs: Documentation) -> AuditReport:
     found = compare(report, parsed, docs.doc, defaults=docs.defaults, version=docs.version)
     status = AuditStatus.AUDITED
     note = docs.note
-    if not parsed.tables and not found.checked:
+    if not found.checked:
         status = AuditStatus.NO_CLAIMS
         note = (
             f"the docstring of {docs.owner} has no table, size, info key or argument the audit "
