@@ -215,6 +215,15 @@ def audit_of(report: EnvReport) -> AuditReport:
         UserError: the env's class cannot be imported here.
     """
     entry = report.target.entry_point
+    if report.target.kind != "env":
+        return AuditReport(
+            report.target.id,
+            {},
+            AuditStatus.NO_DOCSTRING,
+            None,
+            "a model file has no documentation to audit",
+            None,
+        )
     if not entry:
         return AuditReport(
             report.target.id,

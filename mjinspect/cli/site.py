@@ -1,4 +1,5 @@
-"""``mjinspect site``: write the MkDocs documentation site (``build``) and serve it (``serve``).
+"""``mjinspect site``: write the MkDocs documentation site (``build``), serve it (``serve``) and
+recompute its documentation audits from the committed reports (``audit``).
 
 Thin wrappers over `mjinspect.site`. A user mistake prints one line to stderr and exits with
 code 2; ``build --check`` on pages that are not current lists them and exits with code 1. So does a
@@ -257,3 +258,21 @@ def _has_module(name: str) -> bool:
 
 if __name__ == "__main__":
     app()
+
+
+@app.command("audit")
+def audit(out: OutOpt = Path("site")) -> None:
+    """Recompute the documentation audits of the committed reports (reports/*/<slug>.audit.json) from each report and its env class's docstring; describes nothing."""  # noqa: E501
+    from mjinspect.audit.stored import refresh_audits
+
+    try:
+        result = refresh_audits(out)
+    except UserError as exc:
+        raise fail(str(exc)) from None
+    print(
+        f"{len(result.written)} audits written, {result.unchanged} unchanged, "
+        f"{len(result.reused)} not computed here (a stored audit is kept)",
+        file=sys.stderr,
+    )
+    for task, why in result.reused.items():
+        print(f"  {task}: {why}", file=sys.stderr)

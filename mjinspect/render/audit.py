@@ -117,3 +117,64 @@ def audit_renderables(a: AuditReport) -> list[RenderableType]:
             table.add_row(str(u.line), u.text, u.why)
         out.append(table)
     return out
+
+
+# --------------------------------------------------------------------------- the site
+
+
+def task_view(stored: Any | None, why_missing: str | None = None) -> dict[str, Any]:
+    """What a task page's "Where the documentation differs" section shows, from a stored audit
+    (`mjinspect.audit.stored.StoredAudit`) or, when there is none, why."""
+    if stored is None:
+        return {"status": "missing", "why": why_missing or "no audit is stored for this task"}
+    a = stored.audit
+    return {
+        "status": str(a.status),
+        "summary": summary(a),
+        "note": a.note,
+        "documented_by": a.documented_by,
+        "rows": finding_rows(a),
+        "unparsed": list(a.unparsed),
+        "report_sha256": stored.report_sha256,
+        "versions": stored.versions,
+    }
+
+
+def overview_view(tasks: Sequence[tuple[Any, Any | None]]) -> dict[str, Any]:
+    """The documentation-audit overview page: ``tasks`` are (task, stored audit or None) pairs
+    (`mjinspect.site.tasks.Task`), in page order."""
+    audited, not_audited = [], []
+    per_kind: dict[FindingKind, list[int]] = {k: [0, 0] for k in FindingKind}
+    for task, stored in tasks:
+        if stored is None or stored.audit.status is not AuditStatus.AUDITED:
+            why = "no audit is stored" if stored is None else stored.audit.note
+            not_audited.append({"task": task, "why": why})
+            continue
+        a = stored.audit
+        counts = Counter(f.kind for f in a.findings)
+        for kind, n in counts.items():
+            per_kind[kind][0] += n
+            per_kind[kind][1] += 1
+        audited.append(
+            {
+                "task": task,
+                "documented_by": a.documented_by,
+                "other_version": a.note is not None,
+                "claims": a.claims_checked,
+                "findings": len(a.findings),
+                "unparsed": len(a.unparsed),
+                "not_judged": len(a.not_judged),
+                "kinds": [(KIND_TITLES[k], counts[k]) for k in FindingKind if counts[k]],
+            }
+        )
+    return {
+        "audited": audited,
+        "not_audited": not_audited,
+        "kinds": [
+            {"kind": KIND_TITLES[k], "findings": n, "tasks": t}
+            for k, (n, t) in per_kind.items()
+            if n
+        ],
+        "findings": sum(r["findings"] for r in audited),
+        "agree": sum(1 for r in audited if not r["findings"]),
+    }

@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from mjinspect.audit.stored import read_audit, refresh_audits
 from mjinspect.errors import UserError
 from mjinspect.model import model_digest
 from mjinspect.render import fmt
@@ -505,7 +506,7 @@ def _generate(
                 f"{t.slug}{ext}"
                 for t in everything
                 if t.family == name
-                for ext in (".json", ".site.json")
+                for ext in (".json", ".site.json", ".audit.json")
             }
             for path in family_dir(out, name).glob("*.json"):
                 if path.name != FAMILY_FILE and path.name not in keep:
@@ -544,6 +545,9 @@ def _generate(
     bench = load_benchmarks(
         results, docs if write else None, curves_for={t.target for t in plan.tasks}
     )
+    if write:  # the audits need only the reports and the env classes' docstrings
+        refresh_audits(out, tasks=[(d.task.family, d.task.slug) for d in good])
+    audits = {d.task.slug: read_audit(out, d.task.family, d.task.slug) for d in good}
     texts = pages(
         good,
         {k: v for k, v in companions.items() if v.report is not None},
@@ -557,6 +561,7 @@ def _generate(
         atlases=plan.atlases,
         all_described=described,
         missing=plan.missing,
+        audits=audits,
     )
     binary: dict[str, bytes] = dict(static_assets())
     for path, data in bench.files:  # the run records, so the records page can link them

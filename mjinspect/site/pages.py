@@ -1,6 +1,7 @@
-"""Every text file of the site — mkdocs.yml, the task, family, benchmark, paper, FAQ and about
-pages, the manifest — rendered from the data of the other ``mjinspect.site`` modules through the
-one jinja2 environment of `mjinspect.render.markdown` (templates under ``templates/site/``).
+"""Every text file of the site — mkdocs.yml, the task, family, benchmark, paper, FAQ, about and
+documentation-audit pages, the manifest — rendered from the data of the other ``mjinspect.site``
+modules through the one jinja2 environment of `mjinspect.render.markdown` (templates under
+``templates/site/``).
 """
 
 from __future__ import annotations
@@ -11,6 +12,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from mjinspect.render.audit import overview_view, task_view
 from mjinspect.site.benchmarks import Benchmarks, reference_facts
 from mjinspect.site.claims import judge_paper
 from mjinspect.site.faq import faq
@@ -46,12 +48,14 @@ def pages(
     atlases: Sequence[Any] = (),
     all_described: Sequence[Described] | None = None,
     missing: Mapping[str, str] | None = None,
+    audits: Mapping[str, Any] | None = None,
 ) -> dict[str, str]:
     """Every text file of the project, by path relative to the project directory.
 
     ``described`` are the tasks with a report (each gets a page), ``all_described`` every task
     of the families' plans ``atlases`` (`mjinspect.site.store.StoredFamily`), reported or not,
-    and ``missing`` the families the site has no plan of, with why."""
+    ``missing`` the families the site has no plan of, with why, and ``audits`` the stored
+    documentation audits by task slug (`mjinspect.audit.stored.StoredAudit`)."""
     from mjinspect.diff import diff_reports
     from mjinspect.site.atlas import family_rows
 
@@ -95,6 +99,7 @@ def pages(
             family=fam,
             atlas=page_of_family.get(d.task.family),
             bench_task=bench.tasks.get(d.task.target),
+            audit=task_view((audits or {}).get(d.task.slug)),
             **common,
         )
     for fp in family_pages:
@@ -135,6 +140,8 @@ def pages(
     titled = {d.task.slug: common["family_titles"].get(d.task.family) for d in described}
     ov = overview(described, family_of={k: v for k, v in titled.items() if v} or None)
     out[f"{DOCS}/overview.md"] = _render("overview.md.j2", ov=ov, **common)
+    au = overview_view([(d.task, (audits or {}).get(d.task.slug)) for d in described])
+    out[f"{DOCS}/audit.md"] = _render("audit.md.j2", au=au, **common)
     out[f"{DOCS}/about.md"] = _render(
         "about.md.j2",
         settings=settings,
