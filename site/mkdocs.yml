@@ -59,6 +59,7 @@ markdown_extensions:
 nav:
   - Home: index.md
   - Overview: overview.md
+  - Documentation audit: audit.md
   - "Gymnasium MuJoCo v4/v5":
       - "families/gymnasium/index.md"
       - "Reacher-v5": "tasks/Reacher-v5.md"
