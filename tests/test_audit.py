@@ -331,3 +331,10 @@ def test_cli_bad_input_is_one_line(args, expected):
     out = runner.invoke(app, args)
     assert out.exit_code == 2
     assert expected in one_error_line(out)
+
+
+def test_framework_classes_are_the_constructor_s():
+    from mjinspect import constructor
+    from mjinspect.audit import FRAMEWORK_MODULES
+
+    assert FRAMEWORK_MODULES == constructor._FRAMEWORK_MODULES

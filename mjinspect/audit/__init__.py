@@ -80,15 +80,20 @@ def _own_doc(cls: type) -> str | None:
     return doc if isinstance(doc, str) and doc.strip() else None
 
 
+# The classes whose ``__init__`` parameters are the framework's, not the task's: those
+# `mjinspect.constructor.task_classes` leaves out of an env's constructor, here for a class.
+FRAMEWORK_MODULES = ("gymnasium.core", "gymnasium.envs.mujoco.mujoco_env", "gymnasium.utils")
+
+
 def _defaults(cls: type, spec_kwargs: dict[str, Any]) -> dict[str, Any]:
     """Every named parameter of the task's own ``__init__``s and the value ``gym.make`` gives
     it: the registration's kwarg, else the signature's default."""
-    from mjinspect.constructor import _FRAMEWORK_MODULES, plain
+    from mjinspect.constructor import plain
 
     out: dict[str, Any] = {}
     for owner in cls.__mro__:
         module = getattr(owner, "__module__", "") or ""
-        if owner is object or module == "typing" or module.startswith(_FRAMEWORK_MODULES):
+        if owner is object or module == "typing" or module.startswith(FRAMEWORK_MODULES):
             continue
         if "__init__" not in vars(owner):
             continue
