@@ -235,13 +235,28 @@ def test_unchanged_copy_has_no_finding_on_right_rows():
             "the table describes 8 of 11 indices",
         ),
         (
+            lambda t: _replace_in_row(t, 6, "velocity (m/s)", "position      "),
+            FindingKind.QUANTITY,
+            (6,),
+            "position",
+        ),
+        (
             lambda t: _replace_in_row(t, 0, "| slide |", "| hinge |"),
             FindingKind.JOINT_TYPE,
             (0,),
             "hinge",
         ),
     ],
-    ids=["joint-name", "other-joint", "unit", "clip", "size", "row-range", "joint-type"],
+    ids=[
+        "joint-name",
+        "other-joint",
+        "unit",
+        "clip",
+        "size",
+        "row-range",
+        "quantity",
+        "joint-type",
+    ],
 )
 def test_planted_error_is_found(plant, kind, indices, docs):
     base = _document_clip(_hopper_doc())
