@@ -40,6 +40,17 @@ plugins:
   # the search matches every word by prefix. The same key configures zensical's search.
   - search:
       separator: '[\s\-,:;!=\[\]()\\"`/|]+|(?<=[^\W_]{3})_(?=[^\W_]{3})|\.(?!\d)|&[lg]t;'
+  # The API reference (api.md) from the docstrings of the installed mjinspect (Google style).
+  - mkdocstrings:
+      handlers:
+        python:
+          options:
+            docstring_style: google
+            show_source: false
+            show_root_heading: true
+            show_root_full_path: true
+            members_order: source
+            heading_level: 2
 
 extra_css:
   - assets/mjinspect/mjinspect.css
@@ -302,5 +313,8 @@ nav:
       - benchmarks.md
       - Run records: records.md
   - Paper: paper.md
+  - Use in code:
+      - use-in-code.md
+      - API reference: api.md
   - FAQ: faq.md
   - About this site: about.md
