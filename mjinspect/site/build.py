@@ -545,8 +545,8 @@ def _generate(
     bench = load_benchmarks(
         results, docs if write else None, curves_for={t.target for t in plan.tasks}
     )
-    if write:  # the audits need only the reports and the env classes' docstrings
-        refresh_audits(out, tasks=[(d.task.family, d.task.slug) for d in good])
+    if write:  # every stored report's audit (companions' too): reports and docstrings only
+        refresh_audits(out)
     audits = {d.task.slug: read_audit(out, d.task.family, d.task.slug) for d in good}
     texts = pages(
         good,
