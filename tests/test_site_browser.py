@@ -371,16 +371,26 @@ def _material_search(drv, url: str, query: str) -> list[str]:
     box = drv.find_element(By.CSS_SELECTOR, "input.md-search__input")
     assert _wait(drv, "return !!document.querySelector('.md-search__input:not([disabled])')", 30)
     box.send_keys(query)
-    done = (
+    # The box searches as each key lands: on a busy machine "No matching documents" for a part
+    # of the query can show before the last key. Take the results once the box holds the whole
+    # query and they have stayed the same for half a second.
+    state = (
         "const m = document.querySelector('.md-search-result__meta');"
-        "return !!m && /matching|No matching/.test(m.textContent)"
+        "const box = document.querySelector('input.md-search__input');"
+        "const hrefs = [...document.querySelectorAll('.md-search-result__item > a')]"
+        ".map(a => a.getAttribute('href'));"
+        "return [box.value, !!m && /matching|No matching/.test(m.textContent), hrefs];"
     )
-    assert _wait(drv, done, 30), f"no search results for {query!r}"
-    hrefs = drv.execute_script(
-        "return [...document.querySelectorAll('.md-search-result__item > a')]"
-        ".map(a => a.getAttribute('href'))"
-    )
-    return list(dict.fromkeys(_page(h) for h in hrefs))
+    end = time.monotonic() + 30
+    last = None
+    while time.monotonic() < end:
+        value, shown, hrefs = drv.execute_script(state)
+        now = (value, shown, tuple(hrefs))
+        if value == query and shown and now == last:
+            return list(dict.fromkeys(_page(h) for h in hrefs))
+        last = now
+        time.sleep(0.5)
+    raise AssertionError(f"no settled search results for {query!r}: {last}")
 
 
 def _zensical_search(drv, url: str, query: str) -> list[str]:
@@ -392,13 +402,20 @@ def _zensical_search(drv, url: str, query: str) -> list[str]:
     host = "return [...document.body.children].find(e => e.shadowRoot && e.shadowRoot.querySelector('input[name=search]'))"
     assert _wait(drv, host + " !== undefined", 30)
     root = drv.execute_script(host + ".shadowRoot")
-    root.find_element(By.CSS_SELECTOR, "input[name=search]").send_keys(query)
+    field = root.find_element(By.CSS_SELECTOR, "input[name=search]")
+    field.send_keys(query)
     links = "return [...arguments[0].querySelectorAll('ol[role=listbox] a[href]')].map(a => a.getAttribute('href'))"  # noqa: E501
+    # as for mkdocs-material: the results once the field holds the whole query and they settle
     end = time.monotonic() + 30
+    last = None
     hrefs: list[str] = []
-    while time.monotonic() < end and not hrefs:
-        time.sleep(0.3)
+    while time.monotonic() < end:
+        time.sleep(0.5)
         hrefs = drv.execute_script(links, root)
+        now = (field.get_attribute("value"), tuple(hrefs))
+        if now[0] == query and hrefs and now == last:
+            break
+        last = now
     return list(dict.fromkeys(_page(h) for h in hrefs))
 
 
