@@ -47,6 +47,14 @@ def _cache_dir(cache: CacheArg, name: str) -> Path | None:
 
 
 @functools.cache
+def _versions() -> dict[str, str]:
+    """`mjinspect.versions.versions`, read once a process (it asks the installed metadata)."""
+    from mjinspect.versions import versions
+
+    return versions()
+
+
+@functools.cache
 def _code() -> str:
     from mjinspect.site.cache import introspection_digest
 
@@ -152,7 +160,6 @@ def describe(
     from mjinspect.model import model_digest
     from mjinspect.report import from_jsonable, to_jsonable
     from mjinspect.targets import load
-    from mjinspect.versions import versions
 
     chosen = tuple(sorted(parse_sections(SECTIONS if sections is None else sections)))
     _register(target)
@@ -167,7 +174,7 @@ def describe(
                     "kwargs": dict(kwargs or {}),
                     "model": model_digest(loaded.model),
                     "env": None if loaded.env is None else _env_identity(loaded.env),
-                    "versions": versions(),
+                    "versions": _versions(),
                     "code": _code(),
                     "steps": steps,
                     "seed": seed,
@@ -320,8 +327,6 @@ def _probed_layout(
     from mjinspect.observation import observation_report
     from mjinspect.observation.verify import check_layout
     from mjinspect.physics import find_physics
-    from mjinspect.report import from_jsonable, to_jsonable
-    from mjinspect.versions import versions
 
     physics = find_physics(inner)
     assert physics is not None
@@ -334,37 +339,68 @@ def _probed_layout(
             {
                 "model": model_digest(physics.model),
                 "env": _env_identity(inner),
-                "versions": versions(),
+                "versions": _versions(),
                 "code": _code(),
                 "steps": steps,
                 "seed": seed,
             }
         )
-        path = folder / f"{key}.json"
-        data = _read(path)
-        if data is not None:
-            with contextlib.suppress(TypeError, ValueError, KeyError):
-                cached = from_jsonable(ObservationReport, data["report"])
-                # still the env's observation? rebuilt on two random states, or derived again
-                if check_layout(probe_env, cached.rows, states=2, seed=seed).within.all():
-                    report = cached
-                    if data.get("dead") is not None:
-                        dead = np.asarray(data["dead"], dtype=bool)
+        # a pickle, not JSON: read back in a millisecond, where decoding JSON into the report
+        # dataclasses takes tens (Humanoid's 348 rows); it is checked on the env all the same
+        path = folder / f"{key}.pickle"
+        cached = _read_entry(path)
+        # still the env's observation? rebuilt on two random states, or derived again
+        if (
+            cached is not None
+            and check_layout(probe_env, cached[0].rows, states=2, seed=seed).within.all()
+        ):
+            report, dead = cached
     if report is None:
         report = observation_report(probe_env, seed=seed)
         if path is not None:
-            _write(path, {"report": to_jsonable(report), "dead": None})
+            _write_entry(path, report, None)
     if dead is not None:
         return Layout.from_report(report, target=target, dead=dead)
     run = _dead_maker(build, steps, seed)
+    fresh = report
 
     def dead_and_keep() -> np.ndarray:
         mask = run()
         if path is not None:
-            _write(path, {"report": to_jsonable(report), "dead": mask.tolist()})
+            _write_entry(path, fresh, mask)
         return mask
 
     return Layout.from_report(report, target=target, dead=dead_and_keep)
+
+
+def _read_entry(path: Path) -> tuple[ObservationReport, np.ndarray | None] | None:
+    """A layout cache entry (the report and the dead mask, if known); None when it is missing,
+    unreadable or not one."""
+    import pickle
+
+    try:
+        value = pickle.loads(path.read_bytes())
+    except (OSError, pickle.UnpicklingError, EOFError, AttributeError, ImportError, TypeError):
+        return None
+    if not (isinstance(value, tuple) and len(value) == 2):
+        return None
+    report, dead = value
+    if not isinstance(report, ObservationReport):
+        return None
+    if dead is not None and not (isinstance(dead, np.ndarray) and dead.shape == (report.size,)):
+        return None
+    return report, dead
+
+
+def _write_entry(path: Path, report: ObservationReport, dead: np.ndarray | None) -> None:
+    import pickle
+
+    from mjinspect.atomic import atomic_write_bytes
+    from mjinspect.errors import UserError
+
+    data = pickle.dumps((report, None if dead is None else np.asarray(dead, dtype=bool)))
+    with contextlib.suppress(UserError):  # an unwritable cache only costs the next call its time
+        atomic_write_bytes(path, data)
 
 
 def layout(

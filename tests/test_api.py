@@ -309,14 +309,19 @@ def test_layout_of_a_live_env_leaves_it_as_it_was(tmp_path):
 
 
 def test_a_cached_layout_is_reused_checked_and_rederived_when_stale(tmp_path, monkeypatch):
+    import dataclasses
+    import pickle
+
     import mjinspect.observation as observation
 
     env = make("Walker2d-v5")
     env.reset(seed=0)
     first = mjinspect.layout(env, cache=tmp_path)
     first.dead  # noqa: B018 - the rollout's mask goes into the cache entry too
-    (entry,) = (tmp_path / "layouts").glob("*.json")
-    assert json.loads(entry.read_text())["dead"] is not None
+    (entry,) = (tmp_path / "layouts").glob("*.pickle")
+    report, dead = pickle.loads(entry.read_bytes())
+    assert report.size == first.size and report.rows[0].field == first.rows[0].field
+    assert dead.tolist() == first.dead.tolist()
     calls = []
     real = observation.observation_report
     monkeypatch.setattr(
@@ -325,15 +330,15 @@ def test_a_cached_layout_is_reused_checked_and_rederived_when_stale(tmp_path, mo
     again = mjinspect.layout(env, cache=tmp_path)
     assert calls == [] and again.names == first.names and again.dead.tolist() == first.dead.tolist()
     # a cache entry that no longer rebuilds the observation is derived again, not trusted
-    data = json.loads(entry.read_text())
-    data["report"]["rows"][0], data["report"]["rows"][1] = (
-        data["report"]["rows"][1], data["report"]["rows"][0],
-    )  # fmt: skip
-    entry.write_text(json.dumps(data))
+    rows = list(report.rows)
+    rows[0], rows[1] = dataclasses.replace(rows[1], index=0), dataclasses.replace(rows[0], index=1)
+    entry.write_bytes(pickle.dumps((dataclasses.replace(report, rows=tuple(rows)), dead)))
     fixed = mjinspect.layout(env, cache=tmp_path)
     assert calls == [1] and fixed.names == first.names
-    entry.write_text("{not json")
+    entry.write_bytes(b"not a pickle")
     assert mjinspect.layout(env, cache=tmp_path).names == first.names and calls == [1, 1]
+    entry.write_bytes(pickle.dumps({"something": "else"}))
+    assert mjinspect.layout(env, cache=tmp_path).names == first.names and calls == [1, 1, 1]
 
 
 def test_the_cache_key_follows_constructor_kwargs(tmp_path):
@@ -344,7 +349,7 @@ def test_the_cache_key_follows_constructor_kwargs(tmp_path):
         cache=tmp_path,
     )
     assert plain.size == 17 and wide.size == 18 and wide.names[0] == "qpos.rootx"
-    assert len(list((tmp_path / "layouts").glob("*.json"))) == 2
+    assert len(list((tmp_path / "layouts").glob("*.pickle"))) == 2
 
 
 def test_layout_refuses_what_it_cannot_follow():
