@@ -414,7 +414,7 @@ def layout(
     """The named, verified observation columns of an env (or of an env id, built for the call).
 
     ``layout(env).names[i]`` names index ``i`` of the flattened observation (``qpos.rootz``,
-    ``cfrc_ext.torso.torque_x``, ``desired_goal.x`` …; see `mjinspect.columns`). The layout of
+    ``cfrc_ext.torso.torque_x``, ``desired_goal.goal.0`` …; see `mjinspect.columns`). The layout of
     a wrapped env is true of what the wrapper returns: mjinspect's own wrappers
     (`mjinspect.wrappers`) select or regroup columns, and any other wrapper that keeps the
     observation's flat size (``TimeLimit``, ``NormalizeObservation``, ``FlattenObservation`` of a

@@ -19,7 +19,7 @@ from its position:
 - ``const.<i>``, ``unattributed.<i>`` — padding, and an index mjinspect could not attribute
   (``i`` is its index within its key).
 
-A ``Dict`` key prefixes its indices' names (``desired_goal.x``…; a nested key ``a/b`` gives
+A ``Dict`` key prefixes its indices' names (``desired_goal.goal.0``…; a nested key ``a/b`` gives
 ``a.b.``). Names use letters, digits and ``_ : + -`` between dots, so they are safe as CSV headers
 and column labels; a name that would repeat gets ``~2``, ``~3``… Two layouts (Ant-v4 and Ant-v5)
 can be joined by name: the same reading of the same element has the same name.
