@@ -15,6 +15,7 @@ import pytest
 
 from mjinspect.agents import ddpg
 from mjinspect.agents.buffer import Batch, ReplayBuffer
+from mjinspect.agents.mlp import Adam
 from mjinspect.agents.noise import GaussianNoise, OrnsteinUhlenbeckNoise, ou_stationary_std
 
 # A small, quick configuration for runs inside tests.
@@ -228,6 +229,25 @@ def test_soft_update_math():
     start = agent.target_actor.params.copy()
     agent.update_targets()
     np.testing.assert_allclose(agent.target_actor.params, start + 0.1, atol=1e-6)
+
+
+def test_update_with_the_soft_updates_inside_the_adam_steps_is_bit_identical_to_one_after():
+    cfg = dataclasses.replace(SMALL, hidden=(40, 30), tau=0.05, dropout=0.1)
+    fused, apart = (ddpg.DDPGAgent(3, 2, cfg, rng=np.random.default_rng(4)) for _ in range(2))
+    for agent in (fused, apart):  # small blocks, so each network's step runs over several
+        agent.actor_opt = Adam(agent.actor.params, agent.actor.grads, lr=1e-3, block=500)
+        agent.critic_opt = Adam(agent.critic.params, agent.critic.grads, lr=1e-3, block=500)
+    batches, fused_rng, apart_rng = (np.random.default_rng(k) for k in (5, 6, 6))
+    for _ in range(3):
+        batch = _random_batch(batches, 16, dtype=np.float32)
+        got = fused.update(batch, rng=fused_rng)
+        want = (apart.update_critic(batch, rng=apart_rng), apart.update_actor(batch, rng=apart_rng))
+        apart.update_targets()
+        assert got == want
+    for net in ("actor", "critic", "target_actor", "target_critic"):
+        np.testing.assert_array_equal(getattr(fused, net).params, getattr(apart, net).params)
+    assert len(fused.critic_opt.blocks) > 1
+    assert not np.array_equal(fused.target_critic.params, fused.critic.params)
 
 
 def test_action_scaling_maps_unit_box_to_bounds():

@@ -167,3 +167,54 @@ def test_adam_trains_an_mlp_to_fit_a_function():
         net.backward(2 * err / len(x))
         opt.step()
     assert loss < 0.01 < first
+
+
+@pytest.mark.parametrize("block", [1, 7, 64, 1000])
+def test_blocked_adam_is_bit_identical_to_whole_vector_passes(block):
+    rng = np.random.default_rng(0)
+    start = rng.standard_normal(250).astype(np.float32)
+    runs = []
+    for size in (0, block):
+        params, grads = start.copy(), np.zeros_like(start)
+        opt = Adam(params, grads, lr=1e-3, block=size)
+        seen: list[slice] = []
+        for k in range(5):
+            grads[...] = np.sin(params * (k + 1))
+            opt.step(then=seen.append)
+        runs.append((params, opt.m, opt.v))
+        covered = np.zeros(250, dtype=int)
+        for s in seen[: len(opt.blocks)]:
+            covered[s] += 1
+        np.testing.assert_array_equal(covered, 1)  # `then` saw every element once per step
+    for whole, blocked in zip(*runs, strict=True):
+        np.testing.assert_array_equal(whole, blocked)
+    assert not np.array_equal(runs[0][0], start)
+
+
+def test_adam_follows_the_formula():
+    rng = np.random.default_rng(1)
+    params = rng.standard_normal(40)
+    grads = np.zeros(40)
+    expected, m, v = params.copy(), np.zeros(40), np.zeros(40)
+    opt = Adam(params, grads, lr=0.01, beta1=0.8, beta2=0.99, eps=1e-6, block=16)
+    for t in range(1, 4):
+        grads[...] = rng.standard_normal(40)
+        opt.step()
+        m = 0.8 * m + 0.2 * grads
+        v = 0.99 * v + 0.01 * grads**2
+        expected -= 0.01 / (1 - 0.8**t) * m / (np.sqrt(v) / np.sqrt(1 - 0.99**t) + 1e-6)
+    np.testing.assert_allclose(params, expected, rtol=1e-12)
+
+
+def test_backward_through_a_single_output_is_the_outer_product_matmul_gives():
+    # The critic's one output is back-propagated by a broadcast multiply instead of a matmul over
+    # one column: the result must be the matmul's to the bit.
+    rng = np.random.default_rng(2)
+    net = MLP(5, (7,), 1, rng=rng)
+    x = rng.standard_normal((9, 5)).astype(np.float32)
+    net.forward(x)
+    gy = rng.standard_normal((9, 1)).astype(np.float32)
+    gx = net.backward(gy, input_grad=True).copy()
+    h = np.maximum(x @ net.weights[0] + net.biases[0], 0)
+    g_hidden = np.matmul(gy, net.weights[1].T) * (h > 0)
+    np.testing.assert_array_equal(gx, np.matmul(g_hidden, net.weights[0].T))

@@ -360,8 +360,9 @@ class DDPGAgent:
         self.target_critic = self.critic.clone()
         self.actor_opt = Adam(self.actor.params, self.actor.grads, lr=cfg.actor_lr)
         self.critic_opt = Adam(self.critic.params, self.critic.grads, lr=cfg.critic_lr)
-        self._actor_scratch = np.zeros_like(self.actor.params)
-        self._critic_scratch = np.zeros_like(self.critic.params)
+        # one block of either optimizer (see `mjinspect.agents.mlp.Adam`)
+        longest = max(b.stop - b.start for b in self.actor_opt.blocks + self.critic_opt.blocks)
+        self._soft_scratch = np.zeros(longest, dtype=self.dtype)
         self._buffers: dict[int, dict[str, np.ndarray]] = {}
 
     def _scratch(self, batch: int) -> dict[str, np.ndarray]:
@@ -409,8 +410,16 @@ class DDPGAgent:
         q = self.critic.forward(batch.obs, batch.actions)
         return float(np.mean(np.square(q - y)))
 
-    def update_critic(self, batch: Batch, *, rng: np.random.Generator) -> float:
+    def update_critic(
+        self, batch: Batch, *, rng: np.random.Generator, soft_update_target: bool = False
+    ) -> float:
         """One Adam step on the critic's TD loss.
+
+        Args:
+            batch: the mini-batch.
+            rng: the run's generator (dropout).
+            soft_update_target: also soft-update the target critic, block by block inside the
+                Adam step while each block is in cache (what ``update_targets`` does for it).
 
         Returns:
             The loss on this batch before the step (with dropout if the config has it).
@@ -426,11 +435,19 @@ class DDPGAgent:
         if self.cfg.critic_weight_decay > 0:
             for w, g in zip(self.critic.weights, self.critic.weight_grads, strict=True):
                 g += self.cfg.critic_weight_decay * w
-        self.critic_opt.step()
+        self.critic_opt.step(then=self._soft_update_critic if soft_update_target else None)
         return loss
 
-    def update_actor(self, batch: Batch, *, rng: np.random.Generator) -> float:
+    def update_actor(
+        self, batch: Batch, *, rng: np.random.Generator, soft_update_target: bool = False
+    ) -> float:
         """One Adam step on the actor's loss ``−mean(Q(s, μ(s)))``.
+
+        Args:
+            batch: the mini-batch.
+            rng: the run's generator (dropout).
+            soft_update_target: also soft-update the target actor inside the Adam step (see
+                ``update_critic``).
 
         Returns:
             ``mean(Q(s, μ(s)))`` on this batch before the step.
@@ -444,22 +461,36 @@ class DDPGAgent:
         )
         assert grad_in is not None
         self.actor.backward(grad_in[:, self.obs_dim :])
-        self.actor_opt.step()
+        self.actor_opt.step(then=self._soft_update_actor if soft_update_target else None)
         return mean_q
+
+    def _soft_update_actor(self, block: slice) -> None:
+        self._soft_update(self.target_actor.params, self.actor.params, block)
+
+    def _soft_update_critic(self, block: slice) -> None:
+        self._soft_update(self.target_critic.params, self.critic.params, block)
+
+    def _soft_update(self, target: np.ndarray, source: np.ndarray, block: slice) -> None:
+        scratch = self._soft_scratch[: block.stop - block.start]
+        soft_update(target[block], source[block], self.cfg.tau, scratch=scratch)
 
     def update_targets(self) -> None:
         """Soft update of both target networks with ``cfg.tau``."""
-        tau = self.cfg.tau
-        soft_update(self.target_actor.params, self.actor.params, tau, scratch=self._actor_scratch)
-        soft_update(
-            self.target_critic.params, self.critic.params, tau, scratch=self._critic_scratch
-        )
+        for block in self.actor_opt.blocks:
+            self._soft_update_actor(block)
+        for block in self.critic_opt.blocks:
+            self._soft_update_critic(block)
 
     def update(self, batch: Batch, *, rng: np.random.Generator) -> tuple[float, float]:
-        """Critic step, actor step, target update. Returns (critic loss, mean Q of the actor)."""
-        critic_loss = self.update_critic(batch, rng=rng)
-        mean_q = self.update_actor(batch, rng=rng)
-        self.update_targets()
+        """Critic step, actor step, target update. Returns (critic loss, mean Q of the actor).
+
+        Each target network is soft-updated inside its online network's Adam step, block by block
+        (see `mjinspect.agents.mlp.Adam`): the same arithmetic on the same values as a soft update
+        after both steps, since neither the actor's update nor anything before it in this step
+        reads a target network once the critic has stepped, so the result is bit-identical.
+        """
+        critic_loss = self.update_critic(batch, rng=rng, soft_update_target=True)
+        mean_q = self.update_actor(batch, rng=rng, soft_update_target=True)
         return critic_loss, mean_q
 
 

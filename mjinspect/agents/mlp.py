@@ -20,7 +20,7 @@ used ±3e-3).
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Literal
 
@@ -39,6 +39,19 @@ def _layer_views(flat: np.ndarray, sizes: Sequence[int]) -> list[np.ndarray]:
         blocks.append(flat[offset : offset + n].reshape(fan_in + 1, fan_out))
         offset += n
     return blocks
+
+
+def _matmul_into(a: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:
+    """``out = a @ b`` for ``a`` of shape ``(batch x k)`` and ``b`` of shape ``(k x n)``.
+
+    With ``k == 1`` (back-propagating a critic's single output) the product is an outer product:
+    numpy's broadcast multiply computes it with the same single rounding per element as sgemm
+    does, and OpenBLAS's sgemm over one column is about ten times slower than it.
+    """
+    if a.shape[1] == 1:
+        np.multiply(a, b, out=out)
+    else:
+        np.matmul(a, b, out=out)
 
 
 @dataclass
@@ -314,11 +327,11 @@ class MLP:
             if i == 0:
                 if not input_grad:
                     return None
-                np.matmul(gz, self.weights[0].T, out=ws.grad_x)
+                _matmul_into(gz, self.weights[0].T, ws.grad_x)
                 return ws.grad_x
             # Through the whole block, bias row included: the extra last column is never read.
             g = ws.grad_outs[i - 1]
-            np.matmul(gz, self.layers[i].T, out=g)
+            _matmul_into(gz, self.layers[i].T, g)
             if ws.dropped:
                 g *= ws.drop_masks[i - 1]
             if self.activation == "relu":
@@ -338,12 +351,26 @@ class Adam:
 
     The update is PyTorch's: ``p -= lr/(1-β1^t) · m / (√v/√(1-β2^t) + ε)``.
 
+    ``step`` runs its element-wise passes block by block (``block`` elements at a time) rather than
+    each over the whole vector: a [400, 300] network's parameters, gradients and moments are 520 KB
+    each, and whole-vector passes stream them through the cache once per pass (13 passes), while
+    one block's arrays stay in the core's cache from its first pass to its last, and the scratch
+    is one block long, so it never leaves the cache at all. Every element still goes through the
+    same operations in the same order, so the result is bit-identical to whole-vector passes
+    (``block=0``).
+
     Args:
         params: parameters to update in place, shape ``(n,)``.
         grads: the array ``step`` reads gradients from, shape ``(n,)`` (e.g. ``MLP.grads``).
         lr: learning rate.
         beta1, beta2: decay rates of the first and second moment estimates.
         eps: added to the denominator.
+        block: elements per block of ``step`` (0: the whole vector at once).
+
+    Attributes:
+        m, v: the first and second moment estimates, shape ``(n,)``.
+        t: steps taken.
+        blocks: the slices of ``params`` that ``step`` updates one after another.
     """
 
     def __init__(
@@ -355,11 +382,14 @@ class Adam:
         beta1: float = 0.9,
         beta2: float = 0.999,
         eps: float = 1e-8,
+        block: int = 16_384,
     ) -> None:
         if params.shape != grads.shape or params.ndim != 1:
             raise ValueError(
                 f"params and grads must be equal flat arrays, got {params.shape}, {grads.shape}"
             )
+        if isinstance(block, bool) or not isinstance(block, int) or block < 0:
+            raise ValueError(f"block must be an int >= 0, got {block!r}")
         self.params = params
         self.grads = grads
         self.lr = float(lr)
@@ -368,26 +398,46 @@ class Adam:
         self.eps = float(eps)
         self.m = np.zeros_like(params)
         self.v = np.zeros_like(params)
-        self._tmp = np.zeros_like(params)
         self.t = 0
+        n = params.shape[0]
+        size = block if 0 < block < n else max(n, 1)
+        self.blocks: tuple[slice, ...] = tuple(
+            slice(i, min(i + size, n)) for i in range(0, n, size)
+        )
+        tmp = np.zeros(size, dtype=params.dtype)
+        # views made once: slicing five arrays per block at every step costs more than a small
+        # block's arithmetic
+        self._views = [
+            (params[s], grads[s], self.m[s], self.v[s], tmp[: s.stop - s.start])
+            for s in self.blocks
+        ]
 
-    def step(self) -> None:
-        """One update from the current ``grads``."""
+    def step(self, *, then: Callable[[slice], None] | None = None) -> None:
+        """One update from the current ``grads``.
+
+        Args:
+            then: called with each block's slice as soon as that block of ``params`` is updated,
+                while it is still in cache (DDPG's soft target update rides along this way).
+        """
         self.t += 1
-        g, m, v, tmp = self.grads, self.m, self.v, self._tmp
         b1, b2 = self.beta1, self.beta2
-        m *= b1
-        np.multiply(g, 1.0 - b1, out=tmp)
-        m += tmp
-        v *= b2
-        np.multiply(g, g, out=tmp)
-        tmp *= 1.0 - b2
-        v += tmp
         bias1 = 1.0 - b1**self.t
         bias2 = 1.0 - b2**self.t
-        np.sqrt(v, out=tmp)
-        tmp *= 1.0 / math.sqrt(bias2)
-        tmp += self.eps
-        np.divide(m, tmp, out=tmp)
-        tmp *= self.lr / bias1
-        self.params -= tmp
+        inv_sqrt_bias2 = 1.0 / math.sqrt(bias2)
+        step_size = self.lr / bias1
+        for (p, g, m, v, tmp), block in zip(self._views, self.blocks, strict=True):
+            m *= b1
+            np.multiply(g, 1.0 - b1, out=tmp)
+            m += tmp
+            v *= b2
+            np.multiply(g, g, out=tmp)
+            tmp *= 1.0 - b2
+            v += tmp
+            np.sqrt(v, out=tmp)
+            tmp *= inv_sqrt_bias2
+            tmp += self.eps
+            np.divide(m, tmp, out=tmp)
+            tmp *= step_size
+            p -= tmp
+            if then is not None:
+                then(block)
