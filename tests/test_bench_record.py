@@ -55,6 +55,22 @@ def test_record_holds_everything_the_spec_lists(tmp_path):
     assert timing.resumed_at_steps == ()
     assert rec.command == "test"
     assert rec.setting == "default stats_steps=500 eval_interval=600 eval_episodes=1"
+    assert rec.agent_version == rec.agent == 1  # the tabular agents have not changed
+
+
+def test_a_ddpg_record_names_the_agent_version_that_trained_it(tmp_path):
+    from mjinspect.agents import ddpg, registry
+
+    (rec,) = sweep(
+        tmp_path, algo="ddpg", env_id="InvertedPendulum-v5", steps=60,
+        overrides={"hidden": (8,), "batch_size": 8, "learning_starts": 30, "eval_episodes": 0},
+    )  # fmt: skip
+    assert rec.agent_version == ddpg.AGENT_VERSION == registry.get("ddpg").version >= 2
+    assert rec.to_json()["agent_version"] == ddpg.AGENT_VERSION
+    # a record written before versions were kept is version 1; DDPG 2 changed speed, not results
+    old = RunRecord.from_json({k: v for k, v in rec.to_json().items() if k != "agent_version"})
+    assert old.agent_version is None and old.agent == 1
+    assert registry.get("ddpg").same_results(1)
 
 
 def test_a_record_round_trips():

@@ -52,6 +52,20 @@ from mjinspect.agents.checkpoint import Checkpoint, Checkpointer, Progress, fing
 from mjinspect.agents.common import EpisodeHook, EpisodeLog, EvalPoint, TrainResult
 from mjinspect.agents.mlp import ACTIVATIONS, MLP, Activation, Adam
 from mjinspect.agents.noise import GaussianNoise, OrnsteinUhlenbeckNoise, ou_stationary_std
+from mjinspect.agents.registry import AgentVersion
+
+# Recorded in every run record (see `mjinspect.agents.registry.AgentVersion`).
+AGENT_VERSION = 2
+AGENT_HISTORY = (
+    AgentVersion(
+        2,
+        same_results=True,
+        change="the training step is faster: Adam runs in cache-sized blocks with the target "
+        "network's soft update inside, and the critic's single output is back-propagated by a "
+        "broadcast multiply instead of a one-column sgemm; every element goes through the same "
+        "operations in the same order, so a seed gives the same record bit for bit",
+    ),
+)
 
 NoiseKind = Literal["ou", "gaussian"]
 NOISE_KINDS: tuple[str, ...] = ("ou", "gaussian")

@@ -29,6 +29,24 @@ class Budget:
 
 
 @dataclass(frozen=True)
+class AgentVersion:
+    """One version of an agent: a change to what it computes or how fast it computes it.
+
+    A run record names the version that trained it (``agent_version``; records written before
+    versions were recorded are version 1), so a page of committed records can say which were made
+    by an older agent than the installed one, and whether that matters for their returns.
+    """
+
+    version: int
+    same_results: bool
+    """Whether this version computes the previous version's records bit for bit (for one seed on
+    one machine): False when a change rounds differently or draws random numbers in another
+    order, which changes what a seed learns."""
+    change: str
+    """What changed, in a sentence."""
+
+
+@dataclass(frozen=True)
 class Preflight:
     """What an agent needs before training, computed once per env and sweep group.
 
@@ -71,6 +89,16 @@ class AlgoSpec:
     group_key: Callable[[Any], tuple[Any, ...]] | None = None
     # (path, every) → the object `train` takes as checkpoint=; None: the agent cannot resume
     checkpoint: Callable[[Any, int], Any] | None = None
+    version: int = 1
+    """The agent's version, recorded in every run record as ``agent_version`` (see
+    `AgentVersion`)."""
+    history: tuple[AgentVersion, ...] = ()
+    """What changed at each version after the first, oldest first."""
+
+    def same_results(self, version: int) -> bool:
+        """Whether this agent computes, for one seed on one machine, the very records that agent
+        ``version`` computed (every change since kept them bit for bit)."""
+        return all(h.same_results for h in self.history if h.version > version)
 
     def settable_fields(self) -> tuple[str, ...]:
         """Config fields ``--set``/``--grid`` may change."""
@@ -115,6 +143,8 @@ def _ddpg(name: str) -> AlgoSpec:
         budgets={k: Budget(**own[k]) if k in own else _DDPG_BUDGET for k in ddpg.PRESETS},
         train=ddpg.train,
         checkpoint=checkpoint.Checkpoint,
+        version=ddpg.AGENT_VERSION,
+        history=ddpg.AGENT_HISTORY,
     )
 
 

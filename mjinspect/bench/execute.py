@@ -100,6 +100,7 @@ def build_record(
         config=to_jsonable(run.config),
         command=command,
         versions=Versions(**versions()),
+        agent_version=registry.get(run.algo).version,
         machine=Machine(
             cpu=here["cpu"], cores=here["cores"], blas=tuple(Blas(**b) for b in here["blas"])
         ),

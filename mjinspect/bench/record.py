@@ -9,11 +9,11 @@ steps/s, peak resident memory and how many runs shared the process. Everything o
 
 ``RunRecord.to_json`` writes the fields in the order of the dataclasses, which is the order of
 every record written so far, so a record read and written again is the same file, byte for byte.
-Three fields came later than the first records: ``machine``, ``timing.evaluation_wall_time_s`` and
-``timing.resumed_at_steps``. A record without them still has schema ``mjinspect-bench-run/1``: the
-field is None in the `RunRecord` (not recorded, not "empty") and left out when it is written
-again, so no migration is needed. The shipped JSON Schema (``mjinspect schema run``) is generated
-from these dataclasses.
+Four fields came later than the first records: ``agent_version``, ``machine``,
+``timing.evaluation_wall_time_s`` and ``timing.resumed_at_steps``. A record without them still has
+schema ``mjinspect-bench-run/1``: the field is None in the `RunRecord` (not recorded, not "empty")
+and left out when it is written again, so no migration is needed. The shipped JSON Schema
+(``mjinspect schema run``) is generated from these dataclasses.
 """
 
 from __future__ import annotations
@@ -165,6 +165,14 @@ class RunRecord:
     config: dict[str, Any] = field(metadata=_doc("the full config of the algorithm"))
     command: str
     versions: Versions
+    agent_version: int | None = field(
+        default=None,
+        metadata=_doc(
+            "the version of the agent that trained the run (`mjinspect.agents.registry."
+            "AgentVersion`); absent in records written before it was kept, which are version 1",
+            **_LATER,
+        ),
+    )
     machine: Machine | None = field(
         default=None, metadata=_doc("absent in records written before it was kept", **_LATER)
     )
@@ -173,6 +181,11 @@ class RunRecord:
     evaluations: tuple[Evaluation, ...]
     notes: dict[str, Any] = field(metadata=_doc("the agent's facts about the run"))
     timing: Timing
+
+    @property
+    def agent(self) -> int:
+        """The version of the agent that trained the run: 1 where the record does not say."""
+        return 1 if self.agent_version is None else self.agent_version
 
     @property
     def setting(self) -> str:
@@ -238,6 +251,7 @@ def _from_json(d: Mapping[str, Any]) -> RunRecord:
         config=dict(d["config"]),
         command=d["command"],
         versions=Versions(**d["versions"]),
+        agent_version=d.get("agent_version"),
         machine=None
         if m is None
         else Machine(cpu=m["cpu"], cores=m["cores"], blas=tuple(Blas(**b) for b in m["blas"])),
