@@ -60,10 +60,10 @@ AGENT_HISTORY = (
     AgentVersion(
         2,
         same_results=True,
-        change="the training step is faster: Adam runs in cache-sized blocks with the target "
-        "network's soft update inside, and the critic's single output is back-propagated by a "
-        "broadcast multiply instead of a one-column sgemm; every element goes through the same "
-        "operations in the same order, so a seed gives the same record bit for bit",
+        change="a faster training step: Adam in cache-sized blocks with the target network's "
+        "soft update inside them, and the critic's single output back-propagated by a broadcast "
+        "multiply instead of a one-column sgemm; every element goes through the same operations "
+        "in the same order as before",
     ),
 )
 

@@ -57,6 +57,53 @@ class RecordEntry:
 
 
 @dataclass(frozen=True)
+class OlderAgent:
+    """Records of one algorithm made by an older version of its agent than the installed one."""
+
+    algo: str
+    installed: int  # the installed agent's version
+    older: tuple[tuple[int, int], ...]  # (version, records made by it), oldest first
+    of: int  # records of this algorithm in all
+    same_results: bool  # the installed agent computes those records bit for bit
+    changes: tuple[str, ...]  # what changed since the oldest of them, one sentence per version
+
+    @property
+    def count(self) -> int:
+        return sum(n for _, n in self.older)
+
+
+def older_agents(records: Sequence[RunRecord]) -> tuple[OlderAgent, ...]:
+    """Per algorithm, the records made by an older agent than the installed one (see
+    `mjinspect.agents.registry.AgentVersion`); algorithms whose records are all current are left
+    out."""
+    from mjinspect.agents import registry
+
+    out = []
+    by_algo: dict[str, list[int]] = {}
+    for r in records:
+        by_algo.setdefault(r.algo, []).append(r.agent)
+    for algo, made in sorted(by_algo.items()):
+        try:
+            spec = registry.get(algo)
+        except (KeyError, ImportError):
+            continue
+        old = sorted(v for v in made if v < spec.version)
+        if not old:
+            continue
+        out.append(
+            OlderAgent(
+                algo=algo,
+                installed=spec.version,
+                older=tuple((v, old.count(v)) for v in dict.fromkeys(old)),
+                of=len(made),
+                same_results=spec.same_results(old[0]),
+                changes=tuple(h.change for h in spec.history if h.version > old[0]),
+            )
+        )
+    return tuple(out)
+
+
+@dataclass(frozen=True)
 class Benchmarks:
     records: int
     tasks: dict[str, BenchTask]  # env id → runs (kwargs-free runs and runs with kwargs alike)
@@ -65,6 +112,7 @@ class Benchmarks:
     listing: tuple[RecordEntry, ...] = ()  # every record (ours), by env, algo, setting, seed
     external: tuple[RecordEntry, ...] = ()  # other libraries' runs (schema external-run)
     files: tuple[tuple[str, bytes], ...] = ()  # (path under docs/, JSON bytes) to publish
+    older: tuple[OlderAgent, ...] = ()  # records made by an older agent than the installed one
 
 
 def _budget_text(budget: Budget) -> str:
@@ -162,6 +210,7 @@ def load_benchmarks(
         listing=tuple(listing),
         external=tuple(external),
         files=tuple(files),
+        older=older_agents(records),
     )
 
 

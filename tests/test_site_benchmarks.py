@@ -1,0 +1,48 @@
+"""The benchmark pages' data: which committed records an older agent made, and the pages' note."""
+
+from __future__ import annotations
+
+import dataclasses
+from types import SimpleNamespace
+
+from benchtools import make_record
+
+from mjinspect.agents import ddpg, registry
+from mjinspect.bench.record import write_record
+from mjinspect.render.markdown import render
+from mjinspect.site.benchmarks import load_benchmarks, older_agents
+
+
+def _records():
+    old = make_record(0, {100: [1.0]})  # no agent_version: written before it was kept
+    current = dataclasses.replace(make_record(1, {100: [2.0]}), agent_version=ddpg.AGENT_VERSION)
+    tabular = make_record(2, {100: [3.0]}, algo="qlearning")
+    return old, current, tabular
+
+
+def test_records_of_an_older_agent_are_counted_per_algorithm():
+    (o,) = older_agents(_records())  # qlearning's record is as current as its agent
+    assert (o.algo, o.installed, o.older, o.of, o.count) == (
+        "ddpg", ddpg.AGENT_VERSION, ((1, 1),), 2, 1
+    )  # fmt: skip
+    assert o.same_results == registry.get("ddpg").same_results(1)
+    assert o.changes == tuple(h.change for h in ddpg.AGENT_HISTORY)
+    assert older_agents(_records()[1:]) == ()
+
+
+def test_the_benchmark_and_records_pages_say_when_an_older_agent_made_records(tmp_path):
+    for rec in _records():
+        write_record(tmp_path / rec.env_id / rec.algo / f"{rec.key}.json", rec)
+    bench = load_benchmarks(tmp_path, None)
+    # no sweep file: the page's reference-benchmark sections are left out
+    ref = SimpleNamespace(sweep_file=None, commands=(), vs_random=(), published={}, side={})
+    for page in ("benchmarks", "records"):
+        text = render(f"site/{page}.md.j2", bench=bench, results="results", described=[], ref=ref)
+        assert '!!! note "Records of an older ddpg agent"' in text
+        assert (
+            "1 of the 2 ddpg records were made by an older agent than the installed one "
+            f"(version {ddpg.AGENT_VERSION}): 1 by version 1." in text
+        )
+        assert "so their returns stand" in text
+    current = dataclasses.replace(bench, older=())
+    assert "older agent" not in render("site/records.md.j2", bench=current, results="results")
