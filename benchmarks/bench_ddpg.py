@@ -1,11 +1,27 @@
-"""DDPG benchmarks: training speed against stable-baselines3, and a learning check.
+"""DDPG benchmarks: training speed against stable-baselines3 and the sgemm floor, and a learning
+check.
 
-``speed`` times training env steps per second (after ``learning_starts``, train_freq=1,
-gradient_steps=1) on HalfCheetah-v5 for ours and, if it can be imported, stable-baselines3's DDPG
-with identical network sizes, batch size, buffer, learning rates, τ, γ, noise and update schedule,
-in the same process, and prints the ratio. The BLAS/torch thread count is set once for both
-(``--threads``, default 1: the machine is shared; the environment variables are set before numpy
-is imported, and ``torch.set_num_threads`` for torch).
+``speed`` measures, for each HIDDEN:BATCH setting on HalfCheetah-v5 (train_freq=1,
+gradient_steps=1, ``--steps`` training steps after ``--learning-starts`` random ones), in one run:
+
+* **the sgemm floor**: every matrix product one training step runs (5 forwards, 3 backwards), each
+  timed alone in a loop on one thread; their sum is the time a step cannot go below with this BLAS,
+  and their FLOPs over it the sgemm GFLOP/s of these shapes;
+* **ours in process** (``ddpg.train``, the difference of a ``starts`` and a ``starts + steps`` run,
+  so the random steps, setup and env creation cancel), **ours through ``mjinspect bench``** as a
+  user runs it (a fresh process per budget, default options, the same difference of wall times),
+  and **stable-baselines3's DDPG** with identical settings (clock started at its first gradient
+  step) — each in its own process, first one at a time ("alone"), then ours and SB3 started
+  together, pinned to one core each ("at once");
+* **the per-part profile** of our training step (MLP forwards, backwards, the Adam steps with the
+  soft target updates inside, buffer sampling, acting, env steps, the rest), from an instrumented
+  run.
+
+With ``--repeats N`` every figure is measured N times and the median printed, beside each try. The
+machine's load average is printed at the start and the end: the ratios are measured side by side
+and tolerate some load, the absolute figures do not. BLAS and torch run ``--threads`` threads
+(default 1; the environment variables are set before numpy is imported, and
+``torch.set_num_threads`` for torch); ``mjinspect bench`` trains on one BLAS thread by itself.
 
 ``learn`` trains a preset on a task for several seeds one after another and prints the evaluation
 returns (the learning check: default preset, InvertedPendulum-v5, 30k steps, seeds 0, 1, 2).
@@ -26,15 +42,17 @@ SB3 is not a dependency of mjinspect; run from a scratch venv that has it::
     python -m venv /tmp/sb3venv
     /tmp/sb3venv/bin/pip install torch==2.13.0 stable-baselines3 "gymnasium[mujoco]" \
         -e /work/main -c /work/main/constraints.txt
-    /tmp/sb3venv/bin/python benchmarks/bench_ddpg.py speed
+    /tmp/sb3venv/bin/python benchmarks/bench_ddpg.py speed --repeats 3
     python benchmarks/bench_ddpg.py learn --seeds 0,1,2 --steps 30000
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import sys
+from typing import Any
 
 
 def _set_threads(n: int) -> None:
@@ -47,22 +65,29 @@ def _parse() -> argparse.Namespace:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     p.add_argument("--threads", type=int, default=1, help="BLAS and torch threads (default 1)")
     sub = p.add_subparsers(dest="cmd", required=True)
-    s = sub.add_parser("speed", help="steps/s of ours vs stable-baselines3")
+    s = sub.add_parser("speed", help="steps/s of ours vs stable-baselines3, and the sgemm floor")
     s.add_argument("--env", default="HalfCheetah-v5")
-    s.add_argument("--steps", type=int, default=3000, help="timed training steps")
+    s.add_argument("--steps", type=int, default=2000, help="timed training steps")
     s.add_argument("--learning-starts", type=int, default=1000)
     s.add_argument(
         "--sizes",
         default="32-64-32-16:100,400-300:256",
         help="comma-separated HIDDEN:BATCH settings, hidden widths joined by '-'",
     )
-    s.add_argument("--repeats", type=int, default=1, help="timings per setting (best is kept)")
+    s.add_argument("--repeats", type=int, default=1, help="tries per figure (the median is kept)")
     s.add_argument("--no-sb3", action="store_true")
+    s.add_argument("--no-cli", action="store_true", help="skip the `mjinspect bench` timings")
+    s.add_argument("--no-at-once", action="store_true", help="skip the side-by-side timings")
+    s.add_argument(
+        "--mjinspect",
+        help="the `mjinspect` command to time (default: the one beside this python, else "
+        "`python -m mjinspect`)",
+    )
     t = sub.add_parser("_time", help="(internal) time one implementation in this process")
-    t.add_argument("impl", choices=("ours", "sb3", "sb3-check"))
+    t.add_argument("impl", choices=("ours", "sb3", "sb3-check", "floor", "profile"))
     t.add_argument("spec")
     t.add_argument("--env", default="HalfCheetah-v5")
-    t.add_argument("--steps", type=int, default=3000)
+    t.add_argument("--steps", type=int, default=2000)
     t.add_argument("--learning-starts", type=int, default=1000)
     lrn = sub.add_parser("learn", help="evaluation returns of a preset over seeds")
     lrn.add_argument("--env", default="InvertedPendulum-v5")
@@ -176,63 +201,354 @@ def _time_sb3(env_id: str, spec: str, starts: int, n: int, threads: int) -> floa
     return n / (time.perf_counter() - clock.start)
 
 
-def _speed(args: argparse.Namespace) -> None:
-    import subprocess
+def _env_dims(env_id: str) -> tuple[int, int]:
+    import gymnasium as gym
 
-    # Each timing runs in its own process: torch's OpenMP pool and numpy's OpenBLAS pool in one
-    # process spin against each other on a 2-core machine and slow both down.
-    def run(impl: str, spec: str) -> float | None:
+    env = gym.make(env_id)
+    dims = env.observation_space.shape[0], env.action_space.shape[0]
+    env.close()
+    return dims
+
+
+def _sgemm_shapes(
+    obs_dim: int, act_dim: int, hidden: tuple[int, ...], batch: int
+) -> list[tuple[str, int, int, int]]:
+    """Every sgemm of one training step, in order, as ``(layout, m, k, n)``, following
+    `mjinspect.agents.mlp.MLP`: a layer's input carries a ones column, so a forward is
+    ``(batch x fan_in+1) @ (fan_in+1 x fan_out)``; a backward takes ``input.T @ grad`` for the
+    weights and bias together and ``grad @ block.T`` into the layer below. Products over one
+    column (the critic's single output) are broadcast multiplies, not sgemm, and are left out."""
+    actor = (obs_dim, *hidden, act_dim)
+    critic = (obs_dim + act_dim, *hidden, 1)
+    out: list[tuple[str, int, int, int]] = []
+
+    def forward(sizes: tuple[int, ...]) -> None:
+        out.extend(("x @ W", batch, a + 1, b) for a, b in zip(sizes[:-1], sizes[1:], strict=True))
+
+    def backward(sizes: tuple[int, ...], *, params: bool, input_grad: bool) -> None:
+        for i in range(len(sizes) - 2, -1, -1):
+            fan_in, fan_out = sizes[i], sizes[i + 1]
+            if params:
+                out.append(("x.T @ g", fan_in + 1, batch, fan_out))
+            if (i > 0 or input_grad) and fan_out > 1:
+                out.append(("g @ W.T", batch, fan_out, fan_in + (i > 0)))
+
+    forward(actor)  # target actor on s'
+    forward(critic)  # target critic on (s', mu'(s'))
+    forward(critic)  # critic on (s, a)
+    backward(critic, params=True, input_grad=False)
+    forward(actor)  # actor on s
+    forward(critic)  # critic on (s, mu(s))
+    backward(critic, params=False, input_grad=True)  # dQ/da only
+    backward(actor, params=True, input_grad=False)
+    return out
+
+
+def _time_floor(env_id: str, spec: str) -> dict[str, float]:
+    """Each sgemm of one training step timed alone (best of 5 loops), summed."""
+    import time
+
+    import numpy as np
+
+    hidden_s, batch_s = spec.split(":")
+    obs_dim, act_dim = _env_dims(env_id)
+    shapes = _sgemm_shapes(
+        obs_dim, act_dim, tuple(int(h) for h in hidden_s.split("-")), int(batch_s)
+    )
+    rng = np.random.default_rng(0)
+    total_s = flops = 0.0
+    for layout, m, k, n in shapes:
+        # the same memory layout as the MLP's: a transposed view of a C-ordered input, or of a
+        # C-ordered block
+        a = rng.standard_normal((k, m) if layout == "x.T @ g" else (m, k)).astype(np.float32)
+        b = rng.standard_normal((n, k) if layout == "g @ W.T" else (k, n)).astype(np.float32)
+        a = a.T if layout == "x.T @ g" else a
+        b = b.T if layout == "g @ W.T" else b
+        c = np.empty((m, n), dtype=np.float32)
+        reps = max(5, int(2e7 / (m * k * n)))
+        best = math.inf
+        for _ in range(5):
+            t0 = time.perf_counter()
+            for _ in range(reps):
+                np.matmul(a, b, out=c)
+            best = min(best, (time.perf_counter() - t0) / reps)
+        total_s += best
+        flops += 2.0 * m * k * n
+    return {"floor_ms": 1e3 * total_s, "mflop": flops / 1e6, "gflops": flops / total_s / 1e9,
+            "matmuls": len(shapes)}  # fmt: skip
+
+
+def _profile_ours(env_id: str, spec: str, starts: int, n: int) -> dict[str, float]:
+    """Milliseconds per training step in each part of ours, from runs of ``starts`` and
+    ``starts + n`` steps with every part's calls timed (the difference, so the random steps
+    cancel)."""
+    import time
+
+    import gymnasium as gym
+
+    from mjinspect.agents import ddpg, mlp
+    from mjinspect.agents.buffer import ReplayBuffer
+
+    parts = {
+        "forward": (mlp.MLP, "forward"),
+        "backward": (mlp.MLP, "backward"),
+        "adam + soft update": (mlp.Adam, "step"),
+        "sampling": (ReplayBuffer, "sample"),
+        "acting": (ddpg.DDPGAgent, "act"),
+    }
+    spent: dict[str, float] = dict.fromkeys([*parts, "env step", "total"], 0.0)
+    calls: dict[str, int] = dict.fromkeys(spent, 0)
+
+    def timed(name, fn):
+        def call(*a, **k):
+            t0 = time.perf_counter()
+            out = fn(*a, **k)
+            spent[name] += time.perf_counter() - t0
+            calls[name] += 1
+            return out
+
+        return call
+
+    for name, (cls, attr) in parts.items():
+        setattr(cls, attr, timed(name, getattr(cls, attr)))
+    cfg = _bench_config(spec, starts, n)
+    env = gym.make(env_id)
+    env.step = timed("env step", env.step)
+    sign = {starts: -1.0, starts + n: 1.0}
+    totals = dict.fromkeys(spent, 0.0)
+    counts = dict.fromkeys(spent, 0)
+    for budget in (starts, starts + n):
+        for k in spent:
+            spent[k], calls[k] = 0.0, 0
+        t0 = time.perf_counter()
+        ddpg.train(env, cfg, seed=0, steps=budget)
+        spent["total"] = time.perf_counter() - t0
+        for k in spent:
+            totals[k] += sign[budget] * spent[k]
+            counts[k] += int(sign[budget]) * calls[k]
+    out = {k: 1e3 * v / n for k, v in totals.items()}
+    out["other"] = out["total"] - sum(out[k] for k in (*parts, "env step"))
+    out.update({f"calls {k}": counts[k] / n for k in parts})
+    return out
+
+
+def _mjinspect_cmd(args: argparse.Namespace) -> list[str]:
+    import shlex
+    from pathlib import Path
+
+    if args.mjinspect:
+        return shlex.split(args.mjinspect)
+    beside = Path(sys.executable).with_name("mjinspect")
+    return [str(beside)] if beside.exists() else [sys.executable, "-m", "mjinspect"]
+
+
+def _cli_args(args: argparse.Namespace, spec: str, steps: int, results: str) -> list[str]:
+    """``mjinspect bench`` as a user runs it: default options, the setting changed by --set."""
+    from mjinspect.agents import ddpg
+
+    hidden_s, batch_s = spec.split(":")
+    hidden = tuple(int(h) for h in hidden_s.split("-"))
+    default = ddpg.PRESETS["default"]
+    sets = [f"learning_starts={args.learning_starts}"]
+    if hidden != default.hidden:
+        sets.append("hidden=" + "x".join(map(str, hidden)))
+    if int(batch_s) != default.batch_size:
+        sets.append(f"batch_size={batch_s}")
+    cmd = [*_mjinspect_cmd(args), "bench", "--algo", "ddpg", "--env", args.env]
+    for item in sets:
+        cmd += ["--set", item]
+    return cmd + ["--steps", str(steps), "--results", results]
+
+
+def _median(values: list[float]) -> float:
+    import statistics
+
+    good = [v for v in values if v == v]
+    return statistics.median(good) if good else math.nan
+
+
+class _Runner:
+    """Starts the timing processes of `_speed`, each pinned to a core or not."""
+
+    def __init__(self, args: argparse.Namespace) -> None:
+        self.args = args
+
+    def timer(self, impl: str, spec: str, core: int | None = None) -> Any:
+        a = self.args
         cmd = [
-            sys.executable,
-            __file__,
-            "--threads",
-            str(args.threads),
-            "_time",
-            impl,
-            spec,
-            "--env",
-            args.env,
-            "--steps",
-            str(args.steps),
-            "--learning-starts",
-            str(args.learning_starts),
-        ]
-        out = subprocess.run(cmd, capture_output=True, text=True)
-        if out.returncode != 0:
-            print(f"{impl} failed:\n{out.stderr[-2000:]}", file=sys.stderr)
-            return None
-        return float(out.stdout.strip().splitlines()[-1])
+            sys.executable, __file__, "--threads", str(a.threads), "_time", impl, spec,
+            "--env", a.env, "--steps", str(a.steps), "--learning-starts", str(a.learning_starts),
+        ]  # fmt: skip
+        return self._start(cmd, core)
 
-    have_sb3 = not args.no_sb3 and run("sb3-check", "1:1") is not None
-    if not args.no_sb3 and not have_sb3:
-        print(
-            "stable-baselines3 not importable with this python: timing ours only", file=sys.stderr
+    def cli(self, spec: str, steps: int, core: int | None = None) -> Any:
+        """``mjinspect bench`` in a fresh results directory; its result is the process's wall
+        time, as a user waits for it."""
+        import tempfile
+
+        cmd = _cli_args(self.args, spec, steps, tempfile.mkdtemp(prefix="bench-ddpg-"))
+        wrapper = (
+            "import json, subprocess, sys, time; t = time.perf_counter(); "
+            "r = subprocess.run(sys.argv[1:], stdout=subprocess.DEVNULL); "
+            "sys.exit(r.returncode) if r.returncode else print(json.dumps(time.perf_counter() - t))"
         )
+        return self._start([sys.executable, "-c", wrapper, *cmd], core)
+
+    @staticmethod
+    def _start(cmd: list[str], core: int | None) -> Any:
+        import subprocess
+
+        pin = None if core is None else (lambda: os.sched_setaffinity(0, {core}))
+        return subprocess.Popen(
+            cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=pin
+        )
+
+    @staticmethod
+    def result(proc: Any, what: str) -> Any:
+        import json
+
+        out, err = proc.communicate()
+        if proc.returncode != 0:
+            print(f"{what} failed:\n{err[-2000:]}", file=sys.stderr)
+            return None
+        return json.loads(out.strip().splitlines()[-1])
+
+
+def _measure_once(run: _Runner, spec: str, *, sb3: bool, cli: bool, at_once: bool) -> dict:
+    """One try of every figure of one setting."""
+    a = run.args
+    out: dict[str, Any] = {}
+    floor = run.result(run.timer("floor", spec), "floor")
+    out["floor"] = floor
+    # alone: one process at a time
+    out["ours alone"] = run.result(run.timer("ours", spec), "ours")
+    if sb3:
+        out["sb3 alone"] = run.result(run.timer("sb3", spec), "sb3")
+
+    def cli_rate(core: int | None, beside: str | None) -> float | None:
+        short = run.result(run.cli(spec, a.learning_starts, core), "mjinspect bench")
+        long_p = run.cli(spec, a.learning_starts + a.steps, core)
+        sb3_p = run.timer("sb3", spec, 1) if beside else None
+        long = run.result(long_p, "mjinspect bench")
+        if beside:
+            out[beside] = run.result(sb3_p, "sb3")
+        return None if None in (short, long) else a.steps / (long - short)
+
+    if cli:
+        out["cli alone"] = cli_rate(None, None)
+    # at once: ours and SB3 started together, one core each
+    if sb3 and at_once:
+        ours_p, sb3_p = run.timer("ours", spec, 0), run.timer("sb3", spec, 1)
+        out["ours at once"] = run.result(ours_p, "ours")
+        out["sb3 at once"] = run.result(sb3_p, "sb3")
+        if cli:
+            out["cli at once"] = cli_rate(0, "sb3 beside the cli")
+    return out
+
+
+def _report(spec: str, tries: list[dict], profile: dict | None, starts: int, n: int) -> None:
+    cfg = _bench_config(spec, starts, n)
+
+    def values(name: str) -> list[float]:
+        return [math.nan if t.get(name) is None else t[name] for t in tries if name in t]
+
+    def fig(vals: list[float], digits: int = 1, unit: str = "") -> str:
+        each = ", ".join(f"{v:.{digits}f}" for v in vals)
+        return f"{_median(vals):.{digits}f}{unit} [{each}]"
+
+    floors = [t["floor"] for t in tries if t.get("floor")]
+    floor_ms = _median([f["floor_ms"] for f in floors])
+    print(f"\nhidden={list(cfg.hidden)} batch={cfg.batch_size}:")
+    if floors:
+        print(
+            f"  sgemm floor: {fig([f['gflops'] for f in floors])} GFLOP/s over the step's "
+            f"{floors[0]['matmuls']} matmuls ({floors[0]['mflop']:.0f} MFLOP): "
+            f"{fig([f['floor_ms'] for f in floors], 2)} ms per training step, "
+            f"{1e3 / floor_ms:.0f} steps/s at most"
+        )
+    names = {
+        "ours alone": "ours in process, alone",
+        "cli alone": "ours through mjinspect bench, alone",
+        "sb3 alone": "sb3, alone",
+        "ours at once": "ours in process, at once",
+        "sb3 at once": "sb3, at once (beside ours in process)",
+        "cli at once": "ours through mjinspect bench, at once",
+        "sb3 beside the cli": "sb3, at once (beside mjinspect bench)",
+    }
+    for key, label in names.items():
+        vals = values(key)
+        if vals:
+            ms = 1e3 / _median(vals)
+            print(f"  {label:40s} {fig(vals)} steps/s: {ms:.2f} ms per step, "
+                  f"floor / step {floor_ms / ms:.0%}")  # fmt: skip
+    ratios = {
+        "ours / sb3, in process, alone": ("ours alone", "sb3 alone"),
+        "ours / sb3, in process, at once": ("ours at once", "sb3 at once"),
+        "mjinspect bench / sb3, alone": ("cli alone", "sb3 alone"),
+        "mjinspect bench / sb3, at once": ("cli at once", "sb3 beside the cli"),
+    }
+    for label, (ours, theirs) in ratios.items():
+        pairs = [x / y for x, y in zip(values(ours), values(theirs), strict=True)]
+        if pairs:
+            print(f"  ratio {label:34s} {fig(pairs, 2, 'x')}")
+    if profile:
+        parts = ("forward", "backward", "adam + soft update", "sampling", "acting", "env step")
+        text = ", ".join(
+            f"{k} {profile[k]:.2f}"
+            + (f" ({profile['calls ' + k]:.0f} calls)" if f"calls {k}" in profile else "")
+            for k in parts
+        )
+        print(f"  per training step, ms (instrumented run): {text}, other "
+              f"{profile['other']:.2f}; total {profile['total']:.2f}")  # fmt: skip
+
+
+def _speed(args: argparse.Namespace) -> None:
+    # Every timing runs in its own process: torch's OpenMP pool and numpy's OpenBLAS pool in one
+    # process spin against each other on a 2-core machine and slow both down.
+    run = _Runner(args)
+    have_sb3 = False
+    if not args.no_sb3:
+        have_sb3 = run.result(run.timer("sb3-check", "1:1"), "sb3-check") is not None
+        if not have_sb3:
+            print("stable-baselines3 not importable with this python: ours only", file=sys.stderr)
+    load = " ".join(f"{x:.2f}" for x in os.getloadavg())
     print(
         f"{args.env}, {args.steps} timed training steps after {args.learning_starts} random "
-        f"steps, train_freq=1, gradient_steps=1, threads={args.threads}",
-        flush=True,
+        f"steps, train_freq=1, gradient_steps=1, threads={args.threads}; {args.repeats} tries "
+        f"per figure: the median, then each try in brackets; load average at the start {load}"
     )
     for spec in args.sizes.split(","):
-        cfg = _bench_config(spec, args.learning_starts, args.steps)
-        ours = max((run("ours", spec) or 0.0) for _ in range(args.repeats))
-        line = f"hidden={list(cfg.hidden)} batch={cfg.batch_size}: ours {ours:8.1f} steps/s"
-        if have_sb3:
-            theirs = max((run("sb3", spec) or float("nan")) for _ in range(args.repeats))
-            line += f" | sb3 {theirs:8.1f} steps/s | ratio {ours / theirs:5.2f}x"
-        print(line, flush=True)
+        tries = [
+            _measure_once(run, spec, sb3=have_sb3, cli=not args.no_cli, at_once=not args.no_at_once)
+            for _ in range(args.repeats)
+        ]
+        profile = run.result(run.timer("profile", spec), "profile")
+        _report(spec, tries, profile, args.learning_starts, args.steps)
+        if not args.no_cli:
+            cmd = _cli_args(args, spec, args.learning_starts, "TMPDIR")
+            print(f"  (mjinspect bench timed as `{' '.join(cmd)}` and with --steps "
+                  f"{args.learning_starts + args.steps})")  # fmt: skip
+        sys.stdout.flush()
+    print(f"\nload average at the end {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
 
 
 def _time(args: argparse.Namespace) -> None:
+    import json
+
     if args.impl == "sb3-check":
         import stable_baselines3  # noqa: F401
         import torch  # noqa: F401
 
-        print(0.0)
+        out: Any = 0.0
     elif args.impl == "ours":
-        print(_time_ours(args.env, args.spec, args.learning_starts, args.steps))
+        out = _time_ours(args.env, args.spec, args.learning_starts, args.steps)
+    elif args.impl == "floor":
+        out = _time_floor(args.env, args.spec)
+    elif args.impl == "profile":
+        out = _profile_ours(args.env, args.spec, args.learning_starts, args.steps)
     else:
-        print(_time_sb3(args.env, args.spec, args.learning_starts, args.steps, args.threads))
+        out = _time_sb3(args.env, args.spec, args.learning_starts, args.steps, args.threads)
+    print(json.dumps(out))
 
 
 def _learn(args: argparse.Namespace) -> None:
