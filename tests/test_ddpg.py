@@ -13,7 +13,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-from mjinspect.agents import ddpg
+from mjinspect.agents import ddpg, mlp
 from mjinspect.agents.buffer import Batch, ReplayBuffer
 from mjinspect.agents.mlp import Adam
 from mjinspect.agents.noise import GaussianNoise, OrnsteinUhlenbeckNoise, ou_stationary_std
@@ -310,6 +310,26 @@ def test_same_seed_gives_a_bit_identical_result_and_another_seed_does_not():
     assert runs[0] == runs[1]
     assert runs[0].episodes != runs[2].episodes
     assert runs[0].notes["gradient_steps"] == 400 - 100 + 1
+
+
+def test_the_agent_trains_the_records_its_first_version_did(monkeypatch):
+    # Version 2 only made the step faster (see ddpg.AGENT_HISTORY): with version 1's arithmetic
+    # put back (whole-vector Adam passes, both soft updates after the actor's step, a matmul over
+    # the critic's single output) a seeded run must give the same result, bit for bit.
+    cfg = dataclasses.replace(SMALL, hidden=(300, 200), noise="ou", dropout=0.1)  # several blocks
+    now = ddpg.train(gym.make("InvertedPendulum-v5"), cfg, seed=5, steps=250)
+    assert len(ddpg.DDPGAgent(4, 1, cfg, rng=np.random.default_rng(0)).actor_opt.blocks) > 1
+
+    def update_v1(self, batch, *, rng):
+        losses = self.update_critic(batch, rng=rng), self.update_actor(batch, rng=rng)
+        self.update_targets()
+        return losses
+
+    whole = Adam.__init__
+    monkeypatch.setattr(Adam, "__init__", lambda self, *a, **k: whole(self, *a, **k, block=0))
+    monkeypatch.setattr(ddpg.DDPGAgent, "update", update_v1)
+    monkeypatch.setattr(mlp, "_matmul_into", lambda a, b, out: np.matmul(a, b, out=out))
+    assert ddpg.train(gym.make("InvertedPendulum-v5"), cfg, seed=5, steps=250) == now
 
 
 @pytest.mark.parametrize("preset", sorted(ddpg.PRESETS))
