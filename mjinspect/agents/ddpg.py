@@ -499,9 +499,9 @@ class DDPGAgent:
         """Critic step, actor step, target update. Returns (critic loss, mean Q of the actor).
 
         Each target network is soft-updated inside its online network's Adam step, block by block
-        (see `mjinspect.agents.mlp.Adam`): the same arithmetic on the same values as a soft update
-        after both steps, since neither the actor's update nor anything before it in this step
-        reads a target network once the critic has stepped, so the result is bit-identical.
+        (see `mjinspect.agents.mlp.Adam`), not after both steps: the same arithmetic on the same
+        values, since the actor's update, the only work between the two places, reads no target
+        network; so the result is bit-identical.
         """
         critic_loss = self.update_critic(batch, rng=rng, soft_update_target=True)
         mean_q = self.update_actor(batch, rng=rng, soft_update_target=True)
