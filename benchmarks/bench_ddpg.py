@@ -76,6 +76,14 @@ def _parse() -> argparse.Namespace:
     )
     s.add_argument("--repeats", type=int, default=1, help="tries per figure (the median is kept)")
     s.add_argument("--no-sb3", action="store_true")
+    s.add_argument(
+        "--cli-steps",
+        type=int,
+        help="training steps of the `mjinspect bench` timing (default: --steps); small nets train "
+        "so fast that the two processes' start-up times, which the difference cancels only on "
+        "average, need a longer run; learning_starts + this at most eval_interval (5000) keeps "
+        "both runs at one evaluation",
+    )
     s.add_argument("--no-cli", action="store_true", help="skip the `mjinspect bench` timings")
     s.add_argument("--no-at-once", action="store_true", help="skip the side-by-side timings")
     s.add_argument(
@@ -425,14 +433,16 @@ def _measure_once(run: _Runner, spec: str, *, sb3: bool, cli: bool, at_once: boo
     if sb3:
         out["sb3 alone"] = run.result(run.timer("sb3", spec), "sb3")
 
+    cli_steps = a.cli_steps or a.steps
+
     def cli_rate(core: int | None, beside: str | None) -> float | None:
         short = run.result(run.cli(spec, a.learning_starts, core), "mjinspect bench")
-        long_p = run.cli(spec, a.learning_starts + a.steps, core)
+        long_p = run.cli(spec, a.learning_starts + cli_steps, core)
         sb3_p = run.timer("sb3", spec, 1) if beside else None
         long = run.result(long_p, "mjinspect bench")
         if beside:
             out[beside] = run.result(sb3_p, "sb3")
-        return None if None in (short, long) else a.steps / (long - short)
+        return None if None in (short, long) else cli_steps / (long - short)
 
     if cli:
         out["cli alone"] = cli_rate(None, None)
@@ -527,7 +537,7 @@ def _speed(args: argparse.Namespace) -> None:
         if not args.no_cli:
             cmd = _cli_args(args, spec, args.learning_starts, "TMPDIR")
             print(f"  (mjinspect bench timed as `{' '.join(cmd)}` and with --steps "
-                  f"{args.learning_starts + args.steps})")  # fmt: skip
+                  f"{args.learning_starts + (args.cli_steps or args.steps)})")  # fmt: skip
         sys.stdout.flush()
     print(f"\nload average at the end {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
 
