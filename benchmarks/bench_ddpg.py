@@ -26,6 +26,10 @@ and tolerate some load, the absolute figures do not. BLAS and torch run ``--thre
 ``learn`` trains a preset on a task for several seeds one after another and prints the evaluation
 returns (the learning check: default preset, InvertedPendulum-v5, 30k steps, seeds 0, 1, 2).
 
+``reproduce`` retrains the first steps of recorded runs with the installed agent and says whether
+their episodes and evaluations come out the same, bit for bit (learning unchanged, without
+retraining whole runs).
+
 ``sb3-run`` trains stable-baselines3's DDPG with a preset's settings (network sizes, noise, random
 steps, batch, buffer, learning rates, τ, γ, update schedule) and evaluates it on the same schedule
 as ours (``eval_interval`` steps, ``eval_episodes`` deterministic episodes on a separate env),
@@ -109,6 +113,11 @@ def _parse() -> argparse.Namespace:
     c.add_argument("--env", default="HalfCheetah-v5")
     c.add_argument("--steps", type=int, default=20_000)
     c.add_argument("--every", type=int, default=5_000)
+    rep = sub.add_parser(
+        "reproduce", help="retrain the start of recorded runs and compare with their records"
+    )
+    rep.add_argument("records", nargs="+", help="run record JSON files (DDPG)")
+    rep.add_argument("--steps", type=int, required=True, help="env steps to retrain")
     r = sub.add_parser("sb3-run", help="train stable-baselines3's DDPG with a preset, record it")
     r.add_argument("--env", default="HalfCheetah-v5")
     r.add_argument("--preset", default="default")
@@ -658,6 +667,59 @@ def _checkpoint(args: argparse.Namespace) -> None:
     )
 
 
+def _reproduce(args: argparse.Namespace) -> None:
+    """Train the first ``--steps`` env steps of each record's run (its env, config and seed) with
+    the installed agent, and compare the training episodes and evaluations with the record's.
+
+    A shorter budget changes nothing before it ends: the replay buffer holds every step either way
+    (its capacity is the budget, but nothing is overwritten before it), the generator draws the
+    same numbers in the same order, and evaluations fall at the same steps. So the installed agent
+    computes a record's start bit for bit if, and only if, it learns what the recorded agent did.
+    """
+    import time
+    from pathlib import Path
+
+    import numpy as np
+    from threadpoolctl import threadpool_limits
+
+    from mjinspect.agents import ddpg
+    from mjinspect.bench.plan import make_env
+    from mjinspect.bench.record import read_record
+
+    for path in args.records:
+        rec = read_record(Path(path))
+        fields = {k: tuple(v) if isinstance(v, list) else v for k, v in rec.config.items()}
+        cfg = ddpg.DDPGConfig(**fields)
+        with threadpool_limits(limits=1, user_api="blas"):  # as `mjinspect bench` trains
+            t0 = time.perf_counter()
+            res = ddpg.train(
+                make_env(rec.env_id, rec.env_kwargs), cfg, seed=rec.seed, steps=args.steps
+            )
+            wall = time.perf_counter() - t0
+        # the episodes the shorter run finished as the recorded run did (its last may be cut)
+        ep = rec.episodes
+        done = [
+            i for i, e in enumerate(res.episodes)
+            if e.terminated or e.length == ep.lengths[i]
+        ]  # fmt: skip
+        same_episodes = all(
+            (res.episodes[i].ret, res.episodes[i].length) == (ep.returns[i], ep.lengths[i])
+            for i in done
+        )
+        recorded = {e.env_steps: e.returns for e in rec.evaluations}
+        evals = [p for p in res.evals if p.env_steps in recorded]
+        same_evals = all(tuple(p.returns) == recorded[p.env_steps] for p in evals)
+        curve = ", ".join(f"{p.env_steps // 1000}k: {np.mean(p.returns):.1f}" for p in evals)
+        print(f"{path} (recorded by agent version {rec.agent}):", flush=True)
+        print(
+            f"  {rec.env_id} seed {rec.seed}, first {args.steps} steps retrained in {wall:.0f} s "
+            f"by agent {ddpg.AGENT_VERSION}: {len(done)} episodes "
+            f"{'identical' if same_episodes else 'DIFFERENT'}; evaluations at {len(evals)} "
+            f"points {'identical' if same_evals else 'DIFFERENT'} (mean returns {curve})",
+            flush=True,
+        )
+
+
 def _sb3_run(args: argparse.Namespace) -> None:
     import importlib.metadata as md
     import json
@@ -797,6 +859,7 @@ def main() -> None:
         "_time": _time,
         "learn": _learn,
         "sb3-run": _sb3_run,
+        "reproduce": _reproduce,
         "checkpoint": _checkpoint,
     }[args.cmd](args)
 
