@@ -13,8 +13,9 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-from mjinspect.agents import ddpg
+from mjinspect.agents import ddpg, mlp
 from mjinspect.agents.buffer import Batch, ReplayBuffer
+from mjinspect.agents.mlp import Adam
 from mjinspect.agents.noise import GaussianNoise, OrnsteinUhlenbeckNoise, ou_stationary_std
 
 # A small, quick configuration for runs inside tests.
@@ -230,6 +231,25 @@ def test_soft_update_math():
     np.testing.assert_allclose(agent.target_actor.params, start + 0.1, atol=1e-6)
 
 
+def test_update_with_the_soft_updates_inside_the_adam_steps_is_bit_identical_to_one_after():
+    cfg = dataclasses.replace(SMALL, hidden=(40, 30), tau=0.05, dropout=0.1)
+    fused, apart = (ddpg.DDPGAgent(3, 2, cfg, rng=np.random.default_rng(4)) for _ in range(2))
+    for agent in (fused, apart):  # small blocks, so each network's step runs over several
+        agent.actor_opt = Adam(agent.actor.params, agent.actor.grads, lr=1e-3, block=500)
+        agent.critic_opt = Adam(agent.critic.params, agent.critic.grads, lr=1e-3, block=500)
+    batches, fused_rng, apart_rng = (np.random.default_rng(k) for k in (5, 6, 6))
+    for _ in range(3):
+        batch = _random_batch(batches, 16, dtype=np.float32)
+        got = fused.update(batch, rng=fused_rng)
+        want = (apart.update_critic(batch, rng=apart_rng), apart.update_actor(batch, rng=apart_rng))
+        apart.update_targets()
+        assert got == want
+    for net in ("actor", "critic", "target_actor", "target_critic"):
+        np.testing.assert_array_equal(getattr(fused, net).params, getattr(apart, net).params)
+    assert len(fused.critic_opt.blocks) > 1
+    assert not np.array_equal(fused.target_critic.params, fused.critic.params)
+
+
 def test_action_scaling_maps_unit_box_to_bounds():
     space = gym.spaces.Box(low=np.array([-3.0, 0.0]), high=np.array([3.0, 2.0]), dtype=np.float32)
     scale = ddpg.ActionScale(space)
@@ -290,6 +310,26 @@ def test_same_seed_gives_a_bit_identical_result_and_another_seed_does_not():
     assert runs[0] == runs[1]
     assert runs[0].episodes != runs[2].episodes
     assert runs[0].notes["gradient_steps"] == 400 - 100 + 1
+
+
+def test_the_agent_trains_the_records_its_first_version_did(monkeypatch):
+    # Version 2 only made the step faster (see ddpg.AGENT_HISTORY): with version 1's arithmetic
+    # put back (whole-vector Adam passes, both soft updates after the actor's step, a matmul over
+    # the critic's single output) a seeded run must give the same result, bit for bit.
+    cfg = dataclasses.replace(SMALL, hidden=(300, 200), noise="ou", dropout=0.1)  # several blocks
+    now = ddpg.train(gym.make("InvertedPendulum-v5"), cfg, seed=5, steps=250)
+    assert len(ddpg.DDPGAgent(4, 1, cfg, rng=np.random.default_rng(0)).actor_opt.blocks) > 1
+
+    def update_v1(self, batch, *, rng):
+        losses = self.update_critic(batch, rng=rng), self.update_actor(batch, rng=rng)
+        self.update_targets()
+        return losses
+
+    whole = Adam.__init__
+    monkeypatch.setattr(Adam, "__init__", lambda self, *a, **k: whole(self, *a, **k, block=0))
+    monkeypatch.setattr(ddpg.DDPGAgent, "update", update_v1)
+    monkeypatch.setattr(mlp, "_matmul_into", lambda a, b, out: np.matmul(a, b, out=out))
+    assert ddpg.train(gym.make("InvertedPendulum-v5"), cfg, seed=5, steps=250) == now
 
 
 @pytest.mark.parametrize("preset", sorted(ddpg.PRESETS))
