@@ -18,16 +18,10 @@ from mjinspect.audit import audit  # noqa: E402
 from mjinspect.audit.stored import refresh_audits  # noqa: E402
 from mjinspect.targets import buildable_env_ids  # noqa: E402
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from bench_diff import best_of  # noqa: E402 - one best-of timer for the benchmarks
+
 ROOT = Path(__file__).resolve().parents[1]
-
-
-def best_of(n: int, fn) -> float:
-    times = []
-    for _ in range(n):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return min(times)
 
 
 def main() -> None:

@@ -446,26 +446,18 @@ class Layout:
             ValueError: a value no column has (the message lists those that exist), or a
                 selection that matches nothing.
         """
-        m = self.mask(
-            key=key,
-            field=field,
-            entity=entity,
-            component=component,
-            transform=transform,
-            name=name,
-            dead=dead,
-        )
+        criteria = {
+            "key": key,
+            "field": field,
+            "entity": entity,
+            "component": component,
+            "transform": transform,
+            "name": name,
+            "dead": dead,
+        }
+        m = self.mask(**criteria)  # type: ignore[arg-type]
         if not m.any():
-            given = {
-                "key": key,
-                "field": field,
-                "entity": entity,
-                "component": component,
-                "transform": transform,
-                "name": name,
-                "dead": dead,
-            }
-            what = ", ".join(f"{k}={v!r}" for k, v in given.items() if v is not None)
+            what = ", ".join(f"{k}={v!r}" for k, v in criteria.items() if v is not None)
             raise ValueError(f"the selection {what} matches no column (each value exists alone)")
         return np.flatnonzero(m).astype(np.int64)
 

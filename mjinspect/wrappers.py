@@ -87,6 +87,18 @@ def columns_mask(lay: Layout, columns: Columns) -> np.ndarray:
     return m
 
 
+def _env_layout(env: gym.Env, layout: Layout | None) -> Layout:
+    """``layout`` (made with `mjinspect.layout` when None), checked against ``env``'s size."""
+    if layout is None:
+        from mjinspect.api import layout as make_layout
+
+        layout = make_layout(env)
+    size = gym.spaces.flatdim(env.observation_space)
+    if layout.size != size:
+        raise ValueError(f"layout: {layout.size} columns, the env's observation has {size}")
+    return layout
+
+
 def _no_column(lay: Layout, item: str) -> str:
     import difflib
 
@@ -131,16 +143,8 @@ class SelectObservation(
             raise ValueError("SelectObservation: give exactly one of keep= and drop=")
         gym.utils.RecordConstructorArgs.__init__(self, keep=keep, drop=drop)
         gym.ObservationWrapper.__init__(self, env)
-        if layout is None:
-            from mjinspect.api import layout as make_layout
-
-            layout = make_layout(env)
+        layout = _env_layout(env, layout)
         inner = env.observation_space
-        if layout.size != gym.spaces.flatdim(inner):
-            raise ValueError(
-                f"layout: {layout.size} columns, the env's observation has "
-                f"{gym.spaces.flatdim(inner)}"
-            )
         chosen = columns_mask(layout, keep if keep is not None else drop)  # type: ignore[arg-type]
         if drop is not None:
             chosen = ~chosen
@@ -210,16 +214,8 @@ class NamedObservation(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstruc
     ) -> None:
         gym.utils.RecordConstructorArgs.__init__(self, as_dict=as_dict, by=by)
         gym.Wrapper.__init__(self, env)
-        if layout is None:
-            from mjinspect.api import layout as make_layout
-
-            layout = make_layout(env)
+        layout = _env_layout(env, layout)
         inner = env.observation_space
-        if layout.size != gym.spaces.flatdim(inner):
-            raise ValueError(
-                f"layout: {layout.size} columns, the env's observation has "
-                f"{gym.spaces.flatdim(inner)}"
-            )
         self._inner_space = inner
         self._layout = layout
         self.as_dict = as_dict
