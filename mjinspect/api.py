@@ -267,20 +267,15 @@ def _dead_maker(build: Callable[[], gym.Env], steps: int, seed: int) -> Callable
 
 
 def _readable(env: gym.Env) -> bool:
-    """Whether ``env``'s observation can be read as it is (not before its first reset, for
-    envs that set their goal there).
-
-    Raises:
-        LayoutError: an observation mjinspect cannot lay out whatever the state (images …).
-    """
-    from mjinspect.errors import LayoutError
+    """Whether ``env``'s observation can be read as it is: not before the first reset for envs
+    that set their goal there (PointMaze raises, Fetch returns an empty ``desired_goal``). When
+    it cannot, a reset copy is probed instead; an observation mjinspect cannot lay out in any
+    state (camera images …) raises there."""
     from mjinspect.observation.probe import observed
 
     try:
         observed(env)
-    except LayoutError:
-        raise
-    except Exception:  # noqa: BLE001 - the env's own code, e.g. an attribute set by reset()
+    except Exception:  # noqa: BLE001 - the env's own code, or a sample unlike its space
         return False
     return True
 

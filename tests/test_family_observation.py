@@ -206,3 +206,25 @@ def test_adroit_door_open_flag_is_an_indicator_at_the_simplest_threshold():
     # Adroit's door: 1.0 if door_pos > 1.0 else -1.0
     assert (row.transform, row.threshold, row.scale, row.offset) == ("indicator", 1.0, 2.0, -1.0)
     assert explain(row).startswith("obs[38] = 1 if qpos[28] > 1 else -1 (door_hinge angle)")
+
+
+def test_a_fetch_env_not_reset_yet_is_laid_out_and_wrapped():
+    # Before its first reset a Fetch env returns an empty desired_goal: mjinspect.layout (and so
+    # the wrappers, made before any reset) probes a reset copy and leaves the env untouched.
+    if package_specs("gymnasium_robotics") is None:
+        pytest.skip("gymnasium_robotics is not installed")
+    import mjinspect
+    from mjinspect.wrappers import SelectObservation
+
+    _SPECS.update(package_specs("gymnasium_robotics"))
+    with _registered("FetchPush-v4"):
+        try:
+            plain = load("FetchPush-v4", {}).env
+        except UserError as exc:
+            pytest.skip(f"FetchPush-v4 does not build here: {exc}")
+        wrapped = SelectObservation(gym.make("FetchPush-v4"), keep="observation")
+    assert wrapped.observation_space.shape == (25,)
+    assert mjinspect.layout(wrapped).names[0] == "observation.site_xpos.robot0:grip.x"
+    want, _ = plain.reset(seed=3)
+    got, _ = wrapped.reset(seed=3)
+    np.testing.assert_array_equal(got, want["observation"])
