@@ -233,8 +233,9 @@ def _sgemm_shapes(
     """Every sgemm of one training step, in order, as ``(layout, m, k, n)``, following
     `mjinspect.agents.mlp.MLP`: a layer's input carries a ones column, so a forward is
     ``(batch x fan_in+1) @ (fan_in+1 x fan_out)``; a backward takes ``input.T @ grad`` for the
-    weights and bias together and ``grad @ block.T`` into the layer below. Products over one
-    column (the critic's single output) are broadcast multiplies, not sgemm, and are left out."""
+    weights and bias together and ``grad @ block.T`` into the layer below, and into the critic's
+    action columns only for the actor's dQ/da. Products over one column (the critic's single
+    output) are broadcast multiplies, not sgemm, and are left out."""
     actor = (obs_dim, *hidden, act_dim)
     critic = (obs_dim + act_dim, *hidden, 1)
     out: list[tuple[str, int, int, int]] = []
@@ -242,22 +243,22 @@ def _sgemm_shapes(
     def forward(sizes: tuple[int, ...]) -> None:
         out.extend(("x @ W", batch, a + 1, b) for a, b in zip(sizes[:-1], sizes[1:], strict=True))
 
-    def backward(sizes: tuple[int, ...], *, params: bool, input_grad: bool) -> None:
+    def backward(sizes: tuple[int, ...], *, params: bool, input_cols: int = 0) -> None:
         for i in range(len(sizes) - 2, -1, -1):
             fan_in, fan_out = sizes[i], sizes[i + 1]
             if params:
                 out.append(("x.T @ g", fan_in + 1, batch, fan_out))
-            if (i > 0 or input_grad) and fan_out > 1:
-                out.append(("g @ W.T", batch, fan_out, fan_in + (i > 0)))
+            if fan_out > 1 and (i > 0 or input_cols):
+                out.append(("g @ W.T", batch, fan_out, fan_in + 1 if i > 0 else input_cols))
 
     forward(actor)  # target actor on s'
     forward(critic)  # target critic on (s', mu'(s'))
     forward(critic)  # critic on (s, a)
-    backward(critic, params=True, input_grad=False)
+    backward(critic, params=True)
     forward(actor)  # actor on s
     forward(critic)  # critic on (s, mu(s))
-    backward(critic, params=False, input_grad=True)  # dQ/da only
-    backward(actor, params=True, input_grad=False)
+    backward(critic, params=False, input_cols=act_dim)  # dQ/da only
+    backward(actor, params=True)
     return out
 
 

@@ -67,10 +67,11 @@ def test_a_ddpg_record_names_the_agent_version_that_trained_it(tmp_path):
     )  # fmt: skip
     assert rec.agent_version == ddpg.AGENT_VERSION == registry.get("ddpg").version >= 2
     assert rec.to_json()["agent_version"] == ddpg.AGENT_VERSION
-    # a record written before versions were kept is version 1; DDPG 2 changed speed, not results
+    # a record written before versions were kept is version 1; DDPG 2 changed speed, not
+    # results, and DDPG 3 changed rounding, so results
     old = RunRecord.from_json({k: v for k, v in rec.to_json().items() if k != "agent_version"})
     assert old.agent_version is None and old.agent == 1
-    assert registry.get("ddpg").same_results(1)
+    assert not registry.get("ddpg").same_results(1)
 
 
 def test_a_record_round_trips():

@@ -68,6 +68,23 @@ def test_a_checkpoint_of_another_run_or_a_torn_one_is_ignored(tmp_path):
     assert torn.resumed_at_steps == [] and torn == other
 
 
+def test_a_checkpoint_an_older_agent_wrote_is_not_carried_on(tmp_path, monkeypatch):
+    # An agent version may compute a run differently (ddpg.AGENT_HISTORY): a run it began is
+    # trained afresh, not finished by another version.
+    cfg = dataclasses.replace(SMALL, eval_interval=200, eval_episodes=0)
+    ckpt = Checkpoint(tmp_path / "run.ckpt", every=200)
+    with monkeypatch.context() as m:
+        m.setattr(ddpg, "AGENT_VERSION", ddpg.AGENT_VERSION - 1)
+        ddpg.train(gym.make("Hopper-v5"), cfg, seed=1, steps=600, checkpoint=ckpt)
+    assert ckpt.path.exists()
+    fresh = ddpg.train(gym.make("Hopper-v5"), cfg, seed=1, steps=600, checkpoint=ckpt)
+    assert fresh.resumed_at_steps == []
+    ddpg.train(gym.make("Hopper-v5"), cfg, seed=1, steps=400, checkpoint=ckpt)
+    assert ddpg.train(
+        gym.make("Hopper-v5"), cfg, seed=1, steps=400, checkpoint=ckpt
+    ).resumed_at_steps
+
+
 def test_the_file_keeps_its_format_and_the_summary_says_how_far_it_got(tmp_path):
     """Checkpoints of runs in progress (under ``results/.partial/``) must load after an upgrade."""
     assert CHECKPOINT_FORMAT == "mjinspect-ddpg-checkpoint/1"
@@ -81,7 +98,9 @@ def test_the_file_keeps_its_format_and_the_summary_says_how_far_it_got(tmp_path)
         "elapsed_s", "rng", "env_rng", "eval_env_rng", "nets", "adam", "buffer", "noise", "result",
     ]  # fmt: skip
     assert state["format"] == CHECKPOINT_FORMAT
-    assert state["fingerprint"] == fingerprint(env, cfg, seed=1, steps=600, episodes=None)
+    assert state["fingerprint"] == fingerprint(
+        env, cfg, seed=1, steps=600, episodes=None, agent_version=ddpg.AGENT_VERSION
+    )
     assert state["fingerprint"]["env"][0] == "Hopper-v5" and state["fingerprint"]["seed"] == 1
     assert len(state["nets"]) == 4 and len(state["adam"]) == 2
     rows, _pos, size = state["buffer"]

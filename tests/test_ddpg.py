@@ -13,7 +13,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-from mjinspect.agents import ddpg, mlp
+from mjinspect.agents import ddpg, mlp, registry
 from mjinspect.agents.buffer import Batch, ReplayBuffer
 from mjinspect.agents.mlp import Adam
 from mjinspect.agents.noise import GaussianNoise, OrnsteinUhlenbeckNoise, ou_stationary_std
@@ -198,8 +198,10 @@ def test_actor_gradient_is_the_chain_rule_through_the_critic():
         return -float(agent.critic.forward(obs, agent.actor.forward(obs).copy()).mean())
 
     agent.critic.forward(obs, agent.actor.forward(obs))
-    grad_in = agent.critic.backward(np.full((6, 1), -1 / 6), param_grads=False, input_grad=True)
-    agent.actor.backward(grad_in[:, 3:])
+    grad_action = agent.critic.backward(
+        np.full((6, 1), -1 / 6), param_grads=False, input_grad=slice(3, None)
+    )
+    agent.actor.backward(grad_action)
     analytic = agent.actor.grads.copy()
     numeric = np.zeros_like(analytic)
     for j in range(analytic.size):
@@ -312,24 +314,33 @@ def test_same_seed_gives_a_bit_identical_result_and_another_seed_does_not():
     assert runs[0].notes["gradient_steps"] == 400 - 100 + 1
 
 
-def test_the_agent_trains_the_records_its_first_version_did(monkeypatch):
-    # Version 2 only made the step faster (see ddpg.AGENT_HISTORY): with version 1's arithmetic
-    # put back (whole-vector Adam passes, both soft updates after the actor's step, a matmul over
-    # the critic's single output) a seeded run must give the same result, bit for bit.
+def test_blocks_and_the_soft_updates_inside_them_do_not_change_a_run(monkeypatch):
+    # Version 2's speedups compute the same arithmetic in another order of blocks (see
+    # ddpg.AGENT_HISTORY): with them taken out (whole-vector Adam passes, both soft updates after
+    # the actor's step, a matmul over the critic's single output) a seeded run must give the
+    # same result, bit for bit.
     cfg = dataclasses.replace(SMALL, hidden=(300, 200), noise="ou", dropout=0.1)  # several blocks
     now = ddpg.train(gym.make("InvertedPendulum-v5"), cfg, seed=5, steps=250)
     assert len(ddpg.DDPGAgent(4, 1, cfg, rng=np.random.default_rng(0)).actor_opt.blocks) > 1
 
-    def update_v1(self, batch, *, rng):
+    def update_unfused(self, batch, *, rng):
         losses = self.update_critic(batch, rng=rng), self.update_actor(batch, rng=rng)
         self.update_targets()
         return losses
 
     whole = Adam.__init__
     monkeypatch.setattr(Adam, "__init__", lambda self, *a, **k: whole(self, *a, **k, block=0))
-    monkeypatch.setattr(ddpg.DDPGAgent, "update", update_v1)
+    monkeypatch.setattr(ddpg.DDPGAgent, "update", update_unfused)
     monkeypatch.setattr(mlp, "_matmul_into", lambda a, b, out: np.matmul(a, b, out=out))
     assert ddpg.train(gym.make("InvertedPendulum-v5"), cfg, seed=5, steps=250) == now
+
+
+def test_the_history_says_which_records_the_installed_agent_computes_again():
+    spec = registry.get("ddpg")
+    assert spec.version == ddpg.AGENT_VERSION == ddpg.AGENT_HISTORY[-1].version
+    assert [h.version for h in ddpg.AGENT_HISTORY] == list(range(2, ddpg.AGENT_VERSION + 1))
+    assert spec.same_results(ddpg.AGENT_VERSION)
+    assert not spec.same_results(2) and not spec.same_results(1)  # version 3 rounds differently
 
 
 @pytest.mark.parametrize("preset", sorted(ddpg.PRESETS))

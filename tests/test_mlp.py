@@ -203,7 +203,29 @@ def test_adam_follows_the_formula():
         m = 0.8 * m + 0.2 * grads
         v = 0.99 * v + 0.01 * grads**2
         expected -= 0.01 / (1 - 0.8**t) * m / (np.sqrt(v) / np.sqrt(1 - 0.99**t) + 1e-6)
-    np.testing.assert_allclose(params, expected, rtol=1e-12)
+        np.testing.assert_allclose(params, expected, rtol=1e-12)
+        for kept, formula in zip(opt.moments(), (m, v), strict=True):
+            np.testing.assert_allclose(kept, formula, rtol=1e-12)
+
+
+def test_adam_in_float32_stays_within_rounding_of_the_formula():
+    # The fused passes round differently from the formula written out, by a few float32 ulps
+    # per step, not more.
+    rng = np.random.default_rng(4)
+    start = rng.standard_normal(1000).astype(np.float32)
+    params, grads = start.copy(), np.zeros_like(start)
+    opt = Adam(params, grads, lr=1e-3)
+    exact, m, v = start.astype(np.float64), np.zeros(1000), np.zeros(1000)
+    for t in range(1, 51):
+        g = np.sin(exact * t).astype(np.float32)
+        grads[...] = g
+        opt.step()
+        m = 0.9 * m + 0.1 * g
+        v = 0.999 * v + 0.001 * g.astype(np.float64) ** 2
+        exact -= 1e-3 / (1 - 0.9**t) * m / (np.sqrt(v) / np.sqrt(1 - 0.999**t) + 1e-8)
+    moved = np.abs(exact - start)
+    assert moved.min() > 1e-4  # every parameter moved far past the tolerance below
+    np.testing.assert_allclose(params, exact, rtol=0, atol=2e-6)
 
 
 def test_backward_through_a_single_output_is_the_outer_product_matmul_gives():
@@ -218,3 +240,23 @@ def test_backward_through_a_single_output_is_the_outer_product_matmul_gives():
     h = np.maximum(x @ net.weights[0] + net.biases[0], 0)
     g_hidden = np.matmul(gy, net.weights[1].T) * (h > 0)
     np.testing.assert_array_equal(gx, np.matmul(g_hidden, net.weights[0].T))
+
+
+def test_the_gradient_of_some_input_columns_is_those_columns_of_the_whole_gradient():
+    # The actor's update takes dQ/da through the critic's action columns only: the values must
+    # be the whole input gradient's, to the bit over several columns; over one column (a 1-D
+    # action) OpenBLAS takes its matrix-vector path, which sums in another order.
+    rng = np.random.default_rng(5)
+    net = MLP(23, (400, 300), 1, rng=rng)
+    x = rng.standard_normal((256, 23)).astype(np.float32)
+    gy = rng.standard_normal((256, 1)).astype(np.float32)
+    net.forward(x)
+    whole = net.backward(gy, param_grads=False, input_grad=True).copy()
+    for cols in (slice(17, None), slice(0, 5), slice(22, 23)):
+        part = net.backward(gy, param_grads=False, input_grad=cols)
+        assert part.shape == whole[:, cols].shape
+        if part.shape[1] > 1:
+            np.testing.assert_array_equal(part, whole[:, cols])
+        else:
+            np.testing.assert_allclose(part, whole[:, cols], rtol=1e-5, atol=1e-7)
+            assert not np.array_equal(part, np.zeros_like(part))

@@ -43,6 +43,8 @@ def test_the_benchmark_and_records_pages_say_when_an_older_agent_made_records(tm
             "1 of the 2 ddpg records were made by an older agent than the installed one "
             f"(version {ddpg.AGENT_VERSION}): 1 by version 1." in text
         )
-        assert "so their returns stand" in text
+        # version 3 rounds differently from version 1 (ddpg.AGENT_HISTORY)
+        assert "The installed agent may learn differently from the same seeds" in text
+        assert "so their returns stand" not in text
     current = dataclasses.replace(bench, older=())
     assert "older agent" not in render("site/records.md.j2", bench=current, results="results")

@@ -10,14 +10,15 @@ from the timings (``TrainResult.resumed_at_steps`` and ``wall_offset_s`` say whe
 
 **The file.** ``path`` holds one pickled dict, written atomically (a torn write leaves the previous
 checkpoint or none): ``format`` (`CHECKPOINT_FORMAT`), ``fingerprint`` (`fingerprint`: the env
-id and kwargs, the config, the seed and the budget), ``n_steps``, ``n_updates``, ``critic_loss``,
-``mean_q``, ``eval_seeded``, ``elapsed_s``, ``rng``, ``env_rng``, ``eval_env_rng``, ``nets``
-(actor, critic, target actor, target critic), ``adam`` (``(m, v, t)`` of the actor's and the
-critic's), ``buffer`` (``(rows, pos, size)``), ``noise`` and ``result``. A file that does not
-load, has another format or another fingerprint is ignored, and the run starts afresh. Next to
-it, ``<path>.json`` (`mjinspect.agents.common.checkpoint_summary_path`) says how far the state
-got (``env_steps``, ``episodes``, ``elapsed_s``) without loading it; it is written after the
-state, so it is never ahead of it.
+id and kwargs, the config, the seed, the budget and the agent's version), ``n_steps``,
+``n_updates``, ``critic_loss``, ``mean_q``, ``eval_seeded``, ``elapsed_s``, ``rng``, ``env_rng``,
+``eval_env_rng``, ``nets`` (actor, critic, target actor, target critic), ``adam`` (``(m, v, t)`` of
+the actor's and the critic's, as `mjinspect.agents.mlp.Adam` keeps them), ``buffer`` (``(rows,
+pos, size)``), ``noise`` and ``result``. A file that does not load, has another format or another
+fingerprint is ignored, and the run starts afresh. Next to it, ``<path>.json``
+(`mjinspect.agents.common.checkpoint_summary_path`) says how far the state got (``env_steps``,
+``episodes``, ``elapsed_s``) without loading it; it is written after the state, so it is never
+ahead of it.
 
 **Where a resumed run carries on.** A checkpoint is taken at an episode end, before the env's
 reset: a resumed run resets the env (continuing its restored generator) and the noise, then runs
@@ -97,6 +98,7 @@ def fingerprint(
     seed: int,
     steps: int | None,
     episodes: int | None,
+    agent_version: int,
 ) -> dict[str, Any]:
     """What names one run: a checkpoint resumes only the run with the same fingerprint.
 
@@ -105,9 +107,12 @@ def fingerprint(
         cfg: the run's config.
         seed: the run's seed.
         steps, episodes: the run's budget.
+        agent_version: the agent's version (`mjinspect.agents.ddpg.AGENT_VERSION`): a run an
+            older agent began is not carried on by another, which may compute it differently.
     """
     spec = env.spec
     return {
+        "agent_version": agent_version,
         "config": dataclasses.asdict(cfg),
         "seed": seed,
         "steps": steps,

@@ -55,7 +55,7 @@ from mjinspect.agents.noise import GaussianNoise, OrnsteinUhlenbeckNoise, ou_sta
 from mjinspect.agents.registry import AgentVersion
 
 # Recorded in every run record (see `mjinspect.agents.registry.AgentVersion`).
-AGENT_VERSION = 2
+AGENT_VERSION = 3
 AGENT_HISTORY = (
     AgentVersion(
         2,
@@ -64,6 +64,14 @@ AGENT_HISTORY = (
         "soft update inside them, and the critic's single output back-propagated by a broadcast "
         "multiply instead of a one-column sgemm; every element goes through the same operations "
         "in the same order as before",
+    ),
+    AgentVersion(
+        3,
+        same_results=False,
+        change="a faster training step: Adam in ten element-wise passes instead of sixteen (the "
+        "moments kept without their (1-β) factors, the step's constants gathered into two "
+        "scalars) and in larger blocks, and the actor's dQ/da taken through the critic's action "
+        "columns only; the same update up to float32 rounding, which changes what a seed learns",
     ),
 )
 
@@ -470,11 +478,13 @@ class DDPGAgent:
         action = self.actor.forward(batch.obs, dropout_rng=rng)
         q = self.critic.forward(batch.obs, action)
         mean_q = float(q.sum()) / n
-        grad_in = self.critic.backward(
-            self._scratch(n)["actor_grad_q"], param_grads=False, input_grad=True
+        grad_action = self.critic.backward(
+            self._scratch(n)["actor_grad_q"],
+            param_grads=False,
+            input_grad=slice(self.obs_dim, None),
         )
-        assert grad_in is not None
-        self.actor.backward(grad_in[:, self.obs_dim :])
+        assert grad_action is not None
+        self.actor.backward(grad_action)
         self.actor_opt.step(then=self._soft_update_actor if soft_update_target else None)
         return mean_q
 
@@ -681,7 +691,9 @@ def train(
     if checkpoint is not None:
         saver = Checkpointer(
             checkpoint,
-            fingerprint(env, cfg, seed=seed, steps=steps, episodes=episodes),
+            fingerprint(
+                env, cfg, seed=seed, steps=steps, episodes=episodes, agent_version=AGENT_VERSION
+            ),
             agent=agent,
             buffer=buffer,
             noise=noise,

@@ -297,7 +297,7 @@ class MLP:
         return y
 
     def backward(
-        self, grad_y: np.ndarray, *, param_grads: bool = True, input_grad: bool = False
+        self, grad_y: np.ndarray, *, param_grads: bool = True, input_grad: bool | slice = False
     ) -> np.ndarray | None:
         """Back-propagate through the last ``forward`` of this batch size.
 
@@ -305,10 +305,12 @@ class MLP:
             grad_y: dL/d(output), shape ``(batch x out_dim)``.
             param_grads: write dL/dθ into ``grads`` (overwriting, not accumulating). Off when only
                 the input gradient is wanted, e.g. dQ/da for the actor update.
-            input_grad: also compute dL/dx.
+            input_grad: also compute dL/dx: ``True`` for every input column, or a slice of them
+                (a critic's action columns: dQ/da without dQ/ds).
 
         Returns:
-            dL/dx, shape ``(batch x in_dim)`` (a reused buffer), if ``input_grad``; else ``None``.
+            dL/dx, shape ``(batch x in_dim)`` or ``(batch x len(slice))`` (a view of a reused
+            buffer), if ``input_grad``; else ``None``.
         """
         ws = self._workspaces.get(grad_y.shape[0])
         if ws is None or not ws.ready:
@@ -325,10 +327,12 @@ class MLP:
                 inp = ws.x_aug if i == 0 else ws.outs[i - 1]
                 np.matmul(inp.T, gz, out=self.layer_grads[i])  # weights and bias row at once
             if i == 0:
-                if not input_grad:
+                if input_grad is False:
                     return None
-                _matmul_into(gz, self.weights[0].T, ws.grad_x)
-                return ws.grad_x
+                cols = slice(None) if input_grad is True else input_grad
+                grad_x = ws.grad_x[:, cols]
+                _matmul_into(gz, self.weights[0][cols].T, grad_x)
+                return grad_x
             # Through the whole block, bias row included: the extra last column is never read.
             g = ws.grad_outs[i - 1]
             _matmul_into(gz, self.layers[i].T, g)
@@ -349,15 +353,24 @@ class MLP:
 class Adam:
     """Adam (Kingma & Ba, 2015) with bias correction, in place on a flat parameter array.
 
-    The update is PyTorch's: ``p -= lr/(1-β1^t) · m / (√v/√(1-β2^t) + ε)``.
+    The update is PyTorch's, ``p -= lr/(1-β1^t) · m / (√v/√(1-β2^t) + ε)`` with
+    ``m ← β1 m + (1-β1) g`` and ``v ← β2 v + (1-β2) g²``, computed in fewer element-wise passes:
 
-    ``step`` runs its element-wise passes block by block (``block`` elements at a time) rather than
-    each over the whole vector: a [400, 300] network's parameters, gradients and moments are 520 KB
-    each, and whole-vector passes stream them through the cache once per pass (13 passes), while
-    one block's arrays stay in the core's cache from its first pass to its last, and the scratch
-    is one block long, so it never leaves the cache at all. Every element still goes through the
-    same operations in the same order, so the result is bit-identical to whole-vector passes
-    (``block=0``).
+    * the moments are kept without their ``(1-β)`` factors, ``M = m/(1-β1)`` and ``V = v/(1-β2)``,
+      so that each is two passes (``M ← β1 M + g``; ``V ← β2 V + g²``, the square in a third);
+    * the constant factors of the step are gathered into two scalars per step,
+      ``p -= k · M / (√V + e)`` with ``k = lr (1-β1)/(1-β1^t) · r``, ``e = ε r`` and
+      ``r = √((1-β2^t)/(1-β2))``: five passes.
+
+    Ten passes in all, against sixteen for the formula written out; the values are the same up to
+    float32 rounding (``tests/test_mlp.py`` checks them against the formula in float64).
+
+    ``step`` runs its passes block by block (``block`` elements at a time) rather than each over
+    the whole vector: a [400, 300] network's parameters, gradients and moments are 520 KB each,
+    and whole-vector passes stream them through the cache once per pass, while one block's arrays
+    stay in the core's cache from its first pass to its last, and the scratch is one block long.
+    Every element goes through the same operations in the same order either way, so the result is
+    bit-identical to whole-vector passes (``block=0``).
 
     Args:
         params: parameters to update in place, shape ``(n,)``.
@@ -368,7 +381,8 @@ class Adam:
         block: elements per block of ``step`` (0: the whole vector at once).
 
     Attributes:
-        m, v: the first and second moment estimates, shape ``(n,)``.
+        m, v: the moment estimates without their ``(1-β)`` factors, ``M`` and ``V`` above, shape
+            ``(n,)``; ``moments()`` gives PyTorch's ``m`` and ``v``.
         t: steps taken.
         blocks: the slices of ``params`` that ``step`` updates one after another.
     """
@@ -382,7 +396,7 @@ class Adam:
         beta1: float = 0.9,
         beta2: float = 0.999,
         eps: float = 1e-8,
-        block: int = 16_384,
+        block: int = 32_768,
     ) -> None:
         if params.shape != grads.shape or params.ndim != 1:
             raise ValueError(
@@ -412,6 +426,10 @@ class Adam:
             for s in self.blocks
         ]
 
+    def moments(self) -> tuple[np.ndarray, np.ndarray]:
+        """PyTorch's first and second moment estimates ``m``, ``v`` (new arrays)."""
+        return (1.0 - self.beta1) * self.m, (1.0 - self.beta2) * self.v
+
     def step(self, *, then: Callable[[slice], None] | None = None) -> None:
         """One update from the current ``grads``.
 
@@ -421,23 +439,19 @@ class Adam:
         """
         self.t += 1
         b1, b2 = self.beta1, self.beta2
-        bias1 = 1.0 - b1**self.t
-        bias2 = 1.0 - b2**self.t
-        inv_sqrt_bias2 = 1.0 / math.sqrt(bias2)
-        step_size = self.lr / bias1
+        r = math.sqrt((1.0 - b2**self.t) / (1.0 - b2))
+        k = self.lr * (1.0 - b1) / (1.0 - b1**self.t) * r
+        e = self.eps * r
         for (p, g, m, v, tmp), block in zip(self._views, self.blocks, strict=True):
             m *= b1
-            np.multiply(g, 1.0 - b1, out=tmp)
-            m += tmp
-            v *= b2
+            m += g
             np.multiply(g, g, out=tmp)
-            tmp *= 1.0 - b2
+            v *= b2
             v += tmp
             np.sqrt(v, out=tmp)
-            tmp *= inv_sqrt_bias2
-            tmp += self.eps
+            tmp += e
             np.divide(m, tmp, out=tmp)
-            tmp *= step_size
+            tmp *= k
             p -= tmp
             if then is not None:
                 then(block)
