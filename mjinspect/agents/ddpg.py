@@ -68,7 +68,7 @@ AGENT_HISTORY = (
     AgentVersion(
         3,
         same_results=False,
-        change="a faster training step: Adam in ten element-wise passes instead of sixteen (the "
+        change="a faster training step: Adam in ten element-wise passes instead of thirteen (the "
         "moments kept without their (1-β) factors, the step's constants gathered into two "
         "scalars) and in larger blocks, and the actor's dQ/da taken through the critic's action "
         "columns only; the same update up to float32 rounding, which changes what a seed learns",

@@ -362,7 +362,7 @@ class Adam:
       ``p -= k · M / (√V + e)`` with ``k = lr (1-β1)/(1-β1^t) · r``, ``e = ε r`` and
       ``r = √((1-β2^t)/(1-β2))``: five passes.
 
-    Ten passes in all, against sixteen for the formula written out; the values are the same up to
+    Ten passes in all, against thirteen for the formula written out; the values are the same up to
     float32 rounding (``tests/test_mlp.py`` checks them against the formula in float64).
 
     ``step`` runs its passes block by block (``block`` elements at a time) rather than each over
