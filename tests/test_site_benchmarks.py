@@ -26,7 +26,7 @@ def test_records_of_an_older_agent_are_counted_per_algorithm():
         "ddpg", ddpg.AGENT_VERSION, ((1, 1),), 2, 1
     )  # fmt: skip
     assert o.same_results == registry.get("ddpg").same_results(1)
-    assert o.changes == tuple(h.change for h in ddpg.AGENT_HISTORY)
+    assert o.changes == tuple((h.version, h.change) for h in ddpg.AGENT_HISTORY)
     assert older_agents(_records()[1:]) == ()
 
 
@@ -46,5 +46,8 @@ def test_the_benchmark_and_records_pages_say_when_an_older_agent_made_records(tm
         # version 3 rounds differently from version 1 (ddpg.AGENT_HISTORY)
         assert "The installed agent may learn differently from the same seeds" in text
         assert "so their returns stand" not in text
+        first, *rest = ddpg.AGENT_HISTORY
+        assert f"What changed since — version {first.version}: {first.change}." in text
+        assert all(f"Version {h.version}: {h.change}." in text for h in rest)
     current = dataclasses.replace(bench, older=())
     assert "older agent" not in render("site/records.md.j2", bench=current, results="results")

@@ -65,7 +65,7 @@ class OlderAgent:
     older: tuple[tuple[int, int], ...]  # (version, records made by it), oldest first
     of: int  # records of this algorithm in all
     same_results: bool  # the installed agent computes those records bit for bit
-    changes: tuple[str, ...]  # what changed since the oldest of them, one sentence per version
+    changes: tuple[tuple[int, str], ...]  # (version, what it changed) since the oldest of them
 
     @property
     def count(self) -> int:
@@ -97,7 +97,7 @@ def older_agents(records: Sequence[RunRecord]) -> tuple[OlderAgent, ...]:
                 older=tuple((v, old.count(v)) for v in dict.fromkeys(old)),
                 of=len(made),
                 same_results=spec.same_results(old[0]),
-                changes=tuple(h.change for h in spec.history if h.version > old[0]),
+                changes=tuple((h.version, h.change) for h in spec.history if h.version > old[0]),
             )
         )
     return tuple(out)
