@@ -95,22 +95,6 @@ def _env_identity(env: gym.Env) -> dict[str, Any]:
     }
 
 
-def _register(target: str) -> None:
-    """Import the installed package that registers ``target`` (by its id prefix, as
-    ``families.toml`` lists them) when the id is not registered yet, as ``import
-    gymnasium_robotics`` would; ``mjinspect.targets`` says what to do when that is not enough."""
-    from mjinspect.families import package_claiming
-    from mjinspect.targets import looks_like_path
-
-    if target in gym.registry or looks_like_path(target):
-        return
-    package = package_claiming(target)
-    if package is not None and package.importable:
-        from mjinspect.targets import quiet_import
-
-        quiet_import(package.module)
-
-
 # --------------------------------------------------------------------------- describe
 
 
@@ -159,10 +143,10 @@ def describe(
     from mjinspect.inspection import SECTIONS, describe_loaded, parse_sections
     from mjinspect.model import model_digest
     from mjinspect.report import from_jsonable, to_jsonable
-    from mjinspect.targets import load
+    from mjinspect.targets import import_claiming_package, load
 
     chosen = tuple(sorted(parse_sections(SECTIONS if sections is None else sections)))
-    _register(target)
+    import_claiming_package(target)
     loaded = load(target, dict(kwargs or {}))
     try:
         folder = _cache_dir(cache, "reports")
@@ -440,9 +424,9 @@ def layout(
         LayoutError: an observation mjinspect cannot lay out (camera images …).
     """
     if isinstance(env_or_id, str):
-        from mjinspect.targets import load_env
+        from mjinspect.targets import import_claiming_package, load_env
 
-        _register(env_or_id)
+        import_claiming_package(env_or_id)
         built = load_env(env_or_id, dict(kwargs or {}))
         try:
             built.reset(seed=seed)  # this env is ours: its reset state is the seeded one

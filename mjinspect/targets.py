@@ -605,6 +605,17 @@ def _build_failure(env_id: str, spec: EnvSpec, kwargs: dict[str, Any], exc: Exce
     return f"'{env_id}' failed to build with {kwargs or 'its defaults'}: {text}"
 
 
+def import_claiming_package(target: str) -> None:
+    """Import the installed package that registers ``target`` (by its id prefix, as
+    ``families.toml`` lists them) when the id is not registered yet, as ``import
+    gymnasium_robotics`` would; `load_env` says what to do when that is not enough."""
+    if target in gym.registry or looks_like_path(target):
+        return
+    package = package_claiming(target)
+    if package is not None and package.importable:
+        quiet_import(package.module)
+
+
 def load_env(env_id: str, kwargs: dict[str, Any]) -> gym.Env:
     """``gymnasium.make(env_id, **kwargs)`` with every failure as one ``UserError`` line.
 

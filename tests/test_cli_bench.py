@@ -4,6 +4,8 @@ words of the options (exit code 2), the summary table, ``bench report``."""
 from __future__ import annotations
 
 import os
+import subprocess
+import sys
 
 import pytest
 from benchtools import TWO_RUNS, sweep, table_rows
@@ -213,3 +215,19 @@ def test_the_summary_table_fits_80_columns_without_cutting_ids_or_numbers(tmp_pa
     )
     mean, std = group.final_eval.mean, group.final_eval.std
     assert row["final eval return"] == f"{mean:.1f} ± {std:.1f}"  # both whole, mean first
+
+
+def test_bench_imports_the_package_that_registers_an_id(tmp_path):
+    # bench takes no --import: a package's id is found in a fresh process by the package that
+    # claims it (here the test session cannot show it, having put the registry back), and an env
+    # DDPG cannot train is refused in one line before any work
+    pytest.importorskip("gymnasium_robotics")
+    cmd = [sys.executable, "-m", "mjinspect", "bench", "--algo", "ddpg", "--env",
+           "PointMaze_UMaze-v3", "--steps", "5", "--results", str(tmp_path)]  # fmt: skip
+    out = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+    assert out.returncode == 2, out.stderr
+    lines = [line for line in (out.stdout + out.stderr).splitlines() if line.strip()]
+    assert lines == [
+        "error: ddpg on PointMaze_UMaze-v3: DDPG needs a 1-D Box observation space, got Dict"
+    ]
+    assert not list(tmp_path.rglob("*.json"))

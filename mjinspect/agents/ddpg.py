@@ -612,6 +612,18 @@ def _noise(
     return GaussianNoise(act_dim, mu=cfg.noise_mu, sigma=cfg.noise_sigma, rng=rng)
 
 
+def check_spaces(env: gymnasium.Env) -> None:
+    """Raise ValueError unless ``env`` has a 1-D Box observation and a 1-D Box action space."""
+    obs_space, act_space = env.observation_space, env.action_space
+    if not isinstance(obs_space, gymnasium.spaces.Box) or len(obs_space.shape) != 1:
+        raise ValueError(
+            f"DDPG needs a 1-D Box observation space, got {type(obs_space).__name__} "
+            f"{getattr(obs_space, 'shape', None) or ''}".rstrip()
+        )
+    if not isinstance(act_space, gymnasium.spaces.Box) or len(act_space.shape) != 1:
+        raise ValueError(f"DDPG needs a 1-D Box action space, got {act_space}")
+
+
 def train(
     env: gymnasium.Env,
     cfg: DDPGConfig,
@@ -647,11 +659,8 @@ def train(
         raise ValueError("train needs a budget: steps=..., episodes=..., or both")
     if steps is not None and steps < 0 or episodes is not None and episodes < 0:
         raise ValueError(f"budgets must be >= 0, got steps={steps}, episodes={episodes}")
+    check_spaces(env)
     obs_space, act_space = env.observation_space, env.action_space
-    if not isinstance(obs_space, gymnasium.spaces.Box) or len(obs_space.shape) != 1:
-        raise ValueError(f"DDPG needs a 1-D Box observation space, got {obs_space}")
-    if not isinstance(act_space, gymnasium.spaces.Box) or len(act_space.shape) != 1:
-        raise ValueError(f"DDPG needs a 1-D Box action space, got {act_space}")
     obs_dim, act_dim = obs_space.shape[0], act_space.shape[0]
     scale = ActionScale(act_space)
 

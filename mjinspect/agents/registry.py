@@ -136,6 +136,11 @@ def _ddpg(name: str) -> AlgoSpec:
     ddpg = importlib.import_module("mjinspect.agents.ddpg")
     checkpoint = importlib.import_module("mjinspect.agents.checkpoint")
     own = getattr(ddpg, "DEFAULT_BUDGETS", None) or {}
+
+    def preflight(env: Env, cfg: Any) -> Preflight:
+        ddpg.check_spaces(env)  # one line before training, not a traceback in a worker
+        return Preflight()
+
     return AlgoSpec(
         name=name,
         config_cls=ddpg.DDPGConfig,
@@ -145,6 +150,7 @@ def _ddpg(name: str) -> AlgoSpec:
         checkpoint=checkpoint.Checkpoint,
         version=ddpg.AGENT_VERSION,
         history=ddpg.AGENT_HISTORY,
+        preflight=preflight,
     )
 
 

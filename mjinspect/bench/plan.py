@@ -132,10 +132,13 @@ def check_writable(directory: Path) -> None:
 
 
 def make_env(env_id: str, kwargs: Mapping[str, Any]) -> Any:
-    """Build the env through `mjinspect.targets.load_env`; failures become `BenchError`."""
-    from mjinspect.targets import load_env
+    """Build the env through `mjinspect.targets.load_env`, importing the installed package that
+    registers the id first (a worker process starts with none imported); failures become
+    `BenchError`."""
+    from mjinspect.targets import import_claiming_package, load_env
 
     try:
+        import_claiming_package(env_id)
         return load_env(env_id, dict(kwargs))
     except UserError as exc:
         raise BenchError(str(exc)) from None
