@@ -22,8 +22,8 @@ import time
 import gymnasium as gym
 
 from mjinspect.errors import LayoutError, UserError
-from mjinspect.observation import observation_report
-from mjinspect.targets import load
+from mjinspect.introspect.observation import observation_report
+from mjinspect.introspect.targets import load
 
 
 def family(env_id: str, kwargs: dict) -> str:

@@ -1,4 +1,4 @@
-"""Time `mjinspect.action.action_report` (probing the action layout) per env.
+"""Time `mjinspect.introspect.action.action_report` (probing the action layout) per env.
 
 Each env is made and reset first (not timed); then ``action_report`` runs once to warm up and
 ``--repeats`` more times (each with its two seeded resets), and the table shows the median, the
@@ -24,10 +24,10 @@ import warnings
 
 import gymnasium as gym
 
-from mjinspect.action import action_report
-from mjinspect.model import model_report
-from mjinspect.physics import find_physics
-from mjinspect.targets import stock_env_ids
+from mjinspect.introspect.action import action_report
+from mjinspect.introspect.model import model_report
+from mjinspect.introspect.physics import find_physics
+from mjinspect.introspect.targets import stock_env_ids
 
 
 def _make(env_id: str) -> gym.Env:

@@ -16,7 +16,7 @@ warnings.filterwarnings("ignore")
 
 from mjinspect.audit import audit  # noqa: E402
 from mjinspect.audit.stored import refresh_audits  # noqa: E402
-from mjinspect.targets import buildable_env_ids  # noqa: E402
+from mjinspect.introspect.targets import buildable_env_ids  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_diff import best_of  # noqa: E402 - one best-of timer for the benchmarks

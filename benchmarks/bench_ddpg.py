@@ -737,7 +737,7 @@ def _sb3_run(args: argparse.Namespace) -> None:
 
     from mjinspect.agents import ddpg
     from mjinspect.atomic import atomic_write_text
-    from mjinspect.versions import machine
+    from mjinspect.introspect.versions import machine
 
     torch.set_num_threads(args.threads)
     cfg = ddpg.PRESETS[args.preset]

@@ -16,9 +16,9 @@ import warnings
 warnings.filterwarnings("ignore")
 
 from mjinspect.catalog import env_catalog  # noqa: E402
-from mjinspect.inspection import SECTIONS, describe  # noqa: E402
+from mjinspect.introspect.describe import SECTIONS, describe  # noqa: E402
+from mjinspect.introspect.targets import buildable_env_ids  # noqa: E402
 from mjinspect.render.jsonout import describe_json  # noqa: E402
-from mjinspect.targets import buildable_env_ids  # noqa: E402
 
 
 def main() -> None:

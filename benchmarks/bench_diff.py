@@ -14,7 +14,7 @@ from pathlib import Path
 warnings.filterwarnings("ignore")
 
 from mjinspect.diff import diff  # noqa: E402
-from mjinspect.inspection import describe  # noqa: E402
+from mjinspect.introspect.describe import describe  # noqa: E402
 from mjinspect.render.jsonout import describe_json  # noqa: E402
 from mjinspect.render.markdown import describe_markdown  # noqa: E402
 

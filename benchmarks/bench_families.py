@@ -18,7 +18,7 @@ import warnings
 
 warnings.filterwarnings("ignore")
 
-from mjinspect.inspection import SECTIONS, describe  # noqa: E402
+from mjinspect.introspect.describe import SECTIONS, describe  # noqa: E402
 from mjinspect.render.jsonout import describe_json  # noqa: E402
 
 

@@ -1,4 +1,5 @@
-"""Time `mjinspect.observation.derive_layout` on every buildable Gymnasium MuJoCo v4/v5 id.
+"""Time `mjinspect.introspect.observation.derive_layout` on every buildable Gymnasium MuJoCo v4/v5
+id.
 
 Each env is made and reset first (not timed); then ``derive_layout`` runs once to warm up and
 ``--repeats`` more times, and the table shows the median and the slowest of those runs. The
@@ -19,8 +20,8 @@ import warnings
 
 import gymnasium as gym
 
-from mjinspect.observation import derive_layout
-from mjinspect.targets import stock_env_ids
+from mjinspect.introspect.observation import derive_layout
+from mjinspect.introspect.targets import stock_env_ids
 
 TARGET_SECONDS = 0.2
 

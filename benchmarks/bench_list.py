@@ -5,7 +5,7 @@ Run: python benchmarks/bench_list.py [--warm N] [--cache-dir DIR]
 
 Target (issue 17): `list` with gymnasium_robotics, shimmy and metaworld imported ≤ 10 s. Each
 run is a child process (`python -m mjinspect list --format json`), as a user runs it, with
-``XDG_CACHE_HOME`` pointing at a fresh directory, so the first run is cold.
+``MJINSPECT_CACHE_DIR`` pointing at a fresh directory, so the first run is cold.
 """
 
 from __future__ import annotations
@@ -21,7 +21,8 @@ import time
 
 
 def run_list(cache: str) -> tuple[float, list[dict]]:
-    env = {**os.environ, "XDG_CACHE_HOME": cache, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
+    gl = os.environ.get("MUJOCO_GL", "egl")
+    env = {**os.environ, "MJINSPECT_CACHE_DIR": cache, "MUJOCO_GL": gl}
     t0 = time.perf_counter()
     done = subprocess.run(
         [sys.executable, "-m", "mjinspect", "list", "--format", "json"],

@@ -15,9 +15,9 @@ import warnings
 
 import gymnasium as gym
 
-from mjinspect.reward import reward_report, reward_report_and_stats
-from mjinspect.stats import rollout_stats
-from mjinspect.targets import stock_env_ids
+from mjinspect.introspect.reward import reward_report, reward_report_and_stats
+from mjinspect.introspect.rollout import rollout_stats
+from mjinspect.introspect.targets import stock_env_ids
 
 
 def _timed(func, *args, **kwargs) -> tuple[object, float]:

@@ -37,8 +37,8 @@ SITE_TASKS = 200
 def _family_ids(name: str, count: int) -> list[str]:
     import gymnasium as gym
 
-    from mjinspect.families import family_of, variants
-    from mjinspect.targets import needs_mujoco_py, required_kwargs
+    from mjinspect.introspect.families import family_of, variants
+    from mjinspect.introspect.targets import needs_mujoco_py, required_kwargs
 
     tasks = {v.id: v for v in variants()}
     ids: list[str] = []
@@ -65,11 +65,11 @@ def _family_ids(name: str, count: int) -> list[str]:
 
 
 def _weigh(target: str, docs: Path) -> dict | None:
+    from mjinspect.introspect.targets import load
     from mjinspect.render.images import ImageSettings
     from mjinspect.site.cache import write_file
     from mjinspect.site.pictures import plan_pictures, render_pictures
     from mjinspect.site.tasks import task_for
-    from mjinspect.targets import load
 
     env_id, _, task_name = target.partition(":")
     kwargs = {"env_name": task_name} if task_name else {}
@@ -109,7 +109,7 @@ def main() -> None:
     p.add_argument("--out", type=Path, default=None, help="keep the files here (docs/ layout)")
     a = p.parse_args()
 
-    from mjinspect.targets import import_installed_packages
+    from mjinspect.introspect.targets import import_installed_packages
 
     import_installed_packages()
     targets = list(a.ids)

@@ -36,7 +36,7 @@ import gymnasium as gym
 import numpy as np
 
 from mjinspect.agents import lockstep, tabular
-from mjinspect.stats import rollout_stats
+from mjinspect.introspect.rollout import rollout_stats
 
 
 class Recorder(gym.Wrapper):

@@ -10,7 +10,8 @@ built as a user would: ``gymnasium.make``, ``reset(seed=0)``, one step of a seed
 ``close``. Ids that need mujoco-py, vector-only ids and ids with required kwargs nobody gives are
 not measured. One line per family is printed; ``--write`` replaces this MuJoCo version's checks of
 the measured families in the TOML file and keeps every other check, so running it in one venv per
-MuJoCo version builds up the table that `describe` and `list` quote (`mjinspect.families`).
+MuJoCo version builds up the table that `describe` and `list` quote
+(`mjinspect.introspect.families`).
 """
 
 from __future__ import annotations
@@ -31,8 +32,8 @@ from pathlib import Path
 import gymnasium as gym
 
 from mjinspect.catalog import entries
-from mjinspect.families import Check, families, family_of, mujoco_version
-from mjinspect.targets import (
+from mjinspect.introspect.families import Check, families, family_of, mujoco_version
+from mjinspect.introspect.targets import (
     error_line,
     import_installed_packages,
     needs_mujoco_py,

@@ -21,14 +21,14 @@ _EXPORTS = {
     "layout": "mjinspect.api",
     "Layout": "mjinspect.columns",
     "Slice": "mjinspect.columns",
-    "EnvReport": "mjinspect.report",
-    "ModelReport": "mjinspect.report",
-    "ObservationReport": "mjinspect.report",
-    "ObsRow": "mjinspect.report",
-    "ActionReport": "mjinspect.report",
-    "ActionRow": "mjinspect.report",
-    "RewardReport": "mjinspect.report",
-    "RolloutStats": "mjinspect.report",
+    "EnvReport": "mjinspect.introspect.report",
+    "ModelReport": "mjinspect.introspect.report",
+    "ObservationReport": "mjinspect.introspect.report",
+    "ObsRow": "mjinspect.introspect.report",
+    "ActionReport": "mjinspect.introspect.report",
+    "ActionRow": "mjinspect.introspect.report",
+    "RewardReport": "mjinspect.introspect.report",
+    "RolloutStats": "mjinspect.introspect.report",
     "UserError": "mjinspect.errors",
     "LayoutError": "mjinspect.errors",
 }
@@ -55,7 +55,7 @@ if TYPE_CHECKING:
     from mjinspect.api import describe, layout
     from mjinspect.columns import Layout, Slice
     from mjinspect.errors import LayoutError, UserError
-    from mjinspect.report import (
+    from mjinspect.introspect.report import (
         ActionReport,
         ActionRow,
         EnvReport,

@@ -1,13 +1,13 @@
 """The public entry points behind ``mjinspect.describe`` and ``mjinspect.layout``, and their cache.
 
-Both cache what they derive on disk (``$XDG_CACHE_HOME/mjinspect/reports`` and ``…/layouts``,
-by default under ``~/.cache``, or under ``$MJINSPECT_CACHE_DIR`` when it is set; ``cache=<dir>``
-picks another directory, ``cache=False`` none),
-keyed on the compiled model (`mjinspect.model.model_digest`), the env's class, registration and
-constructor kwargs in use, the observation space, the versions of mjinspect, MuJoCo, Gymnasium,
-NumPy and the env's package, and the source of mjinspect's introspection modules. A cached layout
-is checked again against the live env on two random states before it is used; one that does not
-rebuild the observation is derived again.
+Both cache what they derive on disk (``reports/`` and ``layouts/`` of mjinspect's cache directory,
+`mjinspect.cache`: ``$MJINSPECT_CACHE_DIR``, else ``~/.cache/mjinspect``; ``cache=<dir>`` picks
+another directory, ``cache=False`` none), keyed on the compiled model
+(`mjinspect.introspect.model.model_digest`), the env's class, registration and constructor kwargs
+in use, the observation space, the versions of mjinspect, MuJoCo, Gymnasium, NumPy and the env's
+package, and the source of mjinspect's introspection package (`mjinspect.cache.code_digest`). A
+cached layout is checked again against the live env on two random states before it is used; one
+that does not rebuild the observation is derived again.
 """
 
 from __future__ import annotations
@@ -16,7 +16,6 @@ import contextlib
 import copy
 import functools
 import json
-import os
 import warnings
 from collections.abc import Callable, Collection
 from pathlib import Path
@@ -26,7 +25,7 @@ import gymnasium as gym
 import numpy as np
 
 from mjinspect.columns import Layout
-from mjinspect.report import EnvReport, ObservationReport
+from mjinspect.introspect.report import EnvReport, ObservationReport
 
 __all__ = ["describe", "layout"]
 
@@ -37,10 +36,7 @@ def _cache_dir(cache: CacheArg, name: str) -> Path | None:
     if cache is False:
         return None
     if cache is True:
-        root = os.environ.get("MJINSPECT_CACHE_DIR")
-        if root:
-            return Path(root) / name
-        from mjinspect.installed import cache_dir
+        from mjinspect.cache import cache_dir
 
         return cache_dir(name)
     return Path(cache) / name
@@ -48,17 +44,17 @@ def _cache_dir(cache: CacheArg, name: str) -> Path | None:
 
 @functools.cache
 def _versions() -> dict[str, str]:
-    """`mjinspect.versions.versions`, read once a process (it asks the installed metadata)."""
-    from mjinspect.versions import versions
+    """`mjinspect.introspect.versions.versions`, read once a process (it asks the installed
+    metadata)."""
+    from mjinspect.introspect.versions import versions
 
     return versions()
 
 
-@functools.cache
 def _code() -> str:
-    from mjinspect.site.cache import introspection_digest
+    from mjinspect.cache import code_digest
 
-    return introspection_digest()
+    return code_digest()
 
 
 def _read(path: Path) -> Any | None:
@@ -80,8 +76,8 @@ def _write(path: Path, value: Any) -> None:
 def _env_identity(env: gym.Env) -> dict[str, Any]:
     """What, beside the compiled model, decides an env's observation: its class, registration,
     constructor kwargs in use and observation space."""
-    from mjinspect.constructor import constructor_kwargs, plain
-    from mjinspect.families import package_versions
+    from mjinspect.introspect.constructor import constructor_kwargs, plain
+    from mjinspect.introspect.families import package_versions
 
     inner = env.unwrapped
     spec = inner.spec
@@ -127,7 +123,8 @@ def describe(
 
     Returns:
         The `EnvReport`; ``mjinspect.render.markdown.describe_markdown(report)`` renders it,
-        ``mjinspect.report.to_jsonable(report)`` is the JSON of ``describe --format json``.
+        ``mjinspect.introspect.report.to_jsonable(report)`` is the JSON of ``describe --format
+        json``.
 
     Examples:
         >>> report = mjinspect.describe("Ant-v4")
@@ -140,10 +137,10 @@ def describe(
         ValueError: a section name that is not one.
     """
     from mjinspect.digest import digest
-    from mjinspect.inspection import SECTIONS, describe_loaded, parse_sections
-    from mjinspect.model import model_digest
-    from mjinspect.report import from_jsonable, to_jsonable
-    from mjinspect.targets import import_claiming_package, load
+    from mjinspect.introspect.describe import SECTIONS, describe_loaded, parse_sections
+    from mjinspect.introspect.model import model_digest
+    from mjinspect.introspect.report import from_jsonable, to_jsonable
+    from mjinspect.introspect.targets import import_claiming_package, load
 
     chosen = tuple(sorted(parse_sections(SECTIONS if sections is None else sections)))
     import_claiming_package(target)
@@ -202,7 +199,7 @@ def _twin_maker(env: gym.Env) -> Callable[[], gym.Env]:
     Raises (when called):
         ValueError: the env has no registration and does not deep-copy.
     """
-    from mjinspect.constructor import max_episode_steps
+    from mjinspect.introspect.constructor import max_episode_steps
 
     inner = env.unwrapped
     spec = inner.spec
@@ -237,7 +234,7 @@ def _twin_maker(env: gym.Env) -> Callable[[], gym.Env]:
 
 def _dead_maker(build: Callable[[], gym.Env], steps: int, seed: int) -> Callable[[], np.ndarray]:
     """A function that runs the dead-column rollout on a copy from ``build``."""
-    from mjinspect.stats import rollout_stats
+    from mjinspect.introspect.rollout import rollout_stats
 
     def run() -> np.ndarray:
         copy_ = build()
@@ -255,7 +252,7 @@ def _readable(env: gym.Env) -> bool:
     that set their goal there (PointMaze raises, Fetch returns an empty ``desired_goal``). When
     it cannot, a reset copy is probed instead; an observation mjinspect cannot lay out in any
     state (camera images …) raises there."""
-    from mjinspect.observation.probe import observed
+    from mjinspect.introspect.observation.probe import observed
 
     try:
         observed(env)
@@ -266,7 +263,7 @@ def _readable(env: gym.Env) -> bool:
 
 def _base_layout(env: gym.Env, *, steps: int, seed: int, cache: CacheArg, target: str) -> Layout:
     """The layout of ``env.unwrapped``'s own observation, from the cache when it still holds."""
-    from mjinspect.physics import find_physics
+    from mjinspect.introspect.physics import find_physics
 
     inner = env.unwrapped
     physics = find_physics(inner)
@@ -302,10 +299,10 @@ def _probed_layout(
     target: str,
 ) -> Layout:
     from mjinspect.digest import digest
-    from mjinspect.model import model_digest
-    from mjinspect.observation import observation_report
-    from mjinspect.observation.verify import check_layout
-    from mjinspect.physics import find_physics
+    from mjinspect.introspect.model import model_digest
+    from mjinspect.introspect.observation import observation_report
+    from mjinspect.introspect.observation.verify import check_layout
+    from mjinspect.introspect.physics import find_physics
 
     physics = find_physics(inner)
     assert physics is not None
@@ -424,7 +421,7 @@ def layout(
         LayoutError: an observation mjinspect cannot lay out (camera images …).
     """
     if isinstance(env_or_id, str):
-        from mjinspect.targets import import_claiming_package, load_env
+        from mjinspect.introspect.targets import import_claiming_package, load_env
 
         import_claiming_package(env_or_id)
         built = load_env(env_or_id, dict(kwargs or {}))

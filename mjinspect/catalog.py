@@ -8,7 +8,7 @@ Meta-World's MT1 and its ``env_name``) is one row per task.
 
 Building every id that Gymnasium-Robotics and shimmy's dm_control register takes minutes (most of
 it dm_control's vision tasks; figures in ``benchmarks/README.md``), so rows are cached, one file
-per distribution that registers ids (``~/.cache/mjinspect/catalog``, or under ``XDG_CACHE_HOME``).
+per distribution that registers ids (``catalog/`` of the cache directory: `mjinspect.cache`).
 A file's key holds what its rows depend on: the versions of that distribution and of every
 installed distribution it requires (extras included, so dm-control for shimmy, mujoco-py for
 gymnasium), of mujoco, gymnasium and numpy, of Python, ``MUJOCO_GL``, and the source of the
@@ -39,12 +39,13 @@ import gymnasium as gym
 import numpy as np
 from gymnasium.envs.registration import EnvSpec
 
+from mjinspect.cache import cache_dir
 from mjinspect.errors import UserError
-from mjinspect.families import entry_point_name, family_of, packages, variants
-from mjinspect.installed import cache_dir, canonical_name, installed_version, requirement_closure
-from mjinspect.physics import count_substeps, find_physics
-from mjinspect.report import CatalogRow
-from mjinspect.targets import (
+from mjinspect.introspect.families import entry_point_name, family_of, packages, variants
+from mjinspect.introspect.installed import canonical_name, installed_version, requirement_closure
+from mjinspect.introspect.physics import count_substeps, find_physics
+from mjinspect.introspect.report import CatalogRow
+from mjinspect.introspect.targets import (
     NotMujocoEnv,
     import_installed_packages,
     is_mujoco_spec,

@@ -40,7 +40,7 @@ from typing import Any
 
 import numpy as np
 
-from mjinspect.report import ObservationReport, ObsKeyReport, ObsRow, Verification
+from mjinspect.introspect.report import ObservationReport, ObsKeyReport, ObsRow, Verification
 
 __all__ = ["Layout", "Slice", "column_names"]
 

@@ -1,8 +1,8 @@
 """Comparing two task reports: observation layout index by index, reward terms, constructor kwargs.
 
 Works on two ``EnvReport`` objects (and, for kwargs, the two ``{name: value}`` maps of
-``mjinspect.constructor.constructor_kwargs``), so the site's version pages (v4 vs v5) and a ``diff``
-command can share it. It never touches mujoco.
+``mjinspect.introspect.constructor.constructor_kwargs``), so the site's version pages (v4 vs v5)
+and a ``diff`` command can share it. It never touches mujoco.
 
 Observation rows are matched by what they read — ``(field, entity type, entity, component)`` —
 not by index: the two layouts are aligned as sequences of those keys (``difflib``'s longest
@@ -21,7 +21,7 @@ from dataclasses import dataclass
 from enum import StrEnum
 from typing import Any
 
-from mjinspect.report import EnvReport, ObsRow
+from mjinspect.introspect.report import EnvReport, ObsRow
 
 
 class Status(StrEnum):

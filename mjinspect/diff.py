@@ -18,8 +18,8 @@ from typing import Any
 
 from mjinspect import compare as cmp
 from mjinspect.compare import Status
+from mjinspect.introspect.report import EnvReport, ObsRow, Target, to_jsonable
 from mjinspect.render.fmt import transform as transform_text
-from mjinspect.report import EnvReport, ObsRow, Target, to_jsonable
 
 
 @dataclass(frozen=True)
@@ -309,7 +309,7 @@ def diff(
     Raises:
         UserError: either target or kwarg set is bad.
     """
-    from mjinspect.inspection import describe
+    from mjinspect.introspect.describe import describe
 
     sections = ("model", "observation", "action", "reward")
     a = describe(target_a, kwargs_a, steps=steps, seed=seed, sections=sections)

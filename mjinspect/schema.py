@@ -1,5 +1,5 @@
 """The JSON Schemas of mjinspect's JSON, generated from the dataclasses that hold it: describe
-and diff reports (``mjinspect.report``, ``mjinspect.diff``), bench run records
+and diff reports (``mjinspect.introspect.report``, ``mjinspect.diff``), bench run records
 (``mjinspect.bench.record``) and audits of an env's documentation (``mjinspect.audit``).
 
 The shipped file ``mjinspect/schema/describe.schema.json`` is this module's output
@@ -17,7 +17,7 @@ import typing
 from importlib import resources
 from typing import Any
 
-from mjinspect import report
+from mjinspect.introspect import report
 
 # Descriptions of the fields a reader most needs explained; the rest are described by their class.
 FIELD_DOCS: dict[str, str] = {

@@ -108,7 +108,7 @@ def sink_path(tmp_path):
 
 def obs_row(transform: str = "identity", **fields):
     """A hand-made observation row: obs[0] = qpos[2], the root joint's z, in m (and ``fields``)."""
-    from mjinspect.report import ObsRow  # after MUJOCO_GL is set above
+    from mjinspect.introspect.report import ObsRow  # after MUJOCO_GL is set above
 
     return dataclasses.replace(
         ObsRow(0, "qpos", 2, "root", "joint", "z", transform, "m", False), **fields
@@ -223,7 +223,7 @@ def _record_package_specs():
     """Record what each known package registers before any test imports it: code under test
     (the site build's `import_installed_packages`) imports them too, and a package imported
     before it is recorded would register nothing `use_package` could add back."""
-    from mjinspect.families import packages
+    from mjinspect.introspect.families import packages
 
     for package in packages():
         package_specs(package.module)

@@ -17,7 +17,7 @@ import pytest
 from gymnasium.envs.mujoco.mujoco_env import MujocoEnv
 from gymnasium.spaces import Box
 
-from mjinspect.report import ObsRow, RolloutStats
+from mjinspect.introspect.report import ObsRow, RolloutStats
 
 warnings.filterwarnings("ignore")
 
@@ -44,7 +44,7 @@ def body_id(env, name: str) -> int:
 
 
 def tiny_stats(env: gym.Env, *, steps: int, seed: int) -> RolloutStats:
-    """A seeded random rollout, standing in for ``mjinspect.stats.rollout_stats`` in these tests."""
+    """A seeded random rollout, standing in for ``mjinspect.introspect.rollout.rollout_stats`` in these tests."""
     rng = np.random.default_rng(seed)
     env.action_space.seed(seed)
     obs, _ = env.reset(seed=seed)

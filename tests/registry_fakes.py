@@ -14,7 +14,7 @@ from pathlib import Path
 import gymnasium as gym
 import pytest
 
-from mjinspect import families
+from mjinspect.introspect import families
 
 FAKEROBOTS = """
 import gymnasium as gym
@@ -130,7 +130,7 @@ def fakes(tmp_path, monkeypatch, registry_cache) -> Fakes:
     (tmp_path / "crashrobots.py").write_text("raise RuntimeError('boom')\n")
     monkeypatch.syspath_prepend(str(tmp_path))
     monkeypatch.setenv("PYTHONPATH", str(tmp_path))
-    monkeypatch.setenv("XDG_CACHE_HOME", str(registry_cache))
+    monkeypatch.setenv("MJINSPECT_CACHE_DIR", str(registry_cache))
     real = families._families_data()
     data = {
         "package": [*real["package"], *PACKAGES],

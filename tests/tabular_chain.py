@@ -10,7 +10,7 @@ import numpy as np
 from gymnasium.spaces import Box
 
 from mjinspect.agents import tabular
-from mjinspect.report import RolloutStats
+from mjinspect.introspect.report import RolloutStats
 
 
 class Chain(gym.Env):

@@ -19,7 +19,7 @@ from make_obs_names import FIXTURE, current_names
 import mjinspect
 from mjinspect import api
 from mjinspect.compare import Status, align_rows
-from mjinspect.report import EnvReport, ObsRow
+from mjinspect.introspect.report import EnvReport, ObsRow
 
 SAFE = re.compile(r"[A-Za-z0-9_:+\-]+(\.[A-Za-z0-9_:+\-]+)*(~\d+)?")
 
@@ -37,7 +37,7 @@ def test_the_package_exports_the_api_lazily():
     code = (
         "import sys, mjinspect; assert 'mujoco' not in sys.modules, 'imported eagerly'; "
         "assert callable(mjinspect.layout) and callable(mjinspect.describe); "
-        "import mjinspect.inspection, mjinspect.columns; assert callable(mjinspect.describe); "
+        "import mjinspect.introspect.describe, mjinspect.columns; assert callable(mjinspect.describe); "
         "print(sorted(mjinspect.__all__))"
     )
     out = subprocess.run([sys.executable, "-c", code], check=True, capture_output=True, text=True)
@@ -57,7 +57,7 @@ def test_describe_is_cached_on_disk_keyed_on_model_and_kwargs(tmp_path, monkeypa
     def refuse(*args, **kwargs):
         raise AssertionError("described again although cached")
 
-    monkeypatch.setattr("mjinspect.inspection.describe_loaded", refuse)
+    monkeypatch.setattr("mjinspect.introspect.describe.describe_loaded", refuse)
     again = mjinspect.describe("InvertedPendulum-v5", steps=50, cache=tmp_path)
     assert again == first
     with pytest.raises(AssertionError, match="described again"):  # other kwargs: another key
@@ -154,7 +154,7 @@ def test_names_of_a_dict_observation_carry_the_key():
 
 def test_every_row_kind_gets_a_name_from_its_meaning():
     from mjinspect.columns import column_names
-    from mjinspect.report import Derivation, Minus, Term
+    from mjinspect.introspect.report import Derivation, Minus, Term
 
     def row(i, transform, **kw):
         base = {"field": None, "element": None, "entity": None, "entity_type": None,
@@ -312,7 +312,7 @@ def test_a_cached_layout_is_reused_checked_and_rederived_when_stale(tmp_path, mo
     import dataclasses
     import pickle
 
-    import mjinspect.observation as observation
+    import mjinspect.introspect.observation as observation
 
     env = make("Walker2d-v5")
     env.reset(seed=0)
@@ -384,7 +384,7 @@ def test_the_docstring_examples_run():
 
 
 def test_obs_prints_names_csv_and_json():
-    from tests.test_cli import run
+    from tests.cli.test_cli import run
 
     names = run("obs", "Reacher-v5", "--format", "names", "--steps", "100")
     assert names.exit_code == 0 and names.stdout.splitlines() == list(

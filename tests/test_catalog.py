@@ -19,9 +19,10 @@ import mujoco
 import pytest
 from typer.testing import CliRunner
 
-from mjinspect import catalog, families
+from mjinspect import catalog
 from mjinspect.catalog import env_catalog
 from mjinspect.cli import app
+from mjinspect.introspect import families
 
 runner = CliRunner()
 
@@ -29,7 +30,7 @@ runner = CliRunner()
 @pytest.fixture(autouse=True)
 def own_cache(monkeypatch, tmp_path):
     """Rows built here, not read from (or written into) the user's cache."""
-    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "own-cache"))
+    monkeypatch.setenv("MJINSPECT_CACHE_DIR", str(tmp_path / "own-cache"))
 
 
 def list_rows(*args: str) -> list[dict]:
@@ -90,7 +91,7 @@ def test_the_terminal_and_markdown_tables_show_tasks_and_what_describe_needs(fak
 @pytest.fixture
 def counted_builds(monkeypatch, tmp_path):
     """The ids `build_row` builds, in a cache directory of the test's own."""
-    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    monkeypatch.setenv("MJINSPECT_CACHE_DIR", str(tmp_path))
     built: list[str] = []
     real = catalog.build_row
 
@@ -107,7 +108,7 @@ def test_rows_are_built_once_per_versions_and_read_back(counted_builds, tmp_path
     assert counted_builds == ["Hopper-v4", "Hopper-v5"]
     assert env_catalog("Hopper-v[45]", auto_import=False) == first
     assert counted_builds == ["Hopper-v4", "Hopper-v5"]  # read back, not built
-    (cached,) = (tmp_path / "mjinspect" / "catalog").glob("gymnasium-*.json")
+    (cached,) = (tmp_path / "catalog").glob("gymnasium-*.json")
     # another MuJoCo (any version the key holds) builds them again and replaces the old file
     real_key = catalog.cache_key
     monkeypatch.setattr(
@@ -115,7 +116,7 @@ def test_rows_are_built_once_per_versions_and_read_back(counted_builds, tmp_path
     )
     assert env_catalog("Hopper-v[45]", auto_import=False) == first
     assert counted_builds == ["Hopper-v4", "Hopper-v5"] * 2
-    (replaced,) = (tmp_path / "mjinspect" / "catalog").glob("gymnasium-*.json")
+    (replaced,) = (tmp_path / "catalog").glob("gymnasium-*.json")
     assert replaced != cached
 
 
@@ -123,7 +124,7 @@ def test_without_the_cache_every_id_is_built_and_nothing_written(counted_builds,
     env_catalog("Hopper-v5", auto_import=False, use_cache=False)
     env_catalog("Hopper-v5", auto_import=False, use_cache=False)
     assert counted_builds == ["Hopper-v5", "Hopper-v5"]
-    assert not (tmp_path / "mjinspect" / "catalog").exists()
+    assert not (tmp_path / "catalog").exists()
 
 
 def test_ids_of_code_outside_any_installed_distribution_are_built_every_time(fakes, counted_builds):
@@ -150,7 +151,7 @@ def _installed(*modules: str) -> bool:
 
 def cli(*args: str, tmp_path) -> subprocess.CompletedProcess:
     """``mjinspect ARGS`` in a child process with a cache of its own."""
-    env = {**os.environ, "XDG_CACHE_HOME": str(tmp_path)}
+    env = {**os.environ, "MJINSPECT_CACHE_DIR": str(tmp_path)}
     return subprocess.run(
         [sys.executable, "-m", "mjinspect", *args],
         capture_output=True,

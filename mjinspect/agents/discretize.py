@@ -1,8 +1,8 @@
 """Continuous observations and actions as table indices, for the tabular agents.
 
 **Observation buckets.** The bounds of each observation index come from the rollout statistics of
-the layout layer (`mjinspect.stats.rollout_stats`: a seeded uniform-random policy, 10k steps by
-default, the paper's sample size). Two ways to turn them into a range ``[low, high]``:
+the layout layer (`mjinspect.introspect.rollout.rollout_stats`: a seeded uniform-random policy, 10k
+steps by default, the paper's sample size). Two ways to turn them into a range ``[low, high]``:
 
 * ``"minmax"`` (the paper's): the observed ``[min, max]``, then clipped to ``[-clip, clip]``
   (the paper: 25). With K = 2 the one cut sits at the middle of the observed range, so a single
@@ -64,7 +64,7 @@ class TableTooLarge(ValueError):
 
 
 class ObsStats(Protocol):
-    """What the discretizer reads from `mjinspect.report.RolloutStats`."""
+    """What the discretizer reads from `mjinspect.introspect.report.RolloutStats`."""
 
     mean: Sequence[float]
     std: Sequence[float]

@@ -36,7 +36,7 @@ from mjinspect.agents.tabular import (
     longest_episode,
     scalar_loop,
 )
-from mjinspect.report import RolloutStats
+from mjinspect.introspect.report import RolloutStats
 
 # Called after each training episode with (run position in the lockstep group, episode, log).
 LockstepHook = Callable[[int, int, EpisodeLog], None]

@@ -349,7 +349,7 @@ def discretization(
     if not isinstance(env.action_space, Box) or not isinstance(env.observation_space, Box):
         raise ValueError("tabular agents need Box observation and action spaces")
     if stats is None:
-        from mjinspect.stats import rollout_stats
+        from mjinspect.introspect.rollout import rollout_stats
 
         stats = rollout_stats(env, steps=cfg.stats_steps, seed=cfg.stats_seed)
     n_obs = int(np.prod(env.observation_space.shape))

@@ -28,7 +28,7 @@ from mjinspect.audit.result import (
     Unparsed,
 )
 from mjinspect.errors import UserError
-from mjinspect.report import EnvReport
+from mjinspect.introspect.report import EnvReport
 
 __all__ = [
     "AuditReport",
@@ -81,14 +81,15 @@ def _own_doc(cls: type) -> str | None:
 
 
 # The classes whose ``__init__`` parameters are the framework's, not the task's: those
-# `mjinspect.constructor.task_classes` leaves out of an env's constructor, here for a class.
+# `mjinspect.introspect.constructor.task_classes` leaves out of an env's constructor, here for a
+# class.
 FRAMEWORK_MODULES = ("gymnasium.core", "gymnasium.envs.mujoco.mujoco_env", "gymnasium.utils")
 
 
 def _defaults(cls: type, spec_kwargs: dict[str, Any]) -> dict[str, Any]:
     """Every named parameter of the task's own ``__init__``s and the value ``gym.make`` gives
     it: the registration's kwarg, else the signature's default."""
-    from mjinspect.constructor import plain
+    from mjinspect.introspect.constructor import plain
 
     out: dict[str, Any] = {}
     for owner in cls.__mro__:

@@ -18,7 +18,7 @@ from typing import Any
 
 from mjinspect.audit import docstring as ds
 from mjinspect.audit.result import Finding, FindingKind, NotJudged, TableSummary, Unparsed
-from mjinspect.report import ActionRow, EnvReport, ObsRow
+from mjinspect.introspect.report import ActionRow, EnvReport, ObsRow
 
 OBSERVATION = "Observation Space"
 ACTION = "Action Space"

@@ -3,8 +3,8 @@
 `AuditReport` holds the findings (`Finding`: the kind, the doc's words, the truth, the line of
 the docstring), the documentation rows the parser could not read (`Unparsed`, with their text),
 the claims that could not be judged because the truth is unknown (`NotJudged`), and a summary of
-each table read (`TableSummary`). ``mjinspect.report.to_jsonable`` gives its JSON, whose schema
-is ``mjinspect/schema/audit.schema.json``.
+each table read (`TableSummary`). ``mjinspect.introspect.report.to_jsonable`` gives its JSON, whose
+schema is ``mjinspect/schema/audit.schema.json``.
 """
 
 from __future__ import annotations

@@ -20,7 +20,7 @@ from pathlib import Path
 from mjinspect.audit import audit_of
 from mjinspect.audit.result import AuditReport
 from mjinspect.errors import UserError
-from mjinspect.report import EnvReport, from_jsonable, to_jsonable
+from mjinspect.introspect.report import EnvReport, from_jsonable, to_jsonable
 
 REPORTS = "reports"
 SUFFIX = ".audit.json"

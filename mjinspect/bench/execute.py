@@ -47,8 +47,8 @@ from mjinspect.bench.record import (
     read_record,
     write_record,
 )
-from mjinspect.report import to_jsonable
-from mjinspect.versions import PHYSICS_LIBRARIES, machine, versions
+from mjinspect.introspect.report import to_jsonable
+from mjinspect.introspect.versions import PHYSICS_LIBRARIES, machine, versions
 
 Backend = Literal["local", "ray"]
 BACKENDS: tuple[Backend, ...] = ("local", "ray")
@@ -142,8 +142,9 @@ class Drift:
 
 
 def version_drift(plan: SweepPlan) -> dict[str, Drift]:
-    """Libraries (of `mjinspect.versions.PHYSICS_LIBRARIES`) whose installed version differs from
-    that of a recorded run of ``plan``, so a sweep resumed after an upgrade can say that its
+    """Libraries (of `mjinspect.introspect.versions.PHYSICS_LIBRARIES`) whose installed version
+    differs from that of a recorded run of ``plan``, so a sweep resumed after an upgrade can say
+    that its
     records would mix versions."""
     now = versions()
     seen: dict[str, set[str]] = {}

@@ -132,10 +132,11 @@ def check_writable(directory: Path) -> None:
 
 
 def make_env(env_id: str, kwargs: Mapping[str, Any]) -> Any:
-    """Build the env through `mjinspect.targets.load_env`, importing the installed package that
-    registers the id first (a worker process starts with none imported); failures become
+    """Build the env through `mjinspect.introspect.targets.load_env`, importing the installed
+    package that registers the id first (a worker process starts with none imported); failures
+    become
     `BenchError`."""
-    from mjinspect.targets import import_claiming_package, load_env
+    from mjinspect.introspect.targets import import_claiming_package, load_env
 
     try:
         import_claiming_package(env_id)

@@ -115,8 +115,8 @@ def describe(
 ) -> None:
     """Describe a task: body tree, joints, actuators, tendons, sensors, options and, for an env, the verified observation layout, action layout, reward terms and rollout statistics."""  # noqa: E501
     with user_errors():
-        from mjinspect.inspection import SECTIONS, Section
-        from mjinspect.inspection import describe as run_describe
+        from mjinspect.introspect.describe import SECTIONS, Section
+        from mjinspect.introspect.describe import describe as run_describe
         from mjinspect.render.markdown import describe_markdown
         from mjinspect.render.terminal import render
 
@@ -176,10 +176,10 @@ def obs(
     """Explain observation indices in one line each, e.g. obs[27] = clip(cfrc_ext[1].torque_x, -1, 1) — body torso, N·m; or print the named columns as CSV, JSON or names (the names mjinspect.layout(env).names gives)."""  # noqa: E501
     with user_errors():
         from mjinspect.api import layout
+        from mjinspect.introspect.report import to_jsonable
+        from mjinspect.introspect.targets import load
         from mjinspect.render.explain import explain
         from mjinspect.render.terminal import obs_table
-        from mjinspect.report import to_jsonable
-        from mjinspect.targets import load
 
         check_output(output)
         loaded = load(target, prepare(kw, imports))
@@ -247,9 +247,9 @@ def diff(
         from rich.console import Group
 
         from mjinspect.diff import diff as run_diff
+        from mjinspect.introspect.targets import parse_kwargs
         from mjinspect.render.markdown import render
         from mjinspect.render.terminal import diff_renderables
-        from mjinspect.targets import parse_kwargs
 
         check_output(output)
         prepare(None, imports)

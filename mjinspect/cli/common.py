@@ -100,7 +100,7 @@ def emit_as(
         output: a file to write instead of stdout.
     """
     if fmt is Format.json:
-        from mjinspect.report import to_jsonable
+        from mjinspect.introspect.report import to_jsonable
 
         emit(json.dumps(to_jsonable(value), indent=2, ensure_ascii=False) + "\n", output)
     elif fmt is Format.markdown:
@@ -137,7 +137,7 @@ TargetArg = Annotated[
 
 def prepare(kw: list[str] | None, imports: list[str] | None) -> dict[str, Any]:
     """Import the ``--import`` modules, then parse the ``--kw`` values."""
-    from mjinspect.targets import import_modules, parse_kwargs
+    from mjinspect.introspect.targets import import_modules, parse_kwargs
 
     import_modules(imports or [])
     return parse_kwargs(kw or [])

@@ -10,9 +10,9 @@ from __future__ import annotations
 
 import math
 
-from mjinspect.observation.fields import FIELD_SIZES, VECTOR_FIELDS
+from mjinspect.introspect.observation.fields import FIELD_SIZES, VECTOR_FIELDS
+from mjinspect.introspect.report import ObsRow
 from mjinspect.render.fmt import derived, entity
-from mjinspect.report import ObsRow
 
 __all__ = ["explain"]
 
@@ -52,7 +52,7 @@ def explain(row: ObsRow) -> str:
     dead index; ``obs[k] = unattributed`` where the source is unknown. Formats the row only.
 
     Args:
-        row: one row of a layout (as from ``mjinspect.observation.derive_layout``).
+        row: one row of a layout (as from ``mjinspect.introspect.observation.derive_layout``).
 
     Returns:
         The line, without a newline.

@@ -44,7 +44,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from mjinspect.naming import Labels
+from mjinspect.introspect.labels import Labels
 
 
 def ensure_gl_backend() -> None:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 
-from mjinspect.report import EnvReport, to_jsonable
+from mjinspect.introspect.report import EnvReport, to_jsonable
 
 
 def describe_json(report: EnvReport) -> str:

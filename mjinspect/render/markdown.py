@@ -9,8 +9,8 @@ from typing import Any
 import jinja2
 
 from mjinspect.columns import column_names
+from mjinspect.introspect.report import EnvReport
 from mjinspect.render import fmt
-from mjinspect.report import EnvReport
 
 
 @cache

@@ -14,6 +14,7 @@ from rich.table import Table
 from rich.text import Text
 from rich.tree import Tree
 
+from mjinspect.introspect.report import ActionReport, EnvReport, ModelReport, ObsRow, RewardReport
 from mjinspect.render.fmt import controls, gear, num, observation_notes, rng, sentence, uniform, vec
 from mjinspect.render.fmt import effect as fmt_effect
 from mjinspect.render.fmt import entity as fmt_entity
@@ -21,7 +22,6 @@ from mjinspect.render.fmt import obs_index as fmt_obs_index
 from mjinspect.render.fmt import obs_source as fmt_obs_source
 from mjinspect.render.fmt import threshold as fmt_threshold
 from mjinspect.render.fmt import transform as fmt_transform
-from mjinspect.report import ActionReport, EnvReport, ModelReport, ObsRow, RewardReport
 
 
 def _name(label: str, named: bool) -> str:

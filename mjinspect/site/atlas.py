@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 from enum import StrEnum
 from typing import Any
 
-from mjinspect.report import CatalogRow
+from mjinspect.introspect.report import CatalogRow
 from mjinspect.site.tasks import FamilyId, family_of, safe_name
 
 REWARD_KWARG = "reward_type"

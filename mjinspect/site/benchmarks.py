@@ -437,8 +437,8 @@ def reference_facts(
     from mjinspect.bench.judge import judge, load_targets
     from mjinspect.bench.published import family, published
     from mjinspect.bench.status import sweep_progress
+    from mjinspect.introspect.rollout import random_policy_return
     from mjinspect.render.judgement import measured_text
-    from mjinspect.stats import random_policy_return
 
     judged: list[JudgedTarget] = []
     progress: list[Any] = []

@@ -21,7 +21,8 @@ from typing import Any
 
 from mjinspect.audit.stored import read_audit, refresh_audits
 from mjinspect.errors import UserError
-from mjinspect.model import model_digest
+from mjinspect.introspect.model import model_digest
+from mjinspect.introspect.versions import versions
 from mjinspect.render import fmt
 from mjinspect.site.benchmarks import load_benchmarks, sweep_asset
 from mjinspect.site.cache import (
@@ -58,7 +59,6 @@ from mjinspect.site.tasks import (
     safe_name,
     task_for,
 )
-from mjinspect.versions import versions
 
 DESCRIBE_STEPS = 5_000
 # the reference sweep file (its [[target]] tables and sweeps), relative to the working directory
@@ -179,7 +179,7 @@ def _explicit_plan(targets: Sequence[Any], *, families: bool) -> _Plan:
     """Pages for ``targets`` (all described here), and the v4/v5 version pages of their ids."""
     import gymnasium as gym
 
-    from mjinspect.targets import load
+    from mjinspect.introspect.targets import load
 
     tasks = list(dict.fromkeys(_explicit_task(t) for t in targets))
     slugs = [t.slug for t in tasks]
@@ -239,7 +239,7 @@ def _describes_here(family: Any, stored: StoredFamily | None) -> str | None:
     """Why this install does not describe ``family`` (None: it does). It does when the family's
     package is installed, the installed MuJoCo is one the family was measured to build on, and
     its committed reports were not made on a newer MuJoCo."""
-    from mjinspect.families import mujoco_version, packages, version_key
+    from mjinspect.introspect.families import mujoco_version, packages, version_key
 
     package = next((p for p in packages() if p.pypi == family.package), None)
     if package is not None and not package.importable:
@@ -260,8 +260,8 @@ def _describes_here(family: Any, stored: StoredFamily | None) -> str | None:
 def _atlas_plan(out: Path, *, families: bool, only: Sequence[str] | None, write: bool) -> _Plan:
     """Pages for every task of every family (`mjinspect.site.atlas`): described here where the
     family builds here (and ``write``), else read from its committed reports."""
-    from mjinspect import families as registry
     from mjinspect.catalog import env_catalog
+    from mjinspect.introspect import families as registry
     from mjinspect.site.atlas import plan_family
 
     plan = _Plan([], [], [])
@@ -324,7 +324,7 @@ def _family_versions(rows: Sequence[Any]) -> dict[str, str]:
     """The versions of this install and of the package the family's ids come from."""
     import gymnasium as gym
 
-    from mjinspect.families import package_versions
+    from mjinspect.introspect.families import package_versions
 
     extra: dict[str, str] = {}
     for row in rows[:1]:
@@ -338,7 +338,7 @@ def _task_keys(
 ) -> tuple[str, str]:
     """The report key and the pictures inputs hash of a task, without building an env id (its
     registration stands for its model, `registration_hash`); a model file is compiled."""
-    from mjinspect.targets import load
+    from mjinspect.introspect.targets import load
 
     mark = None
     if task.kind == "env":
@@ -376,8 +376,8 @@ def _generate(
     import warnings
 
     from mjinspect.compare import compare
+    from mjinspect.introspect.targets import import_installed_packages
     from mjinspect.render.images import ImageSettings
-    from mjinspect.targets import import_installed_packages
 
     import_installed_packages()  # the ecosystem's ids (gymnasium_robotics, shimmy, metaworld)
     settings = ImageSettings()

@@ -2,83 +2,40 @@
 that hold them.
 
 A task's report is cached under a key hashing the versions of mjinspect, mujoco, gymnasium and
-numpy, the source of mjinspect's introspection modules, the target and its kwargs, the describe
-settings, and the compiled model (`mjinspect.model.model_digest`). Its pictures are kept while
-their *inputs hash* (the same model hash and versions, the source of the picture writers, and the
-picture settings) is unchanged and every file exists.
+numpy, the source of mjinspect's introspection package (and what it imports), the target and its
+kwargs, the describe settings, and the compiled model (`mjinspect.introspect.model.model_digest`).
+Its pictures are kept while their *inputs hash* (the same model hash and versions, the source of
+the picture writers, and the picture settings) is unchanged and every file exists.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import hashlib
 import os
 import pickle
-from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
-from mjinspect.digest import digest
-
-# The modules whose code decides what a report contains: those `describe` imports (its cache key
-# hashes their source; tests/test_site.py checks this list against a real describe's imports).
-# The package's ``__init__.py`` is left out: it only re-exports the public API, lazily, and holds
-# ``__version__``, which the key has through `mjinspect.versions.versions`.
-INTROSPECTION_MODULES = (
-    "action.py",
-    "constructor.py",
-    "errors.py",
-    "families.py",
-    "inspection.py",
-    "installed.py",
-    "model.py",
-    "naming.py",
-    "observation/__init__.py",
-    "observation/derived.py",
-    "observation/fields.py",
-    "observation/probe.py",
-    "observation/sources.py",
-    "observation/verify.py",
-    "physics.py",
-    "report.py",
-    "reward.py",
-    "source.py",
-    "state.py",
-    "stats.py",
-    "targets.py",
-    "versions.py",
-)
-PICTURE_MODULES = ("render/images.py", "render/glb.py", "render/meshes.py", "site/pictures.py")
-
-
-def _package_dir() -> Path:
-    return Path(__file__).resolve().parent.parent
-
-
-def source_digest(names: Iterable[str]) -> str:
-    """Hash of the source of the package's modules ``names`` (paths relative to the package)."""
-    h = hashlib.sha256()
-    root = _package_dir()
-    for name in sorted(names):
-        h.update(Path(name).as_posix().encode())
-        h.update((root / name).read_bytes())
-    return h.hexdigest()
+from mjinspect.cache import code_digest
+from mjinspect.digest import digest, source_digest
 
 
 def introspection_digest() -> str:
-    """Hash of the source of the modules that decide what a report contains."""
-    return source_digest(INTROSPECTION_MODULES)
+    """Hash of the source of the code that decides what a report contains
+    (`mjinspect.cache.code_digest`)."""
+    return code_digest()
 
 
 def pictures_digest() -> str:
-    """Hash of the source of the picture and GLB writers."""
-    return source_digest(PICTURE_MODULES)
+    """Hash of the source of the picture writers: `mjinspect.site.pictures` and the
+    `mjinspect.render` modules it imports (the pictures, the GLB files and their meshes)."""
+    return source_digest(["mjinspect.site.pictures"], within="mjinspect.render")
 
 
 def _key(
     target: str, model_hash: str, code: str, kwargs: dict[str, Any] | None = None, **settings: Any
 ) -> str:
-    from mjinspect.versions import versions
+    from mjinspect.introspect.versions import versions
 
     return digest(
         {
@@ -99,7 +56,7 @@ def registration_hash(env_id: str, kwargs: dict[str, Any]) -> str | None:
     import gymnasium as gym
 
     from mjinspect.catalog import fingerprint
-    from mjinspect.families import package_versions
+    from mjinspect.introspect.families import package_versions
 
     mark = fingerprint(env_id, kwargs)
     if mark is None:
@@ -117,7 +74,7 @@ def report_key(
 ) -> str:
     """The cache key of a target's described report (``model_hash``: its compiled model's, or
     an env id's `registration_hash`)."""
-    from mjinspect.inspection import SECTIONS
+    from mjinspect.introspect.describe import SECTIONS
 
     return _key(target, model_hash, code, kwargs, steps=steps, seed=seed, sections=list(SECTIONS))
 

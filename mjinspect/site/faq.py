@@ -11,7 +11,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from mjinspect.report import Joint
+from mjinspect.introspect.report import Joint
 from mjinspect.site.tasks import Described, Task
 
 

@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from mjinspect.errors import UserError
-from mjinspect.report import EnvReport
+from mjinspect.introspect.report import EnvReport
 from mjinspect.site.pictures import PictureSet, camera_images, render_pictures
 from mjinspect.site.tasks import Task
 
@@ -62,7 +62,7 @@ def describe_for_site(loaded: Any, *, steps: int, seed: int) -> Outcome:
     """Every section; without the observation layout (and saying why) when it fails to verify;
     no report at all (and saying why) when describe refuses the task."""
     from mjinspect.errors import LayoutError
-    from mjinspect.inspection import SECTIONS, Section, describe_loaded
+    from mjinspect.introspect.describe import SECTIONS, Section, describe_loaded
 
     images = camera_images(loaded)
     if images:  # describe would refuse its observation after a rollout that renders every step
@@ -97,8 +97,8 @@ def run_job(job: Job) -> JobResult:
     """Describe and/or render one task (runs in a worker process)."""
     import warnings
 
+    from mjinspect.introspect.targets import error_line, import_installed_packages, load
     from mjinspect.site.pictures import plan_pictures
-    from mjinspect.targets import error_line, import_installed_packages, load
 
     start = time.perf_counter()
     import_installed_packages()  # a spawned worker has not registered the ecosystem's ids

@@ -15,7 +15,7 @@ from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import TypeVar
 
-from mjinspect.report import ActionRow, EnvReport, ObsRow
+from mjinspect.introspect.report import ActionRow, EnvReport, ObsRow
 from mjinspect.site.tasks import Described, Task
 
 # MjData fields of contact and constraint forces: the external (contact) force on each body, the

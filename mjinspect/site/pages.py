@@ -12,6 +12,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from mjinspect.introspect.versions import versions
 from mjinspect.render.audit import overview_view, task_view
 from mjinspect.site.benchmarks import Benchmarks, reference_facts
 from mjinspect.site.claims import judge_paper
@@ -19,7 +20,6 @@ from mjinspect.site.faq import faq
 from mjinspect.site.overview import overview
 from mjinspect.site.paper import paper, paper_rows
 from mjinspect.site.tasks import Described, Family
-from mjinspect.versions import versions
 
 DOCS = "docs"
 BUILD_DIR = "_build"

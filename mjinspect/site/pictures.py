@@ -79,9 +79,10 @@ class PictureSet:
 
 def current_physics(loaded: Any) -> tuple[Any, Any]:
     """The ``(MjModel, MjData)`` the env of ``loaded`` steps now: searched again
-    (`mjinspect.physics.find_physics`), since dm_control's composer tasks compile a new model at
+    (`mjinspect.introspect.physics.find_physics`), since dm_control's composer tasks compile a new
+    model at
     every reset; ``loaded.model``/``loaded.data`` for a model file."""
-    from mjinspect.physics import find_physics
+    from mjinspect.introspect.physics import find_physics
 
     if loaded.env is None:
         return loaded.model, loaded.data
@@ -94,7 +95,7 @@ def current_physics(loaded: Any) -> tuple[Any, Any]:
 def camera_images(loaded: Any) -> str | None:
     """Which key of the env's observation is a camera image (uint8, 3 or more dimensions), in
     words, or None when none is (or the target is a model file)."""
-    from mjinspect.physics import ObsKeys
+    from mjinspect.introspect.physics import ObsKeys
 
     if loaded.env is None:
         return None
@@ -112,10 +113,11 @@ def camera_images(loaded: Any) -> str | None:
 def control_substeps(loaded: Any, seed: int) -> int:
     """MuJoCo steps one ``env.step`` of ``loaded`` makes (``frame_skip``, Fetch's ``n_substeps``,
     dm_control's control timestep over the physics timestep), counted on one real step as
-    `mjinspect.inspection` counts it for the report's ``target.substeps``; the env is reset with
-    ``seed`` afterwards. Falls back to the env's ``frame_skip`` (else 1) when its step raises or
+    `mjinspect.introspect.describe` counts it for the report's ``target.substeps``; the env is
+    reset with ``seed`` afterwards. Falls back to the env's ``frame_skip`` (else 1) when its step
+    raises or
     makes no MuJoCo step it can count."""
-    from mjinspect.inspection import env_substeps
+    from mjinspect.introspect.describe import env_substeps
 
     counted = env_substeps(loaded, seed) or 0
     return counted if counted > 0 else loaded.frame_skip or 1
@@ -132,8 +134,8 @@ def plan_pictures(
     """The picture set of a task (names, sizes, timing) and its GLB bytes, without rendering.
 
     Args:
-        loaded: any loaded target (`mjinspect.targets.load`): an env of any family, or a file.
-        task: its page.
+        loaded: any loaded target (`mjinspect.introspect.targets.load`): an env of any family, or a
+        file. task: its page.
         settings: an ``ImageSettings``.
         inputs: the inputs hash the set is recorded under.
         substeps: MuJoCo steps per ``env.step`` when the caller knows them (a describe report's
@@ -141,7 +143,7 @@ def plan_pictures(
     """
     import mujoco
 
-    from mjinspect.naming import Labels
+    from mjinspect.introspect.labels import Labels
     from mjinspect.render.glb import export_glb
     from mjinspect.render.images import frame_stride
 

@@ -25,7 +25,7 @@ from pathlib import Path
 from typing import Any
 
 from mjinspect.errors import UserError
-from mjinspect.report import EnvReport, from_jsonable, to_jsonable
+from mjinspect.introspect.report import EnvReport, from_jsonable, to_jsonable
 from mjinspect.site.atlas import FamilyAtlas
 from mjinspect.site.cache import write_file
 from mjinspect.site.pictures import PictureSet

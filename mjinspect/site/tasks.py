@@ -11,7 +11,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, Literal, NamedTuple
 
 from mjinspect.digest import sha256_hex
-from mjinspect.report import EnvReport
+from mjinspect.introspect.report import EnvReport
 
 if TYPE_CHECKING:
     from mjinspect.site.pictures import PictureSet
@@ -83,7 +83,7 @@ class FamilyId(NamedTuple):
 
 def default_targets(*, v4: bool = False) -> list[str]:
     """Every buildable v5 MuJoCo env id, in registry order (and the v4 ids with ``v4``)."""
-    from mjinspect.targets import buildable_env_ids
+    from mjinspect.introspect.targets import buildable_env_ids
 
     versions = ("-v5", "-v4") if v4 else ("-v5",)
     ids = buildable_env_ids()
@@ -93,7 +93,7 @@ def default_targets(*, v4: bool = False) -> list[str]:
 def task_for(target: str) -> Task:
     """The page name of a target: the env id itself, or ``file-<stem>-<hash>`` for a file; its
     family is the one ``families.toml`` matches its entry point to (``other`` if none)."""
-    from mjinspect.targets import looks_like_path
+    from mjinspect.introspect.targets import looks_like_path
 
     if looks_like_path(target):
         stem = safe_name(Path(target).stem) or "model"
@@ -106,7 +106,7 @@ def task_for(target: str) -> Task:
 def _family_name(env_id: str) -> str:
     import gymnasium as gym
 
-    from mjinspect import families
+    from mjinspect.introspect import families
 
     try:
         family = families.family_of(gym.spec(env_id))

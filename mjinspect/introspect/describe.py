@@ -1,0 +1,156 @@
+"""Put a target's whole report together: model, observation, action, reward and rollout stats.
+
+This is the library entry point behind ``mjinspect describe``; renderers take its ``EnvReport``.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+from collections.abc import Collection
+from enum import StrEnum
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from mjinspect.introspect.action import action_report
+from mjinspect.introspect.constructor import constructor_kwargs
+from mjinspect.introspect.model import model_report
+from mjinspect.introspect.physics import count_substeps
+from mjinspect.introspect.report import EnvReport
+from mjinspect.introspect.targets import COMPILE_TIMEOUT, Loaded, load
+from mjinspect.introspect.versions import versions
+
+
+class Section(StrEnum):
+    """A part of the report ``describe`` can compute (the model is always described)."""
+
+    MODEL = "model"
+    OBSERVATION = "observation"
+    ACTION = "action"
+    REWARD = "reward"
+    STATS = "stats"
+
+
+SECTIONS: tuple[Section, ...] = tuple(Section)
+
+
+def parse_sections(sections: Collection[str]) -> frozenset[Section]:
+    """``sections`` as `Section` members; a name that is none of them raises."""
+    try:
+        return frozenset(Section(s) for s in sections)
+    except ValueError:
+        unknown = sorted(str(s) for s in sections if s not in SECTIONS)
+        raise ValueError(
+            f"unknown report section {', '.join(map(repr, unknown))}; "
+            f"choose from {', '.join(SECTIONS)}"
+        ) from None
+
+
+def env_substeps(loaded: Loaded, seed: int) -> int | None:
+    """MuJoCo steps per ``env.step``, counted on one real step (then the env is reset with
+    ``seed``); None when the env's step raises."""
+    from mjinspect.introspect.physics import find_physics
+
+    env = loaded.env
+    assert env is not None and loaded.physics is not None
+    space = env.action_space
+    try:
+        loaded.reset(seed)
+        # the physics the env steps after its reset (a dm_control composer task compiles anew)
+        physics = find_physics(env) or loaded.physics
+        if isinstance(space, gym.spaces.Box):
+            action = np.clip(np.zeros(space.shape), space.low, space.high).astype(space.dtype)
+        else:
+            space.seed(seed)
+            action = space.sample()
+        n = count_substeps(env, physics, action).n
+    except Exception:  # noqa: BLE001 - the env's own step: reported as unknown
+        n = None
+    finally:
+        with contextlib.suppress(Exception):
+            loaded.reset(seed)
+    return n
+
+
+def describe_loaded(
+    loaded: Loaded,
+    *,
+    steps: int = 1_000,
+    seed: int = 0,
+    sections: Collection[str] = SECTIONS,
+) -> EnvReport:
+    """Describe an already loaded target (see ``describe``)."""
+    sections = parse_sections(sections)
+    env = loaded.env
+    target = loaded.target
+    skip = loaded.frame_skip
+    if env is not None and loaded.physics is not None:
+        substeps = env_substeps(loaded, seed)
+        target = dataclasses.replace(target, physics=loaded.physics.where, substeps=substeps)
+        skip = substeps if substeps is not None else skip
+    model = model_report(loaded.model, frame_skip=skip, max_episode_steps=loaded.max_episode_steps)
+    if env is None:
+        return EnvReport(target=target, versions=versions(), model=model)
+
+    # Imported where needed so that the model section alone does not pay for them.
+    stats = observation = reward = None
+    if Section.REWARD in sections:
+        from mjinspect.introspect.reward import reward_report_and_stats
+
+        # one seeded rollout serves the reward check and the per-index statistics
+        reward, stats = reward_report_and_stats(env, steps=steps, seed=seed)
+    elif Section.STATS in sections or Section.OBSERVATION in sections:
+        from mjinspect.introspect.rollout import rollout_stats
+
+        stats = rollout_stats(env, steps=steps, seed=seed)
+    if Section.OBSERVATION in sections:
+        from mjinspect.introspect.observation import observation_report
+
+        observation = observation_report(env, stats=stats, seed=seed)
+    action = None
+    if Section.ACTION in sections:
+        action = action_report(env, model, seed=seed, physics=loaded.physics)
+    from mjinspect.introspect.families import package_versions
+
+    return EnvReport(
+        target=target,
+        versions=versions() | package_versions(env.spec),
+        model=model,
+        observation=observation,
+        action=action,
+        reward=reward,
+        stats=stats if Section.STATS in sections else None,
+        constructor=constructor_kwargs(env),
+    )
+
+
+def describe(
+    target: str,
+    kwargs: dict[str, Any] | None = None,
+    *,
+    steps: int = 1_000,
+    seed: int = 0,
+    sections: Collection[str] = SECTIONS,
+    compile_timeout: float = COMPILE_TIMEOUT,
+) -> EnvReport:
+    """Describe a target: an env id (with constructor kwargs) or an MJCF/URDF path.
+
+    Args:
+        target: a registered Gymnasium MuJoCo env id, or a model file path.
+        kwargs: env constructor kwargs.
+        steps: seeded random-policy steps for rollout statistics and reward checks.
+        seed: the seed of those rollouts.
+        sections: which `Section` values to compute (the model is always described).
+        compile_timeout: seconds a model file may take to compile.
+
+    Raises:
+        UserError: a bad target or kwargs (one line).
+        ValueError: a section that is not a `Section`.
+    """
+    loaded = load(target, kwargs, compile_timeout=compile_timeout)
+    try:
+        return describe_loaded(loaded, steps=steps, seed=seed, sections=sections)
+    finally:
+        loaded.close()

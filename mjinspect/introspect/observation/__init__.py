@@ -1,0 +1,39 @@
+"""The observation layout of a Gymnasium MuJoCo env, derived from the live env and verified.
+
+For every index of ``env.unwrapped._get_obs()`` the layout says which ``MjData`` element feeds it
+(``field`` and the flat, row-major ``element`` index into that array), the entity it belongs to,
+the component, the transform (identity, sin, cos, clip, scale, difference) and the physical unit.
+Nothing is typed in per env: the layout is found by probing.
+
+- `fields`: the ``MjData`` field catalogue, and what one element of a field is (entity, component,
+  unit) in a live model.
+- `probe`: `derive_layout`, by writing chosen values into ``MjData`` and fitting transforms.
+- `sources`: indices fed by an env attribute or by the previous step's observation.
+- `derived`: indices MuJoCo derives (Jacobian velocities, Euler angles, positions in another
+  frame, distances), fitted on physically consistent states.
+- `verify`: `rebuild`, `verify_layout` on random states, `mark_dead`, and `observation_report`,
+  which derives, verifies (refusing a layout that does not rebuild the observation) and marks.
+
+This package is the introspection layer: it never imports ``mjinspect.render``. The one-line
+text of an index (``mjinspect obs``) is ``mjinspect.render.explain``.
+"""
+
+from __future__ import annotations
+
+from mjinspect.errors import LayoutError
+from mjinspect.introspect.observation.probe import derive_layout
+from mjinspect.introspect.observation.verify import (
+    mark_dead,
+    observation_report,
+    rebuild,
+    verify_layout,
+)
+
+__all__ = [
+    "LayoutError",
+    "derive_layout",
+    "rebuild",
+    "verify_layout",
+    "mark_dead",
+    "observation_report",
+]

@@ -1,0 +1,378 @@
+"""Observation indices computed from ``MjData`` by a kinematic function, fitted on real states.
+
+Some envs observe a quantity MuJoCo derives rather than an ``MjData`` element: a site's velocity
+from its Jacobian times ``qvel`` (Gymnasium-Robotics' Fetch, scaled by the control timestep), the
+Euler angles of a rotation matrix (Fetch's ``object_rot``), a position expressed in another
+body's frame (dm_control's egocentric ``extremities``, ``to_target``), or a distance. Random
+numbers written into ``MjData`` do not make such functions meaningful (a random ``xmat`` is no
+rotation), so these candidates are computed on physically consistent random states (random
+``qpos``/``qvel`` then ``mj_forward``) and each still unexplained index is compared with every
+candidate, alone or as a difference of two, up to a scale (the env's ``dt``) fitted by least
+squares. ``verify`` then rebuilds every fitted index on other states.
+
+`Derivation` (in ``mjinspect.introspect.report``) names the quantity; `evaluate` computes it.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+
+import mujoco
+import numpy as np
+
+from mjinspect.introspect.labels import Labels
+from mjinspect.introspect.observation.fields import random_state
+from mjinspect.introspect.report import Derivation
+
+__all__ = [
+    "EULER_AXES",
+    "QUAT_ORDERS",
+    "candidates",
+    "euler",
+    "evaluate",
+    "fit_derived",
+    "quaternion",
+]
+
+# Tait–Bryan conventions (s: static/extrinsic, r: rotating/intrinsic axes), as in
+# transformations.py: (first axis, parity, frame).
+EULER_AXES = {
+    "sxyz": (0, 0, 0),
+    "sxzy": (0, 1, 0),
+    "syzx": (1, 0, 0),
+    "syxz": (1, 1, 0),
+    "szxy": (2, 0, 0),
+    "szyx": (2, 1, 0),
+    "rzyx": (0, 0, 1),
+    "ryzx": (0, 1, 1),
+    "rxzy": (1, 0, 1),
+    "rzxy": (1, 1, 1),
+    "ryxz": (2, 0, 1),
+    "rxyz": (2, 1, 1),
+}
+_NEXT = (1, 2, 0, 1)
+_POS = {"body": "xpos", "site": "site_xpos", "geom": "geom_xpos"}
+_MAT = {"body": "xmat", "site": "site_xmat", "geom": "geom_xmat"}
+_STATES = 16
+_RTOL = 1e-7
+_VEL_COMPONENTS = ("ang_x", "ang_y", "ang_z", "lin_x", "lin_y", "lin_z")
+_SEED = 20240612
+
+
+def euler(mat: np.ndarray, axes: str) -> np.ndarray:
+    """Euler angles ``(…, 3)`` of rotation matrices ``(…, 3, 3)`` in a Tait–Bryan convention."""
+    first, parity, frame = EULER_AXES[axes]
+    i, j, k = first, _NEXT[first + parity], _NEXT[first - parity + 1]
+    cy = np.sqrt(mat[..., i, i] ** 2 + mat[..., j, i] ** 2)
+    regular = cy > 1e-12
+    ax = np.where(
+        regular,
+        np.arctan2(mat[..., k, j], mat[..., k, k]),
+        np.arctan2(-mat[..., j, k], mat[..., j, j]),
+    )
+    ay = np.arctan2(-mat[..., k, i], cy)
+    az = np.where(regular, np.arctan2(mat[..., j, i], mat[..., i, i]), 0.0)
+    if parity:
+        ax, ay, az = -ax, -ay, -az
+    if frame:
+        ax, az = az, ax
+    return np.stack([ax, ay, az], axis=-1)
+
+
+# Quaternion conventions: scipy's ``Rotation.from_matrix(m).as_quat()`` (x, y, z, w; Meta-World
+# uses it) and MuJoCo's ``mju_mat2Quat`` (w, x, y, z).
+QUAT_ORDERS = ("xyzw", "wxyz")
+
+
+def quaternion(mat: np.ndarray, order: str) -> np.ndarray:
+    """Quaternions ``(…, 4)`` of rotation matrices ``(…, 3, 3)``.
+
+    ``xyzw``: the branch on the largest of the diagonal and the trace, as scipy's
+    ``from_matrix`` chooses it, so the sign is scipy's too. ``wxyz``: ``mju_mat2Quat``.
+    """
+    m = np.asarray(mat, dtype=np.float64)
+    flat = m.reshape(-1, 3, 3)
+    out = np.empty((flat.shape[0], 4))
+    for n, r in enumerate(flat):
+        if order == "wxyz":
+            q = np.zeros(4)
+            mujoco.mju_mat2Quat(q, r.reshape(-1))
+            out[n] = q
+            continue
+        decision = np.array([r[0, 0], r[1, 1], r[2, 2], r[0, 0] + r[1, 1] + r[2, 2]])
+        choice = int(np.argmax(decision))
+        q = np.empty(4)
+        if choice != 3:
+            i, j, k = choice, (choice + 1) % 3, (choice + 2) % 3
+            q[i] = 1 - decision[3] + 2 * r[i, i]
+            q[j] = r[j, i] + r[i, j]
+            q[k] = r[k, i] + r[i, k]
+            q[3] = r[k, j] - r[j, k]
+        else:
+            q[:] = r[2, 1] - r[1, 2], r[0, 2] - r[2, 0], r[1, 0] - r[0, 1], 1 + decision[3]
+        out[n] = q / np.linalg.norm(q)
+    return out.reshape(m.shape[:-2] + (4,))
+
+
+def _pos(data: mujoco.MjData, kind: str, obj: int) -> np.ndarray:
+    return getattr(data, _POS[kind])[obj]
+
+
+def _mat(data: mujoco.MjData, kind: str, obj: int) -> np.ndarray:
+    return getattr(data, _MAT[kind])[obj].reshape(3, 3)
+
+
+def _velocity(model: mujoco.MjModel, data: mujoco.MjData, kind: str, obj: int) -> np.ndarray:
+    """(angular, linear) velocity of a body's origin or a site, world frame: its Jacobian times
+    ``qvel`` (what ``mj_objectVelocity`` gives on a consistent state, read from ``qvel`` itself)."""
+    jacp, jacr = np.zeros((3, model.nv)), np.zeros((3, model.nv))
+    if kind == "site":
+        mujoco.mj_jacSite(model, data, jacp, jacr, obj)
+    else:
+        mujoco.mj_jacBody(model, data, jacp, jacr, obj)
+    return np.concatenate([jacr @ data.qvel, jacp @ data.qvel])
+
+
+def evaluate(model: mujoco.MjModel, data: mujoco.MjData, d: Derivation) -> float:
+    """The value of one derived quantity for the current ``MjData``."""
+    if d.kind == "velocity":
+        return float(_velocity(model, data, d.obj_type, d.obj)[d.component])
+    if d.kind == "euler":
+        return float(euler(_mat(data, d.obj_type, d.obj), d.axes or "sxyz")[d.component])
+    if d.kind == "quaternion":
+        return float(quaternion(_mat(data, d.obj_type, d.obj), d.axes or "wxyz")[d.component])
+    assert d.ref_type is not None and d.ref is not None
+    delta = _pos(data, d.obj_type, d.obj) - _pos(data, d.ref_type, d.ref)
+    if d.kind == "relative":
+        return float(delta @ _mat(data, d.ref_type, d.ref)[:, d.component])
+    if d.kind == "distance":
+        return float(math.sqrt(float(delta @ delta)))
+    raise ValueError(f"unknown derivation {d.kind!r}")
+
+
+def candidates(model: mujoco.MjModel, involved: Sequence[tuple[str, int]]) -> list[Derivation]:
+    """Every quantity tried: the velocity and Euler angles of every body and site (and the Euler
+    angles of every geom), and the relative position and distance between the involved
+    entities (those whose ``MjData`` elements an index depends on)."""
+    labels = Labels(model)
+    name = {"body": labels.body, "site": labels.site, "geom": labels.geom}
+    out: list[Derivation] = []
+    # sites first: where a site sits on a body's origin both fit, and envs name sites for this
+    for kind, count in (("site", model.nsite), ("body", model.nbody)):
+        for obj in range(1 if kind == "body" else 0, count):
+            label = name[kind](obj)[0]
+            out += [Derivation("velocity", kind, obj, label, c) for c in range(6)]
+    for kind, count in (("site", model.nsite), ("body", model.nbody), ("geom", model.ngeom)):
+        for obj in range(1 if kind == "body" else 0, count):
+            label = name[kind](obj)[0]
+            for axes in EULER_AXES:
+                out += [Derivation("euler", kind, obj, label, c, axes=axes) for c in range(3)]
+            for order in QUAT_ORDERS:
+                out += [Derivation("quaternion", kind, obj, label, c, axes=order) for c in range(4)]
+    seen = list(dict.fromkeys(involved))
+    if not seen:  # nothing to go by (a field the env raised on, a saturated clip): all bodies
+        out += [
+            Derivation("distance", "body", a, name["body"](a)[0], 0, "body", r, name["body"](r)[0])
+            for a in range(1, model.nbody)
+            for r in range(a + 1, model.nbody)
+        ]
+    for a_kind, a in seen:
+        for r_kind, r in seen:
+            if (a_kind, a) == (r_kind, r):
+                continue
+            a_label, r_label = name[a_kind](a)[0], name[r_kind](r)[0]
+            common = {"ref_type": r_kind, "ref": r, "ref_label": r_label}
+            out += [Derivation("relative", a_kind, a, a_label, c, **common) for c in range(3)]
+            out.append(Derivation("distance", a_kind, a, a_label, 0, **common))
+    return out
+
+
+def _values(model: mujoco.MjModel, data: mujoco.MjData, cands: Sequence[Derivation]) -> np.ndarray:
+    """All candidates for the current state, vectorized per kind."""
+    out = np.empty(len(cands))
+    vel_cache: dict[tuple[str, int], np.ndarray] = {}
+    euler_cache: dict[tuple[str, str], np.ndarray] = {}
+    quat_cache: dict[tuple[str, str], np.ndarray] = {}
+    for n, d in enumerate(cands):
+        if d.kind == "velocity":
+            key = (d.obj_type, d.obj)
+            if key not in vel_cache:
+                vel_cache[key] = _velocity(model, data, d.obj_type, d.obj)
+            out[n] = vel_cache[key][d.component]
+        elif d.kind == "euler":
+            key2 = (d.obj_type, d.axes or "sxyz")
+            if key2 not in euler_cache:
+                mats = getattr(data, _MAT[d.obj_type]).reshape(-1, 3, 3)
+                euler_cache[key2] = euler(mats, d.axes or "sxyz")
+            out[n] = euler_cache[key2][d.obj, d.component]
+        elif d.kind == "quaternion":
+            key3 = (d.obj_type, d.axes or "wxyz")
+            if key3 not in quat_cache:
+                mats = getattr(data, _MAT[d.obj_type]).reshape(-1, 3, 3)
+                quat_cache[key3] = quaternion(mats, d.axes or "wxyz")
+            out[n] = quat_cache[key3][d.obj, d.component]
+        else:
+            out[n] = evaluate(model, data, d)
+    return out
+
+
+def fit_derived(
+    model: mujoco.MjModel,
+    data: mujoco.MjData,
+    observe: Callable[[], np.ndarray],
+    indices: Sequence[int],
+    involved: dict[int, list[tuple[str, int]]],
+) -> dict[int, tuple[Derivation, Derivation | None, float, tuple[float, float] | None]]:
+    """Which of ``indices`` equal ``scale · q`` or ``scale · (q1 − q2)`` for derived quantities,
+    clipped where the index saturates.
+
+    Args:
+        model, data: the physics (``data`` is overwritten: restore it afterwards).
+        observe: reads the flattened observation.
+        indices: the flat indices still unexplained.
+        involved: per index, the (kind, id) entities whose elements it depends on.
+
+    Returns:
+        ``{index: (quantity, subtracted quantity or None, scale, clip bounds or None)}``.
+    """
+    if not indices:
+        return {}
+    every = sorted({e for i in indices for e in involved.get(i, [])})
+    cands = candidates(model, every)
+    rng = np.random.default_rng(_SEED)
+    ys, cs = [], []
+    for _ in range(_STATES):
+        random_state(model, data, rng, overwrite=())
+        try:
+            obs = observe()
+        except Exception:  # noqa: BLE001 - the env's code rejected this state
+            continue
+        ys.append(obs[list(indices)])
+        cs.append(_values(model, data, cands))
+    if len(ys) < 6:
+        return {}
+    y_all, c_all = np.array(ys), np.array(cs)
+    finite = np.all(np.isfinite(c_all), axis=0)
+    out: dict[int, tuple[Derivation, Derivation | None, float, tuple[float, float] | None]] = {}
+    for col, index in enumerate(indices):
+        y = y_all[:, col]
+        if not np.all(np.isfinite(y)) or np.ptp(y) == 0:
+            continue
+        clip = _saturation(y)
+        # among equal candidates (a site on a body's frame), one whose elements the index reads
+        prefer = np.array(
+            [(d.obj_type, d.obj) in set(involved.get(index, ())) for d in cands], dtype=bool
+        )
+        found = _single(y, c_all, finite, clip, prefer) or (
+            _pair(y, c_all, cands, finite) if clip is None else None
+        )
+        if found is not None:
+            a, b, scale = found
+            out[index] = (cands[a], cands[b] if b is not None else None, scale, clip)
+    return out
+
+
+def _saturation(y: np.ndarray) -> tuple[float, float] | None:
+    """Clip bounds where ``y`` sits at its minimum or maximum on several states (Meta-World's
+    ``clip(distance / 0.1, 0, 1)``), else None."""
+    lo, hi = float(y.min()), float(y.max())
+    at_lo, at_hi = int(np.sum(y == lo)), int(np.sum(y == hi))
+    if at_lo < 2 and at_hi < 2:
+        return None
+    inside = int(np.sum((y > lo) & (y < hi)))
+    if inside < 3:
+        return None
+    return (lo if at_lo >= 2 else -math.inf, hi if at_hi >= 2 else math.inf)
+
+
+def _scale(y: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """Least-squares scale of ``y ≈ s·c`` per column of ``c`` ``(N x M)``."""
+    den = np.einsum("nm,nm->m", c, c)
+    with np.errstate(all="ignore"):
+        return np.where(den > 0, (c.T @ y) / den, 0.0)
+
+
+def _ok(y: np.ndarray, fitted: np.ndarray) -> np.ndarray:
+    ref = np.maximum(np.abs(y)[:, None], 1e-6)
+    return np.all(np.abs(fitted - y[:, None]) <= _RTOL * ref + 1e-12, axis=0)
+
+
+def _single(
+    y: np.ndarray,
+    c: np.ndarray,
+    finite: np.ndarray,
+    clip: tuple[float, float] | None = None,
+    prefer: np.ndarray | None = None,
+) -> tuple[int, None, float] | None:
+    if clip is None:
+        s = _scale(y, c)
+        good = _ok(y, c * s) & finite & (s != 0)
+    else:  # the scale from the states inside the bounds, then the clip checked on all
+        inside = (y > clip[0]) & (y < clip[1])
+        s = _scale(y[inside], c[inside])
+        good = _ok(y, np.clip(c * s, *clip)) & finite & (s != 0)
+    hits = np.flatnonzero(good)
+    if hits.size == 0:
+        return None
+    if prefer is not None and prefer[hits].any():
+        hits = hits[prefer[hits]]
+    return int(hits[0]), None, _round(float(s[hits[0]]))
+
+
+def _pair(
+    y: np.ndarray, c: np.ndarray, cands: Sequence[Derivation], finite: np.ndarray
+) -> tuple[int, int, float] | None:
+    """``y ≈ s·(c_a − c_b)`` for two velocities of the same component (Fetch's object velocity
+    relative to the gripper)."""
+    for component in range(6):
+        cols = [
+            n
+            for n, d in enumerate(cands)
+            if d.kind == "velocity" and d.component == component and finite[n]
+        ]
+        if len(cols) < 2:
+            continue
+        sub = c[:, cols]  # N x K
+        diff = sub[:, :, None] - sub[:, None, :]  # N x K x K
+        flat = diff.reshape(diff.shape[0], -1)
+        s = _scale(y, flat)
+        good = _ok(y, flat * s) & (s != 0)
+        hits = np.flatnonzero(good)
+        if hits.size:
+            a, b = divmod(int(hits[0]), len(cols))
+            if a != b:
+                return cols[a], cols[b], _round(float(s[hits[0]]))
+    return None
+
+
+def _round(value: float) -> float:
+    """A scale fitted by least squares, at the shortest decimal within 1e-12 (``dt`` = 0.04)."""
+    for digits in range(1, 16):
+        short = float(f"{value:.{digits}g}")
+        if abs(short - value) <= 1e-12 * max(abs(value), 1.0):
+            return short
+    return value
+
+
+def component_name(d: Derivation) -> str:
+    """``lin_x``, ``roll (rxyz)``, ``x in torso``, ``distance``."""
+    if d.kind == "velocity":
+        return _VEL_COMPONENTS[d.component]
+    if d.kind == "euler":
+        return f"{'xyz'[d.component]} angle ({d.axes})"
+    if d.kind == "quaternion":
+        return f"q{(d.axes or 'wxyz')[d.component]} ({d.axes})"
+    if d.kind == "relative":
+        return f"{'xyz'[d.component]} in the frame of {d.ref_label}"
+    return f"distance to {d.ref_label}"
+
+
+def unit(d: Derivation) -> str:
+    if d.kind == "velocity":
+        return "rad/s" if d.component < 3 else "m/s"
+    if d.kind == "euler":
+        return "rad"
+    if d.kind == "quaternion":
+        return "unitless"
+    return "m"
