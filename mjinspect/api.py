@@ -102,6 +102,7 @@ def describe(
     seed: int = 0,
     sections: Collection[str] | None = None,
     cache: CacheArg = True,
+    compile_timeout: float | None = None,
 ) -> EnvReport:
     """Describe a task: an env id (with constructor ``kwargs``) or an MJCF/URDF file.
 
@@ -120,11 +121,12 @@ def describe(
             ``"reward"``, ``"stats"``); None: all.
         cache: True to reuse (and keep) reports in mjinspect's cache directory, a directory to
             use instead, False to describe afresh and keep nothing.
+        compile_timeout: seconds a model file may take to compile (in a forked child; default
+            `mjinspect.introspect.targets.COMPILE_TIMEOUT`).
 
     Returns:
         The `EnvReport`; ``mjinspect.render.markdown.describe_markdown(report)`` renders it,
-        ``mjinspect.introspect.report.to_jsonable(report)`` is the JSON of ``describe --format
-        json``.
+        ``mjinspect.report.to_jsonable(report)`` is the JSON of ``describe --format json``.
 
     Examples:
         >>> report = mjinspect.describe("Ant-v4")
@@ -140,11 +142,12 @@ def describe(
     from mjinspect.introspect.describe import SECTIONS, describe_loaded, parse_sections
     from mjinspect.introspect.model import model_digest
     from mjinspect.introspect.report import from_jsonable, to_jsonable
-    from mjinspect.introspect.targets import import_claiming_package, load
+    from mjinspect.introspect.targets import COMPILE_TIMEOUT, import_claiming_package, load
 
     chosen = tuple(sorted(parse_sections(SECTIONS if sections is None else sections)))
     import_claiming_package(target)
-    loaded = load(target, dict(kwargs or {}))
+    timeout = COMPILE_TIMEOUT if compile_timeout is None else compile_timeout
+    loaded = load(target, dict(kwargs or {}), compile_timeout=timeout)
     try:
         folder = _cache_dir(cache, "reports")
         path = None

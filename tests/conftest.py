@@ -6,6 +6,7 @@ import dataclasses
 import importlib
 import importlib.util
 import os
+import re
 import tempfile
 import warnings
 from html.parser import HTMLParser
@@ -89,11 +90,16 @@ KITCHEN_SINK = """
 """
 
 
+NOTE_IMPORTED = re.compile(r"mjinspect: imported [\w.]+, which registers \S+")
+
+
 def one_error_line(result) -> str:
     """The single ``error: …`` line of a CLI result that exited with code 2, no traceback."""
     assert result.exit_code == 2, result.output
     assert "Traceback" not in result.output
     lines = [line for line in result.stderr.splitlines() if line.strip()]
+    # the one note a command may print first: which package it imported for an id
+    lines = [line for line in lines if not NOTE_IMPORTED.fullmatch(line)]
     assert len(lines) == 1, result.stderr
     assert lines[0].startswith("error: ")
     return lines[0]

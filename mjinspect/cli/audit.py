@@ -45,7 +45,7 @@ def audit(
         from mjinspect.render.markdown import render
 
         check_output(output)
-        result = run_audit(target, kwargs=prepare(kw, imports), cache=not no_cache)
+        result = run_audit(target, kwargs=prepare(kw, imports, target), cache=not no_cache)
         if result.status is not AuditStatus.AUDITED:
             raise UserError(f"'{target}' has no documentation to audit: {result.note}")
 

@@ -28,6 +28,7 @@ from rich.table import Column, Table
 from mjinspect import bench
 from mjinspect.bench.judge import Verdict
 from mjinspect.cli.bench_args import bench_errors, drift_note, parse_overrides, parse_seeds
+from mjinspect.cli.common import import_registering
 from mjinspect.errors import UserError
 from mjinspect.render import fmt
 from mjinspect.render.fmt import count
@@ -262,6 +263,7 @@ def run(
             preset=preset, seeds=seeds, episodes=episodes, steps=steps, sets=set_ or [],
             grid=grid or [],
         )  # fmt: skip
+        import_registering(*dict.fromkeys(c["env_id"] for c in calls if c.get("env_id")))
         # every sweep is checked before any trains: a typo in the last one costs nothing
         plans = [bench.plan_sweep(**call, results_dir=results) for call in calls]
         records: list[bench.RunRecord] = []

@@ -112,21 +112,32 @@ def describe(
     compile_timeout: Annotated[
         float, typer.Option(min=0.1, help="Seconds a model file may take to compile.")
     ] = 30.0,
+    cache: Annotated[
+        bool,
+        typer.Option(
+            "--cache/--no-cache",
+            help="Reuse a report cached for this model, env, settings and code "
+            "(mjinspect's cache directory, $MJINSPECT_CACHE_DIR); --no-cache describes afresh "
+            "and keeps nothing.",
+        ),
+    ] = True,
 ) -> None:
     """Describe a task: body tree, joints, actuators, tendons, sensors, options and, for an env, the verified observation layout, action layout, reward terms and rollout statistics."""  # noqa: E501
     with user_errors():
-        from mjinspect.introspect.describe import SECTIONS, Section
-        from mjinspect.introspect.describe import describe as run_describe
+        from mjinspect.api import describe as run_describe
+        from mjinspect.introspect.describe import Section
         from mjinspect.render.markdown import describe_markdown
         from mjinspect.render.terminal import render
 
         check_output(output)
+        kwargs = prepare(kw, imports, target)
         report = run_describe(
             target,
-            prepare(kw, imports),
+            kwargs=kwargs,
             steps=steps,
             seed=seed,
-            sections=(Section.MODEL,) if model_only else SECTIONS,
+            sections=(Section.MODEL,) if model_only else None,
+            cache=cache,
             compile_timeout=compile_timeout,
         )
         emit_as(
@@ -182,7 +193,7 @@ def obs(
         from mjinspect.render.terminal import obs_table
 
         check_output(output)
-        loaded = load(target, prepare(kw, imports))
+        loaded = load(target, prepare(kw, imports, target))
         if loaded.env is None:
             raise UserError(
                 f"'{target}' is a model file: it has no observation; give a registered env id"
@@ -252,7 +263,7 @@ def diff(
         from mjinspect.render.terminal import diff_renderables
 
         check_output(output)
-        prepare(None, imports)
+        prepare(None, imports, target_a, target_b)
         report = run_diff(
             target_a, target_b, kwargs_a=parse_kwargs(kw_a or []), kwargs_b=parse_kwargs(kw_b or [])
         )

@@ -135,9 +135,23 @@ TargetArg = Annotated[
 ]
 
 
-def prepare(kw: list[str] | None, imports: list[str] | None) -> dict[str, Any]:
-    """Import the ``--import`` modules, then parse the ``--kw`` values."""
+def import_registering(*targets: str) -> None:
+    """Import the installed package that registers each env id of ``targets`` not registered
+    yet (``gymnasium_robotics`` for ``FetchPush-v4``, by the id prefixes of ``families.toml``),
+    as the API and ``bench`` do, and say so in one line on stderr."""
+    from mjinspect.introspect.targets import import_claiming_package
+
+    for target in targets:
+        module = import_claiming_package(target)
+        if module is not None:
+            print(f"mjinspect: imported {module}, which registers {target}", file=sys.stderr)
+
+
+def prepare(kw: list[str] | None, imports: list[str] | None, *targets: str) -> dict[str, Any]:
+    """Import the ``--import`` modules and the installed packages that register ``targets``
+    (`import_registering`), then parse the ``--kw`` values."""
     from mjinspect.introspect.targets import import_modules, parse_kwargs
 
     import_modules(imports or [])
+    import_registering(*targets)
     return parse_kwargs(kw or [])

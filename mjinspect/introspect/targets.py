@@ -606,15 +606,21 @@ def _build_failure(env_id: str, spec: EnvSpec, kwargs: dict[str, Any], exc: Exce
     return f"'{env_id}' failed to build with {kwargs or 'its defaults'}: {text}"
 
 
-def import_claiming_package(target: str) -> None:
+def import_claiming_package(target: str) -> str | None:
     """Import the installed package that registers ``target`` (by its id prefix, as
     ``families.toml`` lists them) when the id is not registered yet, as ``import
-    gymnasium_robotics`` would; `load_env` says what to do when that is not enough."""
+    gymnasium_robotics`` would; `load_env` says what to do when that is not enough.
+
+    Returns:
+        The module imported (``"gymnasium_robotics"``), or None when nothing was.
+    """
     if target in gym.registry or looks_like_path(target):
-        return
+        return None
     package = package_claiming(target)
-    if package is not None and package.importable:
-        quiet_import(package.module)
+    if package is None or not package.importable:
+        return None
+    quiet_import(package.module)
+    return package.module
 
 
 def load_env(env_id: str, kwargs: dict[str, Any]) -> gym.Env:

@@ -225,8 +225,9 @@ def test_users_own_mujoco_env_via_import(tmp_path, monkeypatch):
 @pytest.mark.parametrize(
     ("args", "expected"),
     [
-        (["describe", "FakeTasks-v0"], "registered by fakerobots (installed); add `--import"),
-        (["describe", "FakeTask-v0"], "fakerobots (installed) does not register it"),
+        # the package that registers an id is imported without --import (and says so)
+        (["describe", "FakeTasks-v0"], "needs task_name (no default)"),
+        (["describe", "FakeTask-v0"], "fakerobots (imported) registers no such id"),
         (["describe", "GhostArm-v1"], "ghostrobots is not installed; install it with"),
         (["describe", "CrashArm-v0"], "installed but does not import (RuntimeError: boom)"),
         (["describe", "FakeTasks-v0", "--import", "fakerobots"], "needs task_name (no default)"),

@@ -228,6 +228,7 @@ def test_bench_imports_the_package_that_registers_an_id(tmp_path):
     assert out.returncode == 2, out.stderr
     lines = [line for line in (out.stdout + out.stderr).splitlines() if line.strip()]
     assert lines == [
-        "error: ddpg on PointMaze_UMaze-v3: DDPG needs a 1-D Box observation space, got Dict"
+        "mjinspect: imported gymnasium_robotics, which registers PointMaze_UMaze-v3",
+        "error: ddpg on PointMaze_UMaze-v3: DDPG needs a 1-D Box observation space, got Dict",
     ]
     assert not list(tmp_path.rglob("*.json"))
