@@ -131,13 +131,13 @@ def fakes(tmp_path, monkeypatch, registry_cache) -> Fakes:
     monkeypatch.syspath_prepend(str(tmp_path))
     monkeypatch.setenv("PYTHONPATH", str(tmp_path))
     monkeypatch.setenv("MJINSPECT_CACHE_DIR", str(registry_cache))
-    real = families._families_data()
+    real = families.families_data()
     data = {
         "package": [*real["package"], *PACKAGES],
         "family": [*real["family"], FAMILY],
         "variants": [*real["variants"], VARIANTS],
     }
-    monkeypatch.setattr(families, "_families_data", lambda: data)
+    monkeypatch.setattr(families, "families_data", lambda: data)
     before_ids = dict(gym.registry)
     yield Fakes(tmp_path)
     gym.registry.clear()

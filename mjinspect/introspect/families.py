@@ -212,7 +212,9 @@ class Variants:
 
 
 @functools.cache
-def _families_data() -> dict[str, Any]:
+def families_data() -> dict[str, Any]:
+    """``families.toml`` as parsed: its ``package``, ``family`` and ``variants`` tables (every
+    other function here reads them through this one, so a test can stand in another)."""
     text = (resources.files("mjinspect") / "data" / "families.toml").read_text("utf-8")
     return tomllib.loads(text)
 
@@ -229,7 +231,7 @@ def packages() -> tuple[Package, ...]:
             id_prefixes=tuple(p["id_prefixes"]),
             wraps=tuple(p.get("wraps", ())),
         )
-        for p in _families_data()["package"]
+        for p in families_data()["package"]
     )
 
 
@@ -237,14 +239,14 @@ def families() -> tuple[Family, ...]:
     """The families ``families.toml`` names, in its order."""
     return tuple(
         Family(f["name"], f["title"], f["package"], tuple(f["entry_points"]))
-        for f in _families_data()["family"]
+        for f in families_data()["family"]
     )
 
 
 def variants() -> tuple[Variants, ...]:
     """The task variants ``families.toml`` names."""
     return tuple(
-        Variants(v["id"], v["kwarg"], v["values_from"]) for v in _families_data()["variants"]
+        Variants(v["id"], v["kwarg"], v["values_from"]) for v in families_data()["variants"]
     )
 
 
