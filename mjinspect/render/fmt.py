@@ -7,7 +7,27 @@ import json
 import math
 import re
 from collections.abc import Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Protocol, SupportsFloat
+
+if TYPE_CHECKING:  # annotations only: importing fmt stays cheap and needs no report
+    from mjinspect.introspect.report import (
+        ActionEffect,
+        Derivation,
+        GoalShape,
+        ObservationReport,
+        ObsRow,
+    )
+
+
+class MeanStd(Protocol):
+    """What `stat` formats: a mean and its standard deviation over seeds (None for one seed),
+    e.g. a bench ``Stat``."""
+
+    @property
+    def mean(self) -> float: ...
+
+    @property
+    def std(self) -> float | None: ...
 
 
 def count(n: int, noun: str) -> str:
@@ -15,33 +35,35 @@ def count(n: int, noun: str) -> str:
     return f"{n} {noun}{'s' if n != 1 else ''}"
 
 
-def num(x: Any, digits: int = 4) -> str:
-    """A number in at most ``digits`` significant digits; ``-`` for None."""
+def num(x: SupportsFloat | None, digits: int = 4) -> str:
+    """A number (a Python or numpy one) in at most ``digits`` significant digits; ``-`` for
+    None."""
     if x is None:
         return "-"
     if isinstance(x, bool):
         return "yes" if x else "no"
     if isinstance(x, int):
         return str(x)
-    x = float(x)
-    if math.isnan(x):
+    value = float(x)
+    if math.isnan(value):
         return "nan"
-    if math.isinf(x):
-        return "inf" if x > 0 else "-inf"
-    if x == 0:
+    if math.isinf(value):
+        return "inf" if value > 0 else "-inf"
+    if value == 0:
         return "0"
-    text = f"{x:.{digits}g}"
-    if "e+" in text and abs(x) < 1e9:  # 23000, not 2.3e+04
-        return f"{x:.0f}"
+    text = f"{value:.{digits}g}"
+    if "e+" in text and abs(value) < 1e9:  # 23000, not 2.3e+04
+        return f"{value:.0f}"
     return text
 
 
-def threshold(part: Any) -> str:
+def threshold(part: GoalShape) -> str:
     """A sparse goal reward's switch: ``≤ 0.05`` (reached at the threshold), ``< 0.3`` (not),
     the bare number when that is unknown, ``-`` for none; ``part`` is a ``GoalShape``."""
     if part.threshold is None:
         return "-"
-    compare = {True: "≤ ", False: "< "}.get(part.inclusive, "")
+    signs: dict[bool | None, str] = {True: "≤ ", False: "< "}
+    compare = signs.get(part.inclusive, "")
     return compare + num(part.threshold)
 
 
@@ -50,7 +72,7 @@ def sentence(text: str) -> str:
     return text[:1].upper() + text[1:]
 
 
-def stat(value: Any, digits: int = 1) -> str:
+def stat(value: MeanStd | None, digits: int = 1) -> str:
     """A mean ± std over seeds: ``-133.2 ± 12.0``; the mean alone for one seed; ``n/a`` for None.
 
     ``value`` is anything with ``mean`` and ``std`` (None for one seed), e.g. a bench ``Stat``.
@@ -62,33 +84,32 @@ def stat(value: Any, digits: int = 1) -> str:
     return f"{value.mean:.{digits}f} ± {value.std:.{digits}f}"
 
 
-def measured(value: Any, digits: int = 3) -> str:
+def measured(value: SupportsFloat | None, digits: int = 3) -> str:
     """A machine-dependent measurement, marked so that ``site build --check`` masks it."""
     return f'<span class="mji-measured" title="measured while building">{num(value, digits)}</span>'
 
 
-def yaml(value: Any) -> str:
+def yaml(value: str | float | None) -> str:
     """A YAML scalar for ``value`` (JSON strings are YAML)."""
     return json.dumps(value, ensure_ascii=False)
 
 
-def transform(row: Any) -> str:
+def transform(row: ObsRow) -> str:
     """An observation row's transform with its parameters: ``clip [-1, 1]``, ``scale × 0.5``,
     ``difference − xpos[12] (target)``, ``offset + 0.5``, ``env attribute goal[0]``, or
     ``unattributed: why`` (``row`` is an ``ObsRow``)."""
     kind = row.transform
     if kind == "unattributed":
-        note = getattr(row, "note", None)
-        return f"unattributed: {note}" if note else kind
+        return f"unattributed: {row.note}" if row.note else kind
     if kind == "constant":
         return f"constant {num(row.offset)}"
     if kind == "attribute":
         return f"env attribute {row.source}"
     if kind == "previous":
         return f"previous step's {row.source}"
-    if kind == "derived" and getattr(row, "derivation", None) is not None:
+    if kind == "derived" and row.derivation is not None:
         return derived(row)
-    if kind == "linear" and getattr(row, "terms", None):
+    if kind == "linear" and row.terms:
         text = " ".join(
             f"{'−' if t.weight < 0 else '+'} {num(abs(t.weight))}·{t.field}[{t.element}]"
             f" ({t.entity})"
@@ -100,21 +121,20 @@ def transform(row: Any) -> str:
     text = kind
     if row.clip is not None:
         text += f" {rng(row.clip)}"
-    if getattr(row, "threshold", None) is not None:
+    if row.threshold is not None:
         text += f" > {num(row.threshold)}"
     if row.minus is not None:
         text += f" − {row.minus.field}[{row.minus.element}] ({row.minus.entity})"
     if row.scale is not None:
         text += f", then × {num(row.scale)}" if row.minus is not None else f" × {num(row.scale)}"
-    offset = getattr(row, "offset", None)
-    if offset is not None:
-        text += f" {'−' if offset < 0 else '+'} {num(abs(offset))}"
-    if getattr(row, "noise", None):
+    if row.offset is not None:
+        text += f" {'−' if row.offset < 0 else '+'} {num(abs(row.offset))}"
+    if row.noise:
         text += f" (noise ± {num(row.noise, 3)})"
     return text
 
 
-def derivation(d: Any) -> str:
+def derivation(d: Derivation) -> str:
     """A derived quantity (a ``Derivation``): ``velocity of site object0 (lin_x)``,
     ``Euler angles (rxyz) of site object0: x``, ``position of body left_hand in the frame of body
     torso: x``, ``distance from body rightclaw to body leftclaw``."""
@@ -126,14 +146,18 @@ def derivation(d: Any) -> str:
     if d.kind == "euler":
         return f"Euler angles ({d.axes}) of {who}: {'xyz'[d.component]}"
     if d.kind == "quaternion":
+        assert d.axes is not None, "a quaternion derivation names its component order"
         return f"quaternion ({d.axes}) of {who}: q{d.axes[d.component]}"
     if d.kind == "relative":
         return f"position of {who} in the frame of {ref}: {'xyz'[d.component]}"
     return f"distance from {who} to {ref}"
 
 
-def derived(row: Any) -> str:
-    """A ``derived`` row's transform: the quantity, less another, times a scale, clipped."""
+def derived(row: ObsRow) -> str:
+    """A ``derived`` row's transform: the quantity, less another, times a scale, clipped
+    (ValueError for a row without a ``derivation``)."""
+    if row.derivation is None:
+        raise ValueError(f"observation row {row.index} is not a derived row")
     text = derivation(row.derivation)
     if row.derivation_minus is not None:
         text = f"{text} − {derivation(row.derivation_minus)}"
@@ -148,13 +172,13 @@ def derived(row: Any) -> str:
     return text
 
 
-def observation_notes(o: Any) -> list[str]:
+def observation_notes(o: ObservationReport) -> list[str]:
     """What an observation report says beyond its rows (an ``ObservationReport``): how the
     observation was read, its ``Dict`` keys, fields the env could not be probed in, notes."""
     lines = []
-    if getattr(o, "observer", None):
+    if o.observer:
         lines.append(f"Read with {o.observer}.")
-    keys = [k for k in getattr(o, "keys", ()) if k.name is not None]
+    keys = [k for k in o.keys if k.name is not None]
     if keys:
         parts = []
         for k in keys:
@@ -163,15 +187,15 @@ def observation_notes(o: Any) -> list[str]:
             part += f", {k.outside_bounds} left the space's bounds" if k.outside_bounds else ""
             parts.append(part + ")")
         lines.append("Keys in the flattened observation: " + "; ".join(parts) + ".")
-    box = [k for k in getattr(o, "keys", ()) if k.name is None and k.outside_bounds]
+    box = [k for k in o.keys if k.name is None and k.outside_bounds]
     for k in box:
         lines.append(
             f"{k.outside_bounds} indices left the observation space's bounds in the rollout: "
             "the space is not a true range of this env's observations."
         )
-    for item in getattr(o, "not_probed", ()):
+    for item in o.not_probed:
         lines.append(f"Not probed (the env's code raised on random values): {item}.")
-    lines.extend(getattr(o, "notes", ()))
+    lines.extend(o.notes)
     return lines
 
 
@@ -193,12 +217,13 @@ def _span_text(key: str | None, lo: int, hi: int) -> str:
     return f"{name}[{lo}]" if lo == hi else f"{name}[{lo}–{hi}]"
 
 
-def row_notes(o: Any) -> list[str]:
+def row_notes(o: ObservationReport) -> list[str]:
     """What the rows of an observation report are, said in words for the kinds a table reads
     badly: previous-step copies (a frame stack), constants (padding), env attributes (a goal,
     and where it is drawn), and each note the rows carry, over runs of consecutive indices."""
-    groups: dict[tuple[Any, ...], list[int]] = {}
+    groups: dict[tuple[str | None, ...], list[int]] = {}
     for row in o.rows:
+        what: tuple[str | None, ...]
         if row.transform == "previous":
             what = ("previous", row.key, "")
         elif row.transform == "constant":
@@ -231,20 +256,21 @@ def row_notes(o: Any) -> list[str]:
     return lines
 
 
-def obs_index(row: Any) -> str:
+def obs_index(row: ObsRow) -> str:
     """An observation row's index, with its ``Dict`` key when it has one: ``desired_goal[2]``."""
-    key = getattr(row, "key", None)
-    return f"{key}[{row.index}]" if key is not None else str(row.index)
+    return f"{row.key}[{row.index}]" if row.key is not None else str(row.index)
 
 
-def obs_source(row: Any) -> str:
+def obs_source(row: ObsRow) -> str:
     """``field[element]``, ``-`` for a row fed by no ``MjData`` field, ``unattributed``."""
     if row.field is not None:
         return f"{row.field}[{row.element}]"
     return "unattributed" if row.transform == "unattributed" else "-"
 
 
-def _entry(field: str, element: int, entity_type: Any, label: Any, *extra: Any) -> str:
+def _entry(
+    field: str, element: int, entity_type: str | None, label: str | None, *extra: str | None
+) -> str:
     """``mocap_pos[0] (body mocap, x, m)``: an ``MjData`` entry and what it is."""
     about = [entity(entity_type, label)] if label is not None else []
     about += [str(x) for x in extra if x not in (None, "", "-")]
@@ -268,7 +294,7 @@ def _signed(terms: Sequence[str | tuple[float, str]]) -> str:
     return text
 
 
-def effect(e: Any) -> str:
+def effect(e: ActionEffect) -> str:
     """What one action index does to one ``MjData`` entry (``e`` is an ``ActionEffect``):
     ``mocap_pos[0] (body mocap, x, m) = clip(mocap_pos[0] + 0.01·a, [-0.5, 0.5])``,
     ``ctrl[3] (actuator A_ARRz → joint ARRz, gear 1) = 0.5 + 1.5·a``; ``a`` is the action
@@ -347,13 +373,13 @@ def uniform(values: Sequence[float], digits: int = 4) -> str:
 _MD_SPECIAL = re.compile(r"([\\`*_{}\[\]|#!])")
 
 
-def _tuples(value: Any) -> Any:
+def _tuples(value: object) -> object:
     if isinstance(value, (list, tuple)):
         return tuple(_tuples(v) for v in value)
     return value
 
 
-def md(text: Any) -> str:
+def md(text: object) -> str:
     """Escape text for a Markdown table cell and for the HTML it becomes.
 
     HTML metacharacters become entities (so ``<script>`` renders as text) and Markdown
@@ -366,7 +392,7 @@ def md(text: Any) -> str:
     return _MD_SPECIAL.sub(r"\\\1", escaped).replace("~", "&#126;").replace("\n", " ")
 
 
-def code(text: Any) -> str:
+def code(text: object) -> str:
     """Inline code span that survives any content (backticks inside, HTML)."""
     s = str(text).replace("\n", " ")
     ticks = "`"

@@ -14,7 +14,7 @@ import pytest
 import yaml
 from conftest import HtmlTables, obs_row, to_html
 
-from mjinspect.introspect.report import Minus
+from mjinspect.introspect.report import Derivation, Minus
 from mjinspect.render import fmt
 
 
@@ -98,6 +98,15 @@ def test_ranges_vectors_and_labels(call, text):
 )
 def test_transform(row, text):
     assert fmt.transform(row) == text
+
+
+def test_a_derived_row_is_derived_and_another_row_is_refused():
+    velocity = Derivation("velocity", "site", 0, "object0", 3)
+    assert fmt.transform(obs_row("derived", derivation=velocity)) == (
+        "velocity of site object0 (lin_x, Jacobian · qvel)"
+    )
+    with pytest.raises(ValueError, match="not a derived row"):
+        fmt.derived(obs_row("identity"))
 
 
 def test_measured_is_marked_for_the_site_check():
