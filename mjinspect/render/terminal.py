@@ -14,7 +14,17 @@ from rich.table import Table
 from rich.text import Text
 from rich.tree import Tree
 
-from mjinspect.introspect.report import ActionReport, EnvReport, ModelReport, ObsRow, RewardReport
+from mjinspect.introspect.report import (
+    ActionReport,
+    EnvReport,
+    Joint,
+    ModelReport,
+    ObsRow,
+    Options,
+    RewardReport,
+    Sensor,
+    Tendon,
+)
 from mjinspect.render.fmt import controls, gear, num, observation_notes, rng, sentence, uniform, vec
 from mjinspect.render.fmt import effect as fmt_effect
 from mjinspect.render.fmt import entity as fmt_entity
@@ -133,10 +143,9 @@ def body_tree(m: ModelReport) -> Tree:
     return root
 
 
-def _model_renderables(r: EnvReport) -> list[RenderableType]:
-    m = r.model
-    out: list[RenderableType] = []
-    c = m.counts
+def _head_panel(r: EnvReport) -> Panel:
+    """The target, the versions, the model's counts, its kwargs and where its physics is."""
+    c = r.model.counts
     head = (
         f"[bold]{escape(r.target.id)}[/]  ({r.target.kind})\n"
         + "  ".join(f"{k} {escape(v)}" for k, v in r.versions.items())
@@ -149,9 +158,11 @@ def _model_renderables(r: EnvReport) -> list[RenderableType]:
         n = r.target.substeps
         steps = f"; one env.step = {n} MuJoCo step{'s' if n != 1 else ''}" if n else ""
         head += f"\nphysics at {escape(r.target.physics)}{steps}"
-    out.append(Panel(head, title="mjinspect describe", expand=False))
+    return Panel(head, title="mjinspect describe", expand=False)
 
-    o = m.options
+
+def _options_table(o: Options) -> Table:
+    """Timestep, the env's frame skip and step limit, integrator, solver and gravity."""
     opts = _table("Options", "option", "value")
     opts.add_row("timestep", f"{num(o.timestep)} s")
     if o.frame_skip is not None:
@@ -163,115 +174,140 @@ def _model_renderables(r: EnvReport) -> list[RenderableType]:
     opts.add_row("solver", f"{o.solver} ({o.iterations} it, tol {num(o.tolerance)})")
     opts.add_row("cone / jacobian", f"{o.cone} / {o.jacobian}")
     opts.add_row("gravity", f"{vec(o.gravity)} m/s²")
-    out.append(opts)
+    return opts
 
+
+def _joints_table(joints: Sequence[Joint]) -> Table:
+    """Each joint: its body, addresses and widths in qpos and qvel, range, damping and the rest."""
+    t = _table(
+        "Joints",
+        "id",
+        "joint",
+        "type",
+        "body",
+        "qpos adr",
+        "w",
+        "dof adr",
+        "w",
+        "range",
+        "range°",
+        "damping",
+        "armature",
+        "stiffness",
+        "friction",
+    )
+    for j in joints:
+        t.add_row(
+            str(j.id),
+            _name(j.label, j.named),
+            j.type,
+            escape(j.body_label),
+            str(j.qpos_adr),
+            str(j.qpos_width),
+            str(j.dof_adr),
+            str(j.dof_width),
+            rng(j.range) + ("" if j.range is None else (" m" if j.type == "slide" else " rad")),
+            rng(j.range_deg),
+            uniform(j.damping),
+            uniform(j.armature),
+            num(j.stiffness),
+            uniform(j.frictionloss),
+        )
+    return t
+
+
+def _actuator_renderables(m: ModelReport) -> list[RenderableType]:
+    """The actuators in action order, after a warning when that is not the joints' order."""
+    out: list[RenderableType] = []
+    if m.action_order_differs and m.action_order_note:
+        out.append(
+            Panel(escape(m.action_order_note), title="⚠ action order", border_style="yellow")
+        )
+    t = _table(
+        "Actuators (action order)",
+        "action",
+        "actuator",
+        "target",
+        "qpos adr",
+        "dof adr",
+        "gear",
+        "ctrlrange",
+        "forcerange",
+        "generalized force",
+        "dyn/gain/bias",
+    )
+    for a in m.actuators:
+        gen = rng(a.generalized_force_range)
+        if a.generalized_force_range is not None:
+            gen += f" {a.force_unit}"
+        t.add_row(
+            controls(a.ctrl_adr, a.ctrl_num),
+            _name(a.label, a.named),
+            f"{a.target_type} {escape(a.target)}",
+            num(a.target_qpos_adr),
+            num(a.target_dof_adr),
+            gear(a.gear),
+            rng(a.ctrlrange),
+            rng(a.forcerange),
+            gen,
+            f"{a.dyntype}/{a.gaintype}/{a.biastype}",
+        )
+    out.append(t)
+    return out
+
+
+def _tendons_table(tendons: Sequence[Tendon]) -> Table:
+    """Each tendon's kind, path (with a fixed tendon's coefficients) and range."""
+    t = _table("Tendons", "id", "tendon", "kind", "path", "range")
+    for td in tendons:
+        path = " → ".join(
+            f"{e.type} {escape(e.target)}" + ("" if e.coef is None else f"×{num(e.coef)}")
+            for e in td.path
+        )
+        t.add_row(str(td.id), _name(td.label, td.named), td.kind, path, rng(td.range))
+    return t
+
+
+def _sensors_table(sensors: Sequence[Sensor]) -> Table:
+    """Each sensor's type, the object it reads, and its slice of ``sensordata``."""
+    t = _table("Sensors", "id", "sensor", "type", "object", "dim", "adr")
+    for s in sensors:
+        t.add_row(
+            str(s.id),
+            _name(s.label, s.named),
+            s.type,
+            f"{s.object_type} {escape(s.object)}",
+            str(s.dim),
+            str(s.adr),
+        )
+    return t
+
+
+def _constraints_table(m: ModelReport) -> Table:
+    """Equality constraints, then contact pairs and exclusions."""
+    t = _table("Equality constraints and contact rules", "kind", "name", "type", "first", "second")
+    for e in m.equalities:
+        t.add_row("equality", escape(e.label), e.type, escape(e.obj1), escape(e.obj2))
+    for cr in m.contacts:
+        t.add_row(f"contact {cr.kind}", escape(cr.label), "-", escape(cr.first), escape(cr.second))
+    return t
+
+
+def _model_renderables(r: EnvReport) -> list[RenderableType]:
+    """The model section: head, options, body tree, then the tables of what the model has."""
+    m = r.model
+    out: list[RenderableType] = [_head_panel(r), _options_table(m.options)]
     out.append(Panel(body_tree(m), title="Body tree", title_align="left", expand=False))
-
     if m.joints:
-        t = _table(
-            "Joints",
-            "id",
-            "joint",
-            "type",
-            "body",
-            "qpos adr",
-            "w",
-            "dof adr",
-            "w",
-            "range",
-            "range°",
-            "damping",
-            "armature",
-            "stiffness",
-            "friction",
-        )
-        for j in m.joints:
-            t.add_row(
-                str(j.id),
-                _name(j.label, j.named),
-                j.type,
-                escape(j.body_label),
-                str(j.qpos_adr),
-                str(j.qpos_width),
-                str(j.dof_adr),
-                str(j.dof_width),
-                rng(j.range) + ("" if j.range is None else (" m" if j.type == "slide" else " rad")),
-                rng(j.range_deg),
-                uniform(j.damping),
-                uniform(j.armature),
-                num(j.stiffness),
-                uniform(j.frictionloss),
-            )
-        out.append(t)
-
+        out.append(_joints_table(m.joints))
     if m.actuators:
-        if m.action_order_differs and m.action_order_note:
-            out.append(
-                Panel(escape(m.action_order_note), title="⚠ action order", border_style="yellow")
-            )
-        t = _table(
-            "Actuators (action order)",
-            "action",
-            "actuator",
-            "target",
-            "qpos adr",
-            "dof adr",
-            "gear",
-            "ctrlrange",
-            "forcerange",
-            "generalized force",
-            "dyn/gain/bias",
-        )
-        for a in m.actuators:
-            gen = rng(a.generalized_force_range)
-            if a.generalized_force_range is not None:
-                gen += f" {a.force_unit}"
-            t.add_row(
-                controls(a.ctrl_adr, a.ctrl_num),
-                _name(a.label, a.named),
-                f"{a.target_type} {escape(a.target)}",
-                num(a.target_qpos_adr),
-                num(a.target_dof_adr),
-                gear(a.gear),
-                rng(a.ctrlrange),
-                rng(a.forcerange),
-                gen,
-                f"{a.dyntype}/{a.gaintype}/{a.biastype}",
-            )
-        out.append(t)
-
+        out += _actuator_renderables(m)
     if m.tendons:
-        t = _table("Tendons", "id", "tendon", "kind", "path", "range")
-        for td in m.tendons:
-            path = " → ".join(
-                f"{e.type} {escape(e.target)}" + ("" if e.coef is None else f"×{num(e.coef)}")
-                for e in td.path
-            )
-            t.add_row(str(td.id), _name(td.label, td.named), td.kind, path, rng(td.range))
-        out.append(t)
+        out.append(_tendons_table(m.tendons))
     if m.sensors:
-        t = _table("Sensors", "id", "sensor", "type", "object", "dim", "adr")
-        for s in m.sensors:
-            t.add_row(
-                str(s.id),
-                _name(s.label, s.named),
-                s.type,
-                f"{s.object_type} {escape(s.object)}",
-                str(s.dim),
-                str(s.adr),
-            )
-        out.append(t)
+        out.append(_sensors_table(m.sensors))
     if m.equalities or m.contacts:
-        t = _table(
-            "Equality constraints and contact rules", "kind", "name", "type", "first", "second"
-        )
-        for e in m.equalities:
-            t.add_row("equality", escape(e.label), e.type, escape(e.obj1), escape(e.obj2))
-        for cr in m.contacts:
-            t.add_row(
-                f"contact {cr.kind}", escape(cr.label), "-", escape(cr.first), escape(cr.second)
-            )
-        out.append(t)
+        out.append(_constraints_table(m))
     return out
 
 
