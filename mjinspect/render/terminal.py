@@ -58,8 +58,11 @@ def _untag(match: re.Match[str]) -> str:
     return kept
 
 
-def _plain_len(cell: object) -> int:
-    """Width of a cell's longest line as rich will print it (its markup rendered)."""
+def cell_width(cell: object) -> int:
+    """Width in terminal cells of a table cell's longest line as rich prints it: its markup tags
+    (``[bold]``, ``[/]``) take no room, escaped brackets (``\\[b]``) print as text, ``qpos[2]``
+    is text, and wide characters count as rich counts them; 0 for a cell that is not a string
+    (a renderable)."""
     if not isinstance(cell, str):
         return 0
     return max((cell_len(_TAG.sub(_untag, line)) for line in cell.split("\n")), default=0)
@@ -102,7 +105,7 @@ def fit_columns(table: Table, *, width: int | None = None, cap: int = 60) -> Tab
             return table  # a renderable cell: leave the table to rich
         header = Text.from_markup(str(column.header)).plain
         headers.append((len(header), max((len(w) for w in header.split()), default=0)))
-        cells_w.append(max((_plain_len(c) for c in cells), default=0))
+        cells_w.append(max((cell_width(c) for c in cells), default=0))
     fitted = [max(1, min(max(h, c), cap)) for (h, _), c in zip(headers, cells_w, strict=True)]
     if width is not None:
         # one space of padding either side of each column and one rule after it, plus the first

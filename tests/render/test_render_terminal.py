@@ -9,7 +9,7 @@ import pytest
 from rich.console import Console
 
 from mjinspect.introspect.describe import describe
-from mjinspect.render.terminal import SHORT_CELL, fit_columns, obs_table, render
+from mjinspect.render.terminal import SHORT_CELL, cell_width, fit_columns, obs_table, render
 
 
 @pytest.fixture(scope="module")
@@ -64,9 +64,13 @@ def test_long_columns_give_up_room_before_short_ones(ant_v4):
 def test_cell_width_is_what_rich_prints(cell):
     from rich.text import Text
 
-    from mjinspect.render.terminal import _plain_len
+    assert cell_width(cell) == max(Text.from_markup(line).cell_len for line in cell.split("\n"))
 
-    assert _plain_len(cell) == max(Text.from_markup(line).cell_len for line in cell.split("\n"))
+
+def test_a_renderable_cell_has_no_width_of_its_own():
+    from rich.text import Text
+
+    assert cell_width(Text("qpos[2]")) == 0
 
 
 def test_the_action_layout_says_it_was_verified_one_to_one(ant_v4):
