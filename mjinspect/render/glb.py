@@ -220,8 +220,23 @@ def _pose(
 _UINT32, _UINT16 = 5125, 5123  # glTF componentType
 
 
-def _chunks(glb: bytes) -> tuple[dict, bytes]:
-    """The JSON tree and the binary chunk of a GLB file."""
+_MAGIC, _JSON_CHUNK, _BIN_CHUNK = 0x46546C67, 0x4E4F534A, 0x004E4942  # "glTF", "JSON", "BIN\0"
+
+
+def read_glb(glb: bytes) -> tuple[dict, bytes]:
+    """The JSON tree and the binary buffer of a GLB file (binary glTF 2.0).
+
+    The container is a 12-byte header (magic ``glTF``, version, length), a JSON chunk (the glTF
+    document: nodes, meshes, materials, accessors, buffer views) and, optionally, a binary chunk
+    that the buffer views index into; ``b""`` when there is none.
+
+    Raises:
+        ValueError: ``glb`` does not start with the GLB magic and a JSON chunk.
+    """
+    if len(glb) < 20 or struct.unpack_from("<I", glb, 0)[0] != _MAGIC:
+        raise ValueError("not a GLB file: it does not start with the magic 'glTF'")
+    if struct.unpack_from("<I", glb, 16)[0] != _JSON_CHUNK:
+        raise ValueError("not a GLB file: its first chunk is not JSON")
     (json_len,) = struct.unpack_from("<I", glb, 12)
     tree = json.loads(glb[20 : 20 + json_len])
     start = 20 + json_len
@@ -242,7 +257,7 @@ def narrow_indices(glb: bytes) -> bytes:
     allows 16-bit ones (``componentType`` 5123), which every viewer reads, for any mesh of fewer
     than 65,536 vertices. Buffer views that anything but 32-bit index accessors read are kept.
     """
-    tree, binary = _chunks(glb)
+    tree, binary = read_glb(glb)
     views = tree.get("bufferViews", [])
     accessors = tree.get("accessors", [])
     indices: dict[int, list[dict]] = {}
@@ -273,10 +288,10 @@ def narrow_indices(glb: bytes) -> bytes:
     if tree.get("buffers"):
         tree["buffers"][0]["byteLength"] = len(buffer)
     content = _pad(json.dumps(tree, separators=(",", ":")).encode(), b" ")
-    chunks = struct.pack("<II", len(content), 0x4E4F534A) + content
+    chunks = struct.pack("<II", len(content), _JSON_CHUNK) + content
     if buffer:
-        chunks += struct.pack("<II", len(buffer), 0x004E4942) + buffer
-    return struct.pack("<III", 0x46546C67, 2, 12 + len(chunks)) + chunks
+        chunks += struct.pack("<II", len(buffer), _BIN_CHUNK) + buffer
+    return struct.pack("<III", _MAGIC, 2, 12 + len(chunks)) + chunks
 
 
 def export_glb(

@@ -9,6 +9,8 @@ file's own glTF tree. (Hidden groups, alpha 0 and plane clipping: test_site.py.)
 from __future__ import annotations
 
 import io
+import json
+import struct
 
 import mujoco
 import numpy as np
@@ -16,7 +18,7 @@ import pytest
 import trimesh
 from PIL import Image
 
-from mjinspect.render.glb import _chunks, export_glb, narrow_indices
+from mjinspect.render.glb import export_glb, narrow_indices, read_glb
 from mjinspect.render.meshes import face_targets, simplify
 
 TET = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n"
@@ -177,7 +179,7 @@ def _positions(tree: dict, node: str) -> int:
 def test_geoms_of_one_mesh_store_it_once(shared):
     model, data = shared
     out = export_glb(model, data)
-    tree, binary = _chunks(out.data)
+    tree, binary = read_glb(out.data)
     views = {n: _positions(tree, f"geom_{geom_id(model, n)}") for n in ("egg1", "egg2", "egg3")}
     # one vertex buffer for the three eggs, red or blue; one mesh for the two red ones
     assert len(set(views.values())) == 1
@@ -223,7 +225,7 @@ def test_meshes_over_the_budget_are_decimated_and_keep_their_bounds(shared):
 def test_indices_are_16_bit_and_read_back_the_same(shared):
     model, data = shared
     out = export_glb(model, data)
-    tree, _ = _chunks(out.data)
+    tree, _ = read_glb(out.data)
     kinds = {
         tree["accessors"][p["indices"]]["componentType"]
         for m in tree["meshes"]
@@ -239,6 +241,25 @@ def test_indices_are_16_bit_and_read_back_the_same(shared):
     b = trimesh.load(io.BytesIO(narrow), file_type="glb").geometry["ball"]
     np.testing.assert_array_equal(a.faces, b.faces)
     np.testing.assert_array_equal(a.vertices, b.vertices)
+
+
+def test_read_glb_reads_the_container_and_refuses_other_bytes():
+    tree = {"asset": {"version": "2.0"}}
+    content = json.dumps(tree).encode()
+    content += b" " * (-len(content) % 4)
+    binary = b"\x01\x02\x03\x04"
+    head = struct.pack("<II", len(content), 0x4E4F534A) + content
+    full = head + struct.pack("<II", len(binary), 0x004E4942) + binary
+    glb = struct.pack("<III", 0x46546C67, 2, 12 + len(full)) + full
+    assert read_glb(glb) == (tree, binary)
+    no_bin = struct.pack("<III", 0x46546C67, 2, 12 + len(head)) + head
+    assert read_glb(no_bin) == (tree, b"")
+    with pytest.raises(ValueError, match="magic"):
+        read_glb(b"PK\x03\x04" + glb[4:])
+    with pytest.raises(ValueError, match="magic"):
+        read_glb(b"glTF")
+    with pytest.raises(ValueError, match="JSON"):
+        read_glb(glb[:16] + b"BIN\0" + glb[20:])
 
 
 @pytest.mark.parametrize(

@@ -19,7 +19,7 @@ from PIL import Image
 from mjinspect.digest import source_closure
 from mjinspect.errors import UserError
 from mjinspect.introspect.targets import load
-from mjinspect.render.glb import _chunks
+from mjinspect.render.glb import read_glb
 from mjinspect.render.images import ImageSettings
 from mjinspect.site.cache import write_file
 from mjinspect.site.pictures import (
@@ -153,7 +153,7 @@ def test_an_adroit_page_fits_the_budget(tmp_path):
     assert glb_file.exported + sum(glb_file.skipped.values()) == ngeom
     assert glb_file.shapes < glb_file.exported
     assert glb_file.faces_after <= glb_file.faces_before
-    tree, _ = _chunks((tmp_path / glb_file.path).read_bytes())
+    tree, _ = read_glb((tmp_path / glb_file.path).read_bytes())
     assert len(tree["nodes"]) == glb_file.exported
     json.dumps(pictures.glb.__dict__)  # plain data, as the page and the manifest need
 
