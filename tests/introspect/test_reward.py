@@ -16,12 +16,12 @@ from gymnasium.wrappers import TimeLimit
 from mjinspect.introspect.constructor import constructor_kwargs
 from mjinspect.introspect.report import to_jsonable
 from mjinspect.introspect.reward import (
-    _decompose,
     is_reward_like,
     is_weight_kwarg,
     reward_report,
     reward_report_and_stats,
 )
+from mjinspect.introspect.reward.terms import decompose
 from mjinspect.introspect.rollout import rollout_stats
 from mjinspect.introspect.targets import stock_env_ids
 from mjinspect.render.markdown import render
@@ -215,10 +215,10 @@ def test_decomposition_preferences() -> None:
     values = np.column_stack((a, ones, b, a, zeros))
     # A fit without a constant beats a larger one that needs -1; the zero term belongs to the
     # sum; reward_a beats its duplicate a_reward.
-    assert _decompose(a + b, values, keys) == ((0, 2, 4), 0.0, 0.0, True)
-    columns, constant, residual, ok = _decompose(a + b + 1.0, values[:, [0, 2]], keys[::2][:2])
+    assert decompose(a + b, values, keys) == ((0, 2, 4), 0.0, 0.0, True)
+    columns, constant, residual, ok = decompose(a + b + 1.0, values[:, [0, 2]], keys[::2][:2])
     assert (columns, constant, ok) == ((0, 1), 1.0, True) and residual < 1e-12
-    columns, constant, residual, ok = _decompose(a + 2 * b, values, keys)
+    columns, constant, residual, ok = decompose(a + 2 * b, values, keys)
     assert not ok and constant == 0.0 and residual > 0.1
 
 
