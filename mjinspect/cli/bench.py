@@ -168,7 +168,7 @@ def sweep_calls(
         return [e.plan_args() for e in sweeps.entries], where
     if only:
         raise UserError("--only goes with --config")
-    from mjinspect.introspect.targets import parse_kwargs
+    from mjinspect.introspect.kwargs import parse_kwargs
 
     env_kwargs = parse_kwargs(kw)
     seed_list = parse_seeds(seeds)

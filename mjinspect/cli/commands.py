@@ -247,7 +247,7 @@ def diff(
         from rich.console import Group
 
         from mjinspect.diff import diff as run_diff
-        from mjinspect.introspect.targets import parse_kwargs
+        from mjinspect.introspect.kwargs import parse_kwargs
         from mjinspect.render.markdown import render
         from mjinspect.render.terminal import diff_renderables
 

@@ -137,7 +137,8 @@ TargetArg = Annotated[
 
 def prepare(kw: list[str] | None, imports: list[str] | None) -> dict[str, Any]:
     """Import the ``--import`` modules, then parse the ``--kw`` values."""
-    from mjinspect.introspect.targets import import_modules, parse_kwargs
+    from mjinspect.introspect.kwargs import parse_kwargs
+    from mjinspect.introspect.targets import import_modules
 
     import_modules(imports or [])
     return parse_kwargs(kw or [])

@@ -17,9 +17,10 @@ import numpy as np
 from mjinspect.introspect.action import action_report
 from mjinspect.introspect.constructor import constructor_kwargs
 from mjinspect.introspect.model import model_report
+from mjinspect.introspect.modelfile import COMPILE_TIMEOUT
 from mjinspect.introspect.physics import count_substeps
 from mjinspect.introspect.report import EnvReport
-from mjinspect.introspect.targets import COMPILE_TIMEOUT, Loaded, load
+from mjinspect.introspect.targets import Loaded, load
 from mjinspect.introspect.versions import versions
 
 

@@ -1,7 +1,10 @@
 """Resolving a target: a registered Gymnasium MuJoCo env id (with kwargs) or an MJCF/URDF file.
 
-All "did you mean" and "this id needs mujoco-py" messages live here. Every failure raises
-``UserError`` with one line.
+The registry queries (which ids are MuJoCo's, which build, what a package registers when imported,
+asked in a child process) and the loading of either kind of target into a `Loaded`. All "did you
+mean", "this id needs mujoco-py", "needs ``--import``" and "needs another MuJoCo" messages live
+here; the kwargs a user gives are parsed and checked by `mjinspect.introspect.kwargs`, model files
+compiled by `mjinspect.introspect.modelfile`. Every failure raises ``UserError`` with one line.
 """
 
 from __future__ import annotations
@@ -19,17 +22,12 @@ import json
 import os
 import platform
 import re
-import select
-import signal
 import subprocess
 import sys
 import textwrap
-import time
 import traceback
-import types
-import typing
 import warnings
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -37,7 +35,6 @@ from typing import Any
 import gymnasium as gym
 import mujoco
 import numpy as np
-from gymnasium.envs.mujoco import MujocoEnv
 from gymnasium.envs.registration import EnvSpec, load_env_creator
 
 from mjinspect.cache import cache_dir
@@ -51,10 +48,15 @@ from mjinspect.introspect.families import (
     packages,
 )
 from mjinspect.introspect.installed import requirement_closure
+from mjinspect.introspect.kwargs import validate_kwargs
+from mjinspect.introspect.modelfile import (
+    COMPILE_TIMEOUT,
+    MODEL_SUFFIXES,
+    load_model_file,
+    mujoco_warnings,
+)
 from mjinspect.introspect.physics import Physics, find_physics
 from mjinspect.introspect.report import Target
-
-MODEL_SUFFIXES = (".xml", ".mjcf", ".urdf")
 
 
 @dataclass
@@ -425,117 +427,6 @@ def resolve_spec(env_id: str) -> EnvSpec:
     return spec  # whether it holds MuJoCo physics shows once it is built (`load_env`)
 
 
-# --------------------------------------------------------------------------- kwargs
-
-
-def parse_kwargs(items: Iterable[str]) -> dict[str, Any]:
-    """Parse ``name=value`` strings; values are Python literals, else plain strings.
-
-    Raises:
-        UserError: an item without ``=`` or with an empty name.
-    """
-    out: dict[str, Any] = {}
-    for item in items:
-        name, sep, raw = item.partition("=")
-        name = name.strip()
-        if not sep or not name.isidentifier():
-            raise UserError(f"bad --kw '{item}': write name=value, e.g. --kw ctrl_cost_weight=0.1")
-        try:
-            value = ast.literal_eval(raw.strip())
-        except (ValueError, SyntaxError, MemoryError, RecursionError):
-            value = raw.strip()
-        out[name] = value
-    return out
-
-
-# MujocoEnv arguments that a subclass fills in from its own (xml_file → model_path …).
-_SET_BY_SUBCLASS = frozenset({"model_path", "observation_space"})
-
-
-def _parameters(cls: type) -> dict[str, inspect.Parameter]:
-    """Constructor parameters of an env class, following ``**kwargs`` into MujocoEnv."""
-    params: dict[str, inspect.Parameter] = {}
-    for klass in (cls, MujocoEnv):
-        try:
-            sig = inspect.signature(klass.__init__)
-        except (TypeError, ValueError):
-            continue
-        for name, p in sig.parameters.items():
-            if name == "self" or p.kind in (p.VAR_KEYWORD, p.VAR_POSITIONAL):
-                continue
-            if klass is MujocoEnv and name in _SET_BY_SUBCLASS:
-                continue
-            params.setdefault(name, p)
-        if not any(p.kind == p.VAR_KEYWORD for p in sig.parameters.values()):
-            break
-    return params
-
-
-def _hint_type(cls: type, p: inspect.Parameter) -> Any:
-    try:
-        hints = typing.get_type_hints(cls.__init__)
-    except Exception:  # noqa: BLE001 - unresolvable annotations: fall back to the raw one
-        hints = {}
-    return hints.get(p.name, p.annotation)
-
-
-def _type_name(hint: Any) -> str:
-    if isinstance(hint, type):
-        return hint.__name__
-    return str(hint).replace("typing.", "")
-
-
-def _matches(value: Any, hint: Any) -> bool:
-    """Whether ``value`` fits the annotation ``hint`` (numbers widen int → float)."""
-    if hint is inspect.Parameter.empty or hint is Any:
-        return True
-    origin = typing.get_origin(hint)
-    args = typing.get_args(hint)
-    if origin in (typing.Union, types.UnionType):
-        return any(_matches(value, a) for a in args)
-    if hint is type(None):
-        return value is None
-    if hint is float:
-        return isinstance(value, (int, float)) and not isinstance(value, bool)
-    if hint is int:
-        return isinstance(value, int) and not isinstance(value, bool)
-    if hint is bool:
-        return isinstance(value, bool)
-    if origin in (tuple, Sequence, list) or hint in (tuple, list):
-        if not isinstance(value, (tuple, list)):
-            return False
-        if origin is tuple and args and args[-1] is not Ellipsis:
-            return len(args) == len(value) and all(map(_matches, value, args))
-        inner = args[0] if args else Any
-        return all(_matches(v, inner) for v in value)
-    if origin is dict or hint is dict:
-        return isinstance(value, dict)
-    if isinstance(hint, type):
-        return isinstance(value, hint)
-    return True  # an annotation we cannot check (a string, a TypeVar): accept
-
-
-def validate_kwargs(env_id: str, cls: type, kwargs: dict[str, Any]) -> None:
-    """Raise ``UserError`` for an unknown kwarg name or a value of the wrong type."""
-    params = _parameters(cls)
-    for name, value in kwargs.items():
-        if name not in params:
-            close = difflib.get_close_matches(name, list(params), n=1)
-            hint = f" Did you mean '{close[0]}'?" if close else ""
-            raise UserError(
-                f"'{env_id}' has no kwarg '{name}'.{hint} Its kwargs: {', '.join(params)}."
-            )
-        p = params[name]
-        hint_t = _hint_type(cls, p)
-        if hint_t is inspect.Parameter.empty and p.default is not inspect.Parameter.empty:
-            hint_t = type(p.default) if p.default is not None else inspect.Parameter.empty
-        if not _matches(value, hint_t):
-            raise UserError(
-                f"kwarg '{name}' of '{env_id}' expects {_type_name(hint_t)}, got "
-                f"{type(value).__name__} {value!r}; e.g. --kw {name}={p.default!r}"
-            )
-
-
 # --------------------------------------------------------------------------- loading
 
 
@@ -553,18 +444,6 @@ def import_modules(modules: Iterable[str]) -> None:
 
 def _one_line(text: str) -> str:
     return " ".join(str(text).split())
-
-
-@contextlib.contextmanager
-def mujoco_warnings() -> typing.Iterator[list[str]]:
-    """Collect MuJoCo's C-level warnings (printed to stderr otherwise) into a list."""
-    caught: list[str] = []
-    previous = mujoco.get_mju_user_warning()
-    mujoco.set_mju_user_warning(lambda msg: caught.append(" ".join(str(msg).split())))
-    try:
-        yield caught
-    finally:
-        mujoco.set_mju_user_warning(previous)
 
 
 class NotMujocoEnv(UserError):
@@ -658,101 +537,6 @@ def load_env(env_id: str, kwargs: dict[str, Any]) -> gym.Env:
             "mjinspect describes MuJoCo envs and MJCF/URDF files."
         )
     return env
-
-
-COMPILE_TIMEOUT = 30.0  # s; a few nested <replicate> can make MuJoCo compile for minutes
-
-
-def _kill(pid: int) -> None:
-    with contextlib.suppress(ProcessLookupError):
-        os.kill(pid, signal.SIGKILL)
-    with contextlib.suppress(ChildProcessError):
-        os.waitpid(pid, 0)
-
-
-def trial_compile(path: str, *, timeout: float = COMPILE_TIMEOUT) -> str | None:
-    """Compile ``path`` once in a forked child, bounded in time and isolated from crashes.
-
-    MuJoCo's compiler runs in C and cannot be interrupted: a document with nested ``<replicate>``
-    can compile for minutes, and a crash in C would take the interpreter with it. The child pays
-    for both; the parent then compiles knowing it finishes.
-
-    Returns:
-        None when the child compiled the file (or ``fork`` is unavailable), else one error line.
-    """
-    if not hasattr(os, "fork"):
-        return None
-    read_fd, write_fd = os.pipe()
-    pid = os.fork()
-    if pid == 0:  # the child: compile, report, and leave without running any cleanup
-        code = 0
-        try:
-            os.close(read_fd)
-            try:
-                with mujoco_warnings():
-                    mujoco.MjModel.from_xml_path(path)
-            except Exception as exc:  # noqa: BLE001 - reported to the parent as text
-                code = 1
-                os.write(write_fd, _one_line(exc).encode("utf-8", "replace")[:60_000])
-        finally:
-            os._exit(code)
-    os.close(write_fd)
-    chunks: list[bytes] = []
-    deadline = time.monotonic() + timeout
-    try:
-        while True:
-            remaining = deadline - time.monotonic()
-            if remaining <= 0:
-                _kill(pid)
-                return (
-                    f"compiling took longer than {timeout:g} s (stopped); the model is very "
-                    "large or its <replicate> counts multiply up"
-                )
-            ready, _, _ = select.select([read_fd], [], [], remaining)
-            if ready:
-                data = os.read(read_fd, 65536)
-                if not data:
-                    break
-                chunks.append(data)
-    finally:
-        os.close(read_fd)
-    _, status = os.waitpid(pid, 0)
-    if os.WIFSIGNALED(status):
-        return f"MuJoCo crashed while compiling it (signal {os.WTERMSIG(status)})"
-    if os.WEXITSTATUS(status) != 0:
-        return b"".join(chunks).decode("utf-8", "replace") or "MuJoCo could not compile it"
-    return None
-
-
-def load_model_file(
-    path: str | os.PathLike[str], *, timeout: float = COMPILE_TIMEOUT
-) -> tuple[mujoco.MjModel, tuple[str, ...]]:
-    """Compile an MJCF or URDF file, resolving includes and assets relative to it.
-
-    Args:
-        path: the file.
-        timeout: seconds the compile may take (see ``trial_compile``).
-
-    Returns:
-        The model and MuJoCo's compiler warnings.
-
-    Raises:
-        UserError: a missing file, a directory, or a file MuJoCo does not compile (its message).
-    """
-    p = Path(path)
-    if not p.exists():
-        raise UserError(f"no such file: '{p}'; give an MJCF/URDF path or a registered env id")
-    if p.is_dir():
-        raise UserError(f"'{p}' is a directory; give an MJCF/URDF file")
-    problem = trial_compile(str(p), timeout=timeout)
-    if problem is not None:
-        raise UserError(f"cannot compile '{p}': {_one_line(problem)}")
-    try:
-        with mujoco_warnings() as caught:
-            model = mujoco.MjModel.from_xml_path(str(p))
-        return model, tuple(dict.fromkeys(caught))
-    except Exception as exc:  # noqa: BLE001 - MuJoCo raises ValueError; keep its message
-        raise UserError(f"cannot compile '{p}': {_one_line(exc)}") from None
 
 
 # A namespaced Gymnasium id: ``dm_control/cheetah-run-v0`` (a path has no ``-vN`` at its end).

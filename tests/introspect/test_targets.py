@@ -1,4 +1,4 @@
-"""Tests of mjinspect.introspect.targets: resolving a target (registry id, ``--import``, kwargs, model file).
+"""Tests of mjinspect.introspect.targets, kwargs and modelfile: resolving a target (registry id, ``--import``, kwargs, model file).
 
 Every failure is a one-line ``UserError``; the CLI's exit code 2 for them is tested in test_cli.py.
 """
@@ -19,18 +19,18 @@ from conftest import BUILDABLE
 from registry_fakes import FAKEROBOTS
 
 from mjinspect.errors import UserError
-from mjinspect.introspect import targets
+from mjinspect.introspect import modelfile, targets
+from mjinspect.introspect.kwargs import parse_kwargs
 from mjinspect.introspect.model import model_report
+from mjinspect.introspect.modelfile import trial_compile
 from mjinspect.introspect.targets import (
     buildable_env_ids,
     import_modules,
     load,
     looks_like_path,
     mujoco_env_ids,
-    parse_kwargs,
     resolve_spec,
     stock_env_ids,
-    trial_compile,
 )
 
 # --------------------------------------------------------------------------- kwargs
@@ -431,7 +431,7 @@ def test_a_crash_while_compiling_takes_only_the_child(sink_path, monkeypatch, fo
         os.kill(os.getpid(), signal.SIGKILL)  # what a segfault in MuJoCo's C code does
         yield []
 
-    monkeypatch.setattr(targets, "mujoco_warnings", crash)  # runs only in the forked child here
+    monkeypatch.setattr(modelfile, "mujoco_warnings", crash)  # runs only in the forked child here
     problem = trial_compile(str(sink_path))
     assert problem == f"MuJoCo crashed while compiling it (signal {int(signal.SIGKILL)})"
     assert_reaped(forked)
