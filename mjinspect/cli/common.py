@@ -150,7 +150,8 @@ def import_registering(*targets: str) -> None:
 def prepare(kw: list[str] | None, imports: list[str] | None, *targets: str) -> dict[str, Any]:
     """Import the ``--import`` modules and the installed packages that register ``targets``
     (`import_registering`), then parse the ``--kw`` values."""
-    from mjinspect.introspect.targets import import_modules, parse_kwargs
+    from mjinspect.introspect.kwargs import parse_kwargs
+    from mjinspect.introspect.targets import import_modules
 
     import_modules(imports or [])
     import_registering(*targets)
