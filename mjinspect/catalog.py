@@ -53,17 +53,8 @@ from mjinspect.introspect.targets import (
 )
 
 CACHE_FORMAT = 1
-# The mjinspect files a row depends on (whether an env is MuJoCo's, its sizes, the reasons).
-ROW_SOURCES = (
-    "catalog.py",
-    "targets.py",
-    "physics.py",
-    "families.py",
-    "report.py",
-    "errors.py",
-    "data/families.toml",
-    "data/compat.toml",
-)
+# The data files a row depends on beside the code (which family an id is of, where it builds).
+ROW_DATA = ("data/families.toml", "data/compat.toml")
 
 
 @dataclass(frozen=True)
@@ -235,9 +226,14 @@ def _owner(spec: EnvSpec) -> str | None:
 
 @functools.cache
 def _sources_digest() -> str:
+    """What a row depends on of mjinspect's own: the source of this module and of every
+    mjinspect module it imports (`mjinspect.digest.source_closure`: whether an env is MuJoCo's,
+    its sizes, the reasons), and the data files `ROW_DATA`."""
+    from mjinspect.digest import source_digest
+
     root = resources.files("mjinspect")
-    h = hashlib.sha256()
-    for rel in ROW_SOURCES:
+    h = hashlib.sha256(source_digest(["mjinspect.catalog"]).encode())
+    for rel in ROW_DATA:
         path = root.joinpath(*rel.split("/"))
         h.update(rel.encode() + b"\0" + (path.read_bytes() if path.is_file() else b"") + b"\0")
     return h.hexdigest()

@@ -247,7 +247,7 @@ def test_no_function_is_over_120_lines():
     assert not long, "\n".join(long)
 
 
-def _module_lists(path: Path) -> list[str]:
+def _module_lists(path: Path, root: Path = ROOT) -> list[str]:
     """Literal lists of three or more module names or module files (``"model.py"``,
     ``"mjinspect.x"``, ``"render/glb.py"``): what a hand-kept module list looks like."""
     module = re.compile(r"(mjinspect(\.\w+)+|[\w/]+\.py)")
@@ -255,11 +255,18 @@ def _module_lists(path: Path) -> list[str]:
     for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
         if isinstance(node, ast.List | ast.Tuple | ast.Set):
             strings = [e.value for e in node.elts if isinstance(e, ast.Constant)]
-            if len(strings) >= 3 and all(
-                isinstance(s, str) and module.fullmatch(s) for s in strings
-            ):
-                out.append(f"{path.relative_to(ROOT)}:{node.lineno} {strings[:3]}…")
+            names = [s for s in strings if isinstance(s, str) and module.fullmatch(s)]
+            if len(names) >= 3:
+                out.append(f"{path.relative_to(root)}:{node.lineno} {names[:3]}…")
     return out
+
+
+def test_the_module_list_check_sees_a_list(tmp_path):
+    sample = tmp_path / "x.py"
+    sample.write_text('SOURCES = ("catalog.py", "targets.py", "render/glb.py", "data/x.toml")\n')
+    assert _module_lists(sample, tmp_path)
+    sample.write_text('FORMATS = ("json", "csv", "names")\n')
+    assert not _module_lists(sample, tmp_path)
 
 
 def test_no_module_list_is_kept_by_hand():
