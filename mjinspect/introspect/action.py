@@ -7,7 +7,7 @@ Nothing is typed in per env or class. Each probe puts the env's ``MjData`` in a 
 calls ``env.step(action)`` under `mjinspect.introspect.physics.intercept_step`; at the step's first
 MuJoCo step call on that ``MjData`` the hook reads ``ctrl``, ``mocap_pos``, ``mocap_quat``,
 ``qfrc_applied`` and ``xfrc_applied`` and stops the step before the physics advances; the state
-is then put back (`mjinspect.introspect.state.restore_state`).
+is then put back (`mjinspect.introspect.state.restore` of the integration state).
 
 The probes, all from the seeded reset state unless said:
 
@@ -58,7 +58,7 @@ from mjinspect.introspect.report import (
     Actuator,
     ModelReport,
 )
-from mjinspect.introspect.state import restore_state, save_state
+from mjinspect.introspect.state import restore, save
 
 __all__ = ["action_report"]
 
@@ -146,7 +146,7 @@ class _Prober:
         self.env, self.model, self.data = env, physics.model, physics.data
         self.written = _Layout.of(self.model, _WRITTEN)
         self.bases = _Layout.of(self.model, _BASES)
-        self.saved = save_state(self.model, self.data)
+        self.saved = save(self.model, self.data, whole=False)
         space = env.action_space
         self.dtype, self.shape = space.dtype, space.shape
         self.count = 0
@@ -192,7 +192,7 @@ class _Prober:
                 raise _ProbeError("env.step returned without calling mj_step on its MjData")
             return _Probe(before, self._caught[0], bases)
         finally:
-            restore_state(self.model, self.data, self.saved)
+            restore(self.model, self.data, self.saved)
 
     def step(self, action: np.ndarray) -> None:
         """One real ``env.step(action)`` from the saved state, not stopped (its state is left
@@ -377,12 +377,12 @@ def _one_to_one(prober: _Prober, ranges: list[tuple[float, float]], seed: int) -
     original = prober.saved  # and after a real step (Franka Kitchen's offsets move there)
     try:
         prober.step(checks[0][0])
-        prober.saved = save_state(prober.model, prober.data)
+        prober.saved = save(prober.model, prober.data, whole=False)
         action = checks[-1][0]
         p = prober.probe(action, None)
     finally:
         prober.saved = original
-        restore_state(prober.model, prober.data, original)
+        restore(prober.model, prober.data, original)
     expected = p.before.copy()
     expected[start : start + n] = action
     if not np.array_equal(p.after, expected):
@@ -525,11 +525,11 @@ def _after_a_real_step(prober: _Prober, entries: dict[int, _Entry], a0: np.ndarr
     original = prober.saved
     try:
         prober.step(a0)
-        prober.saved = save_state(prober.model, prober.data)
+        prober.saved = save(prober.model, prober.data, whole=False)
         p = prober.probe(a0, None)
     finally:
         prober.saved = original
-        restore_state(prober.model, prober.data, original)
+        restore(prober.model, prober.data, original)
     predicted, known = _predict(entries, p, a0, moved_state=True)
     tol = _RTOL * np.maximum(1.0, np.abs(p.after))
     for k, entry in entries.items():

@@ -19,9 +19,9 @@ with
    probed, on three or more elements, on two in another way, or that changes between two calls
    on the same data — is ``unattributed``, never guessed.
 
-``MjData`` is restored exactly afterwards (``mj_copyData`` from a snapshot). `mujoco_env` and
-`observer` (finding the ``MujocoEnv`` under wrappers, reading its observation as a float64
-vector) serve ``mjinspect.introspect.observation.verify`` as well.
+``MjData`` is restored exactly afterwards (from a whole copy, `mjinspect.introspect.state.save`).
+`observed` (finding the env's physics and the function reading its observation as a float64
+vector) serves ``mjinspect.introspect.observation.verify`` as well.
 """
 
 from __future__ import annotations
@@ -48,10 +48,9 @@ from mjinspect.introspect.physics import (
     Physics,
     find_observer,
     find_physics,
-    restore,
-    snapshot,
 )
 from mjinspect.introspect.report import Minus, ObsRow, Term
+from mjinspect.introspect.state import restore, save
 
 __all__ = ["Derived", "Observed", "derive", "derive_layout", "observed", "unattributed"]
 
@@ -476,7 +475,7 @@ def derive(env: gymnasium.Env) -> Derived:
     model, data = obs.physics.model, obs.physics.data
     fields = catalogue(model, data)
     rng = np.random.default_rng(_PROBE_SEED)
-    saved = snapshot(model, data)
+    saved = save(model, data, whole=True)
     raw = _guarded(obs.observe)
     try:
         with np.errstate(all="ignore"):
@@ -573,7 +572,7 @@ def _stacked_duplicates(
     seen: dict[tuple, int] = {}
     out = list(rows)
     model, data = obs.physics.model, obs.physics.data
-    saved = snapshot(model, data)
+    saved = save(model, data, whole=True)
     try:
         for i, r in enumerate(rows):
             if r.field is None or r.element is None or r.transform == "unattributed":
@@ -666,7 +665,7 @@ def _derived_rows(
     if not todo:
         return rows
     model, data = obs.physics.model, obs.physics.data
-    saved = snapshot(model, data)
+    saved = save(model, data, whole=True)
     try:
         with np.errstate(all="ignore"):
             found = fit_derived(model, data, obs.observe, todo, involved)

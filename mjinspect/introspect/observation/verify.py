@@ -21,7 +21,6 @@ from mjinspect.introspect.observation.derived import evaluate
 from mjinspect.introspect.observation.fields import flat, random_state
 from mjinspect.introspect.observation.probe import derive, observed, refit_derived, unattributed
 from mjinspect.introspect.observation.sources import resolve
-from mjinspect.introspect.physics import restore, snapshot
 from mjinspect.introspect.report import (
     ObservationReport,
     ObsKeyReport,
@@ -29,6 +28,7 @@ from mjinspect.introspect.report import (
     RolloutStats,
     Verification,
 )
+from mjinspect.introspect.state import restore, save
 
 __all__ = ["Checked", "check_layout", "mark_dead", "observation_report", "rebuild", "verify_layout"]
 
@@ -146,7 +146,7 @@ def check_layout(
         if r.transform == "attribute" and r.source
     ]
     held = [(i, path, int(element.rstrip("]"))) for i, path, element in held]
-    saved = snapshot(model, data)
+    saved = save(model, data, whole=True)
     worst = np.zeros(len(rows))
     within = np.ones(len(rows), dtype=bool)
     physical = np.array([r.transform == "derived" for r in rows], dtype=bool)
