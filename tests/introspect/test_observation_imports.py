@@ -28,7 +28,9 @@ def test_the_package_has_the_modules_it_documents():
         "__init__.py",
         "derived.py",
         "fields.py",
+        "fit.py",
         "probe.py",
+        "screen.py",
         "sources.py",
         "verify.py",
     ]

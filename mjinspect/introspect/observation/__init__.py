@@ -7,7 +7,10 @@ Nothing is typed in per env: the layout is found by probing.
 
 - `fields`: the ``MjData`` field catalogue, and what one element of a field is (entity, component,
   unit) in a live model.
-- `probe`: `derive_layout`, by writing chosen values into ``MjData`` and fitting transforms.
+- `probe`: `derive_layout`, by writing chosen values into ``MjData`` (`screen`) and fitting
+  transforms (`fit`).
+- `screen`: the probes — which elements each index depends on, and the values of the fit.
+- `fit`: one index fitted to the elements it depends on, and the row that fit makes.
 - `sources`: indices fed by an env attribute or by the previous step's observation.
 - `derived`: indices MuJoCo derives (Jacobian velocities, Euler angles, positions in another
   frame, distances), fitted on physically consistent states.

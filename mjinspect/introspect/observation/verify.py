@@ -19,7 +19,8 @@ import numpy as np
 
 from mjinspect.introspect.observation.derived import evaluate
 from mjinspect.introspect.observation.fields import flat, random_state
-from mjinspect.introspect.observation.probe import derive, observed, refit_derived, unattributed
+from mjinspect.introspect.observation.fit import unattributed
+from mjinspect.introspect.observation.probe import derive, observed, refit_derived
 from mjinspect.introspect.observation.sources import resolve
 from mjinspect.introspect.report import (
     ObservationReport,
