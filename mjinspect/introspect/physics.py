@@ -432,3 +432,9 @@ def count_substeps(env: gym.Env, physics: Physics, action: Any) -> Substeps:
     with intercept_step(hook):
         env.step(action)
     return Substeps(counts["mj_step"] + counts["mj_step2"], float(physics.model.opt.timestep))
+
+
+def forward(model: mujoco.MjModel, data: mujoco.MjData) -> None:
+    """Recompute what MuJoCo derives from the state of ``data`` (positions, frames, contacts:
+    ``mj_forward``), as before drawing or exporting it."""
+    mujoco.mj_forward(model, data)

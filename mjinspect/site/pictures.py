@@ -141,9 +141,8 @@ def plan_pictures(
         substeps: MuJoCo steps per ``env.step`` when the caller knows them (a describe report's
             ``target.substeps``); counted on one step of the env otherwise.
     """
-    import mujoco
-
     from mjinspect.introspect.labels import Labels
+    from mjinspect.introspect.physics import forward
     from mjinspect.render.glb import export_glb
     from mjinspect.render.images import frame_stride
 
@@ -190,7 +189,7 @@ def plan_pictures(
         height=settings.anim_height,
         policy=policy,
     )
-    mujoco.mj_forward(model, data)
+    forward(model, data)
     glb = export_glb(model, data)
     pictures = PictureSet(
         inputs=inputs,

@@ -2,8 +2,9 @@
 effect on it fitted as a `Line`; the whole layout a `Found`.
 
 An entry is ``clip(constant + Σ scale_i·a_i (+ base))``: `fit_line` fits one index's line over a
-grid of probes (snapping float32 numbers to the decimal they print, `decimal`), and `offset_part`
-evaluates the part before any base and clip.
+grid of probes (snapping float32 numbers to the decimal they print:
+`mjinspect.introspect.numbers.float32_decimal`), and `offset_part` evaluates the part before any
+base and clip.
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from mjinspect.introspect.numbers import float32_decimal
 from mjinspect.introspect.report import ActionVerification
 
 __all__ = [
@@ -20,7 +22,6 @@ __all__ = [
     "Entry",
     "Found",
     "Line",
-    "decimal",
     "fit_line",
     "offset_part",
     "tolerance",
@@ -46,17 +47,6 @@ class Line:
     def __call__(self, x: np.ndarray) -> np.ndarray:
         y = self.offset + self.scale * x
         return y if self.clip is None else np.clip(y, *self.clip)
-
-
-def decimal(value: float) -> float:
-    """A float32 value as the decimal float32 prints (``0.05``, not ``0.05000000074505806``):
-    Fetch and Meta-World scale float32 actions in float32. Other values are kept exact."""
-    if not math.isfinite(value):
-        return value
-    single = float(np.float32(value))
-    if abs(single - value) > 1e-12 * abs(value):  # the fit's own rounding, far below float32's
-        return value
-    return float(str(np.float32(value))) + 0.0  # + 0.0: no -0.0
 
 
 def fit_line(x: np.ndarray, y: np.ndarray) -> Line | None:
@@ -86,7 +76,7 @@ def fit_line(x: np.ndarray, y: np.ndarray) -> Line | None:
         return None
     if np.any(x == 0) and (line.clip is None or line.clip[0] < line.offset < line.clip[1]):
         line = Line(line.scale, float(y[x == 0][0]) + 0.0, line.clip)  # exact, not fitted
-    snapped = Line(decimal(line.scale), decimal(line.offset), line.clip)
+    snapped = Line(float32_decimal(line.scale), float32_decimal(line.offset), line.clip)
     return snapped if fits(snapped) else line
 
 

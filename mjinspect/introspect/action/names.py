@@ -6,9 +6,10 @@ from __future__ import annotations
 
 import mujoco
 
-from mjinspect.introspect.action.found import Entry, decimal
+from mjinspect.introspect.action.found import Entry
 from mjinspect.introspect.action.prober import Prober
 from mjinspect.introspect.model import control_actuators
+from mjinspect.introspect.numbers import float32_decimal
 from mjinspect.introspect.observation.fields import Semantics
 from mjinspect.introspect.report import ActionBase, ActionEffect, Actuator, ModelReport
 
@@ -87,7 +88,7 @@ class Names:
             component=component,
             unit=unit,
             scale=0.0 if index is None else entry.scales[index],
-            offset=decimal(entry.constant),
+            offset=float32_decimal(entry.constant),
             base=self.base(entry),
             offset_varies=entry.varies,
             clip=entry.clip,

@@ -22,6 +22,7 @@ import mujoco
 import numpy as np
 
 from mjinspect.introspect.labels import Labels
+from mjinspect.introspect.numbers import shortest_decimal
 from mjinspect.introspect.observation.fields import random_state
 from mjinspect.introspect.report import Derivation
 
@@ -348,11 +349,9 @@ def _pair(
 
 def _round(value: float) -> float:
     """A scale fitted by least squares, at the shortest decimal within 1e-12 (``dt`` = 0.04)."""
-    for digits in range(1, 16):
-        short = float(f"{value:.{digits}g}")
-        if abs(short - value) <= 1e-12 * max(abs(value), 1.0):
-            return short
-    return value
+    return shortest_decimal(
+        value, lambda short: abs(short - value) <= 1e-12 * max(abs(value), 1.0), max_digits=15
+    )
 
 
 def component_name(d: Derivation) -> str:

@@ -18,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+from mjinspect.introspect.numbers import shortest_decimal
 from mjinspect.introspect.observation.fields import Field, Semantics
 from mjinspect.introspect.report import Minus, ObsRow, Term
 
@@ -72,13 +73,7 @@ def _simplest_between(lo: float, hi: float) -> float:
 def shortest(value: float, fits: Callable[[float], bool]) -> float:
     """The shortest decimal near ``value`` that ``fits`` as well: float32 observations round
     a factor 0.25 or a bound 0.1 to 0.2499999851 or 0.1000000015, which is not what the env says."""
-    if not math.isfinite(value):
-        return value
-    for digits in range(1, 18):
-        short = float(f"{value:.{digits}g}")
-        if fits(short):
-            return short
-    return value
+    return shortest_decimal(value, fits)
 
 
 # Monotone squashing functions a few envs apply to a sensor reading (dm_control: log1p of touch,

@@ -32,6 +32,7 @@ import numpy as np
 from gymnasium import Env
 from gymnasium.spaces import Dict
 
+from mjinspect.introspect.numbers import shortest_decimal
 from mjinspect.introspect.physics import ObsKey, ObsKeys
 from mjinspect.introspect.report import GoalForm, GoalKind, GoalReward, GoalShape
 from mjinspect.introspect.reward.failures import failure
@@ -130,11 +131,9 @@ def _first_switch(row: np.ndarray, reached: float) -> int | None:
 
 
 def _shortest_between(low: float, high: float) -> float:
-    for digits in range(1, 18):
-        value = float(f"{0.5 * (low + high):.{digits}g}")
-        if low <= value <= high:
-            return value
-    return 0.5 * (low + high)
+    """The shortest decimal between ``low`` and ``high`` (near their midpoint)."""
+    middle = 0.5 * (low + high)
+    return shortest_decimal(middle, lambda v: low <= v <= high, fallback=middle)
 
 
 def _at_threshold(
