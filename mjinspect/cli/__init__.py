@@ -20,7 +20,13 @@ from mjinspect.cli.site import app as site_app
 app = typer.Typer(
     name="mjinspect",
     help="Describe MuJoCo tasks exactly, from the live model and env: body tree, joints, "
-    "actuators, observation/action/reward layouts (verified), rollout statistics.",
+    "actuators, observation/action/reward layouts (verified), rollout statistics.\n\n"
+    "A mistake in what a command is given (an unknown id, with the package and `--import` it "
+    "needs when a known package registers it; a v2/v3 id; an env that does not build on the "
+    "installed MuJoCo; a non-MuJoCo env; an id that needs a kwarg; an unknown or badly typed "
+    "kwarg; a missing file; malformed MJCF; an unwritable `--output` or `--results`; an "
+    "algorithm setting whose table would not fit in memory) prints one line naming the problem "
+    "and what to do, and exits with code 2.",
     no_args_is_help=True,
     add_completion=False,
     rich_markup_mode="rich",

@@ -37,7 +37,12 @@ def audit(
         bool, typer.Option("--no-cache", help="Describe the env afresh; keep nothing.")
     ] = False,
 ) -> None:
-    """Where the env's documentation (its class docstring, the text of its documentation page) disagrees with the live env: sizes, rows missing, names, units, unmentioned clipping, component order, action names and units, info keys, argument defaults."""  # noqa: E501
+    """Where the env's documentation (its class docstring, the text of its documentation page) disagrees with the live env: sizes, rows missing, names, units, unmentioned clipping, component order, action names and units, info keys, argument defaults.
+
+    Claim by claim, the docstring (the text Gymnasium's and Gymnasium-Robotics' documentation pages are generated from) is held against the live env: the observation size and the sizes of its parts, table rows missing (which indices, which fields), a name no element has or another element than the one at that index, position vs velocity, units, a clip (with bounds), sin or cos the docs do not say, force- vs torque-first components, action names, ranges and units (a "torque" that is gear × action), `info` keys promised or never named, argument defaults. Each finding quotes the docs, says the truth and gives the docstring line; a row the parser cannot read is listed as written, never guessed. A class without a docstring (Gymnasium's v4) is held against the newest version of the same name that has one.
+
+    The report comes from `describe`'s cache. An env with no class docstring (dm_control through shimmy, Meta-World) is a one-line error, exit code 2.
+    """  # noqa: E501
     with user_errors():
         from mjinspect.audit import AuditStatus
         from mjinspect.audit import audit as run_audit

@@ -33,8 +33,6 @@ from mjinspect.render import fmt
 from mjinspect.render.fmt import count
 
 app = typer.Typer(
-    help="Train Q-learning, SARSA or DDPG on a MuJoCo task and record every run "
-    "(`mjinspect bench --algo qlearning`), or report recorded runs (`mjinspect bench report`).",
     add_completion=False,
     pretty_exceptions_enable=False,
 )
@@ -246,12 +244,20 @@ def run(
         list[str] | None, typer.Option("--only", help="With --config: only this sweep name.")
     ] = None,
 ) -> None:
-    """Train every run of a sweep that has no record yet, then print mean ± std over seeds.
+    r"""Train Q-learning, SARSA or DDPG on a MuJoCo task and record every run (`mjinspect bench --algo qlearning`), or report recorded runs (`mjinspect bench report`).
 
-    Example, the paper's tabular experiment:
-    `mjinspect bench --algo qlearning --preset paper --grid alpha=0.01,0.05,0.1,0.5,1`;
-    the reference sweep behind the site: `mjinspect bench --config benchmarks/reference.toml`.
-    """
+    Every run of the sweep the options (or `--config`) ask for that has no record yet is trained, then mean ± std over seeds is printed. The reference agents: tabular Q-learning and SARSA over a discretized observation/action space (one TD core; K buckets per dimension, mixed-radix or hashed state index and joint or factored actions, chosen to fit a memory cap and recorded), and DDPG in numpy (float32, Ornstein-Uhlenbeck or Gaussian noise, target networks, replay buffer). With no `--env` the task is HalfCheetah-v5, the paper's. `--set`/`--grid` values are read by the config field's type (`--set max_table_bytes=64m`, `--grid hidden=[32,16],400x300`, `--set critic_hidden=none`); a mistake names the option and the valid names or type, in one line, exit code 2.
+
+    One JSON record per (env, kwargs, algorithm, hyper-parameters, seed), written atomically under `<results>/<env>/<algo>/<key>.json` with schema `mjinspect-bench-run/1` (`mjinspect schema run`); a rerun skips every run that has a record, so a killed sweep resumes. Several `mjinspect bench` processes can share one results directory: the process training a run holds a lock on it (`flock`, released by the kernel if the process dies), and the others skip that run and say so, as they skip a run recorded after they started; no run is trained or written twice. The same seed gives the same record on the same machine; on another, CPU-specific kernels (OpenBLAS picks its kernels per CPU model) round differently and a float32 DDPG run can learn differently, so each record names its CPU and BLAS kernel (`machine`) and the version of the agent that trained it (`agent_version`; the site's benchmark and records pages say which committed records an older agent made and whether the installed one computes the same returns from their seeds).
+
+    A DDPG run also checkpoints its whole state (weights, Adam moments, replay buffer, generators) every `--checkpoint-every` env steps under `<results>/.partial/`: a run killed half-way resumes from there and writes the same record an uninterrupted run would (a checkpoint names the agent version that wrote it: another version trains the run afresh).
+
+    `--config` reads a sweep file of \[\[sweep]] tables instead of the options (values in TOML's own types: `alpha = 0.1`, `hidden = [400, 300]`; a list in `grid` sweeps it); `benchmarks/reference.toml` is the sweep behind the site's tables. Its \[\[target]] tables (ignored here) say what the reference benchmark must show; `mjinspect bench status` and the site's benchmark page check each against the records as met, missed or pending. Examples: the paper's tabular experiment, `mjinspect bench --algo qlearning --preset paper --grid alpha=0.01,0.05,0.1,0.5,1 --seeds 0,1,2`; the reference sweep, `mjinspect bench --config benchmarks/reference.toml`.
+
+    Where the paper is unclear, the presets decide (each record notes its preset's reasoning). The tabular ε schedule: the paper prints ε ← log10((e^ε + 1)/25), which goes negative after one update (a garbled copy of a common tutorial schedule); ε stays at 0.99 for 25 episodes, then falls as 1 − log10((episode + 1)/25), reaching 0.1 near episode 199. Each action bucket acts at its centre (K = 2 on [−1, 1] gives ±0.5): bins at ±1 pay HalfCheetah's control cost 0.1·6 = 0.6 per step and cannot beat a random policy. Observation bounds: `paper` uses the observed min/max over 10k random steps clipped to ±25, as the paper does; `default` uses mean ± 2 std within that range. DDPG: the paper states γ = 0.4 and τ = 0.99; τ = 0.99 as a soft-update rate makes the target networks copies of the online ones and γ = 0.4 is a 1.7-step horizon, so `paper` reads them as swapped conventions: γ = 0.99 and τ = 0.01 (the fraction of the target kept is 0.99). `paper_literal` runs the printed values exactly; `paper_deep` is the [32, 64, 32, 16] network with dropout and a tanh output. `default` is rl-baselines3-zoo's MuJoCo DDPG setting (`hyperparams/ddpg.yml`, with stable-baselines3's defaults): [400, 300], lr 1e-3, batch 256, τ = 0.005, γ = 0.99, Gaussian σ = 0.1, 10k random steps first.
+
+    On a Ray cluster (`pip install -e ".\[ray]"`; `ray start --head` on one machine, `ray start --address HEAD:6379` on the others, each with mjinspect installed; Ray ≥ 2.61 authenticates every cluster with a token: `ray get-auth-token --generate` on the head, then the same token on every node and on the driver, in `~/.ray/auth_token` or `RAY_AUTH_TOKEN`), add `--backend ray --address HEAD:6379` (without `--address` a local Ray instance is started for the sweep). Each chunk of the sweep (a lockstep group of tabular runs, or one DDPG run) is a Ray task; its records come back to the driver, which writes each once into the same results layout as a local sweep. A worker that dies mid-task is retried by Ray; finished runs are skipped on resume exactly as locally.
+    """  # noqa: E501
     if ctx.invoked_subcommand is not None:
         return
     console = Console(stderr=False)
@@ -304,7 +310,10 @@ def report(
         typer.Option("--out", help="Output directory (default: <results>/report)."),
     ] = None,
 ) -> None:
-    """Write Markdown tables and learning-curve plots of every recorded run."""
+    """Write Markdown tables and learning-curve plots of every recorded run.
+
+    The tables give mean ± std over seeds; the curves (matplotlib) the mean over seeds with a band of ± one std.
+    """  # noqa: E501
     with bench_errors(out_option="--out"):
         files = bench.write_report(results, out)
     print(files.markdown)
@@ -388,8 +397,8 @@ def status(
 ) -> None:
     r"""How far a sweep file has got.
 
-    Runs recorded per sweep, runs training now or interrupted with a checkpoint to resume from,
-    and the file's [\[target]] tables checked against the records."""
+    Runs recorded per sweep with the core time they took and an estimate of the core time left (from the recorded runs of the same task, else roughly from the sweep's other tasks, less what a run's checkpoint already trained); runs in progress: training now (by which process), or interrupted with a checkpoint to resume from (which run, how many env steps and minutes of training it holds); and the file's \[\[target]] tables checked against the records: met, missed or pending.
+    """  # noqa: E501
     from mjinspect.bench.external import load_external
     from mjinspect.bench.judge import judge, load_targets
     from mjinspect.bench.status import sweep_progress

@@ -55,7 +55,12 @@ def list_envs(
         ),
     ] = True,
 ) -> None:
-    """Every registered MuJoCo env id: sizes, dt, time limit, what `describe` needs; ids that do not build, and why."""  # noqa: E501
+    """Every registered MuJoCo env id: sizes, dt, time limit, what `describe` needs; ids that do not build, and why.
+
+    Gymnasium-Robotics', shimmy's dm_control and Meta-World's ids are listed too where those packages are installed (they are imported for it; one row per Meta-World MT1 task). A row gives the observation and action sizes (a `Dict` observation's keys together), bodies, joints, actuators, dt, time limit and the `--import`/`--kw` that `describe` needs for the id. An id that does not build is listed with the reason in one line: v2/v3 ids and Gymnasium-Robotics' v1/v0 ids need mujoco-py, Pusher-v4 needs mujoco < 3, a family measured not to build on the installed MuJoCo says on which it does, an id needs a kwarg or is a vector env only. With a `pattern` (`'Fetch*'`, `'dm_control/*'`) only the ids it matches are listed, and built.
+
+    Every id is built once to read its sizes, so the rows are cached: one file per package that registers ids, under `catalog/` in mjinspect's cache directory (`$MJINSPECT_CACHE_DIR`, else `$XDG_CACHE_HOME/mjinspect`, by default `~/.cache/mjinspect`), keyed by the versions of that package and of every installed distribution it requires, of MuJoCo, Gymnasium and NumPy, of Python and `MUJOCO_GL`, and by the source of the mjinspect modules that decide a row; any change builds that package's rows again. Ids whose code is in no installed distribution (your module on `PYTHONPATH`) are built every time; `--no-cache` builds everything and writes nothing.
+    """  # noqa: E501
     with user_errors():
         from mjinspect.catalog import env_catalog
         from mjinspect.render.markdown import render
@@ -113,7 +118,10 @@ def describe(
         float, typer.Option(min=0.1, help="Seconds a model file may take to compile.")
     ] = 30.0,
 ) -> None:
-    """Describe a task: body tree, joints, actuators, tendons, sensors, options and, for an env, the verified observation layout, action layout, reward terms and rollout statistics."""  # noqa: E501
+    """Describe a task: body tree, joints, actuators, tendons, sensors, options and, for an env, the verified observation layout, action layout, reward terms and rollout statistics.
+
+    The target is a registered Gymnasium env id whose env holds MuJoCo physics (Gymnasium's v4 and v5, another package's registered by `--import`, your own) or an MJCF/URDF file (its `<include>`, `<default>` classes and mesh assets resolve relative to the file). `--kw` values are Python literals (`--kw healthy_z_range=(0.3,1.0)`); a bare word is a string. A model file compiles in a forked child first, so a document whose `<replicate>` counts multiply into millions of bodies is stopped after `--compile-timeout` seconds instead of hanging, and a crash inside MuJoCo's compiler cannot take mjinspect down. `--format json` is the report as data (its schema: `mjinspect schema describe`).
+    """  # noqa: E501
     with user_errors():
         from mjinspect.introspect.describe import SECTIONS, Section
         from mjinspect.introspect.describe import describe as run_describe
@@ -173,7 +181,10 @@ def obs(
         bool, typer.Option("--no-cache", help="Derive the layout afresh; keep nothing.")
     ] = False,
 ) -> None:
-    """Explain observation indices in one line each, e.g. obs[27] = clip(cfrc_ext[1].torque_x, -1, 1) — body torso, N·m; or print the named columns as CSV, JSON or names (the names mjinspect.layout(env).names gives)."""  # noqa: E501
+    """Explain observation indices in one line each, e.g. obs[27] = clip(cfrc_ext[1].torque_x, -1, 1) — body torso, N·m; or print the named columns as CSV, JSON or names (the names mjinspect.layout(env).names gives).
+
+    Without indices, the whole layout with each index's column name (`--format names`: one name per line; `csv`: one record per column; `json`: every row with its name and flat index). The layout is cached like `mjinspect.layout`'s, in mjinspect's cache directory.
+    """  # noqa: E501
     with user_errors():
         from mjinspect.api import layout
         from mjinspect.introspect.report import to_jsonable
@@ -242,7 +253,10 @@ def diff(
         bool, typer.Option("--exit-code", help="Exit with 1 when the targets differ.")
     ] = False,
 ) -> None:
-    """Compare two targets by meaning: observation indices added, removed or moved, action order, actuators, reward terms and weights, constructor defaults, termination settings and model parameters. Identical targets give an empty diff."""  # noqa: E501
+    """Compare two targets by meaning: observation indices added, removed or moved, action order, actuators, reward terms and weights, constructor defaults, termination settings and model parameters. Identical targets give an empty diff.
+
+    The two targets are two ids, one id under two kwarg sets (`--kw-a`, `--kw-b`), or an env and a model file. An observation entry is added, removed, moved (old index → new index) or changed (transform, clip bounds, unit); actuators are compared by gear and ctrlrange.
+    """  # noqa: E501
     with user_errors():
         from rich.console import Group
 
@@ -270,7 +284,10 @@ def diff(
 def schema(
     name: Annotated[str, typer.Argument(help="describe, diff, run or audit.")] = "describe",
 ) -> None:
-    """Print the JSON Schema of `describe --format json` (or of `diff`, a bench run, `audit`)."""
+    """Print the JSON Schema of `describe --format json` (or of `diff`, a bench run, `audit`).
+
+    Draft 2020-12 schemas of `describe --format json`, `diff --format json`, a bench run record and `audit --format json`, shipped as `mjinspect/schema/*.schema.json` and generated from the report and record dataclasses.
+    """  # noqa: E501
     from mjinspect.schema import SCHEMAS, schema_text
 
     with user_errors():

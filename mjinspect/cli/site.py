@@ -26,7 +26,17 @@ from mjinspect.errors import UserError
 app = typer.Typer(
     help="Write the documentation site — the atlas of MuJoCo tasks: a section per env family, "
     "one page per task, version pages, an overview, benchmarks, the paper's findings judged — "
-    "as a MkDocs-material project, and serve it locally.",
+    "as a MkDocs-material project, and serve it locally.\n\n"
+    "Which ids get a page is read from the registry: reward variants (same entry point, version "
+    "and kwargs but `reward_type`: `FetchReachDense-v4`) and older versions share the newest "
+    "task's page. A family is described where it builds (Gymnasium, Adroit, Maze and dm_control "
+    "with the pinned mujoco 4.0.1; Fetch, Shadow Hand, Kitchen and Meta-World in a venv with "
+    "mujoco 3.3.0, `constraints-mujoco33.txt`; `scripts/build-site` runs both) and its reports are "
+    "committed under `reports/<family>/` as `describe --format json` data, checked against the "
+    "schema when written and read; every page is rendered from them, and `build --check` compares "
+    "the committed pages with what they render, describing nothing. `mkdocs build --strict -f "
+    "site/mkdocs.yml` (or `cd site && zensical build`) writes the static HTML to `site/_build/`; "
+    "pictures and 3D models are rebuilt locally, not committed.",
     no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,
