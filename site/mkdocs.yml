@@ -316,5 +316,6 @@ nav:
   - Use in code:
       - use-in-code.md
       - API reference: api.md
+  - Command line: cli.md
   - FAQ: faq.md
   - About this site: about.md

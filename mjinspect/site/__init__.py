@@ -12,6 +12,7 @@ the atlas of MuJoCo tasks, one section per env family.
     docs/tasks/*.md       one page per task (`mjinspect.site.atlas` says which ids get one)
     docs/versions/*.md    an older version against the newest of a task (v4 vs v5)
     docs/benchmarks.md, paper.md, faq.md, about.md
+    docs/cli.md           every command's help (`mjinspect.site.cli_reference`)
     docs/assets/          pictures, GLB files, learning curves, the bundled 3D viewer, CSS
 
 Every page comes from a jinja2 template under ``templates/site/`` (which includes the describe
@@ -44,7 +45,8 @@ text.
 **Modules.** `atlas` (which ids get a page), `store` (the committed reports), `tasks` (page
 names), `cache` (keys), `jobs` (describing and rendering in worker processes), `pictures`,
 `benchmarks` (the run records' tables and the reference benchmark's facts), `paper`, `faq`,
-`pages` (every text file, through jinja2) and `build` (``build_site``, ``check_site``).
+`cli_reference` (the command-line page), `pages` (every text file, through jinja2) and `build`
+(``build_site``, ``check_site``).
 """
 
 from mjinspect.site.benchmarks import CommandRow, RecordEntry, command_rows, load_benchmarks

@@ -16,6 +16,7 @@ from mjinspect.introspect.versions import versions
 from mjinspect.render.audit import overview_view, task_view
 from mjinspect.site.benchmarks import Benchmarks, reference_facts
 from mjinspect.site.claims import judge_paper
+from mjinspect.site.cli_reference import cli_page
 from mjinspect.site.faq import faq
 from mjinspect.site.overview import overview
 from mjinspect.site.paper import paper, paper_rows
@@ -140,6 +141,7 @@ def pages(
     out[f"{DOCS}/faq.md"] = _render("faq.md.j2", faq=faq(described, comparisons), **common)
     out[f"{DOCS}/use-in-code.md"] = _render("use_in_code.md.j2", **common)
     out[f"{DOCS}/api.md"] = _render("api.md.j2", **common)
+    out[f"{DOCS}/cli.md"] = cli_page()
     titled = {d.task.slug: common["family_titles"].get(d.task.family) for d in described}
     ov = overview(described, family_of={k: v for k, v in titled.items() if v} or None)
     out[f"{DOCS}/overview.md"] = _render("overview.md.j2", ov=ov, **common)
