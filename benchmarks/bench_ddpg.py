@@ -231,7 +231,7 @@ def _sgemm_shapes(
     obs_dim: int, act_dim: int, hidden: tuple[int, ...], batch: int
 ) -> list[tuple[str, int, int, int]]:
     """Every sgemm of one training step, in order, as ``(layout, m, k, n)``, following
-    `mjinspect.agents.mlp.MLP`: a layer's input carries a ones column, so a forward is
+    `mjinspect.agents.ddpg.mlp.MLP`: a layer's input carries a ones column, so a forward is
     ``(batch x fan_in+1) @ (fan_in+1 x fan_out)``; a backward takes ``input.T @ grad`` for the
     weights and bias together and ``grad @ block.T`` into the layer below, and into the critic's
     action columns only for the actor's dQ/da. Products over one column (the critic's single
@@ -304,8 +304,9 @@ def _profile_ours(env_id: str, spec: str, starts: int, n: int) -> dict[str, floa
 
     import gymnasium as gym
 
-    from mjinspect.agents import ddpg, mlp
-    from mjinspect.agents.buffer import ReplayBuffer
+    from mjinspect.agents import ddpg
+    from mjinspect.agents.ddpg import mlp
+    from mjinspect.agents.ddpg.buffer import ReplayBuffer
 
     parts = {
         "forward": (mlp.MLP, "forward"),
@@ -623,7 +624,8 @@ def _checkpoint(args: argparse.Namespace) -> None:
 
     import gymnasium as gym
 
-    from mjinspect.agents import checkpoint, ddpg
+    from mjinspect.agents import ddpg
+    from mjinspect.agents.ddpg import checkpoint
 
     cfg = dataclasses.replace(
         ddpg.PRESETS["default"], hidden=(64, 64), learning_starts=1000, eval_episodes=0

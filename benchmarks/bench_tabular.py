@@ -11,11 +11,12 @@ which filters out other processes' load on a shared machine), as process CPU tim
   state the policy drives the env into (contacts), so this is the env cost of the same
   trajectories, the fair baseline for "what the agent adds". For the sweep the runs' envs are
   stepped round-robin, as the sweep does;
-* **lone**: one tabular run (`mjinspect.agents.lockstep.Lockstep` of one run), evaluation off;
+* **lone**: one tabular run (`mjinspect.agents.tabular.lockstep.Lockstep` of one run), evaluation
+  off;
 * **lone, batch path**: the same run forced through the batched path (why a lone run takes the
   scalar path);
 * **sweep**: ``--alphas`` × ``--seeds`` runs in lockstep in one process
-  (`mjinspect.agents.lockstep.train_lockstep`), 5 α × 2 seeds by default.
+  (`mjinspect.agents.tabular.lockstep.train_lockstep`), 5 α × 2 seeds by default.
 
 Prints µs per env step and the ratios lone / raw and sweep / raw (targets: ≤ 1.30 and ≤ 1.10).
 The rollout statistics for the bounds are computed once, outside the clock, and so is building
@@ -35,7 +36,8 @@ from collections.abc import Callable
 import gymnasium as gym
 import numpy as np
 
-from mjinspect.agents import lockstep, tabular
+from mjinspect.agents import tabular
+from mjinspect.agents.tabular import lockstep
 from mjinspect.introspect.rollout import rollout_stats
 
 

@@ -108,7 +108,8 @@ class AlgoSpec:
 
 
 def _tabular(name: str) -> AlgoSpec:
-    from mjinspect.agents import lockstep, tabular
+    from mjinspect.agents import tabular
+    from mjinspect.agents.tabular import lockstep
 
     def preflight(env: Env, cfg: tabular.TabularConfig) -> Preflight:
         disc = tabular.discretization(env, cfg)
@@ -134,7 +135,7 @@ _DDPG_BUDGET = Budget(steps=100_000)
 
 def _ddpg(name: str) -> AlgoSpec:
     ddpg = importlib.import_module("mjinspect.agents.ddpg")
-    checkpoint = importlib.import_module("mjinspect.agents.checkpoint")
+    checkpoint = importlib.import_module("mjinspect.agents.ddpg.checkpoint")
     own = getattr(ddpg, "DEFAULT_BUDGETS", None) or {}
 
     def preflight(env: Env, cfg: Any) -> Preflight:

@@ -11,8 +11,8 @@ import gymnasium as gym
 import pytest
 
 from mjinspect.agents import ddpg
-from mjinspect.agents.checkpoint import CHECKPOINT_FORMAT, Checkpoint, fingerprint
 from mjinspect.agents.common import checkpoint_summary_path
+from mjinspect.agents.ddpg.checkpoint import CHECKPOINT_FORMAT, Checkpoint, fingerprint
 
 # Small nets, so that the runs are quick (the values of test_ddpg.SMALL).
 SMALL = dataclasses.replace(

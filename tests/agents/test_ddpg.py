@@ -13,10 +13,11 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-from mjinspect.agents import ddpg, mlp, registry
-from mjinspect.agents.buffer import Batch, ReplayBuffer
-from mjinspect.agents.mlp import Adam
-from mjinspect.agents.noise import GaussianNoise, OrnsteinUhlenbeckNoise, ou_stationary_std
+from mjinspect.agents import ddpg, registry
+from mjinspect.agents.ddpg import mlp
+from mjinspect.agents.ddpg.buffer import Batch, ReplayBuffer
+from mjinspect.agents.ddpg.mlp import Adam
+from mjinspect.agents.ddpg.noise import GaussianNoise, OrnsteinUhlenbeckNoise, ou_stationary_std
 
 # A small, quick configuration for runs inside tests.
 SMALL = dataclasses.replace(

@@ -10,8 +10,8 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from mjinspect.agents import discretize as d
 from mjinspect.agents import tabular
+from mjinspect.agents.tabular import discretize as d
 
 # --------------------------------------------------------------------------- reference hashing
 # Written from the published algorithms (Vigna's splitmix64.c, MurmurHash3's fmix64), not from
@@ -146,7 +146,7 @@ def test_hashed_rows_match_the_reference_for_observations(k):
 def test_hashed_rows_are_stable_across_processes():
     code = (
         "import numpy as np\n"
-        "from mjinspect.agents import discretize as d\n"
+        "from mjinspect.agents.tabular import discretize as d\n"
         "b = d.ObsBuckets.from_bounds(np.zeros(30), np.ones(30), 3)\n"
         "enc = d.StateEncoder.build(b, 'hashed', hash_rows=4096)\n"
         "obs = b.centres(np.arange(90).reshape(3, 30) % 3)\n"

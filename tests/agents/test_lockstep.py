@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 from tabular_chain import Chain, chain_cfg, chain_stats, timed
 
-from mjinspect.agents import lockstep, tabular
+from mjinspect.agents import tabular
+from mjinspect.agents.tabular import lockstep
 
 # --------------------------------------------------------------------------- the chain
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from mjinspect.agents.mlp import MLP, Adam
+from mjinspect.agents.ddpg.mlp import MLP, Adam
 
 
 def _numeric_grad(f, x: np.ndarray, eps: float = 1e-6) -> np.ndarray:

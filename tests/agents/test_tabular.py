@@ -12,8 +12,8 @@ import pytest
 from tabular_chain import Chain, chain_cfg, chain_stats, timed
 
 from mjinspect.agents import tabular
-from mjinspect.agents.discretize import TableTooLarge
-from mjinspect.agents.lockstep import Lockstep
+from mjinspect.agents.tabular.discretize import TableTooLarge
+from mjinspect.agents.tabular.lockstep import Lockstep
 
 # --------------------------------------------------------------------------- exact solutions
 

@@ -33,7 +33,7 @@ machine and 4564 on another. Run records name the CPU and BLAS kernel (``machine
 
 A long run can checkpoint (``train(..., checkpoint=Checkpoint(path, every))``) and, once killed,
 resume from its last checkpoint to the same ``TrainResult`` as an uninterrupted run: see
-`mjinspect.agents.checkpoint`.
+`mjinspect.agents.ddpg.checkpoint`.
 """
 
 from __future__ import annotations
@@ -47,11 +47,11 @@ from typing import Any, Literal
 import gymnasium
 import numpy as np
 
-from mjinspect.agents.buffer import Batch, ReplayBuffer
-from mjinspect.agents.checkpoint import Checkpoint, Checkpointer, Progress, fingerprint
 from mjinspect.agents.common import EpisodeHook, EpisodeLog, EvalPoint, TrainResult
-from mjinspect.agents.mlp import ACTIVATIONS, MLP, Activation, Adam
-from mjinspect.agents.noise import GaussianNoise, OrnsteinUhlenbeckNoise, ou_stationary_std
+from mjinspect.agents.ddpg.buffer import Batch, ReplayBuffer
+from mjinspect.agents.ddpg.checkpoint import Checkpoint, Checkpointer, Progress, fingerprint
+from mjinspect.agents.ddpg.mlp import ACTIVATIONS, MLP, Activation, Adam
+from mjinspect.agents.ddpg.noise import GaussianNoise, OrnsteinUhlenbeckNoise, ou_stationary_std
 from mjinspect.agents.registry import AgentVersion
 
 # Recorded in every run record (see `mjinspect.agents.registry.AgentVersion`).
@@ -382,7 +382,7 @@ class DDPGAgent:
         self.target_critic = self.critic.clone()
         self.actor_opt = Adam(self.actor.params, self.actor.grads, lr=cfg.actor_lr)
         self.critic_opt = Adam(self.critic.params, self.critic.grads, lr=cfg.critic_lr)
-        # one block of either optimizer (see `mjinspect.agents.mlp.Adam`)
+        # one block of either optimizer (see `mjinspect.agents.ddpg.mlp.Adam`)
         longest = max(b.stop - b.start for b in self.actor_opt.blocks + self.critic_opt.blocks)
         self._soft_scratch = np.zeros(longest, dtype=self.dtype)
         self._buffers: dict[int, dict[str, np.ndarray]] = {}
@@ -509,9 +509,9 @@ class DDPGAgent:
         """Critic step, actor step, target update. Returns (critic loss, mean Q of the actor).
 
         Each target network is soft-updated inside its online network's Adam step, block by block
-        (see `mjinspect.agents.mlp.Adam`), not after both steps: the same arithmetic on the same
-        values, since the actor's update, the only work between the two places, reads no target
-        network; so the result is bit-identical.
+        (see `mjinspect.agents.ddpg.mlp.Adam`), not after both steps: the same arithmetic on the
+        same values, since the actor's update, the only work between the two places, reads no
+        target network; so the result is bit-identical.
         """
         critic_loss = self.update_critic(batch, rng=rng, soft_update_target=True)
         mean_q = self.update_actor(batch, rng=rng, soft_update_target=True)

@@ -25,7 +25,6 @@ import numpy as np
 from gymnasium import Env
 
 from mjinspect.agents.common import EpisodeLog, TrainResult
-from mjinspect.agents.discretize import ObsStats, StateEncoder, TableTooLarge, format_bytes
 from mjinspect.agents.tabular import (
     BLOCK,
     RunState,
@@ -36,6 +35,7 @@ from mjinspect.agents.tabular import (
     longest_episode,
     scalar_loop,
 )
+from mjinspect.agents.tabular.discretize import ObsStats, StateEncoder, TableTooLarge, format_bytes
 from mjinspect.introspect.report import RolloutStats
 
 # Called after each training episode with (run position in the lockstep group, episode, log).

@@ -8,8 +8,8 @@ state ``s'`` pick the next action ``a'`` ε-greedily, then move ``Q(s, a)`` towa
 on ``a'``, and any behaviour policy that keeps visiting every pair converges to Q*). Episodes cut
 by the time limit (``truncated``) bootstrap as usual; only ``terminated`` ends the return. Ties in
 the greedy choice go to the lowest index. With a factored action table (see
-`mjinspect.agents.discretize`) every dimension's ``Q_i(s, a_i)`` moves toward the same target,
-whose bootstrap is the mean over dimensions of ``max_k Q_i(s', k)`` or ``Q_i(s', a'_i)``.
+`mjinspect.agents.tabular.discretize`) every dimension's ``Q_i(s, a_i)`` moves toward the same
+target, whose bootstrap is the mean over dimensions of ``max_k Q_i(s', k)`` or ``Q_i(s', a'_i)``.
 
 **Exploration schedule.** The paper prints ``ε ← log10((e^ε + 1) / 25)`` starting at ε = 0.99,
 which is negative after one update (log10(3.69 / 25) ≈ -0.83). It is a garbled copy of the
@@ -40,9 +40,9 @@ apart from the training returns.
 **Code.** `train` trains one run: `discretization` sets up the buckets and the table layout,
 `RunState` holds the run's generator, logs and evaluations, `Tables` its Q table, and
 `scalar_loop` steps the env and makes the TD step on Python scalars. Several runs of one env are
-trained together by `mjinspect.agents.lockstep`, whose batch loop also trains a lone run with a
-factored table; the loops do the same float operations in the same order, so a run's record does
-not depend on the path or the group that trained it.
+trained together by `mjinspect.agents.tabular.lockstep`, whose batch loop also trains a lone run
+with a factored table; the loops do the same float operations in the same order, so a run's record
+does not depend on the path or the group that trained it.
 """
 
 from __future__ import annotations
@@ -58,7 +58,7 @@ from gymnasium import Env
 from gymnasium.spaces import Box
 
 from mjinspect.agents.common import EpisodeHook, EpisodeLog, EvalPoint, TrainResult
-from mjinspect.agents.discretize import (
+from mjinspect.agents.tabular.discretize import (
     ActionGrid,
     ObsBuckets,
     ObsStats,
@@ -714,7 +714,7 @@ def train(
     else:
         # factored tables take the numpy batch loop, as a lockstep group of one (that module
         # builds on this one, hence the import here)
-        from mjinspect.agents.lockstep import BatchLoop
+        from mjinspect.agents.tabular.lockstep import BatchLoop
 
         hook = None if on_episode is None else (lambda _run, ep, log: on_episode(ep, log))
         BatchLoop([run], tables, steps=steps, episodes=episodes, on_episode=hook).run()

@@ -13,7 +13,7 @@ checkpoint or none): ``format`` (`CHECKPOINT_FORMAT`), ``fingerprint`` (`fingerp
 id and kwargs, the config, the seed, the budget and the agent's version), ``n_steps``,
 ``n_updates``, ``critic_loss``, ``mean_q``, ``eval_seeded``, ``elapsed_s``, ``rng``, ``env_rng``,
 ``eval_env_rng``, ``nets`` (actor, critic, target actor, target critic), ``adam`` (``(m, v, t)`` of
-the actor's and the critic's, as `mjinspect.agents.mlp.Adam` keeps them), ``buffer`` (``(rows,
+the actor's and the critic's, as `mjinspect.agents.ddpg.mlp.Adam` keeps them), ``buffer`` (``(rows,
 pos, size)``), ``noise`` and ``result``. A file that does not load, has another format or another
 fingerprint is ignored, and the run starts afresh. Next to it, ``<path>.json``
 (`mjinspect.agents.common.checkpoint_summary_path`) says how far the state got (``env_steps``,
@@ -41,9 +41,9 @@ from typing import TYPE_CHECKING, Any
 import gymnasium
 import numpy as np
 
-from mjinspect.agents.buffer import ReplayBuffer
 from mjinspect.agents.common import TrainResult, checkpoint_summary_path
-from mjinspect.agents.noise import GaussianNoise, OrnsteinUhlenbeckNoise
+from mjinspect.agents.ddpg.buffer import ReplayBuffer
+from mjinspect.agents.ddpg.noise import GaussianNoise, OrnsteinUhlenbeckNoise
 from mjinspect.atomic import atomic_write_bytes, atomic_write_text
 
 if TYPE_CHECKING:  # ddpg imports this module; the agent is only named in hints here
