@@ -1,6 +1,7 @@
-"""What every agent's ``train`` returns, and the per-episode hook it calls.
+"""What every agent's ``train`` returns, the per-episode hook it calls, and an agent's versions.
 
-Kept free of I/O: ``mjinspect.bench`` turns a ``TrainResult`` into a run record on disk.
+Kept free of I/O: ``mjinspect.bench`` turns a ``TrainResult`` into a run record on disk. The agents
+and `mjinspect.agents.registry` import this module and it imports none of them.
 """
 
 from __future__ import annotations
@@ -46,6 +47,24 @@ class TrainResult:
     # interrupted processes trained (timings, not results: not part of equality)
     resumed_at_steps: list[int] = field(default_factory=list, compare=False)
     wall_offset_s: float = field(default=0.0, compare=False)
+
+
+@dataclass(frozen=True)
+class AgentVersion:
+    """One version of an agent: a change to what it computes or how fast it computes it.
+
+    A run record names the version that trained it (``agent_version``; records written before
+    versions were recorded are version 1), so a page of committed records can say which were made
+    by an older agent than the installed one, and whether that matters for their returns.
+    """
+
+    version: int
+    same_results: bool
+    """Whether this version computes the previous version's records bit for bit (for one seed on
+    one machine): False when a change rounds differently or draws random numbers in another
+    order, which changes what a seed learns."""
+    change: str
+    """What changed, in a sentence."""
 
 
 # Called after each training episode with (episode_index, log); used for progress bars.

@@ -5,19 +5,23 @@ recorded and resumed the same way. Every agent module provides ``Config``-style 
 ``PRESETS`` (preset name → config) and ``train(env, cfg, *, seed, steps, episodes, on_episode)``;
 an agent that can train several runs of one env together also provides ``train_lockstep`` and the
 config fields its runs may differ in (``LOCKSTEP_FIELDS``).
+
+The table imports the agents' packages; they import `mjinspect.agents.common` (where
+`AgentVersion` lives, named here too) and never this module.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import importlib
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
 from gymnasium import Env
 
-from mjinspect.agents.common import TrainResult
+from mjinspect.agents import ddpg, tabular
+from mjinspect.agents.common import AgentVersion, TrainResult
+from mjinspect.agents.tabular import lockstep
 
 
 @dataclass(frozen=True)
@@ -26,24 +30,6 @@ class Budget:
 
     episodes: int | None = None
     steps: int | None = None
-
-
-@dataclass(frozen=True)
-class AgentVersion:
-    """One version of an agent: a change to what it computes or how fast it computes it.
-
-    A run record names the version that trained it (``agent_version``; records written before
-    versions were recorded are version 1), so a page of committed records can say which were made
-    by an older agent than the installed one, and whether that matters for their returns.
-    """
-
-    version: int
-    same_results: bool
-    """Whether this version computes the previous version's records bit for bit (for one seed on
-    one machine): False when a change rounds differently or draws random numbers in another
-    order, which changes what a seed learns."""
-    change: str
-    """What changed, in a sentence."""
 
 
 @dataclass(frozen=True)
@@ -108,9 +94,6 @@ class AlgoSpec:
 
 
 def _tabular(name: str) -> AlgoSpec:
-    from mjinspect.agents import tabular
-    from mjinspect.agents.tabular import lockstep
-
     def preflight(env: Env, cfg: tabular.TabularConfig) -> Preflight:
         disc = tabular.discretization(env, cfg)
         return Preflight(bytes_per_run=disc.layout.table_bytes, shared=disc.stats)
@@ -134,9 +117,7 @@ _DDPG_BUDGET = Budget(steps=100_000)
 
 
 def _ddpg(name: str) -> AlgoSpec:
-    ddpg = importlib.import_module("mjinspect.agents.ddpg")
-    checkpoint = importlib.import_module("mjinspect.agents.ddpg.checkpoint")
-    own = getattr(ddpg, "DEFAULT_BUDGETS", None) or {}
+    own = ddpg.DEFAULT_BUDGETS
 
     def preflight(env: Env, cfg: Any) -> Preflight:
         ddpg.check_spaces(env)  # one line before training, not a traceback in a worker
@@ -148,7 +129,7 @@ def _ddpg(name: str) -> AlgoSpec:
         presets=dict(ddpg.PRESETS),
         budgets={k: Budget(**own[k]) if k in own else _DDPG_BUDGET for k in ddpg.PRESETS},
         train=ddpg.train,
-        checkpoint=checkpoint.Checkpoint,
+        checkpoint=ddpg.Checkpoint,
         version=ddpg.AGENT_VERSION,
         history=ddpg.AGENT_HISTORY,
         preflight=preflight,
@@ -172,7 +153,6 @@ def get(name: str) -> AlgoSpec:
 
     Raises:
         KeyError: unknown name (the message lists the known ones).
-        ImportError: the agent's module cannot be imported.
     """
     try:
         factory = _FACTORIES[name]

@@ -6,13 +6,22 @@ from __future__ import annotations
 import dataclasses
 import json
 import pickle
+import shutil
 
 import gymnasium as gym
+import make_old_checkpoint as old
 import pytest
 
 from mjinspect.agents import ddpg
 from mjinspect.agents.common import checkpoint_summary_path
-from mjinspect.agents.ddpg.checkpoint import CHECKPOINT_FORMAT, Checkpoint, fingerprint
+from mjinspect.agents.ddpg import training
+from mjinspect.agents.ddpg.checkpoint import (
+    CHECKPOINT_FORMAT,
+    PICKLED_CLASSES,
+    Checkpoint,
+    fingerprint,
+    load_state,
+)
 
 # Small nets, so that the runs are quick (the values of test_ddpg.SMALL).
 SMALL = dataclasses.replace(
@@ -74,7 +83,7 @@ def test_a_checkpoint_an_older_agent_wrote_is_not_carried_on(tmp_path, monkeypat
     cfg = dataclasses.replace(SMALL, eval_interval=200, eval_episodes=0)
     ckpt = Checkpoint(tmp_path / "run.ckpt", every=200)
     with monkeypatch.context() as m:
-        m.setattr(ddpg, "AGENT_VERSION", ddpg.AGENT_VERSION - 1)
+        m.setattr(training, "AGENT_VERSION", ddpg.AGENT_VERSION - 1)  # what train records
         ddpg.train(gym.make("Hopper-v5"), cfg, seed=1, steps=600, checkpoint=ckpt)
     assert ckpt.path.exists()
     fresh = ddpg.train(gym.make("Hopper-v5"), cfg, seed=1, steps=600, checkpoint=ckpt)
@@ -119,3 +128,35 @@ def test_the_file_keeps_its_format_and_the_summary_says_how_far_it_got(tmp_path)
 def test_checkpoints_are_due_at_the_first_episode_end_past_each_multiple():
     ckpt = Checkpoint("unused", every=500)
     assert [ckpt.due_after(n) for n in (0, 499, 500, 1021, 1500)] == [500, 500, 1000, 1500, 2000]
+
+
+def test_a_checkpoint_written_before_the_agent_became_a_package_loads_and_resumes(tmp_path):
+    """The agent's modules moved (``mjinspect.agents.ddpg`` became a package); a checkpoint the
+    agent wrote before (tests/agents/make_old_checkpoint.py) still loads, and its run resumes to
+    the uninterrupted run."""
+    ckpt = Checkpoint(tmp_path / "run.ckpt", every=old.EVERY)
+    shutil.copyfile(old.FIXTURE, ckpt.path)
+    run = dict(seed=old.SEED, steps=old.STEPS)
+    env = gym.make(old.ENV_ID)
+    # written by agent version 3: it loads whatever the installed version is
+    saved = load_state(ckpt, fingerprint(env, old.CONFIG, **run, episodes=None, agent_version=3))
+    assert saved is not None and saved["n_steps"] == old.SAVED_AT
+    assert {type(saved["result"]), type(saved["result"].episodes[0])} <= set(
+        PICKLED_CLASSES.values()
+    )
+    if ddpg.AGENT_VERSION != 3:  # a later version starts the run afresh (the test above)
+        return
+    resumed = ddpg.train(env, old.CONFIG, **run, checkpoint=ckpt)
+    assert resumed.resumed_at_steps == [old.SAVED_AT]
+    assert resumed == ddpg.train(gym.make(old.ENV_ID), old.CONFIG, **run)
+
+
+def test_a_checkpoint_naming_a_class_it_cannot_hold_is_ignored(tmp_path):
+    ckpt = Checkpoint(tmp_path / "run.ckpt", every=200)
+    cfg = dataclasses.replace(SMALL, eval_episodes=0)
+    env = gym.make("Hopper-v5")
+    fp = fingerprint(env, cfg, seed=1, steps=600, episodes=None, agent_version=ddpg.AGENT_VERSION)
+    ckpt.path.write_bytes(pickle.dumps({"format": CHECKPOINT_FORMAT, "fingerprint": fp,
+                                        "result": dataclasses.replace(cfg)}))  # fmt: skip
+    assert load_state(ckpt, fp) is None
+    assert ddpg.train(env, cfg, seed=1, steps=600, checkpoint=ckpt).resumed_at_steps == []

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from mjinspect.agents import ddpg, registry
-from mjinspect.agents.ddpg import mlp
+from mjinspect.agents.ddpg import mlp, training
 from mjinspect.agents.ddpg.buffer import Batch, ReplayBuffer
 from mjinspect.agents.ddpg.mlp import Adam
 from mjinspect.agents.ddpg.noise import GaussianNoise, OrnsteinUhlenbeckNoise, ou_stationary_std
@@ -406,7 +406,7 @@ def test_truncated_transitions_are_stored_as_not_terminal(monkeypatch):
             flags.append(terminated)
             super().add(obs, action, reward, next_obs, terminated)
 
-    monkeypatch.setattr(ddpg, "ReplayBuffer", Spy)
+    monkeypatch.setattr(training, "ReplayBuffer", Spy)  # the buffer train makes
     cfg = dataclasses.replace(SMALL, eval_episodes=0)
     result = ddpg.train(gym.make("HalfCheetah-v5", max_episode_steps=20), cfg, seed=0, steps=60)
     assert len(result.episodes) == 3 and not any(flags)  # three truncations, none terminal

@@ -111,12 +111,16 @@ def test_clone_is_independent():
 
 
 def test_dropout_training_vs_evaluation():
-    net = MLP(4, (2000,), 1, rng=np.random.default_rng(0), dropout=0.25, dtype=np.float64)
+    net = MLP(4, (2000,), 1, rng=np.random.default_rng(0), activation="tanh", dropout=0.25,
+              dtype=np.float64)  # fmt: skip
     x = np.ones((1, 4))
     a = net.forward(x).copy()
     np.testing.assert_array_equal(net.forward(x), a)  # evaluation mode: deterministic, no mask
     net.forward(x, dropout_rng=np.random.default_rng(0))
-    kept = net._workspaces[1].drop_masks[0][:, :-1]  # the last column is the bias input
+    # the last layer's weight gradient for dL/dy = 1 is that layer's input: the hidden units after
+    # dropout; divided by the units without it (tanh: none is 0), the mask
+    net.backward(np.ones((1, 1)))
+    kept = net.weight_grads[-1][:, 0] / np.tanh(x @ net.weights[0] + net.biases[0])[0]
     assert abs(np.mean(kept == 0) - 0.25) < 0.03
     np.testing.assert_allclose(kept[kept > 0], 1 / 0.75)  # inverted dropout keeps the mean
 

@@ -14,11 +14,12 @@ id and kwargs, the config, the seed, the budget and the agent's version), ``n_st
 ``n_updates``, ``critic_loss``, ``mean_q``, ``eval_seeded``, ``elapsed_s``, ``rng``, ``env_rng``,
 ``eval_env_rng``, ``nets`` (actor, critic, target actor, target critic), ``adam`` (``(m, v, t)`` of
 the actor's and the critic's, as `mjinspect.agents.ddpg.mlp.Adam` keeps them), ``buffer`` (``(rows,
-pos, size)``), ``noise`` and ``result``. A file that does not load, has another format or another
-fingerprint is ignored, and the run starts afresh. Next to it, ``<path>.json``
-(`mjinspect.agents.common.checkpoint_summary_path`) says how far the state got (``env_steps``,
-``episodes``, ``elapsed_s``) without loading it; it is written after the state, so it is never
-ahead of it.
+pos, size)``), ``noise`` and ``result``. It is read back with the classes of `PICKLED_CLASSES`
+and numpy's only, so that files written before a class moved still load. A file that does not
+load, has another format or another fingerprint is ignored, and the run starts afresh. Next to it,
+``<path>.json`` (`mjinspect.agents.common.checkpoint_summary_path`) says how far the state got
+(``env_steps``, ``episodes``, ``elapsed_s``) without loading it; it is written after the state, so
+it is never ahead of it.
 
 **Where a resumed run carries on.** A checkpoint is taken at an episode end, before the env's
 reset: a resumed run resets the env (continuing its restored generator) and the noise, then runs
@@ -36,20 +37,31 @@ import pickle
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import gymnasium
 import numpy as np
 
-from mjinspect.agents.common import TrainResult, checkpoint_summary_path
+from mjinspect.agents.common import EpisodeLog, EvalPoint, TrainResult, checkpoint_summary_path
+from mjinspect.agents.ddpg.agent import DDPGAgent
 from mjinspect.agents.ddpg.buffer import ReplayBuffer
+from mjinspect.agents.ddpg.config import DDPGConfig
 from mjinspect.agents.ddpg.noise import GaussianNoise, OrnsteinUhlenbeckNoise
 from mjinspect.atomic import atomic_write_bytes, atomic_write_text
 
-if TYPE_CHECKING:  # ddpg imports this module; the agent is only named in hints here
-    from mjinspect.agents.ddpg import DDPGAgent, DDPGConfig
-
 CHECKPOINT_FORMAT = "mjinspect-ddpg-checkpoint/1"
+
+# The classes a checkpoint holds, under the module paths its pickle names them by. A pickle names
+# a class by the module it was defined in when the file was written, so moving one of these would
+# stop the checkpoints of runs in progress (``results/.partial/``) from loading after an upgrade:
+# a class that moves keeps its old path here, mapped to where it lives now. Every checkpoint since
+# format 1 names these three in mjinspect.agents.common (they stayed there when
+# mjinspect.agents.ddpg became a package); the rest is numpy's arrays and plain values.
+PICKLED_CLASSES: dict[tuple[str, str], type] = {
+    ("mjinspect.agents.common", "TrainResult"): TrainResult,
+    ("mjinspect.agents.common", "EpisodeLog"): EpisodeLog,
+    ("mjinspect.agents.common", "EvalPoint"): EvalPoint,
+}
 
 
 @dataclass(frozen=True)
@@ -131,11 +143,23 @@ def _set_env_rng_state(env: gymnasium.Env, state: Mapping[str, Any]) -> None:
     env.unwrapped.np_random = rng
 
 
+class _Unpickler(pickle.Unpickler):
+    """Finds a checkpoint's classes by `PICKLED_CLASSES` and numpy's own; refuses any other."""
+
+    def find_class(self, module: str, name: str) -> Any:
+        cls = PICKLED_CLASSES.get((module, name))
+        if cls is not None:
+            return cls
+        if module == "numpy" or module.startswith("numpy."):
+            return super().find_class(module, name)
+        raise pickle.UnpicklingError(f"a DDPG checkpoint holds no {module}.{name}")
+
+
 def load_state(ckpt: Checkpoint, fingerprint: Mapping[str, Any]) -> dict[str, Any] | None:
     """The saved state if ``ckpt.path`` holds one of the run ``fingerprint`` names, else None."""
     try:
         with open(ckpt.path, "rb") as f:
-            state = pickle.load(f)
+            state = _Unpickler(f).load()
     except (OSError, EOFError, pickle.UnpicklingError, AttributeError, ValueError):
         return None
     if not isinstance(state, dict) or state.get("format") != CHECKPOINT_FORMAT:
