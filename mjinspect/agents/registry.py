@@ -21,7 +21,6 @@ from gymnasium import Env
 
 from mjinspect.agents import ddpg, tabular
 from mjinspect.agents.common import AgentVersion, TrainResult
-from mjinspect.agents.tabular import lockstep
 
 
 @dataclass(frozen=True)
@@ -104,11 +103,11 @@ def _tabular(name: str) -> AlgoSpec:
         presets={k: dataclasses.replace(v, algo=name) for k, v in tabular.PRESETS.items()},
         budgets={k: Budget(**v) for k, v in tabular.DEFAULT_BUDGETS.items()},
         train=tabular.train,
-        train_lockstep=lockstep.train_lockstep,
-        lockstep_fields=lockstep.LOCKSTEP_FIELDS,
+        train_lockstep=tabular.train_lockstep,
+        lockstep_fields=tabular.LOCKSTEP_FIELDS,
         fixed={"algo": name},
         preflight=preflight,
-        group_key=lockstep.group_key,
+        group_key=tabular.group_key,
     )
 
 

@@ -39,6 +39,9 @@ worse than a uniform random policy (≈ -287), while the same loop with centres 
 ``max_table_bytes``, so exact joint actions are kept as long as possible and the state is hashed
 before the actions are factored. If none fits, it raises `TableTooLarge` naming the bytes needed,
 the cap and the settings to change.
+
+**Set-up.** `discretization` makes all of these for one env and config, before any training:
+bounds, buckets, action grid, table layout and state encoder (`Discretization`).
 """
 
 from __future__ import annotations
@@ -46,9 +49,13 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Literal, Protocol
+from typing import Any, Literal, Protocol
 
 import numpy as np
+from gymnasium import Env
+from gymnasium.spaces import Box
+
+from mjinspect.agents.tabular.config import TabularConfig
 
 BYTES_PER_VALUE = 4  # float32 tables
 StateIndex = Literal["mixed_radix", "hashed"]
@@ -471,3 +478,89 @@ def choose_layout(
         "k_act, leave state_index/action_table at auto, or raise max_table_bytes "
         "(--set name=value)"
     )
+
+
+# --------------------------------------------------------------------------- set-up
+
+
+@dataclass(frozen=True, eq=False)
+class Discretization:
+    """Everything a run needs to turn observations into rows and actions into env actions."""
+
+    encoder: StateEncoder
+    grid: ActionGrid
+    layout: TableLayout
+    stats: ObsStats
+
+    def notes(self, cfg: TabularConfig) -> dict[str, Any]:
+        """JSON-able facts for the run record."""
+        b = self.encoder.buckets
+        mixed = b.mixed_radix_rows()
+        return {
+            "obs_bounds": cfg.obs_bounds,
+            "obs_bounds_rule": (
+                "[min, max] of the rollout"
+                if cfg.obs_bounds == "minmax"
+                else "[mean - 2 std, mean + 2 std] within [min, max] of the rollout"
+            )
+            + f", clipped to [-{cfg.obs_clip}, {cfg.obs_clip}]",
+            "stats_steps": cfg.stats_steps,
+            "stats_seed": cfg.stats_seed,
+            "obs_low": b.low.tolist(),
+            "obs_high": b.high.tolist(),
+            "k_obs": b.k,
+            "dead_obs_indices": list(b.dead),
+            "mixed_radix_rows": mixed if mixed < 2**63 else f"{b.k}^{b.dim - len(b.dead)}",
+            "action_low": self.grid.low.tolist(),
+            "action_high": self.grid.high.tolist(),
+            "k_act": self.grid.k,
+            "action_values": self.grid.values.tolist(),
+            "action_placement": "bucket centres: low + (j + 1/2) (high - low) / k_act",
+            "state_index": self.layout.state_index,
+            "action_table": self.layout.action_table,
+            "n_rows": self.layout.n_rows,
+            "n_cols": self.layout.n_cols,
+            "table_bytes": self.layout.table_bytes,
+            "layout_options_bytes": dict(self.layout.options),
+            "layout_reason": self.layout.reason,
+        }
+
+
+def discretization(
+    env: Env, cfg: TabularConfig, *, stats: ObsStats | None = None
+) -> Discretization:
+    """Bounds, buckets and table layout for ``env`` under ``cfg``, before any training.
+
+    Args:
+        env: the env (a ``Box`` observation and action space).
+        cfg: the config.
+        stats: per-index observation statistics; by default
+            ``rollout_stats(env, steps=cfg.stats_steps, seed=cfg.stats_seed)``.
+
+    Raises:
+        TableTooLarge: no table layout fits ``cfg.max_table_bytes``.
+        ValueError: the spaces are not bounded boxes.
+    """
+    if not isinstance(env.action_space, Box) or not isinstance(env.observation_space, Box):
+        raise ValueError("tabular agents need Box observation and action spaces")
+    if stats is None:
+        from mjinspect.introspect.rollout import rollout_stats
+
+        stats = rollout_stats(env, steps=cfg.stats_steps, seed=cfg.stats_seed)
+    n_obs = int(np.prod(env.observation_space.shape))
+    if len(stats.min) != n_obs:
+        raise ValueError(f"stats have {len(stats.min)} observation indices, the env {n_obs}")
+    low, high = obs_bounds(stats, method=cfg.obs_bounds, clip=cfg.obs_clip)
+    buckets = ObsBuckets.from_bounds(low, high, cfg.k_obs)
+    grid = ActionGrid.build(env.action_space.low, env.action_space.high, cfg.k_act)
+    layout = choose_layout(
+        mixed_rows=buckets.mixed_radix_rows(),
+        hash_rows=cfg.hash_rows,
+        act_dim=grid.dim,
+        k_act=cfg.k_act,
+        max_table_bytes=cfg.max_table_bytes,
+        state_index=cfg.state_index,
+        action_table=cfg.action_table,
+    )
+    encoder = StateEncoder.build(buckets, layout.state_index, hash_rows=cfg.hash_rows)
+    return Discretization(encoder=encoder, grid=grid, layout=layout, stats=stats)
