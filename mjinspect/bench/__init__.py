@@ -3,8 +3,9 @@
 The modules, each one concept:
 
 - `plan`: a sweep checked before any training (`plan_sweep` → `SweepPlan` of `RunSpec`).
-- `execute`: training a plan in chunks, locally or (`ray`) on a Ray cluster, with locks and
-  checkpoints, writing one `RunRecord` per run.
+- `execute`: training a plan in chunks in local processes, with locks and checkpoints, writing one
+  `RunRecord` per run; `ray`: the same chunks as tasks on a Ray cluster; `backends`: which of the
+  two trains a sweep (`execute`, the function).
 - `record`: the typed run record, its JSON file and its schema.
 - `summary`: mean ± std over the seeds of one setting.
 - `report`: ``mjinspect bench report``'s Markdown and learning curves.
@@ -16,18 +17,15 @@ Errors are `BenchError`s (`errors`) that name settings; the CLI names its flags.
 
 from __future__ import annotations
 
+from mjinspect.bench.backends import BACKENDS, Backend, check_execution, execute
 from mjinspect.bench.errors import BenchError
 from mjinspect.bench.execute import (
-    BACKENDS,
-    Backend,
     Chunk,
     Drift,
     Interrupted,
     Progress,
     build_record,
-    check_execution,
     checkpoint_path,
-    execute,
     interrupted_runs,
     lock_path,
     make_chunks,

@@ -1,4 +1,6 @@
-"""Training a planned sweep: chunks, worker processes, locks, checkpoints, records.
+"""Training a planned sweep in local processes: chunks, worker processes, locks, checkpoints,
+records (the ``local`` backend; `mjinspect.bench.ray` trains the same chunks as Ray tasks, and
+`mjinspect.bench.backends` picks one of the two).
 
 Runs of one group are trained in lockstep in one process when the agent supports it (the tabular
 agents), in chunks whose tables together fit ``max_table_bytes``. ``jobs > 1`` spreads chunks over
@@ -27,12 +29,12 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
-from typing import Any, Literal, Protocol
+from typing import Any, Protocol
 
 from mjinspect.agents import registry
 from mjinspect.agents.common import TrainResult, checkpoint_summary_path
 from mjinspect.agents.registry import AlgoSpec, Preflight
-from mjinspect.bench.errors import AddressWithoutRay, BenchError, TooSmall, UnknownBackend
+from mjinspect.bench.errors import BenchError, TooSmall
 from mjinspect.bench.plan import RunSpec, SweepPlan, make_env
 from mjinspect.bench.record import (
     PARTIAL_DIR,
@@ -49,9 +51,6 @@ from mjinspect.bench.record import (
 )
 from mjinspect.introspect.report import to_jsonable
 from mjinspect.introspect.versions import PHYSICS_LIBRARIES, machine, versions
-
-Backend = Literal["local", "ray"]
-BACKENDS: tuple[Backend, ...] = ("local", "ray")
 
 
 class Progress(Protocol):
@@ -466,23 +465,12 @@ class _Relay:
             self.progress.run_skipped(run, reason=event[2])
 
 
-def check_execution(
-    *,
-    jobs: int,
-    lockstep: int | None,
-    backend: str = "local",
-    address: str | None = None,
-) -> None:
-    """Refuse a worker count or lockstep size below 1 (`TooSmall`), an unknown backend
-    (`UnknownBackend`) and a cluster address without the Ray backend (`AddressWithoutRay`)."""
+def check_workers(*, jobs: int, lockstep: int | None) -> None:
+    """Refuse a worker count or lockstep size below 1 (`TooSmall`)."""
     if jobs < 1:
         raise TooSmall("jobs", jobs)
     if lockstep is not None and lockstep < 1:
         raise TooSmall("lockstep", lockstep)
-    if backend not in BACKENDS:
-        raise UnknownBackend(backend, BACKENDS)
-    if address is not None and backend != "ray":
-        raise AddressWithoutRay()
 
 
 def default_command() -> str:
@@ -521,7 +509,7 @@ def run_sweep(
         The records of every run in ``plan.runs``, in order (new and pre-existing); a run that
         another process is still training has none yet and is left out.
     """
-    check_execution(jobs=jobs, lockstep=lockstep)
+    check_workers(jobs=jobs, lockstep=lockstep)
     if command is None:
         command = default_command()
     spec = registry.get(plan.algo)
@@ -559,29 +547,3 @@ def _drain(events: Any, relay: _Relay) -> None:
             relay.put(events.get_nowait())
         except queue.Empty:
             return
-
-
-def execute(
-    plan: SweepPlan,
-    *,
-    backend: Backend = "local",
-    address: str | None = None,
-    jobs: int = 1,
-    lockstep: int | None = None,
-    progress: Progress | None = None,
-    checkpoint_every: int = 25_000,
-) -> list[RunRecord]:
-    """Train ``plan`` on ``backend``: local processes (`run_sweep`) or Ray tasks
-    (`mjinspect.bench.ray.run_sweep_ray`, at ``address``). Returns all the sweep's records.
-
-    Raises:
-        BenchError: an unknown backend, an ``address`` without Ray, or what the backend raises.
-    """
-    check_execution(jobs=jobs, lockstep=lockstep, backend=backend, address=address)
-    if backend == "ray":
-        from mjinspect.bench.ray import run_sweep_ray
-
-        return run_sweep_ray(plan, address=address, lockstep=lockstep, progress=progress)
-    return run_sweep(
-        plan, jobs=jobs, lockstep=lockstep, progress=progress, checkpoint_every=checkpoint_every
-    )

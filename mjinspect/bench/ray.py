@@ -27,7 +27,7 @@ from mjinspect.bench.execute import (
     Chunk,
     Progress,
     budget_progress,
-    check_execution,
+    check_workers,
     default_command,
     make_chunks,
     recorded,
@@ -78,7 +78,7 @@ def run_sweep_ray(
             (`RayUnreachable`).
     """
     ray = _ray()
-    check_execution(jobs=1, lockstep=lockstep)
+    check_workers(jobs=1, lockstep=lockstep)
     if command is None:
         command = default_command()
     spec = registry.get(plan.algo)
