@@ -363,7 +363,7 @@ class Adam:
       ``r = √((1-β2^t)/(1-β2))``: five passes.
 
     Ten passes in all, against thirteen for the formula written out; the values are the same up to
-    float32 rounding (``tests/test_mlp.py`` checks them against the formula in float64).
+    float32 rounding (``tests/agents/test_mlp.py`` checks them against the formula in float64).
 
     ``step`` runs its passes block by block (``block`` elements at a time) rather than each over
     the whole vector: a [400, 300] network's parameters, gradients and moments are 520 KB each,

@@ -543,7 +543,7 @@ def discretization(
     """
     if not isinstance(env.action_space, Box) or not isinstance(env.observation_space, Box):
         raise ValueError("tabular agents need Box observation and action spaces")
-    if stats is None:
+    if stats is None:  # the rollout imports mujoco: only when it runs (no cycle either way)
         from mjinspect.introspect.rollout import rollout_stats
 
         stats = rollout_stats(env, steps=cfg.stats_steps, seed=cfg.stats_seed)
