@@ -1,5 +1,5 @@
 """The JSON Schemas of mjinspect's JSON, generated from the dataclasses that hold it: describe
-and diff reports (``mjinspect.introspect.report``, ``mjinspect.diff``), bench run records
+and diff reports (``mjinspect.introspect.report``, ``mjinspect.render.diff``), bench run records
 (``mjinspect.bench.record``) and audits of an env's documentation (``mjinspect.audit``).
 
 The shipped file ``mjinspect/schema/describe.schema.json`` is this module's output
@@ -145,7 +145,7 @@ def describe_schema() -> dict[str, Any]:
 
 def diff_schema() -> dict[str, Any]:
     """The JSON Schema (draft 2020-12) of ``mjinspect diff --format json``."""
-    from mjinspect.diff import DiffReport
+    from mjinspect.render.diff import DiffReport
 
     return _schema(DiffReport, "diff", "mjinspect diff report")
 

@@ -18,7 +18,7 @@ from make_obs_names import FIXTURE, current_names
 
 import mjinspect
 from mjinspect import api
-from mjinspect.compare import Status, align_rows
+from mjinspect.diff import Status, align_rows
 from mjinspect.introspect.report import EnvReport, ObsRow
 
 SAFE = re.compile(r"[A-Za-z0-9_:+\-]+(\.[A-Za-z0-9_:+\-]+)*(~\d+)?")

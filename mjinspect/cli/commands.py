@@ -273,18 +273,18 @@ def diff(
 
         from mjinspect.diff import diff as run_diff
         from mjinspect.introspect.kwargs import parse_kwargs
-        from mjinspect.render.markdown import render
-        from mjinspect.render.terminal import diff_renderables
+        from mjinspect.render.diff import diff_markdown, diff_renderables, diff_report
 
         check_output(output)
         prepare(None, imports, target_a, target_b)
-        report = run_diff(
+        compared = run_diff(
             target_a, target_b, kwargs_a=parse_kwargs(kw_a or []), kwargs_b=parse_kwargs(kw_b or [])
         )
+        report = diff_report(compared)
         emit_as(
             fmt,
             report,
-            markdown=lambda: render("diff.md.j2", d=report),
+            markdown=lambda: diff_markdown(report),
             rich=lambda console: console.print(Group(*diff_renderables(report))),
             output=output,
         )

@@ -375,7 +375,7 @@ def _generate(
     when ``write``, and for explicit ``targets`` always: the stored reports are the cache)."""
     import warnings
 
-    from mjinspect.compare import compare
+    from mjinspect.diff import compare
     from mjinspect.introspect.targets import import_installed_packages
     from mjinspect.render.images import ImageSettings
 

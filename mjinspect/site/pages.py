@@ -57,7 +57,6 @@ def pages(
     of the families' plans ``atlases`` (`mjinspect.site.store.StoredFamily`), reported or not,
     ``missing`` the families the site has no plan of, with why, and ``audits`` the stored
     documentation audits by task slug (`mjinspect.audit.stored.StoredAudit`)."""
-    from mjinspect.diff import diff_reports
     from mjinspect.site.atlas import family_rows
 
     by_family = {m.env_id: f for f in families for m in f.members}
@@ -112,15 +111,10 @@ def pages(
         )
     everything = {d.task.target: d for d in described} | dict(companions)
     for slug, fam in families_by_slug.items():
-        c = comparisons.get(fam.name)
-        d = None
-        if c is not None:  # what `mjinspect diff` says beyond the layout, terms and kwargs
-            d = diff_reports(everything[c.a_id].report, everything[c.b_id].report)
         out[f"{DOCS}/versions/{slug}.md"] = _render(
             "family.md.j2",
             family=fam,
-            c=c,
-            d=d,
+            c=comparisons.get(fam.name),
             reports={k: everything[k].report for k in everything},
             **common,
         )

@@ -1,17 +1,19 @@
-"""`mjinspect.compare`: two reports aligned by meaning — observation rows, reward terms, kwargs."""
+"""`mjinspect.diff.compare`: two reports aligned by meaning — observation rows, reward terms,
+kwargs, model parameters."""
 
 from __future__ import annotations
 
 import pytest
 
-from mjinspect.compare import (
+from mjinspect.diff import (
+    Comparison,
     Status,
     align_rows,
     compare,
     compare_kwargs,
     summarize_pairs,
 )
-from mjinspect.introspect.report import ObsRow
+from mjinspect.introspect.report import ObsRow, Target
 
 
 def _row(index: int, field: str | None, entity: str | None, component: str | None, **kw):
@@ -99,9 +101,9 @@ def test_compare_kwargs_by_repr():
 
 def test_status_count_refuses_a_status_that_does_not_exist():
     a = [_row(0, "qpos", "torso", "z")]
-    from mjinspect.compare import Comparison
-
-    c = Comparison("a", "b", 1, 1, 0, 0, (), align_rows(a, a), (), (), None, None, ())
+    pairs = align_rows(a, a)
+    ta, tb = Target("env", "a"), Target("env", "b")
+    c = Comparison(ta, tb, 1, 1, 0, 0, (), pairs, (), (), None, None, (), (), ())
     assert c.status_count("same") == 1 and c.status_count(Status.ADDED) == 0
     with pytest.raises(ValueError, match="only_a"):
         c.status_count("only_a")

@@ -1,4 +1,7 @@
-"""`mjinspect diff`: changes by meaning, empty for identical targets, documented JSON."""
+"""`mjinspect diff`: changes by meaning, empty for identical targets, documented JSON.
+
+`mjinspect.diff.diff` compares (data); `mjinspect.render.diff.diff_report` is the document the
+command prints, with each entry's transform in words."""
 
 from __future__ import annotations
 
@@ -8,21 +11,27 @@ import jsonschema
 from typer.testing import CliRunner
 
 from mjinspect.cli import app
-from mjinspect.diff import diff
+from mjinspect.diff import Status, diff
+from mjinspect.render.diff import DiffReport, diff_report
 from mjinspect.schema import diff_schema, shipped_schema
 
 runner = CliRunner()
 
 
+def report(target_a: str, target_b: str, **kwargs) -> DiffReport:
+    return diff_report(diff(target_a, target_b, **kwargs))
+
+
 def test_identical_targets_give_an_empty_diff_and_exit_0():
     result = runner.invoke(app, ["diff", "Hopper-v5", "Hopper-v5", "--exit-code"])
     assert result.exit_code == 0 and "No differences" in result.stdout
-    d = diff("Hopper-v5", "Hopper-v5")
-    assert d.identical and d.observation == () and d.changes == ()
+    c = diff("Hopper-v5", "Hopper-v5")
+    assert c.identical and c.observation == () and c.changes == ()
+    assert {p.status for p in c.pairs} == {Status.SAME} and len(c.pairs) == 11
 
 
 def test_ant_v4_to_v5_adds_the_clipped_contact_forces():
-    d = diff("Ant-v4", "Ant-v5")
+    d = report("Ant-v4", "Ant-v5")
     assert d.obs_size == (27, 105) and not d.identical
     added = [o for o in d.observation if o.status == "added"]
     assert len(added) == 78 and {o.field for o in added} == {"cfrc_ext"}
@@ -38,11 +47,15 @@ def test_ant_v4_to_v5_adds_the_clipped_contact_forces():
 
 
 def test_kwarg_moves_indices_old_to_new():
-    d = diff(
+    c = diff(
         "HalfCheetah-v5",
         "HalfCheetah-v5",
         kwargs_b={"exclude_current_positions_from_observation": False},
     )
+    moved = c.observation[1]
+    assert moved.status is Status.MOVED and moved.a is not None and moved.b is not None
+    assert (moved.a.entity, moved.a.index, moved.b.index) == ("rootz", 0, 1)
+    d = diff_report(c)
     assert d.obs_size == (17, 18)
     assert [(o.status, o.a_index, o.b_index, o.entity) for o in d.observation[:2]] == [
         ("added", None, 0, "rootx"),
@@ -52,7 +65,7 @@ def test_kwarg_moves_indices_old_to_new():
 
 
 def test_transform_and_parameter_changes(tmp_path):
-    d = diff(
+    d = report(
         "Ant-v5",
         "Ant-v5",
         kwargs_b={"contact_force_range": (-0.5, 2.0), "ctrl_cost_weight": 0.1, "frame_skip": 10},
@@ -73,7 +86,7 @@ def test_env_against_its_own_model_file():
     env = gym.make("Hopper-v5")
     path = env.unwrapped.fullpath
     env.close()
-    d = diff("Hopper-v5", path)
+    d = report("Hopper-v5", path)
     assert d.obs_size == (11, None)
     items = {(c.section, c.item, c.attribute) for c in d.changes}
     assert ("option", "options", "frame_skip") in items  # the file has no env around it

@@ -1,0 +1,155 @@
+"""Two observation layouts aligned by what each index reads.
+
+Observation rows are matched by what they read — ``(field, entity type, entity, component)`` —
+not by index: the two layouts are aligned as sequences of those keys (``difflib``'s longest
+matching blocks, no junk heuristic), so an inserted or dropped block shifts the indices after it
+without breaking the match. A matched pair whose transform, clip bounds, scale, subtrahend or unit
+differ is ``changed``; rows on one side only are ``removed`` (only in ``a``) or ``added`` (only in
+``b``). Unattributed rows never match anything. A pair read the same way at another index is
+``moved`` in `observation_changes`, the entries ``mjinspect diff`` lists.
+"""
+
+from __future__ import annotations
+
+import difflib
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from mjinspect.diff.status import Status
+from mjinspect.introspect.report import ObsRow
+
+
+@dataclass(frozen=True)
+class ObsPair:
+    """One observation index of either side, matched to the other side's when they read the same."""
+
+    status: Status  # same, changed, removed, added (moved: see `observation_changes`)
+    a: ObsRow | None
+    b: ObsRow | None
+
+
+@dataclass(frozen=True)
+class ObsBlock:
+    """A run of consecutive pairs with the same status and field (for a summary table).
+
+    ``a_start``/``a_stop`` (and ``b_*``) are index ranges ``[start, stop)`` into each side's
+    observation, None on the side where the rows do not exist.
+    """
+
+    status: Status
+    field: str | None
+    entity_type: str | None
+    entities: tuple[str, ...]  # distinct entities in the block, in order
+    a_start: int | None
+    a_stop: int | None
+    b_start: int | None
+    b_stop: int | None
+    transform_a: str | None
+    transform_b: str | None
+
+    @property
+    def length(self) -> int:
+        if self.a_start is not None and self.a_stop is not None:
+            return self.a_stop - self.a_start
+        return (self.b_stop or 0) - (self.b_start or 0)
+
+
+def row_key(row: ObsRow) -> tuple[Any, ...]:
+    """What an observation row reads; unattributed rows get a key that matches nothing else."""
+    if row.field is None:
+        return ("unattributed", id(row))
+    return (row.field, row.entity_type, row.entity, row.component)
+
+
+def _how(row: ObsRow) -> tuple[Any, ...]:
+    minus = None if row.minus is None else (row.minus.field, row.minus.entity)
+    return (row.transform, row.clip, row.scale, minus, row.unit)
+
+
+def align_rows(a: Sequence[ObsRow], b: Sequence[ObsRow]) -> tuple[ObsPair, ...]:
+    """Pair the rows of two observation layouts by what they read (see module docstring)."""
+    keys_a = [row_key(r) for r in a]
+    keys_b = [row_key(r) for r in b]
+    matcher = difflib.SequenceMatcher(a=keys_a, b=keys_b, autojunk=False)
+    pairs: list[ObsPair] = []
+    for tag, i0, i1, j0, j1 in matcher.get_opcodes():
+        if tag == "equal":
+            for ra, rb in zip(a[i0:i1], b[j0:j1], strict=True):
+                pairs.append(
+                    ObsPair(Status.SAME if _how(ra) == _how(rb) else Status.CHANGED, ra, rb)
+                )
+            continue
+        pairs.extend(ObsPair(Status.REMOVED, r, None) for r in a[i0:i1])
+        pairs.extend(ObsPair(Status.ADDED, None, r) for r in b[j0:j1])
+    return tuple(pairs)
+
+
+def observation_changes(pairs: Sequence[ObsPair]) -> tuple[ObsPair, ...]:
+    """The aligned ``pairs`` that are not one index read the same way on both sides: a pair
+    read the same way at another index is ``moved``; changed, removed and added pairs stay."""
+    out = []
+    for pair in pairs:
+        if pair.status is Status.SAME and pair.a is not None and pair.b is not None:
+            if pair.a.index == pair.b.index:
+                continue
+            pair = ObsPair(Status.MOVED, pair.a, pair.b)
+        out.append(pair)
+    return tuple(out)
+
+
+def _side(pair: ObsPair) -> ObsRow:
+    row = pair.a if pair.a is not None else pair.b
+    assert row is not None
+    return row
+
+
+def _signature(pair: ObsPair) -> tuple[Any, ...]:
+    row = _side(pair)
+    ta = pair.a.transform if pair.a is not None else None
+    tb = pair.b.transform if pair.b is not None else None
+    return (pair.status, row.field, row.entity_type, ta, tb)
+
+
+def _continues(group: Sequence[ObsPair], pair: ObsPair) -> bool:
+    """Whether ``pair`` extends the block ``group``: same signature, the next index on each side."""
+    last = group[-1]
+    if _signature(pair) != _signature(last):
+        return False
+    if pair.a is not None and last.a is not None and pair.a.index != last.a.index + 1:
+        return False
+    return not (pair.b is not None and last.b is not None and pair.b.index != last.b.index + 1)
+
+
+def _block(group: Sequence[ObsPair]) -> ObsBlock:
+    first = group[0]
+    row = _side(first)
+    a_idx = [p.a.index for p in group if p.a is not None]
+    b_idx = [p.b.index for p in group if p.b is not None]
+    entities = tuple(dict.fromkeys(_side(p).entity for p in group if _side(p).entity))
+    return ObsBlock(
+        status=first.status,
+        field=row.field,
+        entity_type=row.entity_type,
+        entities=entities,
+        a_start=a_idx[0] if a_idx else None,
+        a_stop=a_idx[-1] + 1 if a_idx else None,
+        b_start=b_idx[0] if b_idx else None,
+        b_stop=b_idx[-1] + 1 if b_idx else None,
+        transform_a=first.a.transform if first.a is not None else None,
+        transform_b=first.b.transform if first.b is not None else None,
+    )
+
+
+def summarize_pairs(pairs: Sequence[ObsPair]) -> tuple[ObsBlock, ...]:
+    """Group consecutive pairs of one status, field and transform into blocks."""
+    blocks: list[ObsBlock] = []
+    group: list[ObsPair] = []
+    for pair in pairs:
+        if group and not _continues(group, pair):
+            blocks.append(_block(group))
+            group = []
+        group.append(pair)
+    if group:
+        blocks.append(_block(group))
+    return tuple(blocks)
