@@ -107,10 +107,10 @@ def build(
     pictures: Annotated[
         bool, typer.Option("--pictures/--no-pictures", help="Render pictures, animations, GLB.")
     ] = True,
-    families: Annotated[
+    versions: Annotated[
         bool,
         typer.Option(
-            "--families/--no-families",
+            "--versions/--no-versions",
             help="Write the version pages (a task's older version against its newest: v4 vs "
             "v5), describing the older version too.",
         ),
@@ -156,7 +156,7 @@ def build(
         "results": results,
         "sweeps": sweeps,
         "pictures": pictures,
-        "families": families,
+        "versions": versions,
         "v4": v4,
         "jobs": jobs,
     }

@@ -1,6 +1,6 @@
 """Building the site (``build_site``) and checking a committed one (``check_site``).
 
-A build plans the pages (tasks, v4-vs-v5 families), finds each report and picture set in the
+A build plans the pages (tasks, v4-vs-v5 version pages), finds each report and picture set in the
 cache (`mjinspect.site.cache`) or has a worker make it (`mjinspect.site.jobs`), loads the run
 records (`mjinspect.site.benchmarks`), renders every text file (`mjinspect.site.pages`) and writes
 what changed. A check makes the same text in memory and compares it with the files on disk.
@@ -22,7 +22,7 @@ from typing import Any
 from mjinspect.audit.stored import read_audit, refresh_audits
 from mjinspect.errors import UserError
 from mjinspect.introspect.model import model_digest
-from mjinspect.introspect.versions import versions
+from mjinspect.introspect.versions import versions as installed_versions
 from mjinspect.render import fmt
 from mjinspect.site.benchmarks import load_benchmarks, sweep_asset
 from mjinspect.site.cache import (
@@ -50,10 +50,10 @@ from mjinspect.site.store import (
 )
 from mjinspect.site.tasks import (
     Described,
-    Family,
     FamilyId,
-    FamilyMember,
     Task,
+    VersionMember,
+    VersionPair,
     default_targets,
     family_of,
     safe_name,
@@ -159,7 +159,7 @@ class _Plan:
 
     tasks: list[Task]
     companions: list[Task]
-    families: list[Family]  # version pages (older vs newer of one task)
+    pairs: list[VersionPair]  # version pages (older vs newer of one task)
     atlases: list[StoredFamily] = field(default_factory=list)
     here: set[str] = field(default_factory=set)  # slugs described (and pictured) by this install
     missing: dict[str, str] = field(default_factory=dict)  # family → why the site has none
@@ -175,7 +175,7 @@ def _steps(max_episode_steps: int | None) -> int:
     return min(DESCRIBE_STEPS, 5 * int(max_episode_steps))
 
 
-def _explicit_plan(targets: Sequence[Any], *, families: bool) -> _Plan:
+def _explicit_plan(targets: Sequence[Any], *, versions: bool) -> _Plan:
     """Pages for ``targets`` (all described here), and the v4/v5 version pages of their ids."""
     import gymnasium as gym
 
@@ -189,7 +189,7 @@ def _explicit_plan(targets: Sequence[Any], *, families: bool) -> _Plan:
     for t in tasks:
         if t.kind == "env" and t.target in gym.registry:
             plan.steps[t.slug] = _steps(gym.spec(t.target).max_episode_steps)
-    if not families:
+    if not versions:
         return plan
     ids = {t.target for t in tasks if t.kind == "env"}
     names = dict.fromkeys(
@@ -212,9 +212,9 @@ def _explicit_plan(targets: Sequence[Any], *, families: bool) -> _Plan:
                     plan.steps[companion.slug] = _steps(gym.spec(env_id).max_episode_steps)
                 except UserError as exc:
                     error = str(exc)
-            members.append(FamilyMember(env_id, slug_of.get(env_id), error))
+            members.append(VersionMember(env_id, slug_of.get(env_id), error))
         if len(members) > 1:
-            plan.families.append(Family(name, safe_name(name), tuple(members)))
+            plan.pairs.append(VersionPair(name, safe_name(name), tuple(members)))
     return plan
 
 
@@ -257,7 +257,7 @@ def _describes_here(family: Any, stored: StoredFamily | None) -> str | None:
     return None
 
 
-def _atlas_plan(out: Path, *, families: bool, only: Sequence[str] | None, write: bool) -> _Plan:
+def _atlas_plan(out: Path, *, versions: bool, only: Sequence[str] | None, write: bool) -> _Plan:
     """Pages for every task of every family (`mjinspect.site.atlas`): described here where the
     family builds here (and ``write``), else read from its committed reports."""
     from mjinspect.catalog import env_catalog
@@ -296,7 +296,7 @@ def _atlas_plan(out: Path, *, families: bool, only: Sequence[str] | None, write:
             plan.steps[t.slug] = _steps(row.max_episode_steps if row is not None else None)
             if here:
                 plan.here.add(t.slug)
-            if not families or t.companion is None:
+            if not versions or t.companion is None:
                 continue
             companion = Task(
                 t.companion, safe_name(t.companion), safe_name(t.companion), "env", fam.name
@@ -307,13 +307,13 @@ def _atlas_plan(out: Path, *, families: bool, only: Sequence[str] | None, write:
             if here:
                 plan.here.add(companion.slug)
             name = (family_of(t.env_id) or FamilyId(t.env_id, 0)).name
-            plan.families.append(
-                Family(
+            plan.pairs.append(
+                VersionPair(
                     name,
                     safe_name(name),
                     (
-                        FamilyMember(t.companion, None, None),
-                        FamilyMember(t.env_id, t.slug, None),
+                        VersionMember(t.companion, None, None),
+                        VersionMember(t.env_id, t.slug, None),
                     ),
                 )
             )
@@ -330,7 +330,7 @@ def _family_versions(rows: Sequence[Any]) -> dict[str, str]:
     for row in rows[:1]:
         with contextlib.suppress(Exception):
             extra = package_versions(gym.spec(row.id))
-    return versions() | extra
+    return installed_versions() | extra
 
 
 def _task_keys(
@@ -361,7 +361,7 @@ def _generate(
     out: Path,
     results: Path,
     pictures: bool,
-    families: bool,
+    versions: bool,
     v4: bool,
     jobs: int | None,
     progress: Progress | None,
@@ -382,11 +382,11 @@ def _generate(
     import_installed_packages()  # the ecosystem's ids (gymnasium_robotics, shimmy, metaworld)
     settings = ImageSettings()
     if targets:
-        plan = _explicit_plan(list(targets), families=families)
+        plan = _explicit_plan(list(targets), versions=versions)
     elif v4:
-        plan = _explicit_plan(default_targets(v4=True), families=families)
+        plan = _explicit_plan(default_targets(v4=True), versions=versions)
     else:
-        plan = _atlas_plan(out, families=families, only=only, write=write)
+        plan = _atlas_plan(out, versions=versions, only=only, write=write)
     if steps is not None:
         plan.steps = {t.slug: steps for t in [*plan.tasks, *plan.companions]}
     store = write or bool(targets) or v4
@@ -534,7 +534,7 @@ def _generate(
     companions = {c.target: described_of(c, False) for c in plan.companions}
     reports = {d.task.target: d for d in described} | companions
     comparisons = {}
-    for fam in plan.families:
+    for fam in plan.pairs:
         ok = [m.env_id for m in fam.members if m.error is None]
         if len(ok) == 2 and all(reports.get(i) is not None and reports[i].report for i in ok):
             a, b = reports[ok[0]], reports[ok[1]]
@@ -551,7 +551,7 @@ def _generate(
     texts = pages(
         good,
         {k: v for k, v in companions.items() if v.report is not None},
-        [f for f in plan.families if f.name in comparisons or not plan.atlases],
+        [f for f in plan.pairs if f.name in comparisons or not plan.atlases],
         comparisons,
         bench,
         settings=settings,
@@ -583,7 +583,7 @@ def build_site(
     out: str | os.PathLike[str] = "site",
     results: str | os.PathLike[str] = "results",
     pictures: bool = True,
-    families: bool = True,
+    versions: bool = True,
     v4: bool = False,
     jobs: int | None = None,
     progress: Progress | None = None,
@@ -603,7 +603,7 @@ def build_site(
         out: the project directory.
         results: the run-records directory (a missing one means no runs yet).
         pictures: render pictures, animations and GLB files (False: pages say they were not).
-        families: write the version pages (an older version against the newest, v4 vs v5),
+        versions: write the version pages (an older version against the newest, v4 vs v5),
             describing the older version too.
         v4: add the v4 ids to the default targets.
         jobs: worker processes for describing and rendering (default: the usable cores).
@@ -628,7 +628,7 @@ def build_site(
         out=root,
         results=Path(results),
         pictures=pictures,
-        families=families,
+        versions=versions,
         v4=v4,
         jobs=jobs,
         progress=progress,
@@ -701,7 +701,7 @@ def check_site(
     out: str | os.PathLike[str] = "site",
     results: str | os.PathLike[str] = "results",
     pictures: bool = True,
-    families: bool = True,
+    versions: bool = True,
     v4: bool = False,
     jobs: int | None = None,
     progress: Progress | None = None,
@@ -718,7 +718,7 @@ def check_site(
         out=root,
         results=Path(results),
         pictures=pictures,
-        families=families,
+        versions=versions,
         v4=v4,
         jobs=jobs,
         progress=progress,
@@ -745,4 +745,6 @@ def check_site(
         built_with = json.loads((root / MANIFEST).read_text(encoding="utf-8")).get("versions")
     except (OSError, ValueError, AttributeError):
         built_with = None
-    return CheckResult(root, tuple(stale), tuple(missing), tuple(extra), built_with, versions())
+    return CheckResult(
+        root, tuple(stale), tuple(missing), tuple(extra), built_with, installed_versions()
+    )

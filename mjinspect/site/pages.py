@@ -20,7 +20,7 @@ from mjinspect.site.cli_reference import cli_page
 from mjinspect.site.faq import faq
 from mjinspect.site.overview import overview
 from mjinspect.site.paper import paper, paper_rows
-from mjinspect.site.tasks import Described, Family
+from mjinspect.site.tasks import Described, VersionPair
 
 DOCS = "docs"
 BUILD_DIR = "_build"
@@ -38,7 +38,7 @@ def _render(name: str, **context: Any) -> str:
 def pages(
     described: Sequence[Described],
     companions: Mapping[str, Described],
-    families: Sequence[Family],
+    pairs: Sequence[VersionPair],
     comparisons: Mapping[str, Any],
     bench: Benchmarks,
     *,
@@ -59,8 +59,7 @@ def pages(
     documentation audits by task slug (`mjinspect.audit.stored.StoredAudit`)."""
     from mjinspect.site.atlas import family_rows
 
-    by_family = {m.env_id: f for f in families for m in f.members}
-    families_by_slug = {f.slug: f for f in families}
+    pair_of = {m.env_id: p for p in pairs for m in p.members}
     source = paper()
     tabular, ddpg = paper_rows(bench, source)
     described_by_slug = {d.task.slug: d for d in (all_described or described)}
@@ -78,7 +77,7 @@ def pages(
         },
         "versions": versions(),
         "tasks": [d.task for d in described],
-        "families": families,
+        "version_pairs": pairs,
         "bench": bench,
         "ref": reference_facts(bench, described, sweeps, results),
     }
@@ -88,7 +87,6 @@ def pages(
     out[f"{DOCS}/index.md"] = _render("index.md.j2", described=described, **common)
     page_of_family = {f.name: f for f in family_pages}
     for d in described:
-        fam = by_family.get(d.task.target)
         out[f"{DOCS}/tasks/{d.task.slug}.md"] = _render(
             "task.md.j2",
             r=d.report,
@@ -96,7 +94,7 @@ def pages(
             pictures=d.pictures,
             pictures_error=d.pictures_error,
             layout_error=d.layout_error,
-            family=fam,
+            pair=pair_of.get(d.task.target),
             atlas=page_of_family.get(d.task.family),
             bench_task=bench.tasks.get(d.task.target),
             use_in_code="../use-in-code.md",
@@ -105,16 +103,16 @@ def pages(
         )
     for fp in family_pages:
         out[f"{DOCS}/families/{fp.name}/index.md"] = _render("family_index.md.j2", f=fp, **common)
-    if families:
+    if pairs:
         out[f"{DOCS}/versions/index.md"] = _render(
-            "families.md.j2", comparisons=comparisons, **common
+            "versions.md.j2", comparisons=comparisons, **common
         )
     everything = {d.task.target: d for d in described} | dict(companions)
-    for slug, fam in families_by_slug.items():
-        out[f"{DOCS}/versions/{slug}.md"] = _render(
-            "family.md.j2",
-            family=fam,
-            c=comparisons.get(fam.name),
+    for pair in {p.slug: p for p in pairs}.values():
+        out[f"{DOCS}/versions/{pair.slug}.md"] = _render(
+            "version.md.j2",
+            pair=pair,
+            c=comparisons.get(pair.name),
             reports={k: everything[k].report for k in everything},
             **common,
         )

@@ -1,4 +1,5 @@
-"""What the site has pages for: tasks (a target and its page name), described tasks, families.
+"""What the site has pages for: tasks (a target and its page name), described tasks, version
+pairs (a task's older version against its newest, v4 vs v5).
 
 Plain data; `mjinspect.site.build` fills it in.
 """
@@ -57,8 +58,8 @@ class Described:
 
 
 @dataclass(frozen=True)
-class FamilyMember:
-    """One version of a task family."""
+class VersionMember:
+    """One version of a task on its version page."""
 
     env_id: str
     slug: str | None  # its task page, if the site has one
@@ -66,12 +67,13 @@ class FamilyMember:
 
 
 @dataclass(frozen=True)
-class Family:
-    """A task family (``Ant``) and its v4/v5 members."""
+class VersionPair:
+    """A version page: a task (``Ant``) and its v4/v5 members (not an env family of
+    ``families.toml``: `mjinspect.introspect.families.Family`)."""
 
     name: str
     slug: str
-    members: tuple[FamilyMember, ...]
+    members: tuple[VersionMember, ...]
 
 
 class FamilyId(NamedTuple):

@@ -312,7 +312,7 @@ def test_site_build_without_the_site_extra_names_the_extra(tmp_path, monkeypatch
     monkeypatch.setitem(sys.modules, module, None)
     for name in [m for m in sys.modules if m.startswith("mjinspect.render.")]:
         monkeypatch.delitem(sys.modules, name)  # imported again, as in a fresh process
-    args = ["site", "build", "--envs", "InvertedPendulum-v5", "--no-families", "--jobs", "1"]
+    args = ["site", "build", "--envs", "InvertedPendulum-v5", "--no-versions", "--jobs", "1"]
     line = one_error_line(run(*args, "--out", str(tmp_path / "s"), "--results", str(tmp_path)))
     assert f"{module} is not installed" in line
     assert 'pip install "mjinspect[site]"' in line and "--no-pictures" in line

@@ -415,7 +415,7 @@ def test_check_notices_new_run_records(built, tmp_path):
 def test_removed_target_pages_are_deleted(built, tmp_path):
     copy = tmp_path / "site"
     shutil.copytree(built["out"], copy)
-    result = site.build_site([ENV], out=copy, results=built["results"], families=False)
+    result = site.build_site([ENV], out=copy, results=built["results"], versions=False)
     evil_page = f"docs/tasks/{site.task_for(str(built['evil'])).slug}.md"
     assert evil_page in result.removed and not (copy / evil_page).exists()
     assert "docs/versions/InvertedPendulum.md" in result.removed
@@ -559,7 +559,7 @@ def test_a_best_point_before_the_first_update_is_marked_as_the_untrained_actor(t
                                        "eval_episodes": 1})  # fmt: skip
     bench.run_sweep(plan, command="test")
     out = tmp_path / "site"
-    site.build_site([ENV], out=out, results=results, pictures=False, families=False)
+    site.build_site([ENV], out=out, results=results, pictures=False, versions=False)
     page = (out / "docs" / "tasks" / f"{ENV}.md").read_text()
     published = page.split("### Next to published numbers", 1)[1]
     row = next(line for line in published.splitlines() if "mjinspect (recorded here)" in line)
@@ -572,7 +572,7 @@ def test_a_best_point_before_the_first_update_is_marked_as_the_untrained_actor(t
                                        "hidden": (8, 8), "eval_interval": 100,
                                        "eval_episodes": 1})  # fmt: skip
     bench.run_sweep(plan, command="test")
-    site.build_site([ENV], out=out, results=trained, pictures=False, families=False)
+    site.build_site([ENV], out=out, results=trained, pictures=False, versions=False)
     page = (out / "docs" / "tasks" / f"{ENV}.md").read_text()
     row = next(line for line in page.splitlines() if "mjinspect (recorded here) | ddpg" in line)
     assert row.endswith("| no | - |") and "says nothing about learning" not in page
@@ -580,7 +580,7 @@ def test_a_best_point_before_the_first_update_is_marked_as_the_untrained_actor(t
 
 def test_pages_without_runs_say_so(tmp_path):
     out = tmp_path / "site"
-    site.build_site([ENV], out=out, results=tmp_path / "no-results", pictures=False, families=False)
+    site.build_site([ENV], out=out, results=tmp_path / "no-results", pictures=False, versions=False)
     docs = out / "docs"
     assert "No recorded runs yet" in (docs / "benchmarks.md").read_text()
     assert (
@@ -704,7 +704,7 @@ def test_a_layout_that_fails_verification_is_left_out_and_said(tmp_path, monkeyp
 
     monkeypatch.setattr(observation, "observation_report", refuse)
     out = tmp_path / "site"
-    site.build_site([ENV], out=out, results=tmp_path, pictures=False, families=False, jobs=1)
+    site.build_site([ENV], out=out, results=tmp_path, pictures=False, versions=False, jobs=1)
     page = (out / "docs" / "tasks" / "InvertedPendulum-v5.md").read_text()
     assert '!!! failure "No observation layout"' in page
     assert "index 3 rebuilt with error 0.5" in page
@@ -720,7 +720,7 @@ def test_a_rendering_failure_is_one_line(tmp_path, monkeypatch):
 
     monkeypatch.setattr(images, "render_stills", broken)
     with pytest.raises(site.RenderError, match="--no-pictures") as err:
-        site.build_site([ENV], out=tmp_path / "site", results=tmp_path, families=False, jobs=1)
+        site.build_site([ENV], out=tmp_path / "site", results=tmp_path, versions=False, jobs=1)
     assert "gladLoadGL error" in str(err.value) and "\n" not in str(err.value)
 
 

@@ -234,23 +234,23 @@ def test_cli_names_an_unknown_family(tmp_path):
 
 def test_the_stored_report_is_the_cache(tmp_path):
     out = tmp_path / "site"
-    first = site.build_site([ENV], out=out, results=tmp_path, pictures=False, families=False)
+    first = site.build_site([ENV], out=out, results=tmp_path, pictures=False, versions=False)
     assert first.described == 1
     stored = out / "reports" / "gymnasium" / f"{ENV}.json"
     assert stored.is_file() and json.loads(stored.read_text())["target"]["id"] == ENV
-    again = site.build_site([ENV], out=out, results=tmp_path, pictures=False, families=False)
+    again = site.build_site([ENV], out=out, results=tmp_path, pictures=False, versions=False)
     assert again.described == 0
     # a meta whose key is not this code's and these versions' is described again
     meta = out / "reports" / "gymnasium" / f"{ENV}.site.json"
     data = json.loads(meta.read_text())
     meta.write_text(json.dumps({**data, "key": "stale"}))
     assert (
-        site.build_site([ENV], out=out, results=tmp_path, pictures=False, families=False).described
+        site.build_site([ENV], out=out, results=tmp_path, pictures=False, versions=False).described
         == 1
     )
     shutil.rmtree(out / "reports")
     assert (
-        site.build_site([ENV], out=out, results=tmp_path, pictures=False, families=False).described
+        site.build_site([ENV], out=out, results=tmp_path, pictures=False, versions=False).described
         == 1
     )
 

@@ -100,7 +100,7 @@ def served(tmp_path_factory) -> Iterator[tuple[str, Path]]:
                             overrides={"stats_steps": 300, "eval_episodes": 1},
                             results_dir=results)  # fmt: skip
     bench.run_sweep(plan, command="test")
-    site.build_site([ENV, str(evil)], out=out, results=results, families=False)
+    site.build_site([ENV, str(evil)], out=out, results=results, versions=False)
     with _serve(mkdocs_html(out, root / "html")) as url:
         yield url, evil
 
@@ -330,7 +330,7 @@ def search_sites(tmp_path_factory) -> Iterator[dict[str, str]]:
     out = root / "site"
     # one job: a spawned worker would not see the ids gymnasium_robotics registers
     site.build_site([ENV, MAZE, str(colon)], out=out, results=root / "results", pictures=False,
-                    families=False, jobs=1)  # fmt: skip
+                    versions=False, jobs=1)  # fmt: skip
     built = {"mkdocs": root / "html"}
     result = subprocess.run(
         [sys.executable, "-m", "mkdocs", "build", "--strict", "-q", "-f", str(out / "mkdocs.yml")]

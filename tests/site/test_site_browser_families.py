@@ -66,7 +66,7 @@ def family_site(tmp_path_factory):
     targets = [env_id if not kwargs else (env_id, kwargs) for env_id, kwargs in FIRST.values()]
     root = tmp_path_factory.mktemp("families")
     out = root / "site"
-    site.build_site(targets, out=out, results=root / "none", families=False, steps=200)
+    site.build_site(targets, out=out, results=root / "none", versions=False, steps=200)
     with _serve(mkdocs_html(out, root / "html")) as url:
         yield url, out, dict(FIRST)
 
