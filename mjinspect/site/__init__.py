@@ -43,26 +43,25 @@ meta holds each picture set's inputs hash, so a change in what a picture would s
 text.
 
 **Modules.** `atlas` (which ids get a page), `store` (the committed reports), `tasks` (page
-names), `cache` (keys), `jobs` (describing and rendering in worker processes), `pictures`,
-`benchmarks` (the run records' tables and the reference benchmark's facts), `paper`, `faq`,
-`cli_reference` (the command-line page), `pages` (every text file, through jinja2) and `build`
-(``build_site``, ``check_site``).
+names, version pairs), `plan` (what a build covers), `cache` (keys), `jobs` (describing and
+rendering in worker processes), `pictures`, `benchmarks` (the run records' tables and the
+reference benchmark's facts), `paper`, `faq`, `cli_reference` (the command-line page), `pages`
+(every text file, through jinja2), `generate` (the build's steps, from the plan to the manifest)
+and `build` (``build_site``, ``check_site``).
 """
 
 from mjinspect.site.benchmarks import CommandRow, RecordEntry, command_rows, load_benchmarks
 from mjinspect.site.build import (
-    DESCRIBE_SEED,
-    DESCRIBE_STEPS,
     SWEEPS,
     BuildResult,
     CheckResult,
-    Progress,
     build_site,
     busy_note,
     check_site,
     mask_measured,
 )
 from mjinspect.site.jobs import RenderError
+from mjinspect.site.plan import DESCRIBE_SEED, DESCRIBE_STEPS, Progress
 from mjinspect.site.tasks import Described, Task, default_targets, family_of, task_for
 
 __all__ = [

@@ -9,10 +9,13 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING
 
 from mjinspect.introspect.report import Joint
 from mjinspect.site.tasks import Described, Task
+
+if TYPE_CHECKING:
+    from mjinspect.diff import Comparison
 
 
 @dataclass(frozen=True)
@@ -84,8 +87,8 @@ class Faq:
     sizes: tuple[SizeRow, ...]
 
 
-def faq(described: Sequence[Described], comparisons: Mapping[str, Any]) -> Faq:
-    """The FAQ's data from the described tasks and the v4-vs-v5 comparisons (family → compare)."""
+def faq(described: Sequence[Described], comparisons: Mapping[str, Comparison]) -> Faq:
+    """The FAQ's data from the described tasks and the v4-vs-v5 comparisons (by version page)."""
     dead, order, gear = [], [], []
     cfrc = joint = None
     for d in described:

@@ -1,16 +1,17 @@
-"""Every text file of the site — mkdocs.yml, the task, family, benchmark, paper, FAQ, about and
-documentation-audit pages, the manifest — rendered from the data of the other ``mjinspect.site``
-modules through the one jinja2 environment of `mjinspect.render.markdown` (templates under
-``templates/site/``).
+"""Every text file of the site — mkdocs.yml, the task, family, version, benchmark, paper, FAQ,
+about and documentation-audit pages, the manifest — rendered from a `SiteContent` (the data of the
+other ``mjinspect.site`` modules) through the one jinja2 environment of `mjinspect.render.markdown`
+(templates under ``templates/site/``).
 """
 
 from __future__ import annotations
 
 import json
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from mjinspect.introspect.versions import versions
 from mjinspect.render.audit import overview_view, task_view
@@ -22,11 +23,46 @@ from mjinspect.site.overview import overview
 from mjinspect.site.paper import paper, paper_rows
 from mjinspect.site.tasks import Described, VersionPair
 
+if TYPE_CHECKING:
+    from mjinspect.audit.stored import StoredAudit
+    from mjinspect.diff import Comparison
+    from mjinspect.render.images import ImageSettings
+    from mjinspect.site.atlas import FamilyPage
+    from mjinspect.site.store import StoredFamily
+
 DOCS = "docs"
 BUILD_DIR = "_build"
 TEMPLATES = "site"
 MANIFEST = "manifest.json"
 SITE_NAME = "mjinspect: MuJoCo tasks, exactly"
+DESCRIPTION = (
+    "Every MuJoCo task described from the live model and env: body tree, joints, actuators, "
+    "observation/action/reward layouts (verified), pictures, 3D views, benchmarks."
+)
+
+
+@dataclass(frozen=True)
+class SiteContent:
+    """What every text file is rendered from.
+
+    ``described`` are the tasks with a report (each gets a page), ``all_described`` every task
+    of the families' plans ``atlases``, reported or not (default ``described``), ``missing`` the
+    families the site has no plan of, with why, and ``audits`` the stored documentation audits
+    by task slug."""
+
+    described: Sequence[Described]
+    companions: Mapping[str, Described]  # env id → an older version described for its page
+    pairs: Sequence[VersionPair]  # the version pages
+    comparisons: Mapping[str, Comparison]  # version page name → the comparison of its pair
+    bench: Benchmarks
+    settings: ImageSettings
+    pictures: bool  # pictures were rendered (False: the pages say they were not)
+    results: Path  # the run-records directory, as given
+    sweeps: Path | None = None
+    atlases: Sequence[StoredFamily] = ()
+    all_described: Sequence[Described] | None = None
+    missing: Mapping[str, str] = field(default_factory=dict)
+    audits: Mapping[str, StoredAudit | None] = field(default_factory=dict)
 
 
 def _render(name: str, **context: Any) -> str:
@@ -35,58 +71,54 @@ def _render(name: str, **context: Any) -> str:
     return render(f"{TEMPLATES}/{name}", **context)
 
 
-def pages(
-    described: Sequence[Described],
-    companions: Mapping[str, Described],
-    pairs: Sequence[VersionPair],
-    comparisons: Mapping[str, Any],
-    bench: Benchmarks,
-    *,
-    settings: Any,
-    pictures: bool,
-    results: Path,
-    sweeps: Path | None = None,
-    atlases: Sequence[Any] = (),
-    all_described: Sequence[Described] | None = None,
-    missing: Mapping[str, str] | None = None,
-    audits: Mapping[str, Any] | None = None,
-) -> dict[str, str]:
-    """Every text file of the project, by path relative to the project directory.
-
-    ``described`` are the tasks with a report (each gets a page), ``all_described`` every task
-    of the families' plans ``atlases`` (`mjinspect.site.store.StoredFamily`), reported or not,
-    ``missing`` the families the site has no plan of, with why, and ``audits`` the stored
-    documentation audits by task slug (`mjinspect.audit.stored.StoredAudit`)."""
-    from mjinspect.site.atlas import family_rows
-
-    pair_of = {m.env_id: p for p in pairs for m in p.members}
-    source = paper()
-    tabular, ddpg = paper_rows(bench, source)
-    described_by_slug = {d.task.slug: d for d in (all_described or described)}
-    family_pages = [family_rows(stored, described_by_slug) for stored in atlases]
-    common = {
-        "family_pages": family_pages,
-        "family_titles": {fp.name: fp.title for fp in family_pages},
-        "missing_families": dict(missing or {}),
-        "site": {
-            "name": SITE_NAME,
-            "description": "Every MuJoCo task described from the live model and env: body tree, "
-            "joints, actuators, observation/action/reward layouts (verified), pictures, 3D views, "
-            "benchmarks.",
-            "site_dir": BUILD_DIR,
-        },
-        "versions": versions(),
-        "tasks": [d.task for d in described],
-        "version_pairs": pairs,
-        "bench": bench,
-        "ref": reference_facts(bench, described, sweeps, results),
-    }
+def pages(content: SiteContent) -> dict[str, str]:
+    """Every text file of the project, by path relative to the project directory."""
+    family_pages = _family_pages(content)
+    common = _common(content, family_pages)
     out: dict[str, str] = {}
     out["mkdocs.yml"] = _render("mkdocs.yml.j2", **common)
     out[".gitignore"] = _render("gitignore.j2")
-    out[f"{DOCS}/index.md"] = _render("index.md.j2", described=described, **common)
+    out[f"{DOCS}/index.md"] = _render("index.md.j2", described=content.described, **common)
+    out |= _task_pages(content, family_pages, common)
+    for fp in family_pages:
+        out[f"{DOCS}/families/{fp.name}/index.md"] = _render("family_index.md.j2", f=fp, **common)
+    out |= _version_pages(content, common)
+    out |= _record_pages(content, common)
+    out |= _reading_pages(content, common)
+    return out
+
+
+def _family_pages(content: SiteContent) -> list[FamilyPage]:
+    """The index page of each family's plan, with the tasks it describes."""
+    from mjinspect.site.atlas import family_rows
+
+    by_slug = {d.task.slug: d for d in (content.all_described or content.described)}
+    return [family_rows(stored, by_slug) for stored in content.atlases]
+
+
+def _common(content: SiteContent, family_pages: Sequence[FamilyPage]) -> dict[str, Any]:
+    """The context every page template is given."""
+    return {
+        "family_pages": family_pages,
+        "family_titles": {fp.name: fp.title for fp in family_pages},
+        "missing_families": dict(content.missing),
+        "site": {"name": SITE_NAME, "description": DESCRIPTION, "site_dir": BUILD_DIR},
+        "versions": versions(),
+        "tasks": [d.task for d in content.described],
+        "version_pairs": content.pairs,
+        "bench": content.bench,
+        "ref": reference_facts(content.bench, content.described, content.sweeps, content.results),
+    }
+
+
+def _task_pages(
+    content: SiteContent, family_pages: Sequence[FamilyPage], common: Mapping[str, Any]
+) -> dict[str, str]:
+    """One page per described task."""
+    pair_of = {m.env_id: p for p in content.pairs for m in p.members}
     page_of_family = {f.name: f for f in family_pages}
-    for d in described:
+    out = {}
+    for d in content.described:
         out[f"{DOCS}/tasks/{d.task.slug}.md"] = _render(
             "task.md.j2",
             r=d.report,
@@ -96,55 +128,79 @@ def pages(
             layout_error=d.layout_error,
             pair=pair_of.get(d.task.target),
             atlas=page_of_family.get(d.task.family),
-            bench_task=bench.tasks.get(d.task.target),
+            bench_task=content.bench.tasks.get(d.task.target),
             use_in_code="../use-in-code.md",
-            audit=task_view((audits or {}).get(d.task.slug)),
+            audit=task_view(content.audits.get(d.task.slug)),
             **common,
         )
-    for fp in family_pages:
-        out[f"{DOCS}/families/{fp.name}/index.md"] = _render("family_index.md.j2", f=fp, **common)
-    if pairs:
+    return out
+
+
+def _version_pages(content: SiteContent, common: Mapping[str, Any]) -> dict[str, str]:
+    """The version pages' index and one page per version pair (v4 vs v5)."""
+    out = {}
+    if content.pairs:
         out[f"{DOCS}/versions/index.md"] = _render(
-            "versions.md.j2", comparisons=comparisons, **common
+            "versions.md.j2", comparisons=content.comparisons, **common
         )
-    everything = {d.task.target: d for d in described} | dict(companions)
-    for pair in {p.slug: p for p in pairs}.values():
+    everything = {d.task.target: d for d in content.described} | dict(content.companions)
+    reports = {k: everything[k].report for k in everything}
+    for pair in {p.slug: p for p in content.pairs}.values():
         out[f"{DOCS}/versions/{pair.slug}.md"] = _render(
             "version.md.j2",
             pair=pair,
-            c=comparisons.get(pair.name),
-            reports={k: everything[k].report for k in everything},
+            c=content.comparisons.get(pair.name),
+            reports=reports,
             **common,
         )
-    out[f"{DOCS}/benchmarks.md"] = _render(
-        "benchmarks.md.j2", results=str(results), described=described, **common
-    )
-    out[f"{DOCS}/records.md"] = _render("records.md.j2", results=str(results), **common)
+    return out
+
+
+def _record_pages(content: SiteContent, common: Mapping[str, Any]) -> dict[str, str]:
+    """The benchmark and run-record pages, and the paper's findings judged."""
+    results = str(content.results)
+    described = content.described
+    source = paper()
+    tabular, ddpg = paper_rows(content.bench, source)
     cheetah = next((d for d in described if d.task.target == "HalfCheetah-v5"), None)
-    out[f"{DOCS}/paper.md"] = _render(
-        "paper.md.j2",
-        cheetah=None if cheetah is None else {"report": cheetah.report, "slug": cheetah.task.slug},
-        tabular=tabular,
-        ddpg=ddpg,
-        judged=judge_paper(bench, source),
-        title=source.title,
-        **common,
-    )
-    out[f"{DOCS}/faq.md"] = _render("faq.md.j2", faq=faq(described, comparisons), **common)
+    return {
+        f"{DOCS}/benchmarks.md": _render(
+            "benchmarks.md.j2", results=results, described=described, **common
+        ),
+        f"{DOCS}/records.md": _render("records.md.j2", results=results, **common),
+        f"{DOCS}/paper.md": _render(
+            "paper.md.j2",
+            cheetah=None
+            if cheetah is None
+            else {"report": cheetah.report, "slug": cheetah.task.slug},
+            tabular=tabular,
+            ddpg=ddpg,
+            judged=judge_paper(content.bench, source),
+            title=source.title,
+            **common,
+        ),
+    }
+
+
+def _reading_pages(content: SiteContent, common: Mapping[str, Any]) -> dict[str, str]:
+    """The FAQ, the usage pages, the overview, the documentation audit and the about page."""
+    described = content.described
+    out = {}
+    out[f"{DOCS}/faq.md"] = _render("faq.md.j2", faq=faq(described, content.comparisons), **common)
     out[f"{DOCS}/use-in-code.md"] = _render("use_in_code.md.j2", **common)
     out[f"{DOCS}/api.md"] = _render("api.md.j2", **common)
     out[f"{DOCS}/cli.md"] = cli_page()
     titled = {d.task.slug: common["family_titles"].get(d.task.family) for d in described}
     ov = overview(described, family_of={k: v for k, v in titled.items() if v} or None)
     out[f"{DOCS}/overview.md"] = _render("overview.md.j2", ov=ov, **common)
-    au = overview_view([(d.task, (audits or {}).get(d.task.slug)) for d in described])
+    au = overview_view([(d.task, content.audits.get(d.task.slug)) for d in described])
     out[f"{DOCS}/audit.md"] = _render("audit.md.j2", au=au, **common)
     out[f"{DOCS}/about.md"] = _render(
         "about.md.j2",
-        settings=settings,
-        pictures=pictures,
+        settings=content.settings,
+        pictures=content.pictures,
         described=described,
-        results=str(results),
+        results=str(content.results),
         **common,
     )
     return out

@@ -1,7 +1,7 @@
 """What the site has pages for: tasks (a target and its page name), described tasks, version
 pairs (a task's older version against its newest, v4 vs v5).
 
-Plain data; `mjinspect.site.build` fills it in.
+Plain data; `mjinspect.site.plan` fills it in.
 """
 
 from __future__ import annotations
