@@ -2,9 +2,9 @@
 
 The documentation is the env class's docstring — the text Gymnasium's and Gymnasium-Robotics'
 documentation pages are generated from (`mjinspect.audit.docstring` reads it); the truth is the
-env's `EnvReport` (`mjinspect.audit.compare` holds one against the other). A class without a
-docstring of its own (Gymnasium's v4 classes) is audited against the newest registered version
-of the same name that has one, and the report says so.
+env's `EnvReport` (`mjinspect.audit.check.check_claims` holds one against the other). A class
+without a docstring of its own (Gymnasium's v4 classes) is audited against the newest registered
+version of the same name that has one, and the report says so.
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ from collections import Counter
 from dataclasses import dataclass
 from typing import Any
 
-from mjinspect.audit.compare import compare
+from mjinspect.audit.check import check_claims
 from mjinspect.audit.docstring import read_doc
 from mjinspect.audit.result import (
     AuditReport,
@@ -158,7 +158,7 @@ def audit_report(report: EnvReport, docs: Documentation) -> AuditReport:
     if docs.doc is None:
         return AuditReport(target, kwargs, AuditStatus.NO_DOCSTRING, None, docs.note, None)
     parsed = read_doc(docs.doc)
-    found = compare(report, parsed, docs.doc, defaults=docs.defaults, version=docs.version)
+    found = check_claims(report, parsed, docs.doc, defaults=docs.defaults, version=docs.version)
     status = AuditStatus.AUDITED
     note = docs.note
     if not found.checked:

@@ -4,7 +4,7 @@ documentation pages are generated from.
 Those docstrings are Markdown (MyST): ``## Section`` headings, pipe tables (``| Num | … |``) and
 prose. This module splits one into sections, tables and sentences, each with its line in the
 docstring (1-based lines of ``cls.__doc__``), and reads what a table cell claims (an index, a
-name, a unit, a default value). It judges nothing: `mjinspect.audit.compare` holds the claims
+name, a unit, a default value). It judges nothing: `mjinspect.audit.check` holds the claims
 against a report. A cell it cannot read is returned as unreadable, never guessed.
 """
 

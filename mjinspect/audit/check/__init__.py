@@ -1,0 +1,104 @@
+"""Holding an env's documentation (`mjinspect.audit.docstring`) against its report, claim by
+claim (`check_claims`): sizes, table rows (index, name, function, unit, quantity, clip, joint
+type), the parts listed in prose (element counts, component order, clipping:
+`mjinspect.audit.check.observation`), action rows (name, range, unit:
+`mjinspect.audit.check.action`), ``info`` keys and constructor defaults
+(`mjinspect.audit.check.interface`).
+
+Every truth comes from the `EnvReport` (and, for defaults, from the constructor's signature the
+caller passes in); a claim whose truth the report does not know is listed as not judged.
+"""
+
+from __future__ import annotations
+
+from collections import defaultdict
+from collections.abc import Mapping
+from typing import Any
+
+from mjinspect.audit import docstring as ds
+from mjinspect.audit.check.action import check_action
+from mjinspect.audit.check.common import Checked
+from mjinspect.audit.check.interface import check_arguments, check_info
+from mjinspect.audit.check.observation import check_observation
+from mjinspect.audit.result import Finding, TableSummary
+from mjinspect.introspect.report import EnvReport
+
+__all__ = ["Checked", "check_claims"]
+
+
+def _kind_of(table: ds.Table) -> str:
+    low = [h.strip().lower() for h in table.header]
+    if low and low[0] == "num" and "observation" in low:
+        return "observation"
+    if low and low[0] == "num" and "action" in low:
+        return "action"
+    if low and low[0] == "parameter" and "default" in low:
+        return "arguments"
+    return "other"
+
+
+def _merge(findings: list[Finding]) -> list[Finding]:
+    """Findings of consecutive indices with the same kind, words and truth become one (other
+    findings may lie between them)."""
+    out: list[Finding] = []
+    last: dict[tuple[Any, ...], int] = {}  # signature → its latest finding in ``out``
+    for f in findings:
+        sig = (f.kind, f.docs, f.truth, f.key, f.space)
+        at = last.get(sig)
+        prev = out[at] if at is not None else None
+        if prev is not None and f.indices and prev.indices and f.indices[0] == prev.indices[-1] + 1:
+            out[at] = Finding(
+                prev.kind,
+                prev.section,
+                prev.line,
+                prev.docs,
+                prev.truth,
+                prev.indices + f.indices,
+                prev.key,
+                prev.space,
+            )
+            continue
+        last[sig] = len(out)
+        out.append(f)
+    return out
+
+
+def check_claims(
+    report: EnvReport,
+    doc: ds.Doc,
+    raw: str,
+    *,
+    defaults: Mapping[str, Any] | None,
+    version: str | None,
+) -> Checked:
+    """Every claim of ``doc`` (read from the docstring ``raw``) against ``report``.
+
+    Args:
+        report: the env's report.
+        doc: the docstring, read (`mjinspect.audit.docstring.read_doc`).
+        raw: the docstring's text, to look names up in.
+        defaults: the constructor's arguments and their defaults (as ``gym.make`` passes
+            them); None when unknown (their claims are then not judged).
+        version: the audited id's version (``v4``), for rows marked "(`v4` only)".
+    """
+    a = Checked()
+    by_kind: dict[str, list[ds.Table]] = defaultdict(list)
+    obs = report.observation
+    boxed = obs is not None and not any(k.name for k in obs.keys)
+    for table in doc.tables:
+        kind = _kind_of(table)
+        later = kind == "observation" and bool(by_kind["observation"])
+        if boxed and later and "observation" not in table.context.lower():
+            kind = "other"  # Reacher's table of reacher.xml's joints, below the real one
+        by_kind[kind].append(table)
+        if kind == "other":
+            a.tables.append(
+                TableSummary(table.line, table.section, "other", table.header, len(table.rows), 0)
+            )
+    check_observation(a, report, doc, by_kind["observation"])
+    check_action(a, report, doc, by_kind["action"])
+    check_info(a, report, doc, raw)
+    check_arguments(a, by_kind["arguments"], defaults, version, report.target.kwargs)
+    a.findings = _merge(a.findings)
+    a.tables.sort(key=lambda t: t.line)
+    return a

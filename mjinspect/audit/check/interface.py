@@ -1,0 +1,115 @@
+"""The claims about what an env hands its user besides its spaces: the ``info`` keys, and the
+constructor's arguments and their defaults."""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Mapping
+from typing import Any
+
+from mjinspect.audit import docstring as ds
+from mjinspect.audit.check.common import HISTORY, Checked, Where, column, in_section, same_value
+from mjinspect.audit.result import FindingKind, NotJudged, TableSummary
+from mjinspect.introspect.report import EnvReport
+
+
+def check_info(a: Checked, report: EnvReport, doc: ds.Doc, raw: str) -> None:
+    prose = [ln for ln in doc.prose if not in_section(HISTORY, ln)]
+    claims = ds.info_claims(prose)
+    keys = report.reward.info_keys if report.reward is not None else ()
+    if not keys:
+        for c in claims:
+            a.not_judged.append(NotJudged(c.line, c.key, "the report has no info keys"))
+        return
+    for c in claims:
+        a.checked += 1
+        if c.key not in keys:
+            a.find(
+                FindingKind.INFO_MISSING,
+                Where(c.line, next(ln.section for ln in prose if ln.number == c.line)),
+                c.words,
+                f"info has no key {c.key!r}; its keys: {', '.join(keys)}",
+                space="info",
+            )
+    if any("`info`" in ln.text or "info[" in ln.text for ln in prose):
+        a.checked += 1
+        silent = [k for k in keys if not re.search(rf"\b{re.escape(k)}\b", raw)]
+        if silent:
+            first = next(ln for ln in prose if "`info`" in ln.text or "info[" in ln.text)
+            a.find(
+                FindingKind.INFO_UNDOCUMENTED,
+                Where(first.number, first.section),
+                "(not named anywhere in the docstring)",
+                f"info also has {', '.join(silent)}",
+                space="info",
+            )
+
+
+def check_arguments(
+    a: Checked,
+    tables: list[ds.Table],
+    defaults: Mapping[str, Any] | None,
+    version: str | None,
+    given: Mapping[str, Any],
+) -> None:
+    for table in tables:
+        name_col = 0
+        default_col = column(table.header, "default")
+        assert default_col is not None
+        documented: set[str] = set()
+        parsed = 0
+        for row in table.rows:
+            where = Where(row.line, table.section)
+            arg = ds.parse_argument(row.cells[name_col])
+            if arg is None:
+                a.unreadable(where, row.text, f"the Parameter cell {row.cells[name_col]!r}")
+                continue
+            parsed += 1
+            name, only = arg
+            documented.add(name)
+            if only and version not in only:
+                continue
+            if defaults is None:
+                a.not_judged.append(NotJudged(row.line, name, "the constructor is not known"))
+                continue
+            a.checked += 1
+            if name not in defaults:
+                a.find(
+                    FindingKind.ARGUMENT_UNKNOWN,
+                    where,
+                    row.cells[name_col],
+                    f"the constructor takes no argument {name!r}",
+                    space="arguments",
+                )
+                continue
+            ok, value = ds.parse_default(row.cells[default_col])
+            if not ok:
+                a.unreadable(where, row.cells[default_col], f"the default of {name} is no literal")
+                continue
+            if name in given:
+                a.not_judged.append(NotJudged(row.line, name, "given as a kwarg in the report"))
+                continue
+            if not same_value(value, defaults[name]):
+                a.find(
+                    FindingKind.ARGUMENT_DEFAULT,
+                    where,
+                    f"{name} = {row.cells[default_col]}",
+                    f"the default is {defaults[name]!r}",
+                    space="arguments",
+                )
+        a.tables.append(
+            TableSummary(
+                table.line, table.section, "arguments", table.header, len(table.rows), parsed
+            )
+        )
+        if defaults is not None:
+            a.checked += 1
+            silent = [n for n in defaults if n not in documented]
+            if silent:
+                a.find(
+                    FindingKind.ARGUMENT_UNDOCUMENTED,
+                    Where(table.line, table.section),
+                    "(not in the table)",
+                    f"the constructor also takes {', '.join(silent)}",
+                    space="arguments",
+                )
