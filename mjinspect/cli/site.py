@@ -13,7 +13,7 @@ import os
 import sys
 import warnings
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 from rich.console import Console
@@ -22,6 +22,9 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 
 from mjinspect.cli.common import fail
 from mjinspect.errors import UserError
+
+if TYPE_CHECKING:
+    from mjinspect.site import BuildResult, CheckResult
 
 app = typer.Typer(
     help="Write the documentation site — the atlas of MuJoCo tasks: a section per env family, "
@@ -87,63 +90,52 @@ def _missing_extra(module: str, *, pictures: bool) -> typer.Exit:
 ResultsOpt = Annotated[
     Path, typer.Option("--results", help="Directory of benchmark run records (may not exist).")
 ]
+V4Opt = Annotated[bool, typer.Option("--v4", help="Also give the v4 ids pages.")]
+CheckOpt = Annotated[
+    bool,
+    typer.Option(
+        "--check",
+        help="Write nothing; exit 1 if the pages, mkdocs.yml or manifest under --out are "
+        "not what a build would write now (measured env steps/s aside).",
+    ),
+]
+PicturesOpt = Annotated[
+    bool, typer.Option("--pictures/--no-pictures", help="Render pictures, animations, GLB.")
+]
+VersionsOpt = Annotated[
+    bool,
+    typer.Option(
+        "--versions/--no-versions",
+        help="Write the version pages (a task's older version against its newest: v4 vs "
+        "v5), describing the older version too.",
+    ),
+]
+JobsOpt = Annotated[
+    int | None,
+    typer.Option("--jobs", help="Worker processes (default: the usable cores).", min=1),
+]
+FamilyOpt = Annotated[
+    list[str] | None,
+    typer.Option(
+        "--family",
+        help="Describe only these families (families.toml names: gymnasium, fetch, hand, "
+        "kitchen, adroit, maze, metaworld, dm_control; repeatable or comma-separated); the "
+        "others are rendered from their committed reports.",
+        show_default=False,
+    ),
+]
+ReportsOnlyOpt = Annotated[
+    bool,
+    typer.Option(
+        "--reports-only",
+        help="Describe and picture the families that build here and write their reports; "
+        "render no page (the step a venv with other pins runs: scripts/build-site).",
+    ),
+]
 
 
-@app.command()
-def build(
-    envs: EnvsOpt = None,
-    v4: Annotated[bool, typer.Option("--v4", help="Also give the v4 ids pages.")] = False,
-    results: ResultsOpt = Path("results"),
-    sweeps: SweepsOpt = Path("benchmarks/reference.toml"),
-    out: OutOpt = Path("site"),
-    check: Annotated[
-        bool,
-        typer.Option(
-            "--check",
-            help="Write nothing; exit 1 if the pages, mkdocs.yml or manifest under --out are "
-            "not what a build would write now (measured env steps/s aside).",
-        ),
-    ] = False,
-    pictures: Annotated[
-        bool, typer.Option("--pictures/--no-pictures", help="Render pictures, animations, GLB.")
-    ] = True,
-    versions: Annotated[
-        bool,
-        typer.Option(
-            "--versions/--no-versions",
-            help="Write the version pages (a task's older version against its newest: v4 vs "
-            "v5), describing the older version too.",
-        ),
-    ] = True,
-    jobs: Annotated[
-        int | None,
-        typer.Option("--jobs", help="Worker processes (default: the usable cores).", min=1),
-    ] = None,
-    family: Annotated[
-        list[str] | None,
-        typer.Option(
-            "--family",
-            help="Describe only these families (families.toml names: gymnasium, fetch, hand, "
-            "kitchen, adroit, maze, metaworld, dm_control; repeatable or comma-separated); the "
-            "others are rendered from their committed reports.",
-            show_default=False,
-        ),
-    ] = None,
-    reports_only: Annotated[
-        bool,
-        typer.Option(
-            "--reports-only",
-            help="Describe and picture the families that build here and write their reports; "
-            "render no page (the step a venv with other pins runs: scripts/build-site).",
-        ),
-    ] = False,
-) -> None:
-    """Write (or --check) the MkDocs project: mkdocs.yml, pages, pictures, 3D views."""
-    # mujoco picks its GL backend when first imported: before the site layer imports it
-    os.environ.setdefault("MUJOCO_GL", "egl")
-    from mjinspect import site
-
-    console = Console(stderr=True, highlight=False)
+def _progress_bar(console: Console) -> Progress:
+    """The transient bar a build or check shows on a terminal (none elsewhere)."""
     columns = (
         TextColumn("[bold]{task.description}"),
         BarColumn(),
@@ -151,6 +143,28 @@ def build(
         TimeElapsedColumn(),
         TextColumn("{task.fields[last]}"),
     )
+    return Progress(*columns, console=console, transient=True, disable=not console.is_terminal)
+
+
+@app.command()
+def build(
+    envs: EnvsOpt = None,
+    v4: V4Opt = False,
+    results: ResultsOpt = Path("results"),
+    sweeps: SweepsOpt = Path("benchmarks/reference.toml"),
+    out: OutOpt = Path("site"),
+    check: CheckOpt = False,
+    pictures: PicturesOpt = True,
+    versions: VersionsOpt = True,
+    jobs: JobsOpt = None,
+    family: FamilyOpt = None,
+    reports_only: ReportsOnlyOpt = False,
+) -> None:
+    """Write (or --check) the MkDocs project: mkdocs.yml, pages, pictures, 3D views."""
+    # mujoco picks its GL backend when first imported: before the site layer imports it
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    from mjinspect import site
+
     kwargs = {
         "out": out,
         "results": results,
@@ -166,12 +180,7 @@ def build(
                 raise _missing_extra(module, pictures=True)
     busy = None if check else site.busy_note()  # before the build's own workers load the cores
     try:
-        with (
-            warnings.catch_warnings(),
-            Progress(
-                *columns, console=console, transient=True, disable=not console.is_terminal
-            ) as bar,
-        ):
+        with warnings.catch_warnings(), _progress_bar(Console(stderr=True, highlight=False)) as bar:
             warnings.simplefilter("ignore")
             task = bar.add_task("checking" if check else "describing", total=None, last="")
 
@@ -196,31 +205,41 @@ def build(
             raise
         raise _missing_extra(top, pictures=pictures) from None
     if check:
-        if result.ok:
-            print(f"{out}: up to date")
-            return
-        for label, files in (
-            ("differs", result.stale),
-            ("missing", result.missing),
-            ("not generated", result.extra),
-        ):
-            for name in files:
-                print(f"{label}: {out / name}", file=sys.stderr)
-        if result.version_changes:
-            changes = ", ".join(
-                f"{lib} {then} (installed {now})"
-                for lib, (then, now) in result.version_changes.items()
-            )
-            print(
-                f"note: {out} was built with {changes}; install those versions "
-                "(`pip install -e . -c constraints.txt`) or rebuild with the installed ones",
-                file=sys.stderr,
-            )
+        _say_checked(result, out)
+        return
+    _say_built(built, out, reports_only=reports_only, busy=busy)
+
+
+def _say_checked(result: CheckResult, out: Path) -> None:
+    """What a check found; exits with 1 when the pages are not current."""
+    if result.ok:
+        print(f"{out}: up to date")
+        return
+    for label, files in (
+        ("differs", result.stale),
+        ("missing", result.missing),
+        ("not generated", result.extra),
+    ):
+        for name in files:
+            print(f"{label}: {out / name}", file=sys.stderr)
+    if result.version_changes:
+        changes = ", ".join(
+            f"{lib} {then} (installed {now})" for lib, (then, now) in result.version_changes.items()
+        )
         print(
-            f"error: {out} is not current; rerun `mjinspect site build` with the same options",
+            f"note: {out} was built with {changes}; install those versions "
+            "(`pip install -e . -c constraints.txt`) or rebuild with the installed ones",
             file=sys.stderr,
         )
-        raise typer.Exit(1)
+    print(
+        f"error: {out} is not current; rerun `mjinspect site build` with the same options",
+        file=sys.stderr,
+    )
+    raise typer.Exit(1)
+
+
+def _say_built(built: BuildResult, out: Path, *, reports_only: bool, busy: str | None) -> None:
+    """What a build did, and the note of a busy machine."""
     if reports_only:
         print(
             f"{out}/reports: {built.described} reports described, {built.rendered} picture sets "
