@@ -60,9 +60,10 @@ from mjinspect.site.build import (
     check_site,
     mask_measured,
 )
+from mjinspect.site.described import Described
 from mjinspect.site.jobs import RenderError
 from mjinspect.site.plan import DESCRIBE_SEED, DESCRIBE_STEPS, Progress
-from mjinspect.site.tasks import Described, Task, default_targets, family_of, task_for
+from mjinspect.site.tasks import Task, default_targets, family_of, task_for
 
 __all__ = [
     "DESCRIBE_SEED",

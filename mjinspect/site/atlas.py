@@ -240,7 +240,7 @@ class IndexRow:
     """A task of a family's index page: its page, sizes, how actions act, and its checks."""
 
     task: AtlasTask
-    described: Any  # mjinspect.site.tasks.Described, or None when the build has none
+    described: Any  # mjinspect.site.described.Described, or None when the build has none
     observation: str  # "31" or "observation 25 · achieved_goal 3 · desired_goal 3"
     action: str  # "8"
     acts: str  # "ctrl", "delta mocap_pos; affine ctrl" …

@@ -15,7 +15,8 @@ from typing import TYPE_CHECKING, Any
 
 from mjinspect.digest import canonical_json, digest
 from mjinspect.errors import UserError
-from mjinspect.site.tasks import Described, safe_name
+from mjinspect.site.described import Described
+from mjinspect.site.tasks import safe_name
 
 if TYPE_CHECKING:  # the bench layer is imported where it is used: it needs the agents
     from mjinspect.agents.registry import Budget

@@ -12,7 +12,8 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 from mjinspect.introspect.report import Joint
-from mjinspect.site.tasks import Described, Task
+from mjinspect.site.described import Described
+from mjinspect.site.tasks import Task
 
 if TYPE_CHECKING:
     from mjinspect.diff import Comparison

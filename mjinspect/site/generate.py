@@ -33,6 +33,7 @@ from mjinspect.site.cache import (
     report_key,
     write_file,
 )
+from mjinspect.site.described import Described
 from mjinspect.site.jobs import Job, JobResult, run_jobs, worker_count
 from mjinspect.site.pages import DOCS, MANIFEST, SiteContent, manifest, pages, static_assets
 from mjinspect.site.plan import DESCRIBE_SEED, DESCRIBE_STEPS, BuildOptions, Plan, plan_build
@@ -47,7 +48,7 @@ from mjinspect.site.store import (
     write_meta,
     write_task,
 )
-from mjinspect.site.tasks import Described, Task
+from mjinspect.site.tasks import Task
 
 if TYPE_CHECKING:
     from mjinspect.audit.stored import StoredAudit

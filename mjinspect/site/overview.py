@@ -16,7 +16,8 @@ from dataclasses import dataclass
 from typing import TypeVar
 
 from mjinspect.introspect.report import ActionRow, EnvReport, ObsRow
-from mjinspect.site.tasks import Described, Task
+from mjinspect.site.described import Described
+from mjinspect.site.tasks import Task
 
 # MjData fields of contact and constraint forces: the external (contact) force on each body, the
 # force between each body and its parent, the constraint forces of every active constraint, and

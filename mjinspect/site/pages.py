@@ -18,10 +18,11 @@ from mjinspect.render.audit import overview_view, task_view
 from mjinspect.site.benchmarks import Benchmarks, reference_facts
 from mjinspect.site.claims import judge_paper
 from mjinspect.site.cli_reference import cli_page
+from mjinspect.site.described import Described
 from mjinspect.site.faq import faq
 from mjinspect.site.overview import overview
 from mjinspect.site.paper import paper, paper_rows
-from mjinspect.site.tasks import Described, VersionPair
+from mjinspect.site.tasks import VersionPair
 
 if TYPE_CHECKING:
     from mjinspect.audit.stored import StoredAudit

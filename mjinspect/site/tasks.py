@@ -1,4 +1,4 @@
-"""What the site has pages for: tasks (a target and its page name), described tasks, version
+"""What the site has pages for: tasks (a target and its page name), version
 pairs (a task's older version against its newest, v4 vs v5).
 
 Plain data; `mjinspect.site.plan` fills it in.
@@ -9,13 +9,9 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Literal, NamedTuple
+from typing import Any, Literal, NamedTuple
 
 from mjinspect.digest import sha256_hex
-from mjinspect.introspect.report import EnvReport
-
-if TYPE_CHECKING:
-    from mjinspect.site.pictures import PictureSet
 
 _UNSAFE = re.compile(r"[^A-Za-z0-9_.-]+")
 
@@ -40,21 +36,6 @@ class Task:
     def kwargs(self) -> dict[str, Any]:
         """The constructor kwargs the task is built with."""
         return dict(self.task_kwargs)
-
-
-@dataclass(frozen=True)
-class Described:
-    """A described target: its report and pictures (task pages only)."""
-
-    task: Task
-    report: EnvReport | None
-    pictures: PictureSet | None = None
-    # why the observation section is missing: the derived layout failed its verification
-    layout_error: str | None = None
-    # why there is no report at all (describe refused the task, or it was not described yet)
-    error: str | None = None
-    # why its pictures could not be made (the env's own step failed while animating)
-    pictures_error: str | None = None
 
 
 @dataclass(frozen=True)

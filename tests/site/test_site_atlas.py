@@ -257,7 +257,8 @@ def test_the_stored_report_is_the_cache(tmp_path):
 
 def test_the_index_links_only_pages_that_exist(pendulum):
     from mjinspect.site.atlas import family_rows
-    from mjinspect.site.tasks import Described, Task
+    from mjinspect.site.described import Described
+    from mjinspect.site.tasks import Task
 
     rows = (_row("Made-v1"), _row("Failed-v1"), _row("FailedDense-v1"))
     kwargs = {"Made-v1": {}, "Failed-v1": {"reward_type": "sparse", "task": "other"}}

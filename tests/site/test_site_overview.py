@@ -20,8 +20,9 @@ from mjinspect.errors import UserError
 from mjinspect.introspect.describe import describe
 from mjinspect.introspect.report import ActionEffect, EnvReport, ObsRow
 from mjinspect.render.markdown import render
+from mjinspect.site.described import Described
 from mjinspect.site.overview import ALL_TASKS, NO_FAMILY, Overview, overview
-from mjinspect.site.tasks import Described, Task, task_for
+from mjinspect.site.tasks import Task, task_for
 from tests.conftest import use_package
 
 STEPS = 400
