@@ -350,6 +350,14 @@ def test_cli_bad_input_is_one_line(args, expected):
 
 def test_framework_classes_are_the_constructor_s():
     from mjinspect.audit import FRAMEWORK_MODULES
-    from mjinspect.introspect import constructor
+    from mjinspect.introspect.constructor import task_classes
 
-    assert FRAMEWORK_MODULES == constructor._FRAMEWORK_MODULES
+    def env_class(module: str) -> type:
+        return type("Env", (), {"__init__": lambda self: None, "__module__": module})
+
+    # what the audit leaves out of a class's arguments, the constructor leaves out of an env's
+    for module in FRAMEWORK_MODULES:
+        assert task_classes(env_class(module)()) == []
+    for module in ("gymnasium.envs.mujoco.ant_v5", "gymnasium_robotics.envs.maze.maze"):
+        own = env_class(module)
+        assert task_classes(own()) == [own] and not module.startswith(FRAMEWORK_MODULES)
