@@ -15,10 +15,16 @@ import warnings
 
 warnings.filterwarnings("ignore")
 
+from mjinspect.api import describe as api_describe  # noqa: E402
 from mjinspect.catalog import env_catalog  # noqa: E402
-from mjinspect.introspect.describe import SECTIONS, describe  # noqa: E402
+from mjinspect.introspect.describe import SECTIONS  # noqa: E402
 from mjinspect.introspect.targets import buildable_env_ids  # noqa: E402
 from mjinspect.render.jsonout import describe_json  # noqa: E402
+
+
+def describe(target, kwargs=None, **options):
+    """`mjinspect.describe` afresh: a timing never reads the report cache."""
+    return api_describe(target, kwargs=kwargs, cache=False, **options)
 
 
 def main() -> None:

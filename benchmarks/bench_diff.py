@@ -13,13 +13,18 @@ from pathlib import Path
 
 warnings.filterwarnings("ignore")
 
+from mjinspect.api import describe as api_describe  # noqa: E402
 from mjinspect.diff import diff  # noqa: E402
-from mjinspect.introspect.describe import describe  # noqa: E402
 from mjinspect.render.jsonout import describe_json  # noqa: E402
 from mjinspect.render.markdown import describe_markdown  # noqa: E402
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "introspect"))
 from test_foreign import generated_model  # noqa: E402
+
+
+def describe(target, kwargs=None, **options):
+    """`mjinspect.describe` afresh: a timing never reads the report cache."""
+    return api_describe(target, kwargs=kwargs, cache=False, **options)
 
 
 def best_of(n: int, fn) -> float:

@@ -18,8 +18,14 @@ import warnings
 
 warnings.filterwarnings("ignore")
 
-from mjinspect.introspect.describe import SECTIONS, describe  # noqa: E402
+from mjinspect.api import describe as api_describe  # noqa: E402
+from mjinspect.introspect.describe import SECTIONS  # noqa: E402
 from mjinspect.render.jsonout import describe_json  # noqa: E402
+
+
+def describe(target, kwargs=None, **options):
+    """`mjinspect.describe` afresh: a timing never reads the report cache."""
+    return api_describe(target, kwargs=kwargs, cache=False, **options)
 
 
 def main() -> None:

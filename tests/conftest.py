@@ -90,6 +90,14 @@ KITCHEN_SINK = """
 """
 
 
+def describe(target: str, kwargs: dict | None = None, **options):
+    """`mjinspect.describe` afresh (``cache=False``): a test sees what this code derives now,
+    never a report an earlier test kept."""
+    from mjinspect.api import describe as api_describe
+
+    return api_describe(target, kwargs=kwargs, cache=False, **options)
+
+
 NOTE_IMPORTED = re.compile(r"mjinspect: imported [\w.]+, which registers \S+")
 
 

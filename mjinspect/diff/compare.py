@@ -132,16 +132,17 @@ def diff(
     kwargs_b: dict[str, Any] | None = None,
     steps: int = 300,
     seed: int = 0,
+    cache: bool = False,
 ) -> Comparison:
-    """Describe both targets (layouts, reward terms; short rollouts) and compare them, with
-    their constructor kwargs in use.
+    """Describe both targets (layouts, reward terms; short rollouts: `mjinspect.describe`, from
+    its cache when ``cache``) and compare them, with their constructor kwargs in use.
 
     Raises:
         UserError: either target or kwarg set is bad.
     """
-    from mjinspect.introspect.describe import describe
+    from mjinspect.api import describe
 
     sections = ("model", "observation", "action", "reward")
-    a = describe(target_a, kwargs_a, steps=steps, seed=seed, sections=sections)
-    b = describe(target_b, kwargs_b, steps=steps, seed=seed, sections=sections)
+    a = describe(target_a, kwargs=kwargs_a, steps=steps, seed=seed, sections=sections, cache=cache)
+    b = describe(target_b, kwargs=kwargs_b, steps=steps, seed=seed, sections=sections, cache=cache)
     return compare(a, b, kwargs_a=a.constructor, kwargs_b=b.constructor)

@@ -9,7 +9,6 @@ import contextlib
 import dataclasses
 from collections.abc import Collection
 from enum import StrEnum
-from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -17,10 +16,9 @@ import numpy as np
 from mjinspect.introspect.action import action_report
 from mjinspect.introspect.constructor import constructor_kwargs
 from mjinspect.introspect.model import model_report
-from mjinspect.introspect.modelfile import COMPILE_TIMEOUT
 from mjinspect.introspect.physics import count_substeps
 from mjinspect.introspect.report import EnvReport
-from mjinspect.introspect.targets import Loaded, load
+from mjinspect.introspect.targets import Loaded
 from mjinspect.introspect.versions import versions
 
 
@@ -125,33 +123,3 @@ def describe_loaded(
         stats=stats if Section.STATS in sections else None,
         constructor=constructor_kwargs(env),
     )
-
-
-def describe(
-    target: str,
-    kwargs: dict[str, Any] | None = None,
-    *,
-    steps: int = 1_000,
-    seed: int = 0,
-    sections: Collection[str] = SECTIONS,
-    compile_timeout: float = COMPILE_TIMEOUT,
-) -> EnvReport:
-    """Describe a target: an env id (with constructor kwargs) or an MJCF/URDF path.
-
-    Args:
-        target: a registered Gymnasium MuJoCo env id, or a model file path.
-        kwargs: env constructor kwargs.
-        steps: seeded random-policy steps for rollout statistics and reward checks.
-        seed: the seed of those rollouts.
-        sections: which `Section` values to compute (the model is always described).
-        compile_timeout: seconds a model file may take to compile.
-
-    Raises:
-        UserError: a bad target or kwargs (one line).
-        ValueError: a section that is not a `Section`.
-    """
-    loaded = load(target, kwargs, compile_timeout=compile_timeout)
-    try:
-        return describe_loaded(loaded, steps=steps, seed=seed, sections=sections)
-    finally:
-        loaded.close()

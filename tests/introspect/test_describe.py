@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import mujoco
 import pytest
+from conftest import describe
 
-from mjinspect.introspect.describe import SECTIONS, Section, describe, describe_loaded
+from mjinspect.introspect.describe import SECTIONS, Section, describe_loaded
 from mjinspect.introspect.report import EnvReport
 from mjinspect.introspect.targets import load
 from mjinspect.introspect.versions import versions

@@ -7,11 +7,10 @@ import json
 import gymnasium as gym
 import jsonschema
 import pytest
-from conftest import BUILDABLE
+from conftest import BUILDABLE, describe
 from typer.testing import CliRunner
 
 from mjinspect.cli import app
-from mjinspect.introspect.describe import describe
 from mjinspect.introspect.versions import versions
 from mjinspect.render.jsonout import describe_json
 from mjinspect.render.markdown import describe_markdown

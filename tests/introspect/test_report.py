@@ -10,10 +10,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import obs_row
+from conftest import describe, obs_row
 
 from mjinspect.introspect import report
-from mjinspect.introspect.describe import describe
 from mjinspect.introspect.report import Minus, Target, TermStats, to_jsonable
 from mjinspect.render.jsonout import describe_json
 

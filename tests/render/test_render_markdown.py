@@ -15,9 +15,8 @@ import gymnasium
 import jinja2
 import mujoco
 import pytest
-from conftest import HtmlTables, to_html
+from conftest import HtmlTables, describe, to_html
 
-from mjinspect.introspect.describe import describe
 from mjinspect.render import fmt
 from mjinspect.render.markdown import describe_markdown, environment, render
 

@@ -6,9 +6,9 @@ import io
 import re
 
 import pytest
+from conftest import describe
 from rich.console import Console
 
-from mjinspect.introspect.describe import describe
 from mjinspect.render.terminal import SHORT_CELL, cell_width, fit_columns, obs_table, render
 
 

@@ -334,9 +334,12 @@ def test_rebuild_with_nothing_changed_does_nothing(built):
 _IMPORTS_OF_DESCRIBE = """
 import pathlib, sys
 import mjinspect
-from mjinspect.introspect.describe import describe
-describe("InvertedPendulum-v5", steps=20)
-describe(sys.argv[1], steps=20)
+from mjinspect.introspect.describe import describe_loaded
+from mjinspect.introspect.targets import load
+for target in ("InvertedPendulum-v5", sys.argv[1]):
+    loaded = load(target, {})
+    describe_loaded(loaded, steps=20)
+    loaded.close()
 root = pathlib.Path(mjinspect.__file__).resolve().parent
 for name, module in sorted(sys.modules.items()):
     if name.split(".")[0] == "mjinspect" and getattr(module, "__file__", None):

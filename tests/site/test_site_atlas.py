@@ -30,14 +30,14 @@ ENV = "InvertedPendulum-v5"
 
 @pytest.fixture(scope="module")
 def pendulum() -> EnvReport:
-    from mjinspect.introspect.describe import describe
+    from conftest import describe
 
     return describe(ENV, steps=300)
 
 
 @pytest.fixture(scope="module")
 def maze() -> EnvReport:
-    from mjinspect.introspect.describe import describe
+    from conftest import describe
 
     use_package("gymnasium_robotics")
     return describe("PointMaze_UMaze-v3", steps=300)

@@ -15,9 +15,9 @@ import warnings
 
 import gymnasium as gym
 import pytest
+from conftest import describe
 
 from mjinspect.errors import UserError
-from mjinspect.introspect.describe import describe
 from mjinspect.introspect.report import ActionEffect, EnvReport, ObsRow
 from mjinspect.render.markdown import render
 from mjinspect.site.described import Described
