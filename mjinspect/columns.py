@@ -40,7 +40,14 @@ from typing import Any
 
 import numpy as np
 
-from mjinspect.introspect.report import ObservationReport, ObsKeyReport, ObsRow, Verification
+from mjinspect.introspect.report import (
+    DerivationKind,
+    ObservationReport,
+    ObsKeyReport,
+    ObsRow,
+    Transform,
+    Verification,
+)
 
 __all__ = ["Layout", "Slice", "column_names"]
 
@@ -110,49 +117,59 @@ def _derived(row: ObsRow) -> list[str]:
     d = row.derivation
     assert d is not None
     label = _segment(d.label)
-    if d.kind == "quaternion":
+    if d.kind == DerivationKind.QUATERNION:
         prefix = "quat"
-    elif d.kind == "euler":
+    elif d.kind == DerivationKind.EULER:
         prefix = f"euler_{d.axes}" if d.axes else "euler"
-    elif d.kind == "velocity":
+    elif d.kind == DerivationKind.VELOCITY:
         prefix = "vel"
-    elif d.kind == "relative":
+    elif d.kind == DerivationKind.RELATIVE:
         prefix = f"pos_in_{_segment(d.ref_label)}"
-    elif d.kind == "distance":
+    elif d.kind == DerivationKind.DISTANCE:
         prefix, label = "dist", f"{label}-{_segment(d.ref_label)}"
     else:
         prefix = _segment(d.kind)
     if row.derivation_minus is not None:
         label += "-" + _segment(row.derivation_minus.label)
     comp = _component(row)
-    return [prefix, label] + ([_segment(comp)] if comp and d.kind != "distance" else [])
+    return [prefix, label] + (
+        [_segment(comp)] if comp and d.kind != DerivationKind.DISTANCE else []
+    )
 
 
 def _own(row: ObsRow) -> list[str]:
     """A row's name segments, its key aside (``previous`` rows are named by `column_names`)."""
     t = row.transform
-    if t == "unattributed" or (row.field is None and t not in _FIELDLESS):
+    if t == Transform.UNATTRIBUTED or (row.field is None and t not in _FIELDLESS):
         return ["unattributed", str(row.index)]
-    if t == "constant":
+    if t == Transform.CONSTANT:
         return ["const", str(row.index)]
-    if t == "attribute":
+    if t == Transform.ATTRIBUTE:
         return _attribute(row.source or str(row.index))
-    if t == "linear":
+    if t == Transform.LINEAR:
         return _linear(row)
-    if t == "derived":
+    if t == Transform.DERIVED:
         return _derived(row)
     out = [_segment(row.field), _entity(row)]
     comp = _component(row)
     if comp is not None:
         out.append(_segment(comp))
-    if t in ("sin", "cos"):
+    if t in (Transform.SIN, Transform.COS):
         out.append(t)
-    if t == "indicator" and row.threshold is not None:
+    if t == Transform.INDICATOR and row.threshold is not None:
         out.append("gt_" + _segment(format(row.threshold, "g")))
     return out
 
 
-_FIELDLESS = frozenset({"constant", "attribute", "linear", "derived", "previous"})
+_FIELDLESS = frozenset(
+    {
+        Transform.CONSTANT,
+        Transform.ATTRIBUTE,
+        Transform.LINEAR,
+        Transform.DERIVED,
+        Transform.PREVIOUS,
+    }
+)
 
 
 def _key_segments(key: str | None) -> list[str]:
@@ -175,11 +192,11 @@ def column_names(rows: Sequence[ObsRow]) -> tuple[str, ...]:
     own = [_own(r) for r in rows]
     where = {(r.key, r.index): i for i, r in enumerate(rows)}
     for i, row in enumerate(rows):
-        if row.transform != "previous":
+        if row.transform != Transform.PREVIOUS:
             continue
         src = _source(row.source)
         j = where.get(src) if src is not None else None
-        if j is None or rows[j].transform == "previous":
+        if j is None or rows[j].transform == Transform.PREVIOUS:
             own[i] = ["prev", "unattributed", str(row.index)]
         else:
             other = _key_segments(rows[j].key) if rows[j].key != row.key else []

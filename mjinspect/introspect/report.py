@@ -284,6 +284,49 @@ class Term:
     weight: float
 
 
+class Transform(StrEnum):
+    """How an observation index is made from what it reads (`ObsRow.transform`).
+
+    From an ``MjData`` element ``x`` (``field``/``element``): ``identity`` (``x``), ``sin``,
+    ``cos``, ``log1p``, ``arcsinh`` (of ``x``), ``clip`` (``clip(x, *clip)``), ``scale``
+    (``scale·x``), ``offset`` (``x + offset``), ``affine`` (``scale·x + offset``),
+    ``difference`` (``x − minus``, times ``scale`` when given), ``indicator`` (1 if ``x >
+    threshold`` else 0, scaled and offset when given). From several: ``linear`` (``offset + Σ
+    terms``), ``derived`` (``scale`` times a quantity MuJoCo derives, ``derivation``, less
+    ``derivation_minus``). From no ``MjData`` element: ``attribute`` (an env attribute,
+    ``source``), ``previous`` (the previous step's value of index ``source``), ``constant``
+    (``offset``). ``unattributed``: nothing explains it (never guessed; ``note`` says why).
+    """
+
+    IDENTITY = "identity"
+    SIN = "sin"
+    COS = "cos"
+    LOG1P = "log1p"
+    ARCSINH = "arcsinh"
+    CLIP = "clip"
+    SCALE = "scale"
+    OFFSET = "offset"
+    AFFINE = "affine"
+    DIFFERENCE = "difference"
+    INDICATOR = "indicator"
+    LINEAR = "linear"
+    DERIVED = "derived"
+    ATTRIBUTE = "attribute"
+    PREVIOUS = "previous"
+    CONSTANT = "constant"
+    UNATTRIBUTED = "unattributed"
+
+
+class DerivationKind(StrEnum):
+    """Which quantity MuJoCo derives a `Derivation` is (see there)."""
+
+    VELOCITY = "velocity"
+    EULER = "euler"
+    QUATERNION = "quaternion"
+    RELATIVE = "relative"
+    DISTANCE = "distance"
+
+
 @dataclass(frozen=True)
 class Derivation:
     """A quantity MuJoCo derives from ``MjData`` for an entity (``obj_type`` body, site or geom):
@@ -294,7 +337,7 @@ class Derivation:
     ``relative`` (its position minus the ``ref`` entity's, in the ``ref`` entity's frame) or
     ``distance`` (to the ``ref`` entity)."""
 
-    kind: str
+    kind: DerivationKind
     obj_type: str
     obj: int
     label: str
@@ -309,16 +352,13 @@ class Derivation:
 class ObsRow:
     """Where one observation index comes from.
 
-    ``field``/``element`` name the flat element of ``MjData.<field>`` that feeds it. ``transform``
-    is one of identity, sin, cos, clip, difference (times ``scale`` when given), scale, indicator
-    (``threshold``), linear (``terms``, plus ``offset``), derived (``scale`` times a quantity
-    MuJoCo derives, ``derivation``, less ``derivation_minus`` when given),
-    attribute (an env attribute that is not in ``MjData``: ``source``), previous (the previous
-    step's value of index ``source`` of the same key), constant (``offset``), or
-    ``unattributed`` (then ``field``, ``element``, ``entity`` … are None: never guessed, and
-    ``note`` says why). ``key`` is the ``Dict`` observation's key (None for a ``Box``), and
-    ``index`` counts within that key. ``noise`` is the largest deviation between the env's
-    observation and the rebuilt value for an observation that adds noise at every call.
+    ``field``/``element`` name the flat element of ``MjData.<field>`` that feeds it;
+    ``transform`` (a `Transform`) says how the index is made from it, or from what else
+    (an env attribute, the previous step, a constant); an ``unattributed`` row has ``field``,
+    ``element``, ``entity`` … None: never guessed, and ``note`` says why. ``key`` is the
+    ``Dict`` observation's key (None for a ``Box``), and ``index`` counts within that key.
+    ``noise`` is the largest deviation between the env's observation and the rebuilt value for
+    an observation that adds noise at every call.
     """
 
     index: int
@@ -327,7 +367,7 @@ class ObsRow:
     entity: str | None
     entity_type: str | None  # joint, body, site, tendon, actuator, sensor
     component: str | None  # x, qw, torque_x, lin_z, angle, I_xx, …
-    transform: str
+    transform: Transform
     unit: str
     dead: bool
     clip: tuple[float, float] | None = None

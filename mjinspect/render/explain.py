@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 
 from mjinspect.introspect.observation.fields import FIELD_SIZES, VECTOR_FIELDS
-from mjinspect.introspect.report import ObsRow
+from mjinspect.introspect.report import ObsRow, Transform
 from mjinspect.render.fmt import derived, entity
 
 __all__ = ["explain"]
@@ -61,18 +61,18 @@ def explain(row: ObsRow) -> str:
     name = (
         f"{row.key}[{row.index}]" if getattr(row, "key", None) is not None else f"obs[{row.index}]"
     )
-    if row.transform == "unattributed":
+    if row.transform == Transform.UNATTRIBUTED:
         why = f" ({row.note})" if getattr(row, "note", None) else ""
         return f"{name} = unattributed{why}{dead}"
-    if row.transform == "constant":
+    if row.transform == Transform.CONSTANT:
         return f"{name} = {_num(row.offset)} (constant){dead}"
-    if row.transform == "attribute":
+    if row.transform == Transform.ATTRIBUTE:
         return f"{name} = env.unwrapped.{row.source} (an env attribute, not in MjData){dead}"
-    if row.transform == "previous":
+    if row.transform == Transform.PREVIOUS:
         return f"{name} = the previous step's {row.source}{dead}"
-    if row.transform == "derived" and getattr(row, "derivation", None) is not None:
+    if row.transform == Transform.DERIVED and getattr(row, "derivation", None) is not None:
         return f"{name} = {derived(row)} — {row.unit}{dead}"
-    if row.transform == "linear" and row.terms:
+    if row.transform == Transform.LINEAR and row.terms:
         expr = " ".join(
             f"{'−' if t.weight < 0 else '+'} {_num(abs(t.weight))} · {t.field}[{t.element}]"
             for t in row.terms
@@ -85,16 +85,16 @@ def explain(row: ObsRow) -> str:
         return f"{name} = {row.transform}{dead}"
     ref, scalar = _ref(row.field, row.element, row.component)
     what = f"{row.entity} {row.component}" if row.entity else (row.component or "")
-    if row.transform in ("sin", "cos", "log1p", "arcsinh"):
+    if row.transform in (Transform.SIN, Transform.COS, Transform.LOG1P, Transform.ARCSINH):
         expr = f"{row.transform}({ref})"
-    elif row.transform == "clip" and row.clip is not None:
+    elif row.transform == Transform.CLIP and row.clip is not None:
         expr = f"clip({ref}, {_num(row.clip[0])}, {_num(row.clip[1])})"
-    elif row.transform in ("scale", "affine") and row.scale is not None:
+    elif row.transform in (Transform.SCALE, Transform.AFFINE) and row.scale is not None:
         expr = f"{_num(row.scale)} · {ref}"
-    elif row.transform == "indicator" and row.threshold is not None:
+    elif row.transform == Transform.INDICATOR and row.threshold is not None:
         high = (row.offset or 0.0) + (row.scale if row.scale is not None else 1.0)
         expr = f"{_num(high)} if {ref} > {_num(row.threshold)} else {_num(row.offset or 0.0)}"
-    elif row.transform == "difference" and row.minus is not None:
+    elif row.transform == Transform.DIFFERENCE and row.minus is not None:
         minus_component = _component_of(row.minus.field, row.minus.element, row.component)
         minus_ref, _ = _ref(row.minus.field, row.minus.element, minus_component)
         expr = f"{ref} − {minus_ref}"
@@ -105,10 +105,10 @@ def explain(row: ObsRow) -> str:
         expr = ref
     note = f" ({what})" if scalar and row.entity else ""
     owner = entity(row.entity_type, row.entity) if row.entity_type else ""
-    if row.transform == "difference" and row.minus is not None and row.entity_type:
+    if row.transform == Transform.DIFFERENCE and row.minus is not None and row.entity_type:
         owner = f"{owner} − {entity(row.entity_type, row.minus.entity)}"
     offset = getattr(row, "offset", None)
-    if offset is not None and row.transform != "indicator":
+    if offset is not None and row.transform != Transform.INDICATOR:
         expr = f"{expr} {'−' if offset < 0 else '+'} {_num(abs(offset))}"
     tail = f"{owner}, {row.unit}" if owner else row.unit
     return f"{name} = {expr}{note} — {tail}{dead}"

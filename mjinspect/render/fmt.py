@@ -9,6 +9,8 @@ import re
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, Protocol, SupportsFloat
 
+from mjinspect.introspect.report import DerivationKind, Transform
+
 if TYPE_CHECKING:  # annotations only: importing fmt stays cheap and needs no report
     from mjinspect.introspect.report import (
         ActionEffect,
@@ -99,17 +101,17 @@ def transform(row: ObsRow) -> str:
     ``difference − xpos[12] (target)``, ``offset + 0.5``, ``env attribute goal[0]``, or
     ``unattributed: why`` (``row`` is an ``ObsRow``)."""
     kind = row.transform
-    if kind == "unattributed":
+    if kind == Transform.UNATTRIBUTED:
         return f"unattributed: {row.note}" if row.note else kind
-    if kind == "constant":
+    if kind == Transform.CONSTANT:
         return f"constant {num(row.offset)}"
-    if kind == "attribute":
+    if kind == Transform.ATTRIBUTE:
         return f"env attribute {row.source}"
-    if kind == "previous":
+    if kind == Transform.PREVIOUS:
         return f"previous step's {row.source}"
-    if kind == "derived" and row.derivation is not None:
+    if kind == Transform.DERIVED and row.derivation is not None:
         return derived(row)
-    if kind == "linear" and row.terms:
+    if kind == Transform.LINEAR and row.terms:
         text = " ".join(
             f"{'−' if t.weight < 0 else '+'} {num(abs(t.weight))}·{t.field}[{t.element}]"
             f" ({t.entity})"
@@ -140,15 +142,15 @@ def derivation(d: Derivation) -> str:
     torso: x``, ``distance from body rightclaw to body leftclaw``."""
     who = entity(d.obj_type, d.label)
     ref = entity(d.ref_type, d.ref_label) if d.ref_label is not None else None
-    if d.kind == "velocity":
+    if d.kind == DerivationKind.VELOCITY:
         part = ("ang_x", "ang_y", "ang_z", "lin_x", "lin_y", "lin_z")[d.component]
         return f"velocity of {who} ({part}, Jacobian · qvel)"
-    if d.kind == "euler":
+    if d.kind == DerivationKind.EULER:
         return f"Euler angles ({d.axes}) of {who}: {'xyz'[d.component]}"
-    if d.kind == "quaternion":
+    if d.kind == DerivationKind.QUATERNION:
         assert d.axes is not None, "a quaternion derivation names its component order"
         return f"quaternion ({d.axes}) of {who}: q{d.axes[d.component]}"
-    if d.kind == "relative":
+    if d.kind == DerivationKind.RELATIVE:
         return f"position of {who} in the frame of {ref}: {'xyz'[d.component]}"
     return f"distance from {who} to {ref}"
 
@@ -224,12 +226,17 @@ def row_notes(o: ObservationReport) -> list[str]:
     groups: dict[tuple[str | None, ...], list[int]] = {}
     for row in o.rows:
         what: tuple[str | None, ...]
-        if row.transform == "previous":
-            what = ("previous", row.key, "")
-        elif row.transform == "constant":
-            what = ("constant", row.key, num(row.offset))
-        elif row.transform == "attribute":
-            what = ("attribute", row.key, (row.source or "").rsplit("[", 1)[0], row.note or "")
+        if row.transform == Transform.PREVIOUS:
+            what = (Transform.PREVIOUS, row.key, "")
+        elif row.transform == Transform.CONSTANT:
+            what = (Transform.CONSTANT, row.key, num(row.offset))
+        elif row.transform == Transform.ATTRIBUTE:
+            what = (
+                Transform.ATTRIBUTE,
+                row.key,
+                (row.source or "").rsplit("[", 1)[0],
+                row.note or "",
+            )
         elif row.note:
             what = ("note", row.key, row.note)
         else:
@@ -242,12 +249,12 @@ def row_notes(o: ObservationReport) -> list[str]:
         for lo, hi in _spans(indices):
             span = _span_text(key, lo, hi)
             first, last = by_index[(key, lo)], by_index[(key, hi)]
-            if kind == "previous":
+            if kind == Transform.PREVIOUS:
                 src = first.source if lo == hi else f"{first.source} … {last.source}"
                 lines.append(f"{span}: the previous step's {src} (a frame stack).")
-            elif kind == "constant":
+            elif kind == Transform.CONSTANT:
                 lines.append(f"{span}: constant {what[2]} (padding: no state moves it).")
-            elif kind == "attribute":
+            elif kind == Transform.ATTRIBUTE:
                 src = first.source if lo == hi else f"{first.source} … {last.source}"
                 extra = f"; {what[3]}" if what[3] else ""
                 lines.append(f"{span}: the env's attribute {src}{extra}.")
@@ -265,7 +272,7 @@ def obs_source(row: ObsRow) -> str:
     """``field[element]``, ``-`` for a row fed by no ``MjData`` field, ``unattributed``."""
     if row.field is not None:
         return f"{row.field}[{row.element}]"
-    return "unattributed" if row.transform == "unattributed" else "-"
+    return "unattributed" if row.transform == Transform.UNATTRIBUTED else "-"
 
 
 def _entry(

@@ -24,6 +24,7 @@ from mjinspect.introspect.report import (
     RewardReport,
     Sensor,
     Tendon,
+    Transform,
 )
 from mjinspect.render.fmt import controls, gear, num, observation_notes, rng, sentence, uniform, vec
 from mjinspect.render.fmt import effect as fmt_effect
@@ -330,7 +331,7 @@ def obs_table(
         columns += ["mean", "std"]
     t = _table(title, *columns)
     for position, row in enumerate(rows):
-        if row.transform == "unattributed":
+        if row.transform == Transform.UNATTRIBUTED:
             src, entity = "[red]unattributed[/]", "-"
         else:
             src = escape(fmt_obs_source(row))

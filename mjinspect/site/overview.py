@@ -15,7 +15,7 @@ from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import TypeVar
 
-from mjinspect.introspect.report import ActionRow, EnvReport, ObsRow
+from mjinspect.introspect.report import ActionRow, EnvReport, ObsRow, Transform
 from mjinspect.site.described import Described
 from mjinspect.site.tasks import Task
 
@@ -446,13 +446,13 @@ def _contact(task: Task, family: str, r: EnvReport) -> list[ContactRow]:
 def _source(row: ObsRow) -> tuple[str, str | None]:
     """What feeds ``row``, as (kind, name): an MjData field and its entity, an env attribute and
     its entry, the previous step and the index it copies, a constant, a derived quantity."""
-    if row.transform == "attribute":
+    if row.transform == Transform.ATTRIBUTE:
         return "env attribute", row.source
-    if row.transform == "previous":
+    if row.transform == Transform.PREVIOUS:
         return "previous step", row.source
-    if row.transform == "constant":
+    if row.transform == Transform.CONSTANT:
         return "constant", None
-    if row.transform == "unattributed":
+    if row.transform == Transform.UNATTRIBUTED:
         return "unattributed", None
     if row.derivation is not None:
         return f"{row.derivation.kind} of {row.derivation.obj_type}", row.derivation.label
@@ -504,7 +504,9 @@ def _dict(task: Task, family: str, r: EnvReport) -> list[DictRow]:
 def _attributes(task: Task, family: str, r: EnvReport) -> list[AttributeRow]:
     out = []
     for key, rows in _by_key(r).items():
-        attributes = tuple(row.source or "-" for row in rows if row.transform == "attribute")
+        attributes = tuple(
+            row.source or "-" for row in rows if row.transform == Transform.ATTRIBUTE
+        )
         sites = tuple(dict.fromkeys(row.entity or "-" for row in rows if row.entity_type == "site"))
         if attributes or sites:
             out.append(AttributeRow(task, family, key, attributes, sites, _goal(r, key)))
@@ -514,7 +516,7 @@ def _attributes(task: Task, family: str, r: EnvReport) -> list[AttributeRow]:
 def _stacks(task: Task, family: str, r: EnvReport) -> list[StackRow]:
     out = []
     for key, rows in _by_key(r).items():
-        previous = [row for row in rows if row.transform == "previous"]
+        previous = [row for row in rows if row.transform == Transform.PREVIOUS]
         if previous:
             of = tuple(row.source or "-" for row in previous)
             out.append(StackRow(task, family, key, len(previous), of))
@@ -534,7 +536,7 @@ def _unattributed(task: Task, family: str, r: EnvReport) -> list[UnattributedRow
     o = r.observation
     if o is None or not o.unattributed:
         return []
-    rows = [row for row in o.rows if row.transform == "unattributed"]
+    rows = [row for row in o.rows if row.transform == Transform.UNATTRIBUTED]
     by_key = _counts(row.key for row in rows if row.key is not None)
     notes = tuple(dict.fromkeys(row.note for row in rows if row.note))
     return [UnattributedRow(task, family, o.size, o.unattributed, by_key, notes)]

@@ -31,7 +31,7 @@ from mjinspect.audit.check.common import (
     spans,
 )
 from mjinspect.audit.result import FindingKind, NotJudged, TableSummary, Unparsed
-from mjinspect.introspect.report import EnvReport, ObsRow
+from mjinspect.introspect.report import EnvReport, ObsRow, Transform
 
 
 def _entity_text(row: ObsRow) -> str:
@@ -78,7 +78,7 @@ def _check_obs_row(
     truth: ObsRow,
     key: str | None,
 ) -> None:
-    if truth.transform == "unattributed":
+    if truth.transform == Transform.UNATTRIBUTED:
         a.not_judged.append(
             NotJudged(row.line, row.text, f"index {index} is unattributed: {truth.note or ''}")
         )
@@ -185,7 +185,7 @@ def _row_unit(r: _Row) -> None:
 def _row_clip(r: _Row) -> None:
     """A clipped index whose Min/Max cells are not its bounds, with no clipping said."""
     row, truth, cols = r.row, r.truth, r.table.header
-    if truth.transform == "clip" and truth.clip is not None:
+    if truth.transform == Transform.CLIP and truth.clip is not None:
         r.a.checked += 1
         lo_col, hi_col = column(cols, "min"), column(cols, "max")
         lo = ds.parse_number(row.cells[lo_col]) if lo_col is not None else None
@@ -359,7 +359,9 @@ def _parts(a: Checked, prose: list[ds.Line], report: EnvReport, covered: set[int
                 a.find(FindingKind.PART_SIZE, where, docs, truth, space="observation")
         text = " ".join(p.text for p in parts)
         _component_order(a, where, text, rows)
-        untabled = [r for r in rows if r.index not in covered and r.transform == "clip" and r.clip]
+        untabled = [
+            r for r in rows if r.index not in covered and r.transform == Transform.CLIP and r.clip
+        ]
         if untabled and "clip" not in text.lower():
             a.checked += 1
             for bounds in dict.fromkeys(tuple(r.clip) for r in untabled if r.clip):

@@ -24,7 +24,7 @@ import numpy as np
 from mjinspect.introspect.labels import Labels
 from mjinspect.introspect.numbers import shortest_decimal
 from mjinspect.introspect.observation.fields import random_state
-from mjinspect.introspect.report import Derivation
+from mjinspect.introspect.report import Derivation, DerivationKind
 
 __all__ = [
     "EULER_AXES",
@@ -137,17 +137,17 @@ def _velocity(model: mujoco.MjModel, data: mujoco.MjData, kind: str, obj: int) -
 
 def evaluate(model: mujoco.MjModel, data: mujoco.MjData, d: Derivation) -> float:
     """The value of one derived quantity for the current ``MjData``."""
-    if d.kind == "velocity":
+    if d.kind == DerivationKind.VELOCITY:
         return float(_velocity(model, data, d.obj_type, d.obj)[d.component])
-    if d.kind == "euler":
+    if d.kind == DerivationKind.EULER:
         return float(euler(_mat(data, d.obj_type, d.obj), d.axes or "sxyz")[d.component])
-    if d.kind == "quaternion":
+    if d.kind == DerivationKind.QUATERNION:
         return float(quaternion(_mat(data, d.obj_type, d.obj), d.axes or "wxyz")[d.component])
     assert d.ref_type is not None and d.ref is not None
     delta = _pos(data, d.obj_type, d.obj) - _pos(data, d.ref_type, d.ref)
-    if d.kind == "relative":
+    if d.kind == DerivationKind.RELATIVE:
         return float(delta @ _mat(data, d.ref_type, d.ref)[:, d.component])
-    if d.kind == "distance":
+    if d.kind == DerivationKind.DISTANCE:
         return float(math.sqrt(float(delta @ delta)))
     raise ValueError(f"unknown derivation {d.kind!r}")
 
@@ -163,18 +163,33 @@ def candidates(model: mujoco.MjModel, involved: Sequence[tuple[str, int]]) -> li
     for kind, count in (("site", model.nsite), ("body", model.nbody)):
         for obj in range(1 if kind == "body" else 0, count):
             label = name[kind](obj)[0]
-            out += [Derivation("velocity", kind, obj, label, c) for c in range(6)]
+            out += [Derivation(DerivationKind.VELOCITY, kind, obj, label, c) for c in range(6)]
     for kind, count in (("site", model.nsite), ("body", model.nbody), ("geom", model.ngeom)):
         for obj in range(1 if kind == "body" else 0, count):
             label = name[kind](obj)[0]
             for axes in EULER_AXES:
-                out += [Derivation("euler", kind, obj, label, c, axes=axes) for c in range(3)]
+                out += [
+                    Derivation(DerivationKind.EULER, kind, obj, label, c, axes=axes)
+                    for c in range(3)
+                ]
             for order in QUAT_ORDERS:
-                out += [Derivation("quaternion", kind, obj, label, c, axes=order) for c in range(4)]
+                out += [
+                    Derivation(DerivationKind.QUATERNION, kind, obj, label, c, axes=order)
+                    for c in range(4)
+                ]
     seen = list(dict.fromkeys(involved))
     if not seen:  # nothing to go by (a field the env raised on, a saturated clip): all bodies
         out += [
-            Derivation("distance", "body", a, name["body"](a)[0], 0, "body", r, name["body"](r)[0])
+            Derivation(
+                DerivationKind.DISTANCE,
+                "body",
+                a,
+                name["body"](a)[0],
+                0,
+                "body",
+                r,
+                name["body"](r)[0],
+            )
             for a in range(1, model.nbody)
             for r in range(a + 1, model.nbody)
         ]
@@ -184,8 +199,11 @@ def candidates(model: mujoco.MjModel, involved: Sequence[tuple[str, int]]) -> li
                 continue
             a_label, r_label = name[a_kind](a)[0], name[r_kind](r)[0]
             common = {"ref_type": r_kind, "ref": r, "ref_label": r_label}
-            out += [Derivation("relative", a_kind, a, a_label, c, **common) for c in range(3)]
-            out.append(Derivation("distance", a_kind, a, a_label, 0, **common))
+            out += [
+                Derivation(DerivationKind.RELATIVE, a_kind, a, a_label, c, **common)
+                for c in range(3)
+            ]
+            out.append(Derivation(DerivationKind.DISTANCE, a_kind, a, a_label, 0, **common))
     return out
 
 
@@ -196,18 +214,18 @@ def _values(model: mujoco.MjModel, data: mujoco.MjData, cands: Sequence[Derivati
     euler_cache: dict[tuple[str, str], np.ndarray] = {}
     quat_cache: dict[tuple[str, str], np.ndarray] = {}
     for n, d in enumerate(cands):
-        if d.kind == "velocity":
+        if d.kind == DerivationKind.VELOCITY:
             key = (d.obj_type, d.obj)
             if key not in vel_cache:
                 vel_cache[key] = _velocity(model, data, d.obj_type, d.obj)
             out[n] = vel_cache[key][d.component]
-        elif d.kind == "euler":
+        elif d.kind == DerivationKind.EULER:
             key2 = (d.obj_type, d.axes or "sxyz")
             if key2 not in euler_cache:
                 mats = getattr(data, _MAT[d.obj_type]).reshape(-1, 3, 3)
                 euler_cache[key2] = euler(mats, d.axes or "sxyz")
             out[n] = euler_cache[key2][d.obj, d.component]
-        elif d.kind == "quaternion":
+        elif d.kind == DerivationKind.QUATERNION:
             key3 = (d.obj_type, d.axes or "wxyz")
             if key3 not in quat_cache:
                 mats = getattr(data, _MAT[d.obj_type]).reshape(-1, 3, 3)
@@ -330,7 +348,7 @@ def _pair(
         cols = [
             n
             for n, d in enumerate(cands)
-            if d.kind == "velocity" and d.component == component and finite[n]
+            if d.kind == DerivationKind.VELOCITY and d.component == component and finite[n]
         ]
         if len(cols) < 2:
             continue
@@ -356,22 +374,22 @@ def _round(value: float) -> float:
 
 def component_name(d: Derivation) -> str:
     """``lin_x``, ``roll (rxyz)``, ``x in torso``, ``distance``."""
-    if d.kind == "velocity":
+    if d.kind == DerivationKind.VELOCITY:
         return _VEL_COMPONENTS[d.component]
-    if d.kind == "euler":
+    if d.kind == DerivationKind.EULER:
         return f"{'xyz'[d.component]} angle ({d.axes})"
-    if d.kind == "quaternion":
+    if d.kind == DerivationKind.QUATERNION:
         return f"q{(d.axes or 'wxyz')[d.component]} ({d.axes})"
-    if d.kind == "relative":
+    if d.kind == DerivationKind.RELATIVE:
         return f"{'xyz'[d.component]} in the frame of {d.ref_label}"
     return f"distance to {d.ref_label}"
 
 
 def unit(d: Derivation) -> str:
-    if d.kind == "velocity":
+    if d.kind == DerivationKind.VELOCITY:
         return "rad/s" if d.component < 3 else "m/s"
-    if d.kind == "euler":
+    if d.kind == DerivationKind.EULER:
         return "rad"
-    if d.kind == "quaternion":
+    if d.kind == DerivationKind.QUATERNION:
         return "unitless"
     return "m"

@@ -20,7 +20,7 @@ import numpy as np
 
 from mjinspect.introspect.numbers import shortest_decimal
 from mjinspect.introspect.observation.fields import Field, Semantics
-from mjinspect.introspect.report import Minus, ObsRow, Term
+from mjinspect.introspect.report import Minus, ObsRow, Term, Transform
 
 __all__ = [
     "MAX_TERMS",
@@ -47,7 +47,7 @@ def close(
 
 @dataclass(frozen=True)
 class Fit:
-    transform: str
+    transform: Transform
     clip: tuple[float, float] | None = None
     scale: float | None = None
     threshold: float | None = None
@@ -78,13 +78,13 @@ def shortest(value: float, fits: Callable[[float], bool]) -> float:
 
 # Monotone squashing functions a few envs apply to a sensor reading (dm_control: log1p of touch,
 # arcsinh of force/torque); also rebuilt by ``verify.rebuild``.
-_SQUASH = {"log1p": np.log1p, "arcsinh": np.arcsinh}
+_SQUASH = {Transform.LOG1P: np.log1p, Transform.ARCSINH: np.arcsinh}
 
 
 def fit_one(x: np.ndarray, y: np.ndarray, rtol: float, atol: float = 0.0) -> Fit | None:
     """The transform ``y = f(x)`` over the probes ``(K,)``, or None if none of ours fits."""
     if close(y, x, rtol, atol=atol):
-        return Fit("identity")
+        return Fit(Transform.IDENTITY)
     inside = np.abs(y - x) <= rtol * np.maximum(np.abs(x), 1.0) + atol
     if inside.sum() >= 2:
         above, below = ~inside & (x > y), ~inside & (x < y)
@@ -93,14 +93,16 @@ def fit_one(x: np.ndarray, y: np.ndarray, rtol: float, atol: float = 0.0) -> Fit
         if lo < hi and close(y, np.clip(x, lo, hi), rtol, atol=atol):
             lo = shortest(lo, lambda v: close(y, np.clip(x, v, hi), rtol, atol=atol))
             hi = shortest(hi, lambda v: close(y, np.clip(x, lo, v), rtol, atol=atol))
-            return Fit("clip", clip=(lo, hi))
+            return Fit(Transform.CLIP, clip=(lo, hi))
     ratio = y[x != 0] / x[x != 0]
     if ratio.size:
         values, counts = np.unique(ratio, return_counts=True)
         factor = float(values[np.argmax(counts)])
         if factor != 0 and close(y, factor * x, rtol, atol=atol):
-            return Fit("scale", scale=shortest(factor, lambda v: close(y, v * x, rtol, atol=atol)))
-    for name, func in (("sin", np.sin), ("cos", np.cos)):
+            return Fit(
+                Transform.SCALE, scale=shortest(factor, lambda v: close(y, v * x, rtol, atol=atol))
+            )
+    for name, func in ((Transform.SIN, np.sin), (Transform.COS, np.cos)):
         if close(y, func(x), rtol, scale=np.ones_like(x), atol=atol):
             return Fit(name)
     for name, func in _SQUASH.items():  # dm_control squashes touch and force/torque sensors
@@ -124,8 +126,8 @@ def fit_one(x: np.ndarray, y: np.ndarray, rtol: float, atol: float = 0.0) -> Fit
 
             c = shortest(c, fits_c)
             if s == 1.0:
-                return Fit("offset", offset=c)
-            return Fit("affine", scale=s, offset=c)
+                return Fit(Transform.OFFSET, offset=c)
+            return Fit(Transform.AFFINE, scale=s, offset=c)
     levels = np.unique(y)
     if levels.size == 2 and atol == 0:  # an indicator: one level above a threshold, one below
         low, high = float(levels[0]), float(levels[1])
@@ -137,7 +139,7 @@ def fit_one(x: np.ndarray, y: np.ndarray, rtol: float, atol: float = 0.0) -> Fit
                 # obs = below + (above − below)·[x > t]; plain 0/1 needs neither
                 scale = above - below
                 return Fit(
-                    "indicator",
+                    Transform.INDICATOR,
                     threshold=t,
                     scale=None if scale == 1.0 else scale,
                     offset=None if below == 0.0 else below,
@@ -175,7 +177,7 @@ def fit_pair(
 
 def unattributed(index: int, note: str | None = None, **changes: Any) -> ObsRow:
     """A row that no ``MjData`` element feeds: ``unattributed`` (saying why in ``note``), or,
-    with ``changes``, another sourceless kind (``transform="constant"``, ``"previous"`` …)."""
+    with ``changes``, another sourceless kind (``Transform.CONSTANT``, ``PREVIOUS`` …)."""
     row = ObsRow(
         index=index,
         field=None,
@@ -183,7 +185,7 @@ def unattributed(index: int, note: str | None = None, **changes: Any) -> ObsRow:
         entity=None,
         entity_type=None,
         component=None,
-        transform="unattributed",
+        transform=Transform.UNATTRIBUTED,
         unit="-",
         dead=False,
         note=note,
@@ -224,7 +226,14 @@ def element_row(
             component=meaning.component,
             transform=fit.transform,
             unit="unitless"
-            if fit.transform in ("sin", "cos", "indicator", "log1p", "arcsinh")
+            if fit.transform
+            in (
+                Transform.SIN,
+                Transform.COS,
+                Transform.INDICATOR,
+                Transform.LOG1P,
+                Transform.ARCSINH,
+            )
             else meaning.unit,
             dead=False,
             clip=fit.clip,
@@ -247,7 +256,7 @@ def element_row(
         entity=meaning.entity,
         entity_type=meaning.entity_type,
         component=meaning.component,
-        transform="difference",
+        transform=Transform.DIFFERENCE,
         unit=meaning.unit,
         dead=False,
         minus=Minus(field=fields[fm].name, element=em, entity=subtrahend.entity or "-"),
@@ -286,7 +295,7 @@ def linear_row(
     units = {semantics.of(fields[elements[n][0]], elements[n][1]).unit for n in picked}
     return unattributed(
         index,
-        transform="linear",
+        transform=Transform.LINEAR,
         unit=units.pop() if len(units) == 1 else "-",
         terms=tuple(terms),
         offset=c_fit if abs(c_fit) > 1e-6 else None,  # lstsq leaves ~1e-8 where c is 0
@@ -297,7 +306,7 @@ def obs_label(key: str | None, index: int) -> str:
     return f"{key}[{index}]" if key is not None else f"obs[{index}]"
 
 
-def special(index: int, transform: str, source: str, entity_type: str) -> ObsRow:
+def special(index: int, transform: Transform, source: str, entity_type: str) -> ObsRow:
     return unattributed(
         index, transform=transform, entity=source, entity_type=entity_type, source=source
     )

@@ -54,7 +54,7 @@ from mjinspect.introspect.observation.fit import (
 from mjinspect.introspect.observation.screen import EnvRaised, dependence, fit_probes, guarded
 from mjinspect.introspect.observation.sources import attributes, drawn_at, history, resolve
 from mjinspect.introspect.physics import Observer, ObsKeys, Physics, find_observer, find_physics
-from mjinspect.introspect.report import ObsRow
+from mjinspect.introspect.report import ObsRow, Transform
 from mjinspect.introspect.state import restore, save
 
 __all__ = ["Derived", "Observed", "derive", "derive_layout", "observed", "refit_derived"]
@@ -206,9 +206,11 @@ def derive(env: gymnasium.Env) -> Derived:
         row = None
         if i in copies:
             src_key, src_index = obs.keys.key_of(copies[i])
-            row = special(i, "previous", obs_label(src_key.name, src_index), "the previous step")
+            row = special(
+                i, Transform.PREVIOUS, obs_label(src_key.name, src_index), "the previous step"
+            )
         elif i in held:
-            row = special(i, "attribute", held[i].source, "env attribute")
+            row = special(i, Transform.ATTRIBUTE, held[i].source, "env attribute")
             place = drawn.get(held[i].path)
             if place is not None:
                 row = dataclasses.replace(
@@ -229,7 +231,9 @@ def derive(env: gymnasium.Env) -> Derived:
             and (y is None or np.all(y[:, i] == base[i]))
             and np.isfinite(base[i])
         ):
-            row = dataclasses.replace(unattributed(i), transform="constant", offset=float(base[i]))
+            row = dataclasses.replace(
+                unattributed(i), transform=Transform.CONSTANT, offset=float(base[i])
+            )
         if row is None:
             note = why_unattributed(picked.size, bool(hidden[i]), bool(spread[i] > 0))
             row = unattributed(i, note)
@@ -273,7 +277,7 @@ def _stacked_duplicates(
     saved = save(model, data, whole=True)
     try:
         for i, r in enumerate(rows):
-            if r.field is None or r.element is None or r.transform == "unattributed":
+            if r.field is None or r.element is None or r.transform == Transform.UNATTRIBUTED:
                 continue
             key = (r.field, r.element, r.transform, r.clip, r.scale, r.offset, r.minus)
             j = seen.setdefault(key, i)
@@ -292,7 +296,12 @@ def _stacked_duplicates(
             if first[j] != first[i] and second[i] == first[j]:
                 src_key, src_index = obs.keys.key_of(j)
                 out[i] = dataclasses.replace(
-                    special(i, "previous", obs_label(src_key.name, src_index), "the previous step"),
+                    special(
+                        i,
+                        Transform.PREVIOUS,
+                        obs_label(src_key.name, src_index),
+                        "the previous step",
+                    ),
                     index=r.index,
                     key=r.key,
                 )
@@ -319,11 +328,7 @@ def refit_derived(
     if not picked:
         return out
     # only the picked rows count as unexplained
-    masked = [
-        r if i in picked else dataclasses.replace(r, transform="-") for i, r in enumerate(out)
-    ]
-    found = _derived_rows(observed(env), masked, involved, noise, {}, {})
-    return [found[i] if i in picked else r for i, r in enumerate(out)]
+    return _derived_rows(observed(env), out, involved, noise, {}, {}, only=picked)
 
 
 def _involvement(
@@ -349,13 +354,17 @@ def _derived_rows(
     spread: np.ndarray,
     copies: dict[int, int],
     held: dict,
+    *,
+    only: set[int] | None = None,
 ) -> list[ObsRow]:
-    """Rows still unattributed, tried against quantities MuJoCo derives (`derived`)."""
+    """Rows still unattributed (of ``only``, when given), tried against quantities MuJoCo
+    derives (`derived`)."""
     todo = [
         i
         for i, r in enumerate(rows)
         # a constant is checked too: one that varies on these states is not constant
-        if r.transform in ("unattributed", "constant")
+        if (only is None or i in only)
+        and r.transform in (Transform.UNATTRIBUTED, Transform.CONSTANT)
         and spread[i] == 0
         and i not in copies
         and i not in held
@@ -374,7 +383,7 @@ def _derived_rows(
         r = out[i]
         out[i] = dataclasses.replace(
             r,
-            transform="derived",
+            transform=Transform.DERIVED,
             clip=clip,
             offset=None,
             entity=quantity.label,

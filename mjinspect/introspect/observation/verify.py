@@ -27,6 +27,7 @@ from mjinspect.introspect.report import (
     ObsKeyReport,
     ObsRow,
     RolloutStats,
+    Transform,
     Verification,
 )
 from mjinspect.introspect.state import restore, save
@@ -55,14 +56,14 @@ def rebuild(rows: Sequence[ObsRow], data: mujoco.MjData) -> np.ndarray:
         return float(flats[field][element])
 
     for position, row in enumerate(rows):
-        if row.transform == "constant" and row.offset is not None:
+        if row.transform == Transform.CONSTANT and row.offset is not None:
             out[position] = row.offset
             continue
-        if row.transform == "linear" and row.terms is not None:
+        if row.transform == Transform.LINEAR and row.terms is not None:
             total = sum(t.weight * read(t.field, t.element) for t in row.terms)
             out[position] = total + (row.offset or 0.0)
             continue
-        if row.transform == "derived" and row.derivation is not None:
+        if row.transform == Transform.DERIVED and row.derivation is not None:
             value = evaluate(data.model, data, row.derivation)
             if row.derivation_minus is not None:
                 value -= evaluate(data.model, data, row.derivation_minus)
@@ -74,25 +75,25 @@ def rebuild(rows: Sequence[ObsRow], data: mujoco.MjData) -> np.ndarray:
         if row.field is None or row.element is None:
             continue
         value = read(row.field, row.element)
-        if row.transform == "sin":
+        if row.transform == Transform.SIN:
             value = math.sin(value)
-        elif row.transform == "cos":
+        elif row.transform == Transform.COS:
             value = math.cos(value)
-        elif row.transform == "log1p":
+        elif row.transform == Transform.LOG1P:
             value = math.log1p(value) if value > -1 else (-math.inf if value == -1 else math.nan)
-        elif row.transform == "arcsinh":
+        elif row.transform == Transform.ARCSINH:
             value = math.asinh(value)
-        elif row.transform == "clip" and row.clip is not None:
+        elif row.transform == Transform.CLIP and row.clip is not None:
             value = min(max(value, row.clip[0]), row.clip[1])
-        elif row.transform in ("scale", "affine") and row.scale is not None:
+        elif row.transform in (Transform.SCALE, Transform.AFFINE) and row.scale is not None:
             value = row.scale * value
-        elif row.transform == "difference" and row.minus is not None:
+        elif row.transform == Transform.DIFFERENCE and row.minus is not None:
             value = value - read(row.minus.field, row.minus.element)
             value = value * row.scale if row.scale is not None else value
-        elif row.transform == "indicator" and row.threshold is not None:
+        elif row.transform == Transform.INDICATOR and row.threshold is not None:
             value = 1.0 if value > row.threshold else 0.0
             value *= row.scale if row.scale is not None else 1.0
-        elif row.transform not in ("identity", "offset"):
+        elif row.transform not in (Transform.IDENTITY, Transform.OFFSET):
             raise ValueError(f"rows: index {row.index} has an unknown transform {row.transform!r}")
         out[position] = value + (row.offset or 0.0)
     return out
@@ -144,13 +145,13 @@ def check_layout(
     held = [
         (i, *r.source.rsplit("[", 1))
         for i, r in enumerate(rows)
-        if r.transform == "attribute" and r.source
+        if r.transform == Transform.ATTRIBUTE and r.source
     ]
     held = [(i, path, int(element.rstrip("]"))) for i, path, element in held]
     saved = save(model, data, whole=True)
     worst = np.zeros(len(rows))
     within = np.ones(len(rows), dtype=bool)
-    physical = np.array([r.transform == "derived" for r in rows], dtype=bool)
+    physical = np.array([r.transform == Transform.DERIVED for r in rows], dtype=bool)
     checked = 0
     try:
         with np.errstate(all="ignore"):
@@ -186,7 +187,7 @@ def check_layout(
 
 def _rebuilt(row: ObsRow) -> bool:
     """Whether `rebuild` computes this row from ``MjData`` (the rest is checked otherwise)."""
-    return row.transform not in ("unattributed", "previous")
+    return row.transform not in (Transform.UNATTRIBUTED, Transform.PREVIOUS)
 
 
 def verify_layout(
@@ -256,12 +257,12 @@ def observation_report(
     checked = check_layout(env, rows, states=states, seed=seed, noise=derived.noise, keep=keep)
     demoted = []
     for i, row in enumerate(rows):
-        if _rebuilt(row) and row.transform != "unattributed" and not checked.within[i]:
+        if _rebuilt(row) and row.transform != Transform.UNATTRIBUTED and not checked.within[i]:
             rows[i] = _demote(row, float(checked.error[i]))
             demoted.append(i)
     if demoted:  # a fit the probes allowed but states refute: try what MuJoCo derives instead
         retried = refit_derived(env, rows, demoted, derived.noise, derived.involved)
-        changed = [i for i in demoted if retried[i].transform == "derived"]
+        changed = [i for i in demoted if retried[i].transform == Transform.DERIVED]
         if changed:
             again = check_layout(env, retried, states=states, seed=seed, keep=keep)
             for i in changed:
@@ -295,7 +296,7 @@ def observation_report(
                 offset=lo,
                 size=key.size,
                 verification=verification(lo, hi),
-                unattributed=sum(r.transform == "unattributed" for r in rows[lo:hi]),
+                unattributed=sum(r.transform == Transform.UNATTRIBUTED for r in rows[lo:hi]),
                 outside_bounds=outside,
             )
         )
@@ -315,7 +316,7 @@ def observation_report(
         size=len(rows),
         rows=tuple(rows),
         verification=verification(0, len(rows)),
-        unattributed=sum(r.transform == "unattributed" for r in rows),
+        unattributed=sum(r.transform == Transform.UNATTRIBUTED for r in rows),
         dead=sum(r.dead for r in rows),
         keys=tuple(keys),
         observer=obs.observer.how,
