@@ -63,7 +63,7 @@ from mjinspect.site.build import (
 from mjinspect.site.described import Described
 from mjinspect.site.jobs import RenderError
 from mjinspect.site.plan import DESCRIBE_SEED, DESCRIBE_STEPS, Progress
-from mjinspect.site.tasks import Task, default_targets, family_of, task_for
+from mjinspect.site.tasks import Task, default_targets, task_for, task_version
 
 __all__ = [
     "DESCRIBE_SEED",
@@ -82,7 +82,7 @@ __all__ = [
     "check_site",
     "command_rows",
     "default_targets",
-    "family_of",
+    "task_version",
     "load_benchmarks",
     "mask_measured",
     "task_for",

@@ -28,7 +28,7 @@ from enum import StrEnum
 from typing import Any
 
 from mjinspect.introspect.report import CatalogRow
-from mjinspect.site.tasks import FamilyId, family_of, safe_name
+from mjinspect.site.tasks import TaskVersion, safe_name, task_version
 
 REWARD_KWARG = "reward_type"
 
@@ -152,9 +152,9 @@ def takes_seed(env_id: str) -> bool:
     return parameter is not None and parameter.default is None
 
 
-def _version(env_id: str) -> FamilyId:
-    fid = family_of(env_id)
-    return fid if fid is not None else FamilyId(env_id, 0)
+def _version(env_id: str) -> TaskVersion:
+    fid = task_version(env_id)
+    return fid if fid is not None else TaskVersion(env_id, 0)
 
 
 def plan_family(

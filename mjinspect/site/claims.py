@@ -36,7 +36,7 @@ from statistics import NormalDist
 from typing import TYPE_CHECKING, Any
 
 from mjinspect.render import fmt
-from mjinspect.site.tasks import family_of
+from mjinspect.site.tasks import task_version
 
 if TYPE_CHECKING:
     from mjinspect.bench import RunRecord
@@ -509,7 +509,7 @@ def paper_findings(bench: Benchmarks, source: Paper) -> tuple[Finding, ...]:
     env_ids = sorted(
         env_id
         for env_id in bench.tasks
-        if (family_of(env_id) or ("",))[0] == PAPER_ENV_FAMILY
+        if (task_version(env_id) or ("",))[0] == PAPER_ENV_FAMILY
         and any(
             _Runs(bench, env_id).tabular(a, x) is not None
             for a in ("qlearning", "sarsa")

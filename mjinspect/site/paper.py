@@ -14,7 +14,7 @@ from importlib import resources
 from typing import Any
 
 from mjinspect.site.benchmarks import Benchmarks, BenchRow
-from mjinspect.site.tasks import family_of
+from mjinspect.site.tasks import task_version
 
 
 @dataclass(frozen=True)
@@ -86,7 +86,7 @@ def paper_rows(
     cheetah = [
         row
         for env_id, t in sorted(bench.tasks.items())
-        if (family_of(env_id) or ("",))[0] == "HalfCheetah"
+        if (task_version(env_id) or ("",))[0] == "HalfCheetah"
         for row in t.rows
         if not row.group.env_kwargs
     ]

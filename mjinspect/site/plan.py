@@ -16,14 +16,14 @@ from mjinspect.errors import UserError
 from mjinspect.introspect.versions import versions as installed_versions
 from mjinspect.site.store import StoredFamily, read_family
 from mjinspect.site.tasks import (
-    FamilyId,
     Task,
+    TaskVersion,
     VersionMember,
     VersionPair,
     default_targets,
-    family_of,
     safe_name,
     task_for,
+    task_version,
 )
 
 if TYPE_CHECKING:
@@ -128,7 +128,7 @@ def explicit_plan(targets: Sequence[TargetSpec], *, versions: bool) -> Plan:
         return plan
     ids = {t.target for t in tasks if t.kind == "env"}
     names = dict.fromkeys(
-        f[0] for t in tasks if t.kind == "env" and (f := family_of(t.target)) and f[1] in (4, 5)
+        f[0] for t in tasks if t.kind == "env" and (f := task_version(t.target)) and f[1] in (4, 5)
     )
     slug_of = {t.target: t.slug for t in tasks}
     for name in names:
@@ -253,7 +253,7 @@ def _add_family(plan: Plan, stored: StoredFamily, name: str, *, here: bool, vers
         plan.steps[companion.slug] = steps_for(crow.max_episode_steps if crow else None)
         if here:
             plan.here.add(companion.slug)
-        pair = (family_of(t.env_id) or FamilyId(t.env_id, 0)).name
+        pair = (task_version(t.env_id) or TaskVersion(t.env_id, 0)).name
         members = (VersionMember(t.companion, None, None), VersionMember(t.env_id, t.slug, None))
         plan.pairs.append(VersionPair(pair, safe_name(pair), members))
 

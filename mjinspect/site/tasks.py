@@ -57,8 +57,9 @@ class VersionPair:
     members: tuple[VersionMember, ...]
 
 
-class FamilyId(NamedTuple):
-    """An env id split into its family name and version: ``Ant-v5`` is ``("Ant", 5)``."""
+class TaskVersion(NamedTuple):
+    """An env id split into its task name and version: ``Ant-v5`` is ``("Ant", 5)`` (an env family
+    is `mjinspect.introspect.families.Family`)."""
 
     name: str
     version: int
@@ -98,9 +99,9 @@ def _family_name(env_id: str) -> str:
     return family.name if family is not None else "other"
 
 
-def family_of(env_id: str) -> FamilyId | None:
-    """``FamilyId("Ant", 5)`` for ``Ant-v5``; None when the id has no ``-vN`` suffix."""
+def task_version(env_id: str) -> TaskVersion | None:
+    """``TaskVersion("Ant", 5)`` for ``Ant-v5``; None when the id has no ``-vN`` suffix."""
     name, sep, version = env_id.rpartition("-v")
     if not sep or not version.isdigit() or not name:
         return None
-    return FamilyId(name, int(version))
+    return TaskVersion(name, int(version))
