@@ -56,9 +56,11 @@ def _module_file(name: str) -> Path | None:
     return None
 
 
-def _imported(path: Path, name: str) -> set[str]:
-    """The mjinspect modules the file ``path`` (module ``name``) imports, anywhere in it but
-    under ``if TYPE_CHECKING:`` (annotations only)."""
+def imported_modules(path: Path, name: str) -> set[str]:
+    """The mjinspect modules the file ``path`` (module ``name``) imports, anywhere in it
+    (inside functions too, and ``importlib.import_module("mjinspect.…")``) but under ``if
+    TYPE_CHECKING:`` (annotations only). ``from package import name`` counts as the submodule
+    when ``name`` is one, else as the package."""
     package = name if path.name == "__init__.py" else name.rpartition(".")[0]
     found: set[str] = set()
     todo: list[ast.AST] = [ast.parse(path.read_text(encoding="utf-8"))]
@@ -78,7 +80,15 @@ def _imported(path: Path, name: str) -> set[str]:
             for alias in node.names:
                 sub = f"{base}.{alias.name}"
                 found.add(sub if _module_file(sub) is not None else base)
-    return {n for n in found if _module_file(n) is not None}
+        elif (
+            isinstance(node, ast.Call)
+            and isinstance(node.func, ast.Attribute)
+            and node.func.attr == "import_module"
+            and node.args
+            and isinstance(node.args[0], ast.Constant)
+        ):
+            found.add(str(node.args[0].value))
+    return {n for n in found if n != name and _module_file(n) is not None}
 
 
 def source_closure(roots: Iterable[str], within: str = "mjinspect") -> dict[str, Path]:
@@ -108,7 +118,7 @@ def source_closure(roots: Iterable[str], within: str = "mjinspect") -> dict[str,
         if name in out or path is None or not inside:
             continue
         out[name] = path
-        todo.extend(_imported(path, name))
+        todo.extend(imported_modules(path, name))
     return out
 
 

@@ -97,36 +97,12 @@ def _runtime_nodes(tree: ast.AST):
         todo.extend(ast.iter_child_nodes(node))
 
 
-def _imports(name: str, path: Path, modules: dict[str, Path]) -> set[str]:
-    """The mjinspect modules ``name`` imports anywhere (functions included, and
-    ``importlib.import_module("mjinspect.…")``), but under ``TYPE_CHECKING``."""
-    package = name if path.name == "__init__.py" else name.rpartition(".")[0]
-    found = set()
-    for node in _runtime_nodes(ast.parse(path.read_text(encoding="utf-8"))):
-        if isinstance(node, ast.Import):
-            found.update(a.name for a in node.names)
-        elif isinstance(node, ast.ImportFrom):
-            base = node.module or ""
-            if node.level:
-                up = package.split(".")[: len(package.split(".")) - node.level + 1]
-                base = ".".join([*up, base] if base else up)
-            for alias in node.names:
-                sub = f"{base}.{alias.name}"
-                found.add(sub if sub in modules else base)
-        elif (
-            isinstance(node, ast.Call)
-            and isinstance(node.func, ast.Attribute)
-            and node.func.attr == "import_module"
-            and node.args
-            and isinstance(node.args[0], ast.Constant)
-        ):
-            found.add(str(node.args[0].value))
-    return {m for m in found if m in modules and m != name}
-
-
 def _import_graph() -> dict[str, set[str]]:
-    modules = _modules()
-    return {name: _imports(name, path, modules) for name, path in modules.items()}
+    """Module → the mjinspect modules it imports, anywhere (`mjinspect.digest.imported_modules`:
+    the same reading the caches key on)."""
+    from mjinspect.digest import imported_modules
+
+    return {name: imported_modules(path, name) for name, path in _modules().items()}
 
 
 def _cycles(graph: dict[str, set[str]]) -> list[list[str]]:
@@ -162,6 +138,30 @@ def _cycles(graph: dict[str, set[str]]) -> list[list[str]]:
         if v not in index:
             visit(v)
     return found
+
+
+def test_the_import_reader_sees_every_kind_of_import(tmp_path):
+    from mjinspect.digest import imported_modules
+
+    sample = tmp_path / "sample.py"
+    sample.write_text(
+        "from typing import TYPE_CHECKING\n"
+        "from mjinspect import errors\n"
+        "import mjinspect.atomic\n"
+        "if TYPE_CHECKING:\n"
+        "    from mjinspect.api import layout\n"
+        "def f():\n"
+        "    from mjinspect.introspect.report import ObsRow\n"
+        "    import importlib\n"
+        "    return importlib.import_module('mjinspect.cache')\n"
+    )
+    found = imported_modules(sample, "mjinspect.sample")
+    assert found == {
+        "mjinspect.errors",
+        "mjinspect.atomic",
+        "mjinspect.introspect.report",
+        "mjinspect.cache",
+    }
 
 
 def test_the_cycle_finder_finds_a_cycle():
