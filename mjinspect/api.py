@@ -24,6 +24,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from mjinspect.cache import code_digest
 from mjinspect.columns import Layout
 from mjinspect.introspect.report import EnvReport, ObservationReport
 
@@ -49,12 +50,6 @@ def _versions() -> dict[str, str]:
     from mjinspect.introspect.versions import versions
 
     return versions()
-
-
-def _code() -> str:
-    from mjinspect.cache import code_digest
-
-    return code_digest()
 
 
 def _read(path: Path) -> Any | None:
@@ -159,7 +154,7 @@ def describe(
                     "model": model_digest(loaded.model),
                     "env": None if loaded.env is None else _env_identity(loaded.env),
                     "versions": _versions(),
-                    "code": _code(),
+                    "code": code_digest(),
                     "steps": steps,
                     "seed": seed,
                     "sections": list(chosen),
@@ -319,7 +314,7 @@ def _probed_layout(
                 "model": model_digest(physics.model),
                 "env": _env_identity(inner),
                 "versions": _versions(),
-                "code": _code(),
+                "code": code_digest(),
                 "steps": steps,
                 "seed": seed,
             }

@@ -16,14 +16,7 @@ import pickle
 from pathlib import Path
 from typing import Any
 
-from mjinspect.cache import code_digest
 from mjinspect.digest import digest, source_digest
-
-
-def introspection_digest() -> str:
-    """Hash of the source of the code that decides what a report contains
-    (`mjinspect.cache.code_digest`)."""
-    return code_digest()
 
 
 def pictures_digest() -> str:

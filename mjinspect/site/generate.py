@@ -23,10 +23,10 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from mjinspect.audit.stored import read_audit, refresh_audits
+from mjinspect.cache import code_digest
 from mjinspect.introspect.model import model_digest
 from mjinspect.site.benchmarks import Benchmarks, load_benchmarks, sweep_asset
 from mjinspect.site.cache import (
-    introspection_digest,
     pictures_digest,
     pictures_key,
     registration_hash,
@@ -153,7 +153,7 @@ def task_keys(
 def find_work(plan: Plan, options: BuildOptions, settings: ImageSettings) -> Work:
     """Each task's stored meta and keys (tasks described here only), and the jobs for those
     whose report or wanted pictures are not current, pictures first."""
-    code, picture_code = introspection_digest(), pictures_digest()
+    code, picture_code = code_digest(), pictures_digest()
     everything = plan.everything
     pages_of = {t.slug for t in plan.tasks}
     work = Work({}, {}, [], len(everything), options.progress)
