@@ -24,6 +24,7 @@ __all__ = [
     "Body",
     "CatalogRow",
     "ContactRule",
+    "DeadRule",
     "Derivation",
     "EnvReport",
     "Equality",
@@ -317,6 +318,21 @@ class Transform(StrEnum):
     UNATTRIBUTED = "unattributed"
 
 
+class DeadRule(StrEnum):
+    """The rule that proved an observation index constant by construction (`ObsRow.dead_rule`;
+    decided by `mjinspect.introspect.observation.liveness`).
+
+    ``constant``: no ``MjData`` element and no env attribute moves it (padding is one), and it
+    stayed constant over every reset and step of the rollout. ``world_body``: it reads only
+    ``cfrc_ext`` of the world body, which MuJoCo never writes. ``untouchable_body``: it reads only
+    ``cfrc_ext`` of bodies no contact, connect or weld equality and ``xfrc_applied`` can reach.
+    """
+
+    CONSTANT = "constant"
+    WORLD_BODY = "world_body"
+    UNTOUCHABLE_BODY = "untouchable_body"
+
+
 class DerivationKind(StrEnum):
     """Which quantity MuJoCo derives a `Derivation` is (see there)."""
 
@@ -382,6 +398,8 @@ class ObsRow:
     threshold: float | None = None  # indicator rows: obs = 1 if field[element] > threshold else 0
     derivation: Derivation | None = None  # derived rows: obs = scale · (derivation − minus)
     derivation_minus: Derivation | None = None
+    dead_rule: DeadRule | None = None  # the rule that proved ``dead`` (None when not dead)
+    idle: bool = False  # not dead, yet constant over the whole rollout (reset() and step())
 
 
 @dataclass(frozen=True)
@@ -415,6 +433,9 @@ class ObservationReport:
     observer: str | None = None  # how the observation was read, e.g. env.unwrapped._get_obs()
     not_probed: tuple[str, ...] = ()  # MjData fields the env raised on when probed, with why
     notes: tuple[str, ...] = ()  # e.g. the returned dict's key order differs from the space's
+    idle: int = 0  # indices not proved dead that stayed constant over the rollout
+    idle_steps: int | None = None  # the rollout that decided idle: its steps (None: no rollout)
+    idle_resets: int | None = None  # and its resets (the first one included)
 
 
 # --------------------------------------------------------------------------- action

@@ -14,8 +14,10 @@ Nothing is typed in per env: the layout is found by probing.
 - `sources`: indices fed by an env attribute or by the previous step's observation.
 - `derived`: indices MuJoCo derives (Jacobian velocities, Euler angles, positions in another
   frame, distances), fitted on physically consistent states.
-- `verify`: `rebuild`, `verify_layout` on random states, `mark_dead`, and `observation_report`,
-  which derives, verifies (refusing a layout that does not rebuild the observation) and marks.
+- `verify`: `rebuild`, `verify_layout` on random states, and `observation_report`, which
+  derives, verifies (refusing a layout that does not rebuild the observation) and marks.
+- `liveness`: the one place that decides *dead* (constant by construction, by a named rule) and
+  *idle* (merely still along the rollout).
 
 This package is the introspection layer: it never imports ``mjinspect.render``. The one-line
 text of an index (``mjinspect obs``) is ``mjinspect.render.explain``.
@@ -26,7 +28,6 @@ from __future__ import annotations
 from mjinspect.errors import LayoutError
 from mjinspect.introspect.observation.probe import derive_layout
 from mjinspect.introspect.observation.verify import (
-    mark_dead,
     observation_report,
     rebuild,
     verify_layout,
@@ -37,6 +38,5 @@ __all__ = [
     "derive_layout",
     "rebuild",
     "verify_layout",
-    "mark_dead",
     "observation_report",
 ]

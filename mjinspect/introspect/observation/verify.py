@@ -1,5 +1,6 @@
 """Checking a layout: `rebuild` the observation from ``MjData``, `verify_layout` it on random
-states, `mark_dead` constant indices, and `observation_report`, which does all of it.
+states, and `observation_report`, which does that and has `liveness.decide` mark dead and idle
+indices.
 
 `verify_layout` rebuilds the observation from ``MjData`` with the layout alone on many random
 states and compares it with the env's own ``_get_obs()``; `observation_report` refuses
@@ -20,6 +21,7 @@ import numpy as np
 from mjinspect.introspect.observation.derived import evaluate
 from mjinspect.introspect.observation.fields import flat, random_state
 from mjinspect.introspect.observation.fit import unattributed
+from mjinspect.introspect.observation.liveness import decide
 from mjinspect.introspect.observation.probe import derive, observed, refit_derived
 from mjinspect.introspect.observation.sources import resolve
 from mjinspect.introspect.report import (
@@ -32,7 +34,7 @@ from mjinspect.introspect.report import (
 )
 from mjinspect.introspect.state import restore, save
 
-__all__ = ["Checked", "check_layout", "mark_dead", "observation_report", "rebuild", "verify_layout"]
+__all__ = ["Checked", "check_layout", "observation_report", "rebuild", "verify_layout"]
 
 
 def rebuild(rows: Sequence[ObsRow], data: mujoco.MjData) -> np.ndarray:
@@ -209,26 +211,6 @@ def verify_layout(
     )
 
 
-def mark_dead(rows: Sequence[ObsRow], stats: RolloutStats) -> tuple[ObsRow, ...]:
-    """Rows with ``dead=True`` where the index stayed constant over the rollout.
-
-    Args:
-        rows: a layout, in the flattened observation's order.
-        stats: rollout statistics of the same env (``stats.min``/``stats.max`` per flat index).
-
-    Raises:
-        ValueError: ``stats`` has another number of indices than ``rows``.
-    """
-    if len(stats.min) != len(rows):
-        raise ValueError(
-            f"stats: covers {len(stats.min)} observation indices, the layout has {len(rows)}"
-        )
-    return tuple(
-        dataclasses.replace(row, dead=bool(stats.min[i] == stats.max[i]))
-        for i, row in enumerate(rows)
-    )
-
-
 def _demote(row: ObsRow, error: float) -> ObsRow:
     """An index whose fit did not rebuild it on random states: unattributed, saying so."""
     note = f"the probes fit it ({row.transform}) but random states miss it by {error:.3g}"
@@ -242,10 +224,12 @@ def observation_report(
     states: int = 50,
     seed: int = 0,
 ) -> ObservationReport:
-    """Derive, verify and (given rollout ``stats``) mark dead the observation layout of ``env``.
+    """Derive and verify the observation layout of ``env``, and decide its dead and idle indices.
 
     An index whose fit does not rebuild the env's observation on the random states is reported
     unattributed with a note, so what was attributed is always verified; nothing is dropped.
+    *Dead* (proved by a rule) and *idle* (still along the rollout of ``stats``; nothing is idle
+    without it) are decided by `mjinspect.introspect.observation.liveness.decide` alone.
 
     Raises:
         LayoutError: ``env`` holds no physics or no function reads its observation.
@@ -274,8 +258,8 @@ def observation_report(
         dataclasses.replace(r, noise=float(noise[i])) if noise[i] > 0 and _rebuilt(r) else r
         for i, r in enumerate(rows)
     ]
-    if stats is not None:
-        rows = list(mark_dead(rows, stats))
+    live = decide(rows, obs.physics.model, obs.physics.data, stats)
+    rows = list(live.rows)
     mask = np.array([_rebuilt(r) for r in rows], dtype=bool)
 
     def verification(lo: int, hi: int) -> Verification:
@@ -317,9 +301,12 @@ def observation_report(
         rows=tuple(rows),
         verification=verification(0, len(rows)),
         unattributed=sum(r.transform == Transform.UNATTRIBUTED for r in rows),
-        dead=sum(r.dead for r in rows),
+        dead=live.dead,
         keys=tuple(keys),
         observer=obs.observer.how,
         not_probed=tuple(f"{name}: {why}" for name, why in derived.not_probed.items()),
         notes=tuple(notes),
+        idle=live.idle,
+        idle_steps=live.steps,
+        idle_resets=live.resets,
     )
