@@ -192,7 +192,8 @@ def _flat_size(space: gym.Space) -> int:
 
 def _twin_maker(env: gym.Env) -> Callable[[], gym.Env]:
     """A function that builds a copy of ``env``'s unwrapped env, never touching ``env``: a fresh
-    build from its registration (with its time limit), else a deep copy taken now.
+    build from its registration, else a deep copy taken now; either with ``env``'s time limit
+    (``gymnasium.make`` strips it from ``env.unwrapped.spec``, so it is read from ``env``).
 
     Raises (when called):
         ValueError: the env has no registration and does not deep-copy.
@@ -201,12 +202,16 @@ def _twin_maker(env: gym.Env) -> Callable[[], gym.Env]:
 
     inner = env.unwrapped
     spec = inner.spec
+    limit = max_episode_steps(env)
     if spec is not None:
 
         def build() -> gym.Env:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
-                return gym.make(spec)
+                made = gym.make(spec)
+            if limit and max_episode_steps(made) is None:
+                made = gym.wrappers.TimeLimit(made, limit)
+            return made
 
         return build
     try:
@@ -221,7 +226,6 @@ def _twin_maker(env: gym.Env) -> Callable[[], gym.Env]:
             )
 
         return fail
-    limit = max_episode_steps(env)
 
     def build_copy() -> gym.Env:
         made = copy.deepcopy(twin)
@@ -230,17 +234,21 @@ def _twin_maker(env: gym.Env) -> Callable[[], gym.Env]:
     return build_copy
 
 
-def _dead_maker(build: Callable[[], gym.Env], steps: int, seed: int) -> Callable[[], np.ndarray]:
-    """A function that runs the dead-column rollout on a copy from ``build``."""
+def _idle_maker(
+    build: Callable[[], gym.Env], steps: int, seed: int
+) -> Callable[[], tuple[np.ndarray, int]]:
+    """A function that runs the idle-column rollout on a copy from ``build``: the mask of the
+    columns constant over it (dead ones included) and how many resets it made."""
+    from mjinspect.introspect.observation.liveness import rollout_resets
     from mjinspect.introspect.rollout import rollout_stats
 
-    def run() -> np.ndarray:
+    def run() -> tuple[np.ndarray, int]:
         copy_ = build()
         try:
             stats = rollout_stats(copy_, steps=steps, seed=seed)
         finally:
             copy_.close()
-        return np.asarray(stats.min) == np.asarray(stats.max)
+        return np.asarray(stats.min) == np.asarray(stats.max), rollout_resets(stats)
 
     return run
 
@@ -307,7 +315,7 @@ def _probed_layout(
     folder = _cache_dir(cache, "layouts")
     path = None
     report: ObservationReport | None = None
-    dead: np.ndarray | None = None
+    idle: tuple[np.ndarray, int] | None = None
     if folder is not None:
         key = digest(
             {
@@ -328,28 +336,35 @@ def _probed_layout(
             cached is not None
             and check_layout(probe_env, cached[0].rows, states=2, seed=seed).within.all()
         ):
-            report, dead = cached
+            report, idle = cached
     if report is None:
         report = observation_report(probe_env, seed=seed)
         if path is not None:
             _write_entry(path, report, None)
-    if dead is not None:
-        return Layout.from_report(report, target=target, dead=dead)
-    run = _dead_maker(build, steps, seed)
+    if idle is not None:
+        mask, resets = idle
+        return Layout.from_report(
+            report, target=target, idle=mask, idle_steps=steps, idle_resets=resets
+        )
+    run = _idle_maker(build, steps, seed)
     fresh = report
+    lay: Layout | None = None
 
-    def dead_and_keep() -> np.ndarray:
-        mask = run()
+    def idle_and_keep() -> np.ndarray:
+        mask, resets = run()
+        if lay is not None:
+            lay.idle_resets = resets
         if path is not None:
-            _write_entry(path, fresh, mask)
+            _write_entry(path, fresh, (mask, resets))
         return mask
 
-    return Layout.from_report(report, target=target, dead=dead_and_keep)
+    lay = Layout.from_report(report, target=target, idle=idle_and_keep, idle_steps=steps)
+    return lay
 
 
-def _read_entry(path: Path) -> tuple[ObservationReport, np.ndarray | None] | None:
-    """A layout cache entry (the report and the dead mask, if known); None when it is missing,
-    unreadable or not one."""
+def _read_entry(path: Path) -> tuple[ObservationReport, tuple[np.ndarray, int] | None] | None:
+    """A layout cache entry (the report, and the idle mask with its rollout's resets if known);
+    None when it is missing, unreadable or not one."""
     import pickle
 
     try:
@@ -358,21 +373,30 @@ def _read_entry(path: Path) -> tuple[ObservationReport, np.ndarray | None] | Non
         return None
     if not (isinstance(value, tuple) and len(value) == 2):
         return None
-    report, dead = value
+    report, idle = value
     if not isinstance(report, ObservationReport):
         return None
-    if dead is not None and not (isinstance(dead, np.ndarray) and dead.shape == (report.size,)):
+    if idle is not None and not (
+        isinstance(idle, tuple)
+        and len(idle) == 2
+        and isinstance(idle[0], np.ndarray)
+        and idle[0].shape == (report.size,)
+        and isinstance(idle[1], int)
+    ):
         return None
-    return report, dead
+    return report, idle
 
 
-def _write_entry(path: Path, report: ObservationReport, dead: np.ndarray | None) -> None:
+def _write_entry(
+    path: Path, report: ObservationReport, idle: tuple[np.ndarray, int] | None
+) -> None:
     import pickle
 
     from mjinspect.atomic import atomic_write_bytes
     from mjinspect.errors import UserError
 
-    data = pickle.dumps((report, None if dead is None else np.asarray(dead, dtype=bool)))
+    kept = None if idle is None else (np.asarray(idle[0], dtype=bool), int(idle[1]))
+    data = pickle.dumps((report, kept))
     with contextlib.suppress(UserError):  # an unwritable cache only costs the next call its time
         atomic_write_bytes(path, data)
 
@@ -395,14 +419,20 @@ def layout(
     ``Dict``) leaves the names as they are. A ``SyncVectorEnv`` has its envs' layout (columns are
     the last axis of its batches).
 
-    The env itself is not stepped or reset: probing restores its ``MjData`` exactly, and the
-    rollout that tells the dead columns (``layout.dead``, ``select(dead=…)``) runs on a copy,
-    the first time they are asked for.
+    The env itself is not stepped or reset: probing restores its ``MjData`` exactly.
+    ``layout.dead`` (``select(dead=…)``) is proved from the model and the probes, without a
+    rollout, and ``layout.dead_rules`` names the rule behind each dead column: ``constant``
+    (padding, a value the env writes that nothing moves), ``world_body`` or
+    ``untouchable_body`` (``cfrc_ext`` of the world body, or of a body no contact, connect/weld
+    equality or ``xfrc_applied`` can reach; see `mjinspect.introspect.observation.liveness`).
+    ``layout.idle`` (``select(idle=…)``) is the other columns that stayed still over a seeded
+    random rollout of ``steps`` steps, with its resets and the env's time limit: it runs on a
+    copy, the first time it is asked for.
 
     Args:
         env_or_id: a Gymnasium env (wrapped or not) or a registered id.
         kwargs: constructor kwargs, for an id only.
-        steps: random-policy steps of the dead-column rollout (as ``mjinspect obs --steps``).
+        steps: random-policy steps of the idle-column rollout (as ``mjinspect obs --steps``).
         seed: the seed of the probe's random states and of that rollout.
         cache: True to reuse layouts in mjinspect's cache directory, a directory to use
             instead, False for none.

@@ -257,7 +257,9 @@ class Layout:
         names: Sequence[str] | None = None,
         verification: Verification | None = None,
         target: str | None = None,
-        dead: Callable[[], np.ndarray] | np.ndarray | None = None,
+        idle: Callable[[], np.ndarray] | np.ndarray | None = None,
+        idle_steps: int | None = None,
+        idle_resets: int | None = None,
     ) -> None:
         self._rows = tuple(rows)
         self._names = tuple(names) if names is not None else column_names(self._rows)
@@ -266,7 +268,9 @@ class Layout:
         self.keys: tuple[ObsKeyReport, ...] = tuple(keys)
         self.verification = verification
         self.target = target
-        self._dead = dead
+        self._idle = idle
+        self.idle_steps = idle_steps
+        self.idle_resets = idle_resets
         self._index = {n: i for i, n in enumerate(self._names)}
 
     @classmethod
@@ -275,16 +279,27 @@ class Layout:
         report: ObservationReport,
         *,
         target: str | None = None,
-        dead: Callable[[], np.ndarray] | np.ndarray | None = None,
+        idle: Callable[[], np.ndarray] | np.ndarray | None = None,
+        idle_steps: int | None = None,
+        idle_resets: int | None = None,
     ) -> Layout:
-        """The layout of an `ObservationReport` (``describe``'s ``observation``); ``dead`` as a
-        mask (or a function making one) overrides the report's dead flags."""
+        """The layout of an `ObservationReport` (``describe``'s ``observation``).
+
+        ``dead`` is the report's proof (``ObsRow.dead``, ``dead_rule``). ``idle`` is the report's
+        own idle flags when it was made with a rollout, unless a mask (or a function making one,
+        with the ``idle_steps``/``idle_resets`` of its rollout) is given instead.
+        """
+        if idle is None and report.idle_steps is not None:
+            idle = np.array([r.idle for r in report.rows], dtype=bool)
+            idle_steps, idle_resets = report.idle_steps, report.idle_resets
         return cls(
             report.rows,
             keys=report.keys,
             verification=report.verification,
             target=target,
-            dead=dead,
+            idle=idle,
+            idle_steps=idle_steps,
+            idle_resets=idle_resets,
         )
 
     # ------------------------------------------------------------------ what it holds
@@ -305,13 +320,34 @@ class Layout:
         return f"<Layout{what}: {self.size} columns>"
 
     @property
-    def dead_known(self) -> bool:
-        """Whether the dead flags come from a rollout (rows made without one say False)."""
-        return self._dead is not None
+    def dead(self) -> np.ndarray:
+        """Boolean mask: the columns proved constant by construction (no rollout is run).
+
+        Each one's `ObsRow.dead_rule` (`dead_rules`) names the rule that proved it:
+        ``constant`` (nothing in ``MjData`` or the env's attributes moves it: padding, a value
+        the env writes), ``world_body`` (``cfrc_ext`` of the world body, which MuJoCo never
+        writes) or ``untouchable_body`` (``cfrc_ext`` of a body no contact, connect/weld
+        equality or ``xfrc_applied`` can reach). A column that merely stayed still is `idle`.
+        """
+        return np.fromiter((r.dead for r in self._rows), dtype=bool, count=self.size)
 
     @property
-    def dead(self) -> np.ndarray:
-        """Boolean mask: the columns that stayed constant over a seeded random-policy rollout.
+    def dead_rules(self) -> tuple[str | None, ...]:
+        """Per column, the rule that proved it dead (see `dead`), None for the others."""
+        return tuple(None if r.dead_rule is None else str(r.dead_rule) for r in self._rows)
+
+    @property
+    def idle_known(self) -> bool:
+        """Whether this layout can tell the idle columns (made from a rollout, or able to run
+        one when asked)."""
+        return self._idle is not None
+
+    @property
+    def idle(self) -> np.ndarray:
+        """Boolean mask: the columns not proved dead that stayed constant over a seeded
+        random-policy rollout of ``idle_steps`` steps with ``idle_resets`` resets (every
+        ``reset()`` and ``step()`` observation). Idle is no proof: such a column may move under
+        another policy (a goal never re-drawn, a body that did not touch anything).
 
         The first use runs that rollout (on a copy of the env) when the layout was made without
         one; it is kept afterwards.
@@ -319,30 +355,30 @@ class Layout:
         Raises:
             ValueError: the layout was made without a way to run the rollout.
         """
-        if self._dead is None:
+        if self._idle is None:
             raise ValueError(
-                "this layout does not know which columns are dead: make it with "
+                "this layout does not know which columns are idle: make it with "
                 "mjinspect.layout(env) (which runs the rollout when asked) or from a report "
                 "described with rollout statistics"
             )
-        if callable(self._dead):
-            mask = np.asarray(self._dead(), dtype=bool)
+        if callable(self._idle):
+            mask = np.asarray(self._idle(), dtype=bool)
             if mask.shape != (self.size,):
-                raise ValueError(f"dead mask: shape {mask.shape}, expected ({self.size},)")
-            self._dead = mask
-        mask = self._dead
+                raise ValueError(f"idle mask: shape {mask.shape}, expected ({self.size},)")
+            self._idle = mask & ~self.dead
+        mask = self._idle
         assert isinstance(mask, np.ndarray)
         return mask.copy()
 
     @property
     def rows(self) -> tuple[ObsRow, ...]:
-        """The verified `ObsRow` of every flat index (``dead`` set from `dead` when known)."""
-        if self._dead is None:
+        """The verified `ObsRow` of every flat index (``idle`` set from `idle` when known)."""
+        if self._idle is None:
             return self._rows
-        dead = self.dead
+        idle = self.idle
         return tuple(
-            r if r.dead == bool(d) else dataclasses.replace(r, dead=bool(d))
-            for r, d in zip(self._rows, dead, strict=True)
+            r if r.idle == bool(d) else dataclasses.replace(r, idle=bool(d))
+            for r, d in zip(self._rows, idle, strict=True)
         )
 
     def index(self, name: str) -> int:
@@ -397,6 +433,7 @@ class Layout:
         transform: _Criterion = None,
         name: _Criterion = None,
         dead: bool | None = None,
+        idle: bool | None = None,
     ) -> np.ndarray:
         """Boolean mask of the columns `select` selects (the same arguments; none: all)."""
         rows = self._rows
@@ -432,6 +469,8 @@ class Layout:
             m &= hit
         if dead is not None:
             m &= self.dead == bool(dead)
+        if idle is not None:
+            m &= self.idle == bool(idle)
         return m
 
     def select(
@@ -444,6 +483,7 @@ class Layout:
         transform: _Criterion = None,
         name: _Criterion = None,
         dead: bool | None = None,
+        idle: bool | None = None,
     ) -> np.ndarray:
         """Flat indices (ascending, ``int64``) of the columns that match every criterion given.
 
@@ -451,7 +491,9 @@ class Layout:
         (a ``Dict`` key, ``"a/b"`` when nested), ``field`` (``"cfrc_ext"``), ``entity``
         (``"torso"``), ``component`` (``"torque_x"``), ``transform`` (``"clip"``), ``name``
         (column names or ``fnmatch`` patterns, ``"cfrc_ext.*"``), ``dead`` (True: only the
-        columns constant over the rollout; False: only the others).
+        columns proved constant by construction, see `dead`; False: only the others), ``idle``
+        (True: only the columns not proved dead that stayed still over the rollout, see `idle`;
+        False: only the others).
 
         Examples:
             >>> import mjinspect
@@ -471,6 +513,7 @@ class Layout:
             "transform": transform,
             "name": name,
             "dead": dead,
+            "idle": idle,
         }
         m = self.mask(**criteria)  # type: ignore[arg-type]
         if not m.any():
@@ -489,22 +532,24 @@ class Layout:
             self._row(i)
         if len(set(idx)) != len(idx):
             raise ValueError("take: an index is given twice; a layout names each column once")
-        dead = self._dead
-        if callable(dead):
+        idle = self._idle
+        if callable(idle):
             parent = self
 
-            def dead_fn() -> np.ndarray:
-                return parent.dead[idx]
+            def idle_fn() -> np.ndarray:
+                return parent.idle[idx]
 
-            sub_dead: Callable[[], np.ndarray] | np.ndarray | None = dead_fn
+            sub_idle: Callable[[], np.ndarray] | np.ndarray | None = idle_fn
         else:
-            sub_dead = None if dead is None else dead[idx]
+            sub_idle = None if idle is None else idle[idx]
         return Layout(
             [self._rows[i] for i in idx],
             names=[self._names[i] for i in idx],
             verification=self.verification,
             target=self.target,
-            dead=sub_dead,
+            idle=sub_idle,
+            idle_steps=self.idle_steps,
+            idle_resets=self.idle_resets,
         )
 
     def slices(self, by: str = "field") -> tuple[Slice, ...]:
@@ -569,21 +614,22 @@ class Layout:
         from mjinspect.render.explain import explain
 
         row = self._row(i)
-        if self._dead is not None and not callable(self._dead):
-            row = dataclasses.replace(row, dead=bool(self._dead[int(i)]))
+        if self._idle is not None and not callable(self._idle):
+            row = dataclasses.replace(row, idle=bool(self._idle[int(i)]))
         return explain(row)
 
     def to_records(self) -> list[dict[str, Any]]:
         """One plain dict per column: ``index`` (flat), ``name``, ``key``, ``key_index``,
         ``field``, ``element``, ``entity``, ``entity_type``, ``component``, ``transform``,
-        ``unit``, ``dead`` (None when not known) and ``explain`` (the one-line text)."""
+        ``unit``, ``dead``, ``dead_rule`` (the rule that proved it, None), ``idle`` (None when
+        not known) and ``explain`` (the one-line text)."""
         from mjinspect.render.explain import explain
 
-        dead: np.ndarray | None = self.dead if self._dead is not None else None
+        idle: np.ndarray | None = self.idle if self._idle is not None else None
         out = []
         for i, (row, name) in enumerate(zip(self._rows, self._names, strict=True)):
-            d = None if dead is None else bool(dead[i])
-            shown = row if d is None else dataclasses.replace(row, dead=d)
+            d = None if idle is None else bool(idle[i])
+            shown = row if d is None else dataclasses.replace(row, idle=d)
             out.append(
                 {
                     "index": i,
@@ -597,7 +643,9 @@ class Layout:
                     "component": row.component,
                     "transform": row.transform,
                     "unit": row.unit,
-                    "dead": d,
+                    "dead": row.dead,
+                    "dead_rule": None if row.dead_rule is None else str(row.dead_rule),
+                    "idle": d,
                     "explain": explain(shown),
                 }
             )

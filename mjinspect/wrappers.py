@@ -1,7 +1,10 @@
 """Gymnasium wrappers that name or select observation columns, by what they read.
 
 - `SelectObservation` keeps (or drops) columns of the flattened observation, chosen by name,
-  field, entity, Dict key, index or deadness: ``SelectObservation(env, drop="cfrc_ext")``.
+  field, entity, Dict key, index, deadness or idleness: ``SelectObservation(env,
+  drop="cfrc_ext")``. ``drop={"dead": True}`` drops only the columns proved constant by
+  construction (`mjinspect.columns.Layout.dead`); columns that merely stayed still along the
+  random rollout are idle, kept unless asked: ``drop={"idle": True}``.
 - `NamedObservation` returns the observation as a ``Dict`` of named groups (``{"qpos": …,
   "qvel": …}``), or leaves it flat and puts the column names in ``info``.
 
@@ -45,14 +48,19 @@ def columns_mask(lay: Layout, columns: Columns) -> np.ndarray:
     ``columns`` is a string (a column name, a dotted prefix of names — ``"cfrc_ext"``,
     ``"cfrc_ext.torso"``, a Dict key ``"observation"`` — or an ``fnmatch`` pattern
     ``"*.torque_x"``), an index, a sequence of those, a boolean mask or index array, or a mapping
-    of `Layout.select` criteria (``{"field": "cfrc_ext"}``, ``{"dead": True}``).
+    of `Layout.select` criteria (``{"field": "cfrc_ext"}``, ``{"dead": True}`` — proved constant,
+    ``{"idle": True}`` — only still along the rollout; criteria in one mapping must all hold, so
+    give ``lay.dead | lay.idle`` as a mask for both).
+
+    A mapping of only ``dead``/``idle`` may match no column (an env with nothing dead).
 
     Raises:
         ValueError: something no column matches (the message names what exists).
     """
     if isinstance(columns, Mapping):
         m = lay.mask(**dict(columns))
-        if not m.any():
+        # "no column is dead" is an answer; a field or name that matches nothing is a mistake
+        if not m.any() and not set(columns) <= {"dead", "idle"}:
             lay.select(**dict(columns))  # raises, naming the criteria
         return m
     if isinstance(columns, np.ndarray) and columns.dtype == bool:
@@ -123,7 +131,9 @@ class SelectObservation(
         keep: the columns to keep (see `columns_mask`: names, prefixes such as ``"qpos"``,
             patterns, indices, a mask, or ``{"field": …, "dead": …}`` criteria).
         drop: the columns to leave out, given the same ways (``"cfrc_ext"``,
-            ``{"dead": True}``).
+            ``{"dead": True}``: the columns proved constant, with the rule in
+            ``layout.dead_rules``; idle columns, which merely stayed still along the rollout,
+            are dropped only by ``{"idle": True}``).
         layout: the env's `mjinspect.Layout`, when you have it already.
 
     Raises:

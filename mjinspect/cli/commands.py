@@ -185,7 +185,7 @@ def obs(
     ] = ObsFormat.rich,
     output: OutputOpt = None,
     steps: Annotated[
-        int, typer.Option(min=1, help="Random steps for the dead-index check.")
+        int, typer.Option(min=1, help="Random steps for the idle-index check (dead is proved without it).")
     ] = 1_000,
     seed: Annotated[int, typer.Option(help="Seed of that rollout.")] = 0,
     no_cache: Annotated[
@@ -211,7 +211,7 @@ def obs(
             )
         try:
             lay = layout(loaded.env, steps=steps, seed=seed, cache=not no_cache)
-            rows = lay.rows  # runs the dead-index rollout (on a copy of the env)
+            rows = lay.rows  # runs the idle-index rollout (on a copy of the env)
         finally:
             loaded.close()
         chosen = list(range(lay.size))

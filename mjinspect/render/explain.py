@@ -48,8 +48,10 @@ def explain(row: ObsRow) -> str:
     """One line saying where an observation index comes from.
 
     ``obs[27] = clip(cfrc_ext[1].torque_x, -1, 1) — body torso, N·m``,
-    ``obs[5] = qvel[3] (hip_1 angular velocity) — joint hip_1, rad/s``; ``[dead]`` at the end of a
-    dead index; ``obs[k] = unattributed`` where the source is unknown. Formats the row only.
+    ``obs[5] = qvel[3] (hip_1 angular velocity) — joint hip_1, rad/s``; ``[dead: <rule>]`` at the
+    end of an index proved dead (the `DeadRule` that proved it), ``[idle]`` at the end of one that
+    merely stayed still along the rollout; ``obs[k] = unattributed`` where the source is unknown.
+    Formats the row only.
 
     Args:
         row: one row of a layout (as from ``mjinspect.introspect.observation.derive_layout``).
@@ -57,7 +59,9 @@ def explain(row: ObsRow) -> str:
     Returns:
         The line, without a newline.
     """
-    dead = " [dead]" if row.dead else ""
+    rule = getattr(row, "dead_rule", None)
+    dead = f" [dead: {rule}]" if row.dead and rule else " [dead]" if row.dead else ""
+    dead = " [idle]" if not row.dead and getattr(row, "idle", False) else dead
     name = (
         f"{row.key}[{row.index}]" if getattr(row, "key", None) is not None else f"obs[{row.index}]"
     )

@@ -174,6 +174,44 @@ def derived(row: ObsRow) -> str:
     return text
 
 
+# What each `DeadRule` proves, in words (the rules: `mjinspect.introspect.observation.liveness`).
+DEAD_RULE_TEXT = {
+    "constant": "nothing in MjData or the env's attributes moves it, and it stayed constant "
+    "over every reset and step of the rollout",
+    "world_body": "cfrc_ext of the world body, which MuJoCo never writes",
+    "untouchable_body": "cfrc_ext of a body that no contact, connect/weld equality or "
+    "xfrc_applied can reach",
+}
+
+
+def liveness(row: ObsRow) -> str:
+    """``dead (constant)``, ``dead (world_body)``… for an index proved dead, with its rule;
+    ``idle`` for one that merely stayed still along the rollout; empty for a live one."""
+    if row.dead:
+        return f"dead ({row.dead_rule})" if row.dead_rule is not None else "dead"
+    return "idle" if getattr(row, "idle", False) else ""
+
+
+def liveness_summary(o: ObservationReport) -> str:
+    """One sentence: how many indices are dead and by which rules, how many idle and in what
+    rollout, e.g. ``2 dead, proved (constant: 2); 30 idle (constant over 1000 random steps with
+    11 resets, not proved)``."""
+    rules: dict[str, int] = {}
+    for row in o.rows:
+        if row.dead:
+            rules[str(row.dead_rule)] = rules.get(str(row.dead_rule), 0) + 1
+    dead = f"{o.dead} dead"
+    if rules:
+        dead += ", proved (" + ", ".join(f"{k}: {n}" for k, n in sorted(rules.items())) + ")"
+    if o.idle_steps is None:
+        return dead + "; idle not known (no rollout)"
+    resets = f" with {o.idle_resets} resets" if o.idle_resets is not None else ""
+    return (
+        f"{dead}; {o.idle} idle (constant over {o.idle_steps} random steps{resets}, "
+        "not proved)"
+    )
+
+
 def observation_notes(o: ObservationReport) -> list[str]:
     """What an observation report says beyond its rows (an ``ObservationReport``): how the
     observation was read, its ``Dict`` keys, fields the env could not be probed in, notes."""

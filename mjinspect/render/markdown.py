@@ -46,9 +46,12 @@ def environment() -> jinja2.Environment:
         obs_index=fmt.obs_index,
         obs_source=fmt.obs_source,
         observation_notes=fmt.observation_notes,
+        liveness=fmt.liveness,
+        liveness_summary=fmt.liveness_summary,
         row_notes=fmt.row_notes,
         column_names=column_names,
     )
+    env.globals["dead_rules"] = fmt.DEAD_RULE_TEXT  # what each rule proves, for the tables
     return env
 
 

@@ -26,7 +26,18 @@ from mjinspect.introspect.report import (
     Tendon,
     Transform,
 )
-from mjinspect.render.fmt import controls, gear, num, observation_notes, rng, sentence, uniform, vec
+from mjinspect.render.fmt import (
+    controls,
+    gear,
+    liveness,
+    liveness_summary,
+    num,
+    observation_notes,
+    rng,
+    sentence,
+    uniform,
+    vec,
+)
 from mjinspect.render.fmt import effect as fmt_effect
 from mjinspect.render.fmt import entity as fmt_entity
 from mjinspect.render.fmt import obs_index as fmt_obs_index
@@ -324,7 +335,7 @@ def obs_table(
 ) -> Table:
     """The observation layout as a table; ``names``: the rows' column names
     (`mjinspect.columns`), shown beside the index when given."""
-    columns = ["index", "field[element]", "entity", "component", "transform", "unit", "dead"]
+    columns = ["index", "field[element]", "entity", "component", "transform", "unit", "dead/idle"]
     if names is not None:
         columns.insert(1, "name")
     if stats is not None:
@@ -343,7 +354,7 @@ def obs_table(
             escape(row.component or "-"),
             escape(fmt_transform(row)),
             escape(row.unit),
-            "[yellow]dead[/]" if row.dead else "",
+            f"[yellow]{escape(liveness(row))}[/]" if row.dead else escape(liveness(row)),
         ]
         if names is not None:
             cells.insert(1, escape(names[position]))
@@ -508,7 +519,8 @@ def _env_renderables(r: EnvReport) -> list[RenderableType]:
         out.append(obs_table(o.rows, title=f"Observation layout ({o.size})", stats=stats))
         out.append(
             f"Layout {status}: rebuilt from MjData on {v.states} random states, largest error "
-            f"{num(v.max_abs_error, 3)}; {o.unattributed} unattributed, {o.dead} dead."
+            f"{num(v.max_abs_error, 3)}; {o.unattributed} unattributed; "
+            f"{escape(liveness_summary(o))}."
         )
         out.extend(escape(line) for line in observation_notes(o))
     if r.action is not None:
