@@ -27,7 +27,19 @@ FIELD_DOCS: dict[str, str] = {
     "ObsRow.transform": "how the index is made (Transform): from its MjData element identity, sin, cos, log1p, arcsinh, clip, scale, offset, affine, difference, indicator; from several linear, derived; from none attribute, previous, constant; or unattributed",
     "Derivation.kind": "the quantity MuJoCo derives (DerivationKind): velocity (Jacobian times qvel), euler, quaternion (of the rotation), relative (position in the ref entity's frame), distance (to the ref entity)",
     "ObsRow.unit": "physical unit of the observation entry (m, rad, m/s, rad/s, N, N·m, kg, unitless …)",
-    "ObsRow.dead": "constant over the seeded random rollout",
+    "ObsRow.dead": "constant by construction, proved by the rule in dead_rule (not merely still "
+    "in a rollout: that is idle)",
+    "ObsRow.dead_rule": "the rule that proved dead (DeadRule): constant (nothing in MjData or the "
+    "env's attributes moves it, and it stayed constant over the rollout), world_body (cfrc_ext of "
+    "the world body), untouchable_body (cfrc_ext of bodies no contact, connect/weld equality or "
+    "xfrc_applied can reach); null when not dead",
+    "ObsRow.idle": "not dead, but constant over every reset() and step() observation of the "
+    "seeded random rollout (ObservationReport.idle_steps); no proof that it cannot move",
+    "ObservationReport.dead": "indices proved constant by construction (ObsRow.dead_rule)",
+    "ObservationReport.idle": "indices not proved dead that stayed constant over the rollout",
+    "ObservationReport.idle_steps": "steps of the seeded random rollout that decided idle; null: "
+    "no rollout, nothing is idle",
+    "ObservationReport.idle_resets": "reset() observations of that rollout, the first included",
     "ObsRow.clip": "[lo, hi] of a clip transform",
     "ObsRow.minus": "the subtracted element of a difference",
     "Joint.qpos_adr": "first index of the joint in MjData.qpos",

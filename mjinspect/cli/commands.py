@@ -185,7 +185,8 @@ def obs(
     ] = ObsFormat.rich,
     output: OutputOpt = None,
     steps: Annotated[
-        int, typer.Option(min=1, help="Random steps for the idle-index check (dead is proved without it).")
+        int,
+        typer.Option(min=1, help="Random steps for the idle-index check (dead needs no rollout)."),
     ] = 1_000,
     seed: Annotated[int, typer.Option(help="Seed of that rollout.")] = 0,
     no_cache: Annotated[

@@ -206,10 +206,7 @@ def liveness_summary(o: ObservationReport) -> str:
     if o.idle_steps is None:
         return dead + "; idle not known (no rollout)"
     resets = f" with {o.idle_resets} resets" if o.idle_resets is not None else ""
-    return (
-        f"{dead}; {o.idle} idle (constant over {o.idle_steps} random steps{resets}, "
-        "not proved)"
-    )
+    return f"{dead}; {o.idle} idle (constant over {o.idle_steps} random steps{resets}, not proved)"
 
 
 def observation_notes(o: ObservationReport) -> list[str]:

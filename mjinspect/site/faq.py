@@ -1,8 +1,8 @@
 """The FAQ page's data: the answers to the questions users keep asking, found in the reports.
 
-Which observation indices are dead, which tasks reorder their actions, what ``cfrc_ext``'s six
-components are, which gears scale the actions, what a joint's addresses are, and how the
-observation sizes of v4 and v5 differ.
+Which observation indices are dead (proved) or idle (merely still), which tasks reorder their
+actions, what ``cfrc_ext``'s six components are, which gears scale the actions, what a joint's
+addresses are, and how the observation sizes of v4 and v5 differ.
 """
 
 from __future__ import annotations
@@ -21,12 +21,16 @@ if TYPE_CHECKING:
 
 @dataclass(frozen=True)
 class DeadRow:
-    """A task's dead observation indices (constant over the seeded random rollout), by field."""
+    """A task's dead observation indices (proved constant), by field and by the rule that proved
+    them, and its idle ones (not proved, constant over the seeded random rollout)."""
 
     task: Task
     size: int
     dead: int
     fields: tuple[tuple[str, int], ...]  # (field, dead indices of that field)
+    rules: tuple[tuple[str, int], ...] = ()  # (dead rule, indices it proved)
+    idle: int = 0
+    idle_steps: int | None = None  # the rollout that found them idle
 
 
 @dataclass(frozen=True)
@@ -95,14 +99,24 @@ def faq(described: Sequence[Described], comparisons: Mapping[str, Comparison]) -
     for d in described:
         r = d.report
         if r.observation is not None:
+            o = r.observation
             by_field: dict[str, int] = {}
-            for row in r.observation.rows:
+            by_rule: dict[str, int] = {}
+            for row in o.rows:
                 if row.dead:
-                    by_field[row.field or "unattributed"] = (
-                        by_field.get(row.field or "unattributed", 0) + 1
-                    )
+                    name = row.field or str(row.transform)
+                    by_field[name] = by_field.get(name, 0) + 1
+                    by_rule[str(row.dead_rule)] = by_rule.get(str(row.dead_rule), 0) + 1
             dead.append(
-                DeadRow(d.task, r.observation.size, r.observation.dead, tuple(by_field.items()))
+                DeadRow(
+                    d.task,
+                    o.size,
+                    o.dead,
+                    tuple(by_field.items()),
+                    tuple(sorted(by_rule.items())),
+                    o.idle,
+                    o.idle_steps,
+                )
             )
             rows = [row for row in r.observation.rows if row.field == "cfrc_ext"]
             if cfrc is None and rows:

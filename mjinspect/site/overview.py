@@ -90,10 +90,11 @@ class CfrcRow:
     family: str
     indices: int
     bodies: int
-    dead: int  # constant over the seeded random rollout
-    zero: int  # dead and exactly 0 at every rollout step
-    dead_bodies: tuple[str, ...]  # bodies all of whose cfrc_ext indices are dead
+    dead: int  # proved constant (`ObsRow.dead_rule`: the world body, an untouchable body)
+    zero: int  # dead or idle, and exactly 0 at every rollout step
+    dead_bodies: tuple[str, ...]  # bodies all of whose cfrc_ext indices are proved dead
     kwargs: tuple[tuple[str, str], ...]  # constructor kwargs named after contact forces
+    idle: int = 0  # not proved dead, constant over the seeded random rollout
 
 
 @dataclass(frozen=True)
@@ -103,7 +104,7 @@ class ContactRow:
     task: Task
     family: str
     fields: tuple[Count, ...]  # observed contact fields and their indices
-    dead: int  # of those indices, constant over the rollout
+    dead: int  # of those indices, proved constant
     sensors: tuple[Count, ...]  # observed contact sensors by type, indices
     terms: tuple[str, ...]  # reward terms (info keys summed into the reward) named after contacts
     kwargs: tuple[tuple[str, str], ...]  # constructor kwargs named after contacts or cfrc
@@ -179,13 +180,16 @@ class StackRow:
 
 @dataclass(frozen=True)
 class DeadRow:
-    """A task's dead observation indices (constant over the seeded random rollout)."""
+    """A task's dead observation indices (proved constant, `ObsRow.dead_rule`) and its idle
+    ones (not proved, constant over the seeded random rollout)."""
 
     task: Task
     family: str
     size: int
     dead: int
-    by: tuple[Count, ...]  # by field (or transform: constant, attribute …), within its Dict key
+    by: tuple[Count, ...]  # dead ones by field (or transform: constant …), within its Dict key
+    rules: tuple[Count, ...] = ()  # dead ones by the rule that proved them
+    idle: int = 0
 
 
 @dataclass(frozen=True)
@@ -382,9 +386,9 @@ def _flat_index(r: EnvReport, row: ObsRow) -> int:
 
 
 def _zero(r: EnvReport, row: ObsRow) -> bool:
-    """A dead row that was exactly 0 at every step of the rollout."""
+    """A dead or idle row that was exactly 0 at every step of the rollout."""
     s = r.stats
-    if not row.dead or s is None:
+    if not (row.dead or row.idle) or s is None:
         return False
     i = _flat_index(r, row)
     return i < len(s.min) and s.min[i] == 0.0 and s.max[i] == 0.0
@@ -417,6 +421,7 @@ def _cfrc(task: Task, family: str, r: EnvReport) -> list[CfrcRow]:
             zero=sum(_zero(r, row) for row in rows),
             dead_bodies=dead_bodies,
             kwargs=_kwargs(r, "contact", "cfrc"),
+            idle=sum(row.idle for row in rows),
         )
     ]
 
@@ -525,11 +530,12 @@ def _stacks(task: Task, family: str, r: EnvReport) -> list[StackRow]:
 
 def _dead(task: Task, family: str, r: EnvReport) -> list[DeadRow]:
     o = r.observation
-    if o is None or not o.dead:
+    if o is None or not (o.dead or o.idle):
         return []
     what = [(row.field or row.transform, row.key) for row in o.rows if row.dead]
     by = _counts(f"{field} ({key})" if key is not None else field for field, key in what)
-    return [DeadRow(task, family, o.size, o.dead, by)]
+    rules = _counts(str(row.dead_rule) for row in o.rows if row.dead)
+    return [DeadRow(task, family, o.size, o.dead, by, rules, o.idle)]
 
 
 def _unattributed(task: Task, family: str, r: EnvReport) -> list[UnattributedRow]:

@@ -236,9 +236,7 @@ def decide(
             out.append(_refuted(row, rule, steps, resets))
             continue
         dead = rule is not None
-        out.append(
-            dataclasses.replace(row, dead=dead, dead_rule=rule, idle=still and not dead)
-        )
+        out.append(dataclasses.replace(row, dead=dead, dead_rule=rule, idle=still and not dead))
     return Liveness(
         rows=tuple(out),
         dead=sum(r.dead for r in out),
