@@ -422,9 +422,11 @@ def layout(
     The env itself is not stepped or reset: probing restores its ``MjData`` exactly.
     ``layout.dead`` (``select(dead=…)``) is proved from the model and the probes, without a
     rollout, and ``layout.dead_rules`` names the rule behind each dead column: ``constant``
-    (padding, a value the env writes that nothing moves), ``world_body`` or
-    ``untouchable_body`` (``cfrc_ext`` of the world body, or of a body no contact, connect/weld
-    equality or ``xfrc_applied`` can reach; see `mjinspect.introspect.observation.liveness`).
+    (padding, a value the env writes that nothing moves), ``world_body`` (``cfrc_ext``, ``cvel``,
+    ``cinert`` of the world body), ``untouchable_body`` (``cfrc_ext`` of a body no contact,
+    connect/weld equality or ``xfrc_applied`` can reach) or ``unactuated_dof``
+    (``qfrc_actuator`` of a dof no actuator reaches); see
+    `mjinspect.introspect.observation.liveness`.
     ``layout.idle`` (``select(idle=…)``) is the other columns that stayed still over a seeded
     random rollout of ``steps`` steps, with its resets and the env's time limit: it runs on a
     copy, the first time it is asked for.

@@ -325,9 +325,12 @@ class Layout:
 
         Each one's `ObsRow.dead_rule` (`dead_rules`) names the rule that proved it:
         ``constant`` (nothing in ``MjData`` or the env's attributes moves it: padding, a value
-        the env writes), ``world_body`` (``cfrc_ext`` of the world body, which MuJoCo never
-        writes) or ``untouchable_body`` (``cfrc_ext`` of a body no contact, connect/weld
-        equality or ``xfrc_applied`` can reach). A column that merely stayed still is `idle`.
+        the env writes), ``world_body`` (``cfrc_ext``, ``cvel`` or ``cinert`` of the world body,
+        which MuJoCo keeps at zero), ``untouchable_body`` (``cfrc_ext`` of a body no contact,
+        connect/weld equality or ``xfrc_applied`` can reach) or ``unactuated_dof``
+        (``qfrc_actuator`` of a dof no actuator reaches); the proofs are in
+        `mjinspect.introspect.observation.liveness`. A column that merely stayed still is
+        `idle`.
         """
         return np.fromiter((r.dead for r in self._rows), dtype=bool, count=self.size)
 

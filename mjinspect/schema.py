@@ -30,9 +30,10 @@ FIELD_DOCS: dict[str, str] = {
     "ObsRow.dead": "constant by construction, proved by the rule in dead_rule (not merely still "
     "in a rollout: that is idle)",
     "ObsRow.dead_rule": "the rule that proved dead (DeadRule): constant (nothing in MjData or the "
-    "env's attributes moves it, and it stayed constant over the rollout), world_body (cfrc_ext of "
-    "the world body), untouchable_body (cfrc_ext of bodies no contact, connect/weld equality or "
-    "xfrc_applied can reach); null when not dead",
+    "env's attributes moves it, and it stayed constant over the rollout), world_body (cfrc_ext, "
+    "cvel or cinert of the world body), untouchable_body (cfrc_ext of bodies no contact, "
+    "connect/weld equality or xfrc_applied can reach), unactuated_dof (qfrc_actuator of dofs no "
+    "actuator reaches); null when not dead",
     "ObsRow.idle": "not dead, but constant over every reset() and step() observation of the "
     "seeded random rollout (ObservationReport.idle_steps); no proof that it cannot move",
     "ObservationReport.dead": "indices proved constant by construction (ObsRow.dead_rule)",

@@ -324,13 +324,16 @@ class DeadRule(StrEnum):
 
     ``constant``: no ``MjData`` element and no env attribute moves it (padding is one), and it
     stayed constant over every reset and step of the rollout. ``world_body``: it reads only
-    ``cfrc_ext`` of the world body, which MuJoCo never writes. ``untouchable_body``: it reads only
-    ``cfrc_ext`` of bodies no contact, connect or weld equality and ``xfrc_applied`` can reach.
+    ``cfrc_ext``, ``cvel`` or ``cinert`` of the world body, which MuJoCo keeps at zero.
+    ``untouchable_body``: it reads only ``cfrc_ext`` of bodies no contact, connect or weld
+    equality and ``xfrc_applied`` can reach. ``unactuated_dof``: it reads only ``qfrc_actuator``
+    of dofs no actuator (nor actuator gravity compensation) reaches.
     """
 
     CONSTANT = "constant"
     WORLD_BODY = "world_body"
     UNTOUCHABLE_BODY = "untouchable_body"
+    UNACTUATED_DOF = "unactuated_dof"
 
 
 class DerivationKind(StrEnum):

@@ -178,9 +178,10 @@ def derived(row: ObsRow) -> str:
 DEAD_RULE_TEXT = {
     "constant": "nothing in MjData or the env's attributes moves it, and it stayed constant "
     "over every reset and step of the rollout",
-    "world_body": "cfrc_ext of the world body, which MuJoCo never writes",
+    "world_body": "cfrc_ext, cvel or cinert of the world body, which MuJoCo keeps at zero",
     "untouchable_body": "cfrc_ext of a body that no contact, connect/weld equality or "
     "xfrc_applied can reach",
+    "unactuated_dof": "qfrc_actuator of a dof that no actuator reaches",
 }
 
 

@@ -9,16 +9,15 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium.envs.registration import load_env_creator
-from observation_envs import ProbeEnv, by, make, probe_env, tiny_stats
+from observation_envs import by, make, probe_env, tiny_stats
 
 from mjinspect.introspect.observation import (
     derive_layout,
-    mark_dead,
     observation_report,
     rebuild,
     verify_layout,
 )
-from mjinspect.introspect.report import ObsRow, RolloutStats
+from mjinspect.introspect.report import ObsRow
 from mjinspect.introspect.targets import stock_env_ids
 
 # --------------------------------------------------------------------------- env cases
@@ -127,33 +126,6 @@ def test_a_tampered_layout_fails_verification():
     rows[k] = ObsRow(**{**rows[k].__dict__, "clip": (-9.0, 10.0)})
     check = verify_layout(env, rows, states=20)
     assert not check.ok and check.max_abs_error > 0.5
-
-
-def test_mark_dead_flags_constant_indices_and_checks_length():
-    rows = derive_layout(make("InvertedPendulum-v5"))
-    n = len(rows)
-    stats = RolloutStats(
-        steps=3,
-        seed=0,
-        mean=(0.0,) * n,
-        std=(0.0,) * n,
-        min=(0.0, 1.0, 0.0, 2.0),
-        max=(0.0, 1.5, 0.5, 2.0),
-        episode_lengths=(),
-        episode_returns=(),
-        steps_per_second=1.0,
-    )
-    assert [r.dead for r in mark_dead(rows, stats)] == [True, False, False, True]
-    short = RolloutStats(**{**stats.__dict__, "min": (0.0,), "max": (0.0,)})
-    with pytest.raises(ValueError, match="stats"):
-        mark_dead(rows, short)
-
-
-class ClockEnv(ProbeEnv):
-    """Reads ``data.time``, which the probes do not vary but random states do."""
-
-    def _get_obs(self) -> np.ndarray:
-        return np.array([self.data.qpos[0] * (1.0 + self.data.time)])
 
 
 def test_a_fit_random_states_refute_is_reported_unattributed_with_why(tmp_path):

@@ -7,11 +7,20 @@ An observation index is **dead** when it is constant by construction, and a name
   `Transform.CONSTANT` row; padding is one), *and* it stayed constant over every reset and step
   of the rollout. One that varied there was attributed wrongly: it becomes unattributed, with a
   note, and is never dead.
-- ``world_body``: it is ``f(cfrc_ext[0, …])`` for an elementwise ``f`` (identity, clip, scale,
-  sin …, a difference or sum of such elements). MuJoCo's ``mj_rnePostConstraint`` zeroes
-  ``cfrc_ext`` and then only adds to bodies ``1 … nbody-1``; ``mj_resetData`` zeroes it too.
-- ``untouchable_body``: the same, of bodies ``k >= 1`` that nothing in ``mj_rnePostConstraint``
-  can reach. That function sums into ``cfrc_ext[k]`` exactly (MuJoCo 3.x–4.x source):
+The other rules cover a row that is ``f(elements)`` for an elementwise ``f`` (identity, clip,
+scale, sin …, a difference or sum) of ``MjData`` elements MuJoCo keeps at zero in this model
+(``mj_resetData`` zeroes all of them; every rule reads the model, never a rollout):
+
+- ``world_body``: ``cfrc_ext``, ``cvel`` or ``cinert`` of the world body. ``mj_rnePostConstraint``
+  zeroes ``cfrc_ext`` and adds only to bodies ``1 … nbody-1``; ``mj_comVel`` zeroes ``cvel[0]``,
+  ``mj_comPos`` zeroes ``cinert[0]``.
+- ``unactuated_dof``: ``qfrc_actuator`` of a dof no actuator reaches. ``mj_fwdActuation`` sets
+  ``qfrc_actuator = actuator_momentᵀ · actuator_force``, adds ``qfrc_gravcomp`` at joints with
+  ``actuatorgravcomp`` and clamps; a joint transmission moves only its joint's dofs, a fixed
+  tendon only its joints' dofs, and any other transmission is taken to reach every dof.
+- ``untouchable_body``: ``cfrc_ext`` of bodies ``k >= 1`` that nothing in
+  ``mj_rnePostConstraint`` can reach. That function sums into ``cfrc_ext[k]`` exactly (MuJoCo
+  3.x–4.x source):
 
   1. ``xfrc_applied[k]`` (moved to the subtree centre of mass) when it is not zero;
   2. the force of every active contact (``efc_address >= 0``, no flex) one of whose two geoms
@@ -52,10 +61,12 @@ from mjinspect.introspect.report import DeadRule, ObsRow, RolloutStats, Transfor
 
 __all__ = [
     "Liveness",
-    "cfrc_ext_rule",
+    "actuated_dofs",
     "decide",
+    "element_rule",
     "reachable_bodies",
     "rollout_resets",
+    "silent_elements",
 ]
 
 # Transforms whose value is a function of the elements the row reads, and of nothing else.
@@ -144,6 +155,64 @@ def reachable_bodies(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
     return reach
 
 
+def actuated_dofs(model: mujoco.MjModel) -> np.ndarray:
+    """``(nv,)`` bool: dofs ``qfrc_actuator`` may be non-zero at (see the module's docstring):
+    those of a joint an actuator drives directly, of the joints of a fixed tendon an actuator
+    drives, of a joint with ``actuatorgravcomp``; every dof when any actuator has another
+    transmission (a spatial tendon, a site, a body, a slider-crank: conservative)."""
+    nv = int(model.nv)
+    out = np.zeros(nv, dtype=bool)
+    dof_joint = np.asarray(model.dof_jntid)
+    joint_kinds = {int(mujoco.mjtTrn.mjTRN_JOINT), int(mujoco.mjtTrn.mjTRN_JOINTINPARENT)}
+    tendon_kind = int(mujoco.mjtTrn.mjTRN_TENDON)
+    wrap_joint = int(mujoco.mjtWrap.mjWRAP_JOINT)
+    for a in range(int(model.nu)):
+        kind, target = int(model.actuator_trntype[a]), int(model.actuator_trnid[a, 0])
+        if kind in joint_kinds:
+            out |= dof_joint == target
+            continue
+        if kind == tendon_kind:
+            first, count = int(model.tendon_adr[target]), int(model.tendon_num[target])
+            wraps = range(first, first + count)
+            if all(int(model.wrap_type[w]) == wrap_joint for w in wraps):
+                for w in wraps:
+                    out |= dof_joint == int(model.wrap_objid[w])
+                continue
+        out[:] = True
+        return out
+    gravcomp = getattr(model, "jnt_actgravcomp", None)
+    if gravcomp is not None:
+        for j in np.flatnonzero(np.asarray(gravcomp)):
+            out |= dof_joint == int(j)
+    return out
+
+
+@dataclass(frozen=True)
+class _Silent:
+    """What MuJoCo never writes a non-zero value to, in one model (see `silent_elements`)."""
+
+    reachable: np.ndarray  # (nbody,) bool, from `reachable_bodies`
+    actuated: np.ndarray  # (nv,) bool, from `actuated_dofs`
+
+    def rule(self, field: str, element: int) -> DeadRule | None:
+        """The rule that keeps ``MjData.<field>[element]`` at zero; None when none does."""
+        if field in ("cfrc_ext", "cvel", "cinert"):
+            body = element // (10 if field == "cinert" else 6)
+            if body == 0:
+                return DeadRule.WORLD_BODY
+            if field == "cfrc_ext" and body < self.reachable.size and not self.reachable[body]:
+                return DeadRule.UNTOUCHABLE_BODY
+            return None
+        if field == "qfrc_actuator" and 0 <= element < self.actuated.size:
+            return None if self.actuated[element] else DeadRule.UNACTUATED_DOF
+        return None
+
+
+def silent_elements(model: mujoco.MjModel, data: mujoco.MjData) -> _Silent:
+    """The ``MjData`` elements MuJoCo keeps at zero in this model (the module's rules)."""
+    return _Silent(reachable_bodies(model, data), actuated_dofs(model))
+
+
 def _reads(row: ObsRow) -> list[tuple[str, int]]:
     """The ``MjData`` elements an elementwise row reads (empty for any other row)."""
     if row.transform not in _ELEMENTWISE:
@@ -158,19 +227,20 @@ def _reads(row: ObsRow) -> list[tuple[str, int]]:
     return out
 
 
-def cfrc_ext_rule(row: ObsRow, reachable: np.ndarray) -> DeadRule | None:
-    """The rule proving ``row`` dead when it is an elementwise transform of ``cfrc_ext`` of bodies
-    no force reaches (``reachable`` from `reachable_bodies`); None otherwise (also for a row the
-    env adds noise to)."""
+def element_rule(row: ObsRow, silent: _Silent) -> DeadRule | None:
+    """The rule proving ``row`` dead when it is an elementwise transform of elements MuJoCo keeps
+    at zero (``silent`` from `silent_elements`); None otherwise (also for a row the env adds
+    noise to). Of several rules, the first that is not ``world_body`` names it."""
     if row.noise:
         return None
     reads = _reads(row)
-    if not reads or any(f != "cfrc_ext" for f, _ in reads):
+    if not reads:
         return None
-    bodies = {e // 6 for _, e in reads}
-    if any(b >= reachable.size or reachable[b] for b in bodies):
+    rules = [silent.rule(f, e) for f, e in reads]
+    if any(r is None for r in rules):
         return None
-    return DeadRule.WORLD_BODY if bodies == {0} else DeadRule.UNTOUCHABLE_BODY
+    named = [r for r in rules if r != DeadRule.WORLD_BODY]
+    return named[0] if named else DeadRule.WORLD_BODY
 
 
 def rollout_resets(stats: RolloutStats) -> int:
@@ -191,8 +261,8 @@ def _refuted(row: ObsRow, rule: DeadRule, steps: int, resets: int) -> ObsRow:
         )
         return unattributed(row.index, note, key=row.key)
     note = (
-        f"no contact, equality or applied force of the model reaches it, but it varied {where} "
-        "(the env changes the model or xfrc_applied at run time)"
+        f"the model keeps what it reads at zero ({rule}), but it varied {where} (the env "
+        "changes the model, xfrc_applied or MjData at run time)"
     )
     return dataclasses.replace(row, dead=False, dead_rule=None, idle=False, note=note)
 
@@ -223,13 +293,13 @@ def decide(
         raise ValueError(
             f"stats: covers {len(stats.min)} observation indices, the layout has {len(rows)}"
         )
-    reachable = reachable_bodies(model, data)
+    silent = silent_elements(model, data)
     steps = None if stats is None else int(stats.steps)
     resets = None if stats is None else rollout_resets(stats)
     out = []
     for i, row in enumerate(rows):
         rule = DeadRule.CONSTANT if row.transform == Transform.CONSTANT else None
-        rule = rule or cfrc_ext_rule(row, reachable)
+        rule = rule or element_rule(row, silent)
         still = stats is not None and bool(stats.min[i] == stats.max[i])
         if rule is not None and stats is not None and not still:
             assert steps is not None and resets is not None
