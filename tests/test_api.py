@@ -220,20 +220,23 @@ def test_select_and_slices_agree_with_the_rows(env_id):
     assert lay.select(name=pattern).tolist() == [
         i for i, n in enumerate(lay.names) if n.startswith(pattern[:-1])
     ]
-    dead = lay.dead
+    dead, idle = lay.dead, lay.idle
     assert lay.mask(dead=True).tolist() == dead.tolist()
-    assert [r.dead for r in rows] == dead.tolist()
+    assert [r.dead for r in rows] == dead.tolist() and [r.idle for r in rows] == idle.tolist()
+    assert not (dead & idle).any()
 
 
-def test_ant_v5_contact_forces_of_the_torso_and_the_dead_columns():
+def test_ant_v5_contact_forces_of_the_torso_and_the_idle_columns():
     lay = mjinspect.layout("Ant-v5")
     assert lay.select(field="cfrc_ext", entity="torso").tolist() == list(range(27, 33))
     assert [(s.name, s.start, s.stop) for s in lay.slices()] == [
         ("qpos", 0, 13), ("qvel", 13, 27), ("cfrc_ext", 27, 105),
     ]  # fmt: skip
     stats = mjinspect.describe("Ant-v5").stats  # the same seeded 1000-step rollout
-    assert lay.dead.tolist() == (np.asarray(stats.min) == np.asarray(stats.max)).tolist()
-    assert 0 < lay.dead.sum() < 78 and lay.select(dead=True).min() >= 27
+    assert not lay.dead.any()  # every Ant body can touch the floor: nothing is proved dead
+    assert lay.idle.tolist() == (np.asarray(stats.min) == np.asarray(stats.max)).tolist()
+    assert 0 < lay.idle.sum() < 78 and lay.select(idle=True).min() >= 27
+    assert (lay.idle_steps, lay.idle_resets) == (1000, 11)
 
 
 @pytest.mark.parametrize(
@@ -264,6 +267,7 @@ def test_index_take_explain_and_the_records():
     sub = lay.take([27, 0])
     assert sub.names == ("cfrc_ext.torso.torque_x", "qpos.root.z")
     assert sub.dead.tolist() == lay.dead[[27, 0]].tolist()
+    assert sub.idle.tolist() == lay.idle[[27, 0]].tolist()
     with pytest.raises(ValueError, match="given twice"):
         lay.take([1, 1])
     assert lay.explain(27).startswith("obs[27] = clip(cfrc_ext[1].torque_x, -1, 1) — body torso")
@@ -272,7 +276,8 @@ def test_index_take_explain_and_the_records():
     assert records[27]["explain"] == lay.explain(27)
     parsed = list(csv.DictReader(io.StringIO(lay.to_csv())))
     assert len(parsed) == 105 and parsed[27]["name"] == "cfrc_ext.torso.torque_x"
-    assert parsed[27]["field"] == "cfrc_ext" and parsed[27]["dead"] in ("True", "False")
+    assert parsed[27]["field"] == "cfrc_ext" and parsed[27]["dead"] == "False"
+    assert parsed[33]["idle"] == "True" and parsed[33]["dead_rule"] == ""
     frame = lay.to_dict(np.zeros((3, 105)))
     assert list(frame) == list(lay.names) and frame["qpos.root.z"].shape == (3,)
     with pytest.raises(ValueError, match="last axis has 27 values"):
@@ -303,7 +308,7 @@ def test_layout_of_a_live_env_leaves_it_as_it_was(tmp_path):
         env.step(env.action_space.sample() * 0)
         twin.step(twin.action_space.sample() * 0)
     lay = mjinspect.layout(env, cache=tmp_path)
-    assert lay.dead.shape == (11,)  # the rollout ran, on a copy
+    assert lay.idle.shape == (11,)  # the rollout ran, on a copy
     a, b = _rollout(env, seed=9), _rollout(twin, seed=9)
     assert all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))
 
@@ -317,22 +322,22 @@ def test_a_cached_layout_is_reused_checked_and_rederived_when_stale(tmp_path, mo
     env = make("Walker2d-v5")
     env.reset(seed=0)
     first = mjinspect.layout(env, cache=tmp_path)
-    first.dead  # noqa: B018 - the rollout's mask goes into the cache entry too
+    first.idle  # noqa: B018 - the rollout's mask goes into the cache entry too
     (entry,) = (tmp_path / "layouts").glob("*.pickle")
-    report, dead = pickle.loads(entry.read_bytes())
+    report, (idle, resets) = pickle.loads(entry.read_bytes())
     assert report.size == first.size and report.rows[0].field == first.rows[0].field
-    assert dead.tolist() == first.dead.tolist()
+    assert idle.tolist() == first.idle.tolist() and resets == first.idle_resets > 1
     calls = []
     real = observation.observation_report
     monkeypatch.setattr(
         observation, "observation_report", lambda *a, **k: calls.append(1) or real(*a, **k)
     )
     again = mjinspect.layout(env, cache=tmp_path)
-    assert calls == [] and again.names == first.names and again.dead.tolist() == first.dead.tolist()
+    assert calls == [] and again.names == first.names and again.idle.tolist() == first.idle.tolist()
     # a cache entry that no longer rebuilds the observation is derived again, not trusted
     rows = list(report.rows)
     rows[0], rows[1] = dataclasses.replace(rows[1], index=0), dataclasses.replace(rows[0], index=1)
-    entry.write_bytes(pickle.dumps((dataclasses.replace(report, rows=tuple(rows)), dead)))
+    entry.write_bytes(pickle.dumps((dataclasses.replace(report, rows=tuple(rows)), (idle, resets))))
     fixed = mjinspect.layout(env, cache=tmp_path)
     assert calls == [1] and fixed.names == first.names
     entry.write_bytes(b"not a pickle")

@@ -46,7 +46,8 @@ def flat(space: gym.Space, obs) -> np.ndarray:
     [
         ("Ant-v5", {"drop": "cfrc_ext"}),
         ("Ant-v5", {"keep": ["qvel", "cfrc_ext.torso"]}),
-        ("Ant-v5", {"drop": {"dead": True}}),
+        ("Ant-v5", {"drop": {"idle": True}}),
+        ("Humanoid-v4", {"drop": {"dead": True}}),
         ("Humanoid-v5", {"keep": {"field": ["cinert", "cvel"], "entity": "torso"}}),
         ("Humanoid-v5", {"keep": "*.torque_x"}),
         ("Hopper-v5", {"keep": [10, 0, 5]}),
@@ -73,10 +74,12 @@ def test_selection_picks_by_prefix_pattern_criteria_and_deadness():
     lay = mjinspect.layout(env)
     assert SelectObservation(env, keep="cfrc_ext.torso").indices.tolist() == list(range(27, 33))
     assert SelectObservation(env, keep="qpos.root").indices.tolist() == list(range(5))
-    dead = SelectObservation(env, keep={"dead": True}).indices
-    assert dead.tolist() == lay.select(dead=True).tolist()
-    alive = SelectObservation(env, drop={"dead": True})
-    assert sorted(alive.indices.tolist() + dead.tolist()) == list(range(105))
+    # every Ant body can touch the floor: nothing is proved dead, 30 cfrc_ext columns are idle
+    assert SelectObservation(env, drop={"dead": True}).indices.tolist() == list(range(105))
+    idle = SelectObservation(env, keep={"idle": True}).indices
+    assert idle.tolist() == lay.select(idle=True).tolist() and len(idle) == 30
+    alive = SelectObservation(env, drop={"idle": True})
+    assert sorted(alive.indices.tolist() + idle.tolist()) == list(range(105))
     nested = SelectObservation(alive, keep="qvel")
     assert mjinspect.layout(nested).names == tuple(n for n in lay.names if n.startswith("qvel."))
 

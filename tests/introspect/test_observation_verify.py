@@ -9,7 +9,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium.envs.registration import load_env_creator
-from observation_envs import by, make, probe_env, tiny_stats
+from observation_envs import ProbeEnv, by, make, probe_env, tiny_stats
 
 from mjinspect.introspect.observation import (
     derive_layout,
@@ -126,6 +126,13 @@ def test_a_tampered_layout_fails_verification():
     rows[k] = ObsRow(**{**rows[k].__dict__, "clip": (-9.0, 10.0)})
     check = verify_layout(env, rows, states=20)
     assert not check.ok and check.max_abs_error > 0.5
+
+
+class ClockEnv(ProbeEnv):
+    """Reads ``data.time``, which the probes do not vary but random states do."""
+
+    def _get_obs(self) -> np.ndarray:
+        return np.array([self.data.qpos[0] * (1.0 + self.data.time)])
 
 
 def test_a_fit_random_states_refute_is_reported_unattributed_with_why(tmp_path):

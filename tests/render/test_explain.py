@@ -38,14 +38,16 @@ def test_humanoid_v4_dead_world_row():
     env = make("Humanoid-v4")
     report = observation_report(env, stats=tiny_stats(env, steps=25, seed=0), states=10)
     world = [r for r in report.rows if r.entity_type == "body" and r.entity == "world"]
-    assert world and all(r.dead for r in world)
-    assert explain(world[0]).endswith(" [dead]")
+    assert world and all(r.dead and r.dead_rule == "world_body" for r in world)
+    assert explain(world[0]) == "obs[45] = cinert[0].I_xx — body world, kg·m² [dead: world_body]"
+    idle = next(r for r in report.rows if r.idle)
+    assert explain(idle).endswith(" [idle]") and not idle.dead
 
 
 @pytest.mark.parametrize("dtype", [np.float64, np.float32])
 def test_custom_env_rows(tmp_path, dtype):
     report = observation_report(probe_env(tmp_path, dtype=dtype), states=20)
-    assert explain(report.rows[12]) == "obs[12] = 1 (constant)"
+    assert explain(report.rows[12]) == "obs[12] = 1 (constant) [dead: constant]"
     assert explain(report.rows[13]) == (
         "obs[13] = unattributed (depends on 3 MjData elements at once)"
     )

@@ -86,11 +86,12 @@ def test_ant_v4_observes_cfrc_ext_only_with_use_contact_forces():
     (row,) = _one("Ant-v4", report).cfrc
     assert (row.indices, row.bodies) == (84, 14)  # six per body, the world body included
     assert ("use_contact_forces", "True") in row.kwargs
-    # not all zeros: the torso and the feet touch the floor, the world body never moves
-    assert 0 < row.dead < row.indices and "world" in row.dead_bodies
-    assert row.zero <= row.dead
+    # proved dead: the world body's six, which MuJoCo never writes; every other body can touch
+    # the floor, so those that stayed at zero are idle, not dead
+    assert row.dead == 6 and row.dead_bodies == ("world",)
+    assert 0 < row.idle < row.indices - row.dead and row.zero <= row.dead + row.idle
     cfrc_rows = [r for r in report.observation.rows if r.field == "cfrc_ext"]
-    assert row.dead == sum(r.dead for r in cfrc_rows)
+    assert row.dead == sum(r.dead for r in cfrc_rows) and row.idle == sum(r.idle for r in cfrc_rows)
 
 
 def test_ant_v5_observes_cfrc_ext_by_default_and_rewards_contacts():
@@ -99,7 +100,7 @@ def test_ant_v5_observes_cfrc_ext_by_default_and_rewards_contacts():
     (row,) = ov.cfrc
     assert (row.indices, row.bodies) == (78, 13)  # v5 leaves the world body out
     assert ("include_cfrc_ext_in_observation", "True") in row.kwargs
-    assert row.dead < row.indices  # some body touches the floor in the rollout
+    assert row.dead == 0 < row.idle < row.indices  # every body can touch; some did not
     (contact,) = ov.contact
     assert [(c.name, c.n) for c in contact.fields] == [("cfrc_ext", 78)]
     assert contact.terms == ("reward_contact",)
@@ -108,7 +109,7 @@ def test_ant_v5_observes_cfrc_ext_by_default_and_rewards_contacts():
     assert (size.substeps, size.dt, size.max_episode_steps) == (5, 0.05, 1000)
     assert size.time_limit == pytest.approx(50.0) and size.physics == "env.unwrapped.model"
     assert ov.mocap == () and ov.dicts == () and ov.stacks == ()
-    assert [d.dead for d in ov.dead] == [report.observation.dead]
+    assert [(d.dead, d.idle) for d in ov.dead] == [(0, report.observation.idle)]
 
 
 def test_point_maze_has_a_dict_observation_with_goal_keys():
@@ -220,8 +221,10 @@ def test_families_group_tasks_in_the_order_of_their_first_task():
 def test_facts_turn_false_and_true_with_the_report():
     report = _report("Ant-v5")
     obs = report.observation
-    alive = tuple(dataclasses.replace(r, dead=False) for r in obs.rows)
-    edited = dataclasses.replace(report, observation=dataclasses.replace(obs, rows=alive, dead=0))
+    alive = tuple(dataclasses.replace(r, dead=False, idle=False) for r in obs.rows)
+    edited = dataclasses.replace(
+        report, observation=dataclasses.replace(obs, rows=alive, dead=0, idle=0)
+    )
     ov = _one("Ant-v5", edited)
     (row,) = ov.cfrc
     assert (row.dead, row.zero, row.dead_bodies) == (0, 0, ())
