@@ -335,7 +335,7 @@ def obs_table(
 ) -> Table:
     """The observation layout as a table; ``names``: the rows' column names
     (`mjinspect.columns`), shown beside the index when given."""
-    columns = ["index", "field[element]", "entity", "component", "transform", "unit", "dead/idle"]
+    columns = ["index", "field[element]", "entity", "component", "transform", "unit", "dead / idle"]
     if names is not None:
         columns.insert(1, "name")
     if stats is not None:
