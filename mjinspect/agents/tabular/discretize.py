@@ -13,8 +13,10 @@ steps by default, the paper's sample size). Two ways to turn them into a range `
 ``[low, high]`` is cut into K buckets of equal width by the K - 1 inner edges
 ``low + j (high - low) / K`` (``j = 1 … K-1``); bucket ``b`` holds values with exactly ``b``
 edges at or below them, so values below ``low`` fall into bucket 0 and above ``high`` into
-bucket K - 1. An index with ``low == high`` (it never changed under the random policy, a *dead*
-index, e.g. Ant's zero contact forces) gets one bucket and does not enlarge the table.
+bucket K - 1. An index with ``low == high`` (it never changed under the random policy: *idle* in
+the observation report's words, or *dead* when proved constant, e.g. Ant's zero contact forces;
+here both are called dead, the bucket count does not tell them apart) gets one bucket and does
+not enlarge the table.
 
 **State index.** ``"mixed_radix"``: ``row = sum_i b_i * prod_{j<i} K_j`` over the observation
 indices (index 0 least significant, dead indices have ``K_j = 1``); exact, one row per bucket
