@@ -12,8 +12,9 @@ Run: python benchmarks/bench_api.py [--rounds 15] [--steps 2000]
 - **layout(env)** (targets: ≤ 0.2 s on a live env, ≤ 20 ms when that model and kwargs were laid
   out before): a live ``gymnasium.make`` env, laid out with no cache (median of 5), then with a
   warm cache directory (median of 20); the first call of a process, which also imports
-  mjinspect's modules, is timed in a fresh interpreter. The dead-column rollout, which runs only
-  when ``layout.dead`` or ``select(dead=…)`` is used, is timed apart.
+  mjinspect's modules, is timed in a fresh interpreter. The idle-column rollout, which runs only
+  when ``layout.idle`` or ``select(idle=…)`` is used, is timed apart (``layout.dead`` is proved
+  without one).
 """
 
 from __future__ import annotations
@@ -165,7 +166,7 @@ def layout_times(env_id: str) -> None:
         mjinspect.layout(env, cache=False)
         live.append(time.perf_counter() - t)
     with tempfile.TemporaryDirectory() as cache:
-        mjinspect.layout(env, cache=cache).dead  # noqa: B018 - fills the entry, dead mask too
+        mjinspect.layout(env, cache=cache).idle  # noqa: B018 - fills the entry, idle mask too
         warm = []
         for _ in range(20):
             t = time.perf_counter()
@@ -173,8 +174,8 @@ def layout_times(env_id: str) -> None:
             lay.names  # noqa: B018
             warm.append(time.perf_counter() - t)
         t = time.perf_counter()
-        mjinspect.layout(env, cache=False).dead  # noqa: B018
-        dead = time.perf_counter() - t - statistics.median(live)
+        mjinspect.layout(env, cache=False).idle  # noqa: B018
+        idle = time.perf_counter() - t - statistics.median(live)
     first = float(
         subprocess.run(
             [sys.executable, "-c", _FIRST_CALL.format(env_id=env_id)],
@@ -186,7 +187,7 @@ def layout_times(env_id: str) -> None:
     print(
         f"  {env_id:16s} live {statistics.median(live) * 1e3:7.1f} ms   cached "
         f"{statistics.median(warm) * 1e3:6.1f} ms   first call of a process {first * 1e3:7.1f} ms"
-        f"   dead-column rollout (1000 steps, on first use) {dead * 1e3:7.1f} ms"
+        f"   idle-column rollout (1000 steps, on first use) {idle * 1e3:7.1f} ms"
     )
 
 
