@@ -335,6 +335,12 @@ class Layout:
         return np.fromiter((r.dead for r in self._rows), dtype=bool, count=self.size)
 
     @property
+    def dead_known(self) -> bool:
+        """Always True: `dead` is the rows' proof and needs no rollout (`idle_known` says whether
+        the idle columns can be told)."""
+        return True
+
+    @property
     def dead_rules(self) -> tuple[str | None, ...]:
         """Per column, the rule that proved it dead (see `dead`), None for the others."""
         return tuple(None if r.dead_rule is None else str(r.dead_rule) for r in self._rows)
