@@ -107,7 +107,9 @@ def describe_loaded(
     if Section.OBSERVATION in sections:
         from mjinspect.introspect.observation import observation_report
 
-        observation = observation_report(env, stats=stats, seed=seed)
+        observation = observation_report(
+            env, stats=stats, seed=seed, step_seconds=model.options.dt
+        )
     action = None
     if Section.ACTION in sections:
         action = action_report(env, model, seed=seed, physics=loaded.physics)

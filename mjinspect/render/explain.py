@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 
-from mjinspect.introspect.observation.fields import FIELD_SIZES, VECTOR_FIELDS
+from mjinspect.introspect.observation.fields import FIELD_SIZES, VECTOR_FIELDS, entity_kind
 from mjinspect.introspect.report import ObsRow, Transform
 from mjinspect.render.fmt import derived, entity
 
@@ -106,7 +106,8 @@ def explain(row: ObsRow) -> str:
     note = f" ({what})" if scalar and row.entity else ""
     owner = entity(row.entity_type, row.entity) if row.entity_type else ""
     if row.transform == Transform.DIFFERENCE and row.minus is not None and row.entity_type:
-        owner = f"{owner} − {entity(row.entity_type, row.minus.entity)}"
+        kind = entity_kind(row.minus.field) or row.entity_type
+        owner = f"{owner} − {entity(kind, row.minus.entity)}"
     offset = getattr(row, "offset", None)
     if offset is not None and row.transform != Transform.INDICATOR:
         expr = f"{expr} {'−' if offset < 0 else '+'} {_num(abs(offset))}"

@@ -188,7 +188,8 @@ EXPECTED = [
     ("qpos", 1, "sin", None, "angle", "unitless"),
     ("qpos", 1, "cos", None, "angle", "unitless"),
     ("qvel", 0, "clip", (-2.0, 3.0), "velocity", "m/s"),
-    ("qvel", 1, "scale", 0.25, "angular velocity", "rad/s"),
+    # 0.25·ω is ω over a constant angular velocity, 4 rad/s (`units.scaled_unit`)
+    ("qvel", 1, "scale", 0.25, "angular velocity", "unitless (÷ 4 rad/s)"),
     ("xpos", 3, "difference", Minus("site_xpos", 0, "tip"), "x", "m"),
     ("sensordata", 0, "identity", None, "jointpos", "rad"),
     ("sensordata", 3, "identity", None, "z", "m"),

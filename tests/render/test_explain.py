@@ -56,7 +56,7 @@ def test_custom_env_rows(tmp_path, dtype):
         "obs[3] = clip(qvel[0], -2, 3) (slider velocity) — joint slider, m/s"
     )
     assert explain(report.rows[4]) == (
-        "obs[4] = 0.25 · qvel[1] (hinge angular velocity) — joint hinge, rad/s"
+        "obs[4] = 0.25 · qvel[1] (hinge angular velocity) — joint hinge, unitless (÷ 4 rad/s)"
     )
 
 

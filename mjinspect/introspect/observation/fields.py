@@ -27,6 +27,7 @@ from mjinspect.introspect.labels import Labels
 
 __all__ = [
     "FIELD_SIZES",
+    "entity_kind",
     "random_state",
     "VECTOR_FIELDS",
     "Field",
@@ -173,6 +174,18 @@ _ONE_ENTITY_PER_ROW = {
     "ncam": "camera",
     "nlight": "light",
 }
+# The kind of entity each row of a field of that size belongs to (`entity_kind`).
+_KIND_OF_SIZE = {
+    **_ONE_ENTITY_PER_ROW,
+    "nq": "joint",
+    "nv": "joint",
+    "nbody": "body",
+    "nmocap": "body",
+    "ntendon": "tendon",
+    "nu": "actuator",
+    "nactuator": "actuator",
+    "nsensordata": "sensor",
+}
 # What a hinge's or a slide's one number is called, per quantity.
 _HINGE_COMPONENT = {
     "velocity": "angular velocity",
@@ -210,6 +223,13 @@ def _introspected_fields() -> dict[str, tuple[str, int]]:
 # Public: ``render.explain`` needs each field's numbers per entity to turn a flat element into
 # an entity index, and a row does not carry it.
 FIELD_SIZES = _introspected_fields()
+
+
+def entity_kind(field: str) -> str | None:
+    """The kind of entity (body, joint, site, sensor …) an element of ``MjData.<field>`` belongs
+    to, as `Semantics` names it; None for a field without entities or not in the catalogue."""
+    size = FIELD_SIZES.get(field, (None, 0))[0]
+    return _KIND_OF_SIZE.get(size) if size is not None else None
 
 
 def catalogue(model: mujoco.MjModel, data: mujoco.MjData) -> tuple[Field, ...]:

@@ -225,16 +225,7 @@ def element_row(
             entity_type=meaning.entity_type,
             component=meaning.component,
             transform=fit.transform,
-            unit="unitless"
-            if fit.transform
-            in (
-                Transform.SIN,
-                Transform.COS,
-                Transform.INDICATOR,
-                Transform.LOG1P,
-                Transform.ARCSINH,
-            )
-            else meaning.unit,
+            unit=meaning.unit,  # of the element read; `units.finalize` applies the transform
             dead=False,
             clip=fit.clip,
             scale=fit.scale,

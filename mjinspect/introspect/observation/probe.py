@@ -53,6 +53,7 @@ from mjinspect.introspect.observation.fit import (
 )
 from mjinspect.introspect.observation.screen import EnvRaised, dependence, fit_probes, guarded
 from mjinspect.introspect.observation.sources import attributes, drawn_at, history, resolve
+from mjinspect.introspect.observation.units import finalize, step_durations
 from mjinspect.introspect.physics import Observer, ObsKeys, Physics, find_observer, find_physics
 from mjinspect.introspect.report import ObsRow, Transform
 from mjinspect.introspect.state import restore, save
@@ -242,6 +243,7 @@ def derive(env: gymnasium.Env) -> Derived:
         rows = _stacked_duplicates(obs, rows, raw, copies)
     involved = _involvement(elements, fields, depends)
     rows = _derived_rows(obs, rows, involved, spread, copies, held)
+    rows = list(finalize(rows, model, step_durations(env, model)))
     not_probed = {fields[fi].name: why for fi, why in raised.items()}
     return Derived(tuple(rows), not_probed, spread, involved)
 

@@ -22,6 +22,7 @@ from mjinspect.introspect.observation.fields import flat, random_state
 from mjinspect.introspect.observation.fit import unattributed
 from mjinspect.introspect.observation.probe import derive, observed, refit_derived
 from mjinspect.introspect.observation.sources import resolve
+from mjinspect.introspect.observation.units import finalize, step_durations
 from mjinspect.introspect.report import (
     ObservationReport,
     ObsKeyReport,
@@ -241,11 +242,15 @@ def observation_report(
     stats: RolloutStats | None = None,
     states: int = 50,
     seed: int = 0,
+    step_seconds: float | None = None,
 ) -> ObservationReport:
     """Derive, verify and (given rollout ``stats``) mark dead the observation layout of ``env``.
 
     An index whose fit does not rebuild the env's observation on the random states is reported
     unattributed with a note, so what was attributed is always verified; nothing is dropped.
+    Units and the order of differences are the rows' final ones (`units.finalize`); a scale equal
+    to ``step_seconds`` (one step as measured by stepping the env) or to ``env.unwrapped.dt``
+    makes a rate per step.
 
     Raises:
         LayoutError: ``env`` holds no physics or no function reads its observation.
@@ -270,6 +275,8 @@ def observation_report(
                     rows[i] = retried[i]
                     checked.error[i] = again.error[i]
     noise = derived.noise
+    steps = step_durations(env, obs.physics.model, step_seconds)
+    rows = list(finalize(rows, obs.physics.model, steps))
     rows = [
         dataclasses.replace(r, noise=float(noise[i])) if noise[i] > 0 and _rebuilt(r) else r
         for i, r in enumerate(rows)
