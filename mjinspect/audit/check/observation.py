@@ -172,7 +172,8 @@ def _row_unit(r: _Row) -> None:
         if truth_unit != unit.unit:
             unit_wrong = True
             comp = "quaternion" if truth.component in QUATERNION else truth.component
-            what = f"{truth.field} {comp}" if comp else truth.field
+            source = truth.field or truth.entity  # a derived row reads no one field
+            what = f"{source} {comp}" if comp else source
             a.find(FindingKind.UNIT, where, unit.words, f"{truth_unit} ({what})", **r.at)
     quantity = unit is not None and unit.kind in ("position", "velocity") and not unit_wrong
     if quantity and unit is not None and truth.field in ("qpos", "qvel"):
