@@ -25,6 +25,7 @@ from gymnasium.spaces import Box
 
 from mjinspect.columns import column_names
 from mjinspect.introspect.observation import observation_report
+from mjinspect.introspect.observation.units import finalize, scaled_unit, step_durations
 from mjinspect.render.explain import explain
 from tests.conftest import use_package
 
@@ -155,6 +156,69 @@ def test_only_a_distance_the_model_fixes_makes_a_unit_vector(units_report):
         assert r.scale == 5.0 and r.unit == "unitless"
     for r in rows[12:15]:  # 0.5 m apart at reset only: the hinge moves the tip
         assert r.scale == 2.0 and r.unit == "unitless (÷ 0.5 m)"
+
+
+def test_finalizing_again_changes_nothing(units_report):
+    env, report = units_report
+    model = env.unwrapped.model
+    assert finalize(report.rows, model, step_durations(env, model)) == report.rows
+
+
+class StackedEnv(UnitsEnv):
+    """Meta-World's way: the observation ends with the previous read's first part, so the
+    copies read nothing in MjData and their unit is only their source's."""
+
+    def __init__(self, xml_file: str) -> None:
+        self._previous = None
+        super().__init__(xml_file)
+        self.observation_space = Box(-np.inf, np.inf, shape=(30,), dtype=np.float64)
+
+    def _get_obs(self) -> np.ndarray:
+        now = super()._get_obs()
+        previous = now if self._previous is None else self._previous
+        self._previous = now
+        return np.concatenate([now, previous])
+
+
+def test_a_previous_steps_value_has_its_sources_unit(tmp_path):
+    path = tmp_path / "units.xml"
+    path.write_text(UNITS_XML)
+    env = StackedEnv(str(path))
+    env.reset(seed=0)
+    report = observation_report(env, states=20)
+    rows = report.rows
+    assert [r.transform for r in rows[15:]] == ["previous"] * 15
+    assert [r.unit for r in rows[15:]] == [r.unit for r in rows[:15]]
+    assert rows[15].unit == "m/step" and rows[24].unit == "unitless"
+
+
+@pytest.mark.parametrize(
+    ("unit", "scale", "steps", "length", "expected"),
+    [
+        ("m/s", None, (0.04,), None, "m/s"),
+        ("m/s", 0.04, (0.04,), None, "m/step"),
+        ("rad/s", -0.04, (0.04,), None, "rad/step"),  # the sign is the name's, not the unit's
+        ("m/s²", 0.04, (0.04,), None, "m/s/step"),
+        ("m", 0.04, (0.04,), None, "m·s"),
+        ("m/s", 0.04, (0.02,), None, "unitless (÷ 25 m/s)"),  # not this env's step
+        ("m", 10.0, (), None, "unitless (÷ 0.1 m)"),
+        ("m", -10.0, (), None, "unitless (÷ 0.1 m)"),
+        ("m", 5.0, (), 0.2, "unitless"),  # over the fixed distance of two rigid points
+        ("m", 5.0, (), 0.25, "unitless (÷ 0.2 m)"),
+        ("unitless", 2.68, (), None, "unitless"),
+        ("-", 3.0, (0.04,), None, "-"),
+    ],
+)
+def test_the_unit_of_a_scaled_quantity(unit, scale, steps, length, expected):
+    assert scaled_unit(unit, scale, steps, length) == expected
+
+
+def test_the_step_is_the_envs_own(units_report):
+    env, _ = units_report
+    model = env.unwrapped.model
+    assert step_durations(env, model) == (0.02,)
+    assert step_durations(env, model, measured=0.02) == (0.02,)
+    assert step_durations(env, model, measured=0.04) == (0.02, 0.04)
 
 
 # --------------------------------------------------------------------------- live envs

@@ -14,6 +14,9 @@ Nothing is typed in per env: the layout is found by probing.
 - `sources`: indices fed by an env attribute or by the previous step's observation.
 - `derived`: indices MuJoCo derives (Jacobian velocities, Euler angles, positions in another
   frame, distances), fitted on physically consistent states.
+- `units`: `finalize`, the one place a row's unit is computed from what it reads and how (a
+  velocity × the env's step is per step, a length over a fixed model length unitless …), and
+  where a difference is put in the order of its value, so that its name follows its sign.
 - `verify`: `rebuild`, `verify_layout` on random states, `mark_dead`, and `observation_report`,
   which derives, verifies (refusing a layout that does not rebuild the observation) and marks.
 

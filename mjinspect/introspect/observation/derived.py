@@ -386,6 +386,8 @@ def component_name(d: Derivation) -> str:
 
 
 def unit(d: Derivation) -> str:
+    """The unit of the quantity ``d`` itself (m/s, rad, unitless, m); a row's unit, which also
+    reads its scale, is `mjinspect.introspect.observation.units.finalize`'s."""
     if d.kind == DerivationKind.VELOCITY:
         return "rad/s" if d.component < 3 else "m/s"
     if d.kind == DerivationKind.EULER:

@@ -63,7 +63,15 @@ from mjinspect.introspect.observation.derived import unit as quantity_unit
 from mjinspect.introspect.observation.fields import Field, Semantics, catalogue
 from mjinspect.introspect.report import Derivation, DerivationKind, Minus, ObsRow, Term, Transform
 
-__all__ = ["Geometry", "finalize", "scaled_unit", "step_durations"]
+__all__ = [
+    "Geometry",
+    "canonical",
+    "finalize",
+    "per_step",
+    "row_unit",
+    "scaled_unit",
+    "step_durations",
+]
 
 _RTOL = 1e-7  # a scale equal to a step or to 1/L: the fits' own precision (`derived._RTOL`)
 _UNITLESS = "unitless"
