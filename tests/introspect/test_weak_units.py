@@ -75,12 +75,13 @@ class UnitsEnv(MujocoEnv):
     qvel × dt; obs[5:8] dt × (v_puck − v_tip), which the fit first finds as
     −dt × (v_tip − v_puck); obs[8] 3 × (qvel[px] − qvel[slide]) (fitted as −3 × (slide − px));
     obs[9:12] (high − low) / 0.2 m (two sites of one body: a unit vector); obs[12:15] (tip −
-    cart) / 0.5 m (0.5 m only in the reset state: a ratio)."""
+    cart) / 0.5 m (0.5 m only in the reset state: a ratio); obs[15] 2·qvel[py] − 3·qvel[slide],
+    whose terms the fit lists slide first."""
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 50}
 
     def __init__(self, xml_file: str) -> None:
-        space = Box(-np.inf, np.inf, shape=(15,), dtype=np.float64)
+        space = Box(-np.inf, np.inf, shape=(16,), dtype=np.float64)
         super().__init__(xml_file, 4, observation_space=space)
 
     def _get_obs(self) -> np.ndarray:
@@ -94,6 +95,7 @@ class UnitsEnv(MujocoEnv):
                 [3.0 * (d.qvel[3] - d.qvel[0])],
                 (d.site_xpos[1] - d.site_xpos[0]) / _RIGID,
                 (d.site_xpos[2] - d.xpos[1]) / _TIP_TO_CART,
+                [2.0 * d.qvel[4] - 3.0 * d.qvel[0]],
             ]
         )
 
@@ -158,6 +160,15 @@ def test_only_a_distance_the_model_fixes_makes_a_unit_vector(units_report):
         assert r.scale == 2.0 and r.unit == "unitless (÷ 0.5 m)"
 
 
+def test_a_linear_difference_puts_its_positive_term_first(units_report):
+    _, report = units_report
+    row = report.rows[15]
+    assert row.transform == "linear"
+    assert [(t.entity, round(t.weight, 9)) for t in row.terms] == [("py", 2.0), ("slide", -3.0)]
+    assert column_names(report.rows)[15] == "qvel.py-slide"
+    assert row.unit == "m/s"  # a weighted sum of two velocities
+
+
 def test_finalizing_again_changes_nothing(units_report):
     env, report = units_report
     model = env.unwrapped.model
@@ -171,7 +182,7 @@ class StackedEnv(UnitsEnv):
     def __init__(self, xml_file: str) -> None:
         self._previous = None
         super().__init__(xml_file)
-        self.observation_space = Box(-np.inf, np.inf, shape=(30,), dtype=np.float64)
+        self.observation_space = Box(-np.inf, np.inf, shape=(32,), dtype=np.float64)
 
     def _get_obs(self) -> np.ndarray:
         now = super()._get_obs()
@@ -187,9 +198,9 @@ def test_a_previous_steps_value_has_its_sources_unit(tmp_path):
     env.reset(seed=0)
     report = observation_report(env, states=20)
     rows = report.rows
-    assert [r.transform for r in rows[15:]] == ["previous"] * 15
-    assert [r.unit for r in rows[15:]] == [r.unit for r in rows[:15]]
-    assert rows[15].unit == "m/step" and rows[24].unit == "unitless"
+    assert [r.transform for r in rows[16:]] == ["previous"] * 16
+    assert [r.unit for r in rows[16:]] == [r.unit for r in rows[:16]]
+    assert rows[16].unit == "m/step" and rows[25].unit == "unitless"
 
 
 @pytest.mark.parametrize(
