@@ -26,7 +26,8 @@ FIELD_DOCS: dict[str, str] = {
     "ObsRow.component": "component in MuJoCo's order: x…qz for free-joint qpos, torque_x…force_z, …",
     "ObsRow.transform": "how the index is made (Transform): from its MjData element identity, sin, cos, log1p, arcsinh, clip, scale, offset, affine, difference, indicator; from several linear, derived; from none attribute, previous, constant; or unattributed",
     "Derivation.kind": "the quantity MuJoCo derives (DerivationKind): velocity (Jacobian times qvel), euler, quaternion (of the rotation), relative (position in the ref entity's frame), distance (to the ref entity)",
-    "ObsRow.unit": "physical unit of the observation entry (m, rad, m/s, rad/s, N, N·m, kg, unitless …)",
+    "ObsRow.unit": "unit of the observation entry, from the unit of what it reads and its transform (m, rad, m/s, rad/s, N, N·m, kg, unitless; m/step for a velocity times the env's step; 'unitless (÷ 0.1 m)' for a quantity times a constant; '-' unknown)",
+    "ObsRow.minus": "the subtracted element of a difference: the value is scale × (field[element] − minus), scale positive",
     "ObsRow.dead": "constant by construction, proved by the rule in dead_rule (not merely still "
     "in a rollout: that is idle)",
     "ObsRow.dead_rule": "the rule that proved dead (DeadRule): constant (nothing in MjData or the "
@@ -42,7 +43,6 @@ FIELD_DOCS: dict[str, str] = {
     "no rollout, nothing is idle",
     "ObservationReport.idle_resets": "reset() observations of that rollout, the first included",
     "ObsRow.clip": "[lo, hi] of a clip transform",
-    "ObsRow.minus": "the subtracted element of a difference",
     "Joint.qpos_adr": "first index of the joint in MjData.qpos",
     "Joint.dof_adr": "first index of the joint in MjData.qvel (and every nv-sized array)",
     "Joint.range": "joint range in rad (hinge, ball) or m (slide); null if unlimited",

@@ -24,6 +24,7 @@ from mjinspect.introspect.observation.fit import unattributed
 from mjinspect.introspect.observation.liveness import decide
 from mjinspect.introspect.observation.probe import derive, observed, refit_derived
 from mjinspect.introspect.observation.sources import resolve
+from mjinspect.introspect.observation.units import finalize, step_durations
 from mjinspect.introspect.report import (
     ObservationReport,
     ObsKeyReport,
@@ -223,6 +224,7 @@ def observation_report(
     stats: RolloutStats | None = None,
     states: int = 50,
     seed: int = 0,
+    step_seconds: float | None = None,
 ) -> ObservationReport:
     """Derive and verify the observation layout of ``env``, and decide its dead and idle indices.
 
@@ -230,6 +232,9 @@ def observation_report(
     unattributed with a note, so what was attributed is always verified; nothing is dropped.
     *Dead* (proved by a rule) and *idle* (still along the rollout of ``stats``; nothing is idle
     without it) are decided by `mjinspect.introspect.observation.liveness.decide` alone.
+    Units and the order of differences are the rows' final ones (`units.finalize`); a scale equal
+    to ``step_seconds`` (one step as measured by stepping the env) or to ``env.unwrapped.dt``
+    makes a rate per step.
 
     Raises:
         LayoutError: ``env`` holds no physics or no function reads its observation.
@@ -254,6 +259,8 @@ def observation_report(
                     rows[i] = retried[i]
                     checked.error[i] = again.error[i]
     noise = derived.noise
+    steps = step_durations(env, obs.physics.model, step_seconds)
+    rows = list(finalize(rows, obs.physics.model, steps))
     rows = [
         dataclasses.replace(r, noise=float(noise[i])) if noise[i] > 0 and _rebuilt(r) else r
         for i, r in enumerate(rows)
