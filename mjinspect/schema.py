@@ -29,6 +29,11 @@ FIELD_DOCS: dict[str, str] = {
     "ObsRow.unit": "physical unit of the observation entry (m, rad, m/s, rad/s, N, N·m, kg, unitless …)",
     "ObsRow.dead": "constant over the seeded random rollout",
     "ObsRow.clip": "[lo, hi] of a clip transform",
+    "ObsRow.step_clip": "[lo, hi] step() clips the observer's value of this index to before "
+    "returning it (null: step() returns it as the observer does; the report's notes say whether "
+    "reset() clips too)",
+    "ObsRow.step_noise": "the largest deviation step() adds to the observer's value of this index "
+    "(noise added in step() only; null: none)",
     "ObsRow.minus": "the subtracted element of a difference",
     "Joint.qpos_adr": "first index of the joint in MjData.qpos",
     "Joint.dof_adr": "first index of the joint in MjData.qvel (and every nv-sized array)",

@@ -358,7 +358,9 @@ class ObsRow:
     ``element``, ``entity`` … None: never guessed, and ``note`` says why. ``key`` is the
     ``Dict`` observation's key (None for a ``Box``), and ``index`` counts within that key.
     ``noise`` is the largest deviation between the env's observation and the rebuilt value for
-    an observation that adds noise at every call.
+    an observation that adds noise at every call. ``step_clip`` and ``step_noise`` are what
+    ``step()`` does to the observer's value before returning it (a clip to ``[lo, hi]``, noise
+    of that largest size), found by `mjinspect.introspect.observation.steppath`.
     """
 
     index: int
@@ -382,6 +384,8 @@ class ObsRow:
     threshold: float | None = None  # indicator rows: obs = 1 if field[element] > threshold else 0
     derivation: Derivation | None = None  # derived rows: obs = scale · (derivation − minus)
     derivation_minus: Derivation | None = None
+    step_clip: tuple[float, float] | None = None  # step() clips what the observer returns
+    step_noise: float | None = None  # step() adds noise of this largest size to it
 
 
 @dataclass(frozen=True)

@@ -12,7 +12,7 @@ import math
 
 from mjinspect.introspect.observation.fields import FIELD_SIZES, VECTOR_FIELDS
 from mjinspect.introspect.report import ObsRow, Transform
-from mjinspect.render.fmt import derived, entity
+from mjinspect.render.fmt import derived, entity, step_path
 
 __all__ = ["explain"]
 
@@ -54,9 +54,21 @@ def explain(row: ObsRow) -> str:
     Args:
         row: one row of a layout (as from ``mjinspect.introspect.observation.derive_layout``).
 
+    What ``step()`` does after the observer follows the source (``; step() clips to [lo, hi]``).
+
     Returns:
         The line, without a newline.
     """
+    line = _line(row)
+    step = step_path(row)
+    if not step:
+        return line
+    if row.dead:
+        return line.removesuffix(" [dead]") + step + " [dead]"
+    return line + step
+
+
+def _line(row: ObsRow) -> str:
     dead = " [dead]" if row.dead else ""
     name = (
         f"{row.key}[{row.index}]" if getattr(row, "key", None) is not None else f"obs[{row.index}]"

@@ -99,7 +99,23 @@ def yaml(value: str | float | None) -> str:
 def transform(row: ObsRow) -> str:
     """An observation row's transform with its parameters: ``clip [-1, 1]``, ``scale × 0.5``,
     ``difference − xpos[12] (target)``, ``offset + 0.5``, ``env attribute goal[0]``, or
-    ``unattributed: why`` (``row`` is an ``ObsRow``)."""
+    ``unattributed: why`` (``row`` is an ``ObsRow``), then what ``step()`` adds to it
+    (`step_path`)."""
+    return _transform(row) + step_path(row)
+
+
+def step_path(row: ObsRow) -> str:
+    """What ``step()`` does to an index after the observer (``row`` an ``ObsRow``):
+    ``"; step() clips to [-0.525, 0.525]"``, ``"; step() adds noise ± 0.01"``, or ``""``."""
+    text = ""
+    if row.step_clip is not None:
+        text += f"; step() clips to {rng(row.step_clip)}"
+    if row.step_noise:
+        text += f"; step() adds noise ± {num(row.step_noise, 3)}"
+    return text
+
+
+def _transform(row: ObsRow) -> str:
     kind = row.transform
     if kind == Transform.UNATTRIBUTED:
         return f"unattributed: {row.note}" if row.note else kind

@@ -22,6 +22,7 @@ from mjinspect.introspect.observation.fields import flat, random_state
 from mjinspect.introspect.observation.fit import unattributed
 from mjinspect.introspect.observation.probe import derive, observed, refit_derived
 from mjinspect.introspect.observation.sources import resolve
+from mjinspect.introspect.observation.steppath import step_notes, step_path, with_step_path
 from mjinspect.introspect.report import (
     ObservationReport,
     ObsKeyReport,
@@ -274,6 +275,8 @@ def observation_report(
         dataclasses.replace(r, noise=float(noise[i])) if noise[i] > 0 and _rebuilt(r) else r
         for i, r in enumerate(rows)
     ]
+    paths = step_path(env, obs, seed=seed)
+    rows = with_step_path(rows, paths)
     if stats is not None:
         rows = list(mark_dead(rows, stats))
     mask = np.array([_rebuilt(r) for r in rows], dtype=bool)
@@ -312,6 +315,7 @@ def observation_report(
             f"{int(np.sum(noise > 0))} indices change between two reads of one state (the env "
             "adds noise at every call); they are verified within three times that spread"
         )
+    notes.extend(step_notes(paths, obs.keys))
     return ObservationReport(
         size=len(rows),
         rows=tuple(rows),
