@@ -15,7 +15,9 @@ differ: Meta-World's ``step()`` clips its whole observation to its observation s
    passed through; a clip (to the space's bounds, or to bounds read off the clipped values:
    the two levels beyond a bound must give the same value); noise (repeated calls on one
    vector differ; its size is the largest deviation seen); a copy of another index; or
-   nothing found (``unexplained``, with the largest difference), never guessed.
+   nothing found (``unexplained``, with the largest difference), never guessed. ``reset()``,
+   which can cost many physics steps, gets the inside vector and one level beyond each bound:
+   a clip to the space's bounds or a copy shows, a clip to other bounds reads as unexplained.
 
 Only the outermost env's ``step``/``reset`` are called, so wrappers count too. Everything is
 put back afterwards: ``MjData`` from a whole copy (`mjinspect.introspect.state`), the env's,
@@ -45,6 +47,7 @@ from mjinspect.introspect.state import restore, save
 __all__ = ["IndexPath", "PathReport", "StepPath", "step_path"]
 
 _REPEATS = 3  # step() calls on the inside vector that show noise added in step()
+_RESET_INPUTS = ("inside", "above1", "below1")  # reset(): one level beyond each bound
 _TOL = 1e-9
 
 
@@ -360,18 +363,21 @@ def step_path(env: gymnasium.Env, obs: Observed, *, seed: int = 0) -> StepPath:
     saved_env = snapshot(env)
     saved = save(model, data, whole=True)
     reports: dict[str, PathReport | None] = {"reset": None, "step": None}
+    # reset() first: the step() path then starts an episode (an env may refuse to step past
+    # its own episode limit, as Meta-World's does)
     try:
         with warnings.catch_warnings(), np.errstate(all="ignore"):
             warnings.simplefilter("ignore")
             inputs = _inputs(obs, seed)
             action = _action(env, seed)
-            env.reset(seed=seed)
             calls = {"reset": lambda: env.reset(seed=seed), "step": lambda: env.step(action)}
             for name, call in calls.items():
                 try:
-                    reports[name] = _one_path(
-                        name, call, obs, site, inputs, _REPEATS if name == "step" else 0
-                    )
+                    if name == "step":
+                        reports[name] = _one_path(name, call, obs, site, inputs, _REPEATS)
+                    else:  # a reset can cost many steps (Meta-World's moves the hand in 50)
+                        few = {k: v for k, v in inputs.items() if k in _RESET_INPUTS}
+                        reports[name] = _one_path(name, call, obs, site, few, 0)
                 except Exception as exc:  # noqa: BLE001 - the env's own code: reported
                     reports[name] = PathReport(
                         name, calls_observer=False, differs={}, error=f"{type(exc).__name__}: {exc}"
