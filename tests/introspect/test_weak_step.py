@@ -115,6 +115,32 @@ class InlineEnv(PlainEnv):
         return np.array([d.qpos[0], d.qpos[1], d.qvel[0], d.qvel[1]]), 0.0, False, False, {}
 
 
+class DictClipEnv(PlainEnv):
+    """A ``Dict`` observation: ``state`` (qpos, bounded as ``LOW``/``HIGH``) and ``goal`` (an env
+    attribute, unbounded); ``step()`` clips ``state`` to its space and leaves ``goal`` alone."""
+
+    def __init__(self, xml_path: str) -> None:
+        super().__init__(xml_path)
+        self.goal = np.array([0.3, -0.2])
+        self.observation_space = gym.spaces.Dict(
+            {
+                "state": Box(LOW[:2], HIGH[:2], dtype=np.float64),
+                "goal": Box(-np.inf, np.inf, shape=(2,), dtype=np.float64),
+            }
+        )
+
+    def _get_obs(self) -> dict[str, np.ndarray]:
+        return {"state": self.data.qpos.copy(), "goal": self.goal.copy()}
+
+    def finish(self, obs):
+        space = self.observation_space["state"]
+        return {**obs, "state": np.clip(obs["state"], space.low, space.high)}
+
+    def step(self, action):
+        self.do_simulation(action, self.frame_skip)
+        return self.finish(self._get_obs()), 0.0, False, False, {}
+
+
 def make(directory: Path, kind: type[PlainEnv]) -> PlainEnv:
     path = directory / "cart.xml"
     path.write_text(XML)
@@ -145,6 +171,22 @@ def test_a_clip_to_other_bounds_reads_them_off_the_clipped_values(tmp_path):
     assert [r.step_clip for r in report.rows] == [None, None, (-0.25, 0.75), None]
     (note,) = step_notes(report)
     assert "to bounds other than the space's at index 2" in note
+
+
+def test_a_dict_observation_names_the_clipped_key(tmp_path):
+    report = observation_report(make(tmp_path, DictClipEnv), states=4)
+    # Gymnasium's Dict space sorts its keys: goal first
+    assert [(r.key, r.index) for r in report.rows] == [
+        ("goal", 0),
+        ("goal", 1),
+        ("state", 0),
+        ("state", 1),
+    ]
+    assert [r.step_clip for r in report.rows] == [None, None, (-0.5, 0.5), (-1.0, 2.0)]
+    assert step_notes(report) == [
+        "step() clips 2 indices of what the observer returns (to the observation space's "
+        "bounds at state[0–1]); reset() returns them unclipped."
+    ]
 
 
 def test_noise_added_in_step_only_is_reported_with_its_size(tmp_path):
