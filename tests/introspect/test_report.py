@@ -102,6 +102,8 @@ def test_to_jsonable_nests_dataclasses_field_by_field():
         "threshold": None,
         "derivation": None,
         "derivation_minus": None,
+        "step_clip": None,
+        "step_noise": None,
     }
     assert type(to_jsonable(row)["element"]) is int
 

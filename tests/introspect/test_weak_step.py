@@ -261,3 +261,15 @@ def test_metaworld_hand_and_goal_rows_carry_the_clip_of_step():
         and "reset() returns them unclipped" in notes[0]
     )
     assert "reset() returns at indices 18–35 the values of indices 0–17" in notes[1]
+
+
+def test_step_clip_and_noise_survive_json(tmp_path):
+    import json
+
+    from mjinspect.introspect.codec import from_jsonable, to_jsonable
+    from mjinspect.introspect.report import ObservationReport
+
+    report = observation_report(make(tmp_path, SpaceClipEnv), states=4)
+    back = from_jsonable(ObservationReport, json.loads(json.dumps(to_jsonable(report))))
+    assert back.rows[0].step_clip == (-0.5, 0.5) and back.rows[2].step_clip is None
+    assert back == report
