@@ -34,6 +34,7 @@ def environment() -> jinja2.Environment:
         effect=fmt.effect,
         entity=fmt.entity,
         transform=fmt.transform,
+        step_path=fmt.step_path,
         uniform=fmt.uniform,
         md=fmt.md,
         code=fmt.code,
