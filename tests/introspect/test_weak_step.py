@@ -273,3 +273,20 @@ def test_step_clip_and_noise_survive_json(tmp_path):
     back = from_jsonable(ObservationReport, json.loads(json.dumps(to_jsonable(report))))
     assert back.rows[0].step_clip == (-0.5, 0.5) and back.rows[2].step_clip is None
     assert back == report
+
+
+def test_the_terminal_table_and_the_markdown_layout_show_the_step_clip(tmp_path):
+    from rich.console import Console
+
+    from mjinspect.render.markdown import render
+    from mjinspect.render.terminal import obs_table
+
+    report = observation_report(make(tmp_path, SpaceClipEnv), states=4)
+    console = Console(width=300, record=True)
+    console.print(obs_table(report.rows))
+    text = console.export_text()
+    assert "identity; step() clips to [-0.5, 0.5]" in text
+    assert "identity; step() clips to [-1, 2]" in text
+    page = render("partials/observation.md.j2", r=type("R", (), {"observation": report})())
+    assert "identity; step() clips to \\[-0.5, 0.5\\]" in page
+    assert "reset() returns them unclipped." in page
