@@ -32,6 +32,7 @@ def test_the_package_has_the_modules_it_documents():
         "probe.py",
         "screen.py",
         "sources.py",
+        "steppath.py",
         "verify.py",
     ]
 
