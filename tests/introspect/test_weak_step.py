@@ -141,6 +141,25 @@ class DictClipEnv(PlainEnv):
         return self.finish(self._get_obs()), 0.0, False, False, {}
 
 
+class InlineTimeEnv(InlineEnv):
+    """``step()`` builds its observation itself, with the time where ``_get_obs()`` has qvel[1]."""
+
+    def step(self, action):
+        obs = super().step(action)[0]
+        obs[3] = self.data.time
+        return obs, 0.0, False, False, {}
+
+
+class TimeStampEnv(PlainEnv):
+    """``step()`` calls ``_get_obs()`` and then writes the time into index 2: it moves from
+    step to step, but is no noise (the same state gives the same value)."""
+
+    def finish(self, obs: np.ndarray) -> np.ndarray:
+        obs = obs.copy()
+        obs[2] = self.data.time
+        return obs
+
+
 def make(directory: Path, kind: type[PlainEnv]) -> PlainEnv:
     path = directory / "cart.xml"
     path.write_text(XML)
@@ -233,7 +252,8 @@ def test_a_step_that_does_not_call_the_observer_says_so(tmp_path):
     report = observation_report(make(tmp_path, InlineEnv), states=4)
     assert [r.step_clip for r in report.rows] == [None] * 4
     assert step_notes(report) == [
-        "step() does not call the observer: what it returns is not compared with it."
+        "step() does not call the observer; what it returned equals the observer's read of "
+        "the state it left."
     ]
 
 
@@ -290,3 +310,20 @@ def test_the_terminal_table_and_the_markdown_layout_show_the_step_clip(tmp_path)
     page = render("partials/observation.md.j2", r=type("R", (), {"observation": report})())
     assert "identity; step() clips to \\[-0.5, 0.5\\]" in page
     assert "reset() returns them unclipped." in page
+
+
+def test_a_step_without_the_observer_is_compared_with_a_read_of_its_state(tmp_path):
+    report = observation_report(make(tmp_path, InlineTimeEnv), states=4)
+    (note,) = step_notes(report)
+    assert note.startswith(
+        "step() does not call the observer, and what it returned differs from the observer's "
+        "read of the state it left at index 3 (largest "
+    )
+    assert note.endswith("); not explained.")
+
+
+def test_a_value_step_writes_from_the_state_is_not_called_noise(tmp_path):
+    report = observation_report(make(tmp_path, TimeStampEnv), states=4)
+    assert [(r.step_clip, r.step_noise) for r in report.rows] == [(None, None)] * 4
+    (note,) = step_notes(report)
+    assert note.startswith("step() returns index 2 otherwise than the observer, and the ")

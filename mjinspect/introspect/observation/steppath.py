@@ -7,12 +7,14 @@ differ: Meta-World's ``step()`` clips its whole observation to its observation s
 
 1. Genuine calls: the observer is wrapped to record what it returns, and ``reset()`` and one
    ``step()`` are called. This shows whether each path calls the observer at all, and gives
-   the difference on a real state.
+   the difference on a real state; a path that does not call it is compared with the
+   observer's read of the state it left (a difference there is unexplained).
 2. Crafted values: the observer is replaced by one returning chosen vectors — inside the
    observation space's bounds, beyond its high bound at two levels, below its low bound at two
-   levels, per index — and the path is called once per vector (the inside vector three times
-   on ``step()``, for noise). Per index, what came out against what went in is explained as
-   passed through; a clip (to the space's bounds, or to bounds read off the clipped values:
+   levels, per index — and the path is called once per vector (the inside vector three more
+   times on ``step()``, from the same ``MjData`` each time, for noise; the env's random
+   generators go on). Per index, what came out against what went in is explained as passed
+   through; a clip (to the space's bounds, or to bounds read off the clipped values:
    the two levels beyond a bound must give the same value); noise (repeated calls on one
    vector differ; its size is the largest deviation seen); a copy of another index; or
    nothing found (``unexplained``, with the largest difference), never guessed. ``reset()``,
@@ -268,6 +270,7 @@ def _one_path(
     obj, attr = site
     original = getattr(obj, attr)
     keys = obs.keys
+    model, data = obs.physics.model, obs.physics.data
     seen: list[Any] = []
 
     def spy(*args: Any, **kwargs: Any) -> Any:
@@ -277,8 +280,8 @@ def _one_path(
 
     with _replaced(obj, attr, spy):
         returned = keys.flatten(_obs_of(call()))
-    if not seen:
-        return PathReport(name, calls_observer=False, differs={})
+    if not seen:  # compare with a read of the same state (its side effects are put back)
+        return _without_observer(name, returned, obs.observe())
     template = seen[-1]
     observed = keys.flatten(template[0] if isinstance(template, tuple) else template)
     pairs: list[tuple[np.ndarray, np.ndarray]] = []
@@ -292,9 +295,12 @@ def _one_path(
             return _filled(template, keys, sent)
 
         with _replaced(obj, attr, crafted):
+            start = save(model, data, whole=True)
             got = keys.flatten(_obs_of(call()))
-            if label == "inside":
-                outs_repeat = [keys.flatten(_obs_of(call())) for _ in range(repeats)]
+            if label == "inside":  # the same state again: only random draws can differ
+                for _ in range(repeats):
+                    restore(model, data, start)
+                    outs_repeat.append(keys.flatten(_obs_of(call())))
         if label.startswith(("above", "below")):
             levels[label[:5]].append(len(pairs))
         pairs.append((sent, got))
@@ -307,6 +313,19 @@ def _one_path(
         gap = np.where((explained == returned) | np.isnan(explained), 0.0, gap)
     genuine = float(np.max(gap)) if gap.size else 0.0
     return PathReport(name, calls_observer=True, differs=differs, genuine_error=genuine)
+
+
+def _without_observer(name: str, returned: np.ndarray, read: np.ndarray) -> PathReport:
+    """A path that did not call the observer: what it returned against the observer's read of
+    the state it left, index by index (a difference there is unexplained)."""
+    with np.errstate(all="ignore"):
+        gap = np.abs(returned - read)
+        gap = np.where((returned == read) | (np.isnan(returned) & np.isnan(read)), 0.0, gap)
+    tol = _TOL + 4 * float(np.finfo(np.float32).eps) * np.nan_to_num(np.abs(read))
+    differs = {
+        int(i): IndexPath("unexplained", size=float(gap[i])) for i in np.flatnonzero(gap > tol)
+    }
+    return PathReport(name, calls_observer=False, differs=differs)
 
 
 def _apply(differs: dict[int, IndexPath], observed: np.ndarray) -> np.ndarray:
@@ -428,7 +447,17 @@ def _path_notes(path: PathReport, keys: ObsKeys, other: PathReport | None) -> li
     if path.error is not None:
         return [f"{who} raised on the crafted observations, not compared: {path.error}"]
     if not path.calls_observer:
-        return [f"{who} does not call the observer: what it returns is not compared with it"]
+        if not path.differs:
+            return [
+                f"{who} does not call the observer; what it returned equals the observer's "
+                "read of the state it left"
+            ]
+        size = max(d.size or 0.0 for d in path.differs.values())
+        return [
+            f"{who} does not call the observer, and what it returned differs from the "
+            f"observer's read of the state it left at {_where(keys, list(path.differs))} "
+            f"(largest {size:.3g}); not explained"
+        ]
     notes = []
     by_kind: dict[str, list[int]] = {}
     for i, d in path.differs.items():
