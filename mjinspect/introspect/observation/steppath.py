@@ -18,8 +18,9 @@ differ: Meta-World's ``step()`` clips its whole observation to its observation s
    the two levels beyond a bound must give the same value); noise (repeated calls on one
    vector differ; its size is the largest deviation seen); a copy of another index; or
    nothing found (``unexplained``, with the largest difference), never guessed. ``reset()``,
-   which can cost many physics steps, gets the inside vector and one level beyond each bound:
-   a clip to the space's bounds or a copy shows, a clip to other bounds reads as unexplained.
+   which can cost many physics steps, gets the inside vector and one beyond the bounds (even
+   indices above, odd ones below): a clip to the space's bounds (seen on that side) or a copy
+   shows, a clip to other bounds reads as unexplained.
 
 Only the outermost env's ``step``/``reset`` are called, so wrappers count too. Everything is
 put back afterwards: ``MjData`` from a whole copy (`mjinspect.introspect.state`), the env's,
@@ -49,7 +50,6 @@ from mjinspect.introspect.state import restore, save
 __all__ = ["IndexPath", "PathReport", "StepPath", "step_path"]
 
 _REPEATS = 3  # step() calls on the inside vector that show noise added in step()
-_RESET_INPUTS = ("inside", "above1", "below1")  # reset(): one level beyond each bound
 _TOL = 1e-9
 
 
@@ -295,9 +295,9 @@ def _one_path(
             return _filled(template, keys, sent)
 
         with _replaced(obj, attr, crafted):
-            start = save(model, data, whole=True)
+            start = save(model, data, whole=False) if label == "inside" and repeats else None
             got = keys.flatten(_obs_of(call()))
-            if label == "inside":  # the same state again: only random draws can differ
+            if start is not None:  # the same state again: only random draws can differ
                 for _ in range(repeats):
                     restore(model, data, start)
                     outs_repeat.append(keys.flatten(_obs_of(call())))
@@ -363,6 +363,14 @@ def _inputs(obs: Observed, seed: int) -> dict[str, np.ndarray]:
     }
 
 
+def _reset_inputs(inputs: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """The inside vector, and one with even indices above their high bound and odd ones below
+    their low bound (a reset can cost many physics steps: Meta-World's moves the hand in 50)."""
+    beyond = inputs["above1"].copy()
+    beyond[1::2] = inputs["below1"][1::2]
+    return {"inside": inputs["inside"], "beyond": beyond}
+
+
 def step_path(env: gymnasium.Env, obs: Observed, *, seed: int = 0) -> StepPath:
     """Compare what ``env.reset()`` and ``env.step()`` return with the observer, per index.
 
@@ -394,8 +402,8 @@ def step_path(env: gymnasium.Env, obs: Observed, *, seed: int = 0) -> StepPath:
                 try:
                     if name == "step":
                         reports[name] = _one_path(name, call, obs, site, inputs, _REPEATS)
-                    else:  # a reset can cost many steps (Meta-World's moves the hand in 50)
-                        few = {k: v for k, v in inputs.items() if k in _RESET_INPUTS}
+                    else:
+                        few = _reset_inputs(inputs)
                         reports[name] = _one_path(name, call, obs, site, few, 0)
                 except Exception as exc:  # noqa: BLE001 - the env's own code: reported
                     reports[name] = PathReport(
