@@ -79,6 +79,13 @@ class SpaceClipEnv(PlainEnv):
         return np.clip(obs, self.observation_space.low, self.observation_space.high)
 
 
+class BothClipEnv(SpaceClipEnv):
+    """``step()`` and ``reset()`` both clip to the observation space."""
+
+    def reset_model(self) -> np.ndarray:
+        return self.finish(super().reset_model())
+
+
 class OwnClipEnv(PlainEnv):
     """``step()`` clips qvel[0] (index 2) to [-0.25, 0.75], bounds the space does not give."""
 
@@ -183,6 +190,13 @@ def test_a_clip_to_the_space_in_step_only_is_reported_with_its_bounds(tmp_path):
     ]
     assert transform(report.rows[0]) == "identity; step() clips to [-0.5, 0.5]"
     assert explain(report.rows[1]).endswith("; step() clips to [-1, 2]")
+
+
+def test_a_reset_that_clips_too_is_said_to(tmp_path):
+    report = observation_report(make(tmp_path, BothClipEnv), states=4)
+    assert [r.step_clip for r in report.rows] == [(-0.5, 0.5), (-1.0, 2.0), None, None]
+    (note,) = step_notes(report)
+    assert note.endswith("at indices 0–1); reset() clips them too.")
 
 
 def test_a_clip_to_other_bounds_reads_them_off_the_clipped_values(tmp_path):

@@ -528,5 +528,10 @@ def step_notes(found: StepPath, keys: ObsKeys) -> list[str]:
     if found.step is not None:
         notes.extend(_path_notes(found.step, keys, found.reset))
     if found.reset is not None:
-        notes.extend(_path_notes(found.reset, keys, None))
+        reset = found.reset
+        if found.step is not None and found.step.calls_observer:  # "clips them too" said it
+            step = found.step.differs
+            rest = {i: d for i, d in reset.differs.items() if d.kind != "clip" or step.get(i) != d}
+            reset = dataclasses.replace(reset, differs=rest)
+        notes.extend(_path_notes(reset, keys, None))
     return [note + "." for note in notes]
