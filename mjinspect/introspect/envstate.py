@@ -6,7 +6,7 @@ observation an env stacks (``_prev_obs``), goals, random generators, wrapper fla
 records the instance attributes of the wrappers, of ``env.unwrapped`` and of the objects held
 two levels below it (a maze's ``point_env``, shimmy's dm_control ``_env`` and its task), and
 `put_back` sets every one back: the same objects (no copy is put in their place), with the
-contents of number arrays, lists, dicts and sets written back into them, the states of
+contents of number arrays, lists, deques, dicts and sets written back into them, the states of
 ``numpy`` generators set back, and attributes the probe added removed. ``MjModel``, ``MjData``
 (saved by `mjinspect.introspect.state`), modules, functions and classes are held by reference
 and not entered. NumPy's legacy global generator is saved and set back as well.
@@ -14,6 +14,7 @@ and not entered. NumPy's legacy global generator is saved and set back as well.
 
 from __future__ import annotations
 
+import collections
 import contextlib
 import copy
 import types
@@ -58,7 +59,7 @@ def _contents(value: Any) -> Any:
         return copy.deepcopy(value.bit_generator.state)
     if isinstance(value, np.random.RandomState):
         return value.get_state()
-    if isinstance(value, list | dict | set):
+    if isinstance(value, list | dict | set | collections.deque):
         with contextlib.suppress(Exception):
             return copy.deepcopy(value)
     return None
@@ -77,6 +78,9 @@ def _restore_contents(value: Any, contents: Any) -> None:
             value.set_state(contents)
         elif isinstance(value, list):
             value[:] = contents
+        elif isinstance(value, collections.deque):
+            value.clear()
+            value.extend(contents)
         elif isinstance(value, dict | set):
             value.clear()
             value.update(contents)

@@ -341,3 +341,19 @@ def test_a_value_step_writes_from_the_state_is_not_called_noise(tmp_path):
     assert [(r.step_clip, r.step_noise) for r in report.rows] == [(None, None)] * 4
     (note,) = step_notes(report)
     assert note.startswith("step() returns index 2 otherwise than the observer, and the ")
+
+
+def test_the_wrappers_counters_and_queues_are_put_back(tmp_path):
+    from gymnasium.wrappers import RecordEpisodeStatistics, TimeLimit
+
+    env = RecordEpisodeStatistics(TimeLimit(make(tmp_path, SpaceClipEnv), max_episode_steps=4))
+    env.reset(seed=0)
+    for _ in range(6):  # one episode ends at 4 steps
+        if env.step(np.array([0.5]))[3]:
+            env.reset(seed=1)
+    limit = env.env
+    elapsed, returns = limit._elapsed_steps, list(env.time_queue)
+    report = observation_report(env, states=4)
+    assert report.rows[0].step_clip == (-0.5, 0.5)  # the wrapped env's step() still clips
+    assert (limit._elapsed_steps, list(env.time_queue)) == (elapsed, returns) == (2, returns)
+    assert len(returns) == 1
