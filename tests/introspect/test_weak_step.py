@@ -167,6 +167,15 @@ class TimeStampEnv(PlainEnv):
         return obs
 
 
+class PickyEnv(SpaceClipEnv):
+    """``step()`` refuses an observation far outside its space (a crafted one)."""
+
+    def finish(self, obs: np.ndarray) -> np.ndarray:
+        if np.any(np.abs(obs) > 100.0):
+            raise ValueError("observation out of range")
+        return super().finish(obs)
+
+
 def make(directory: Path, kind: type[PlainEnv]) -> PlainEnv:
     path = directory / "cart.xml"
     path.write_text(XML)
@@ -357,3 +366,16 @@ def test_the_wrappers_counters_and_queues_are_put_back(tmp_path):
     assert report.rows[0].step_clip == (-0.5, 0.5)  # the wrapped env's step() still clips
     assert (limit._elapsed_steps, list(env.time_queue)) == (elapsed, returns) == (2, returns)
     assert len(returns) == 1
+
+
+def test_a_step_that_raises_on_crafted_values_is_reported_not_compared(tmp_path):
+    env = make(tmp_path, PickyEnv)
+    qpos = env.data.qpos.copy()
+    report = observation_report(env, states=4)
+    assert [r.step_clip for r in report.rows] == [None] * 4
+    (note,) = step_notes(report)
+    assert note == (
+        "step() raised on the crafted observations, not compared: "
+        "ValueError: observation out of range."
+    )
+    assert np.array_equal(env.data.qpos, qpos)
