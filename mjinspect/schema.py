@@ -43,6 +43,11 @@ FIELD_DOCS: dict[str, str] = {
     "no rollout, nothing is idle",
     "ObservationReport.idle_resets": "reset() observations of that rollout, the first included",
     "ObsRow.clip": "[lo, hi] of a clip transform",
+    "ObsRow.step_clip": "[lo, hi] step() clips the observer's value of this index to before "
+    "returning it (null: step() returns it as the observer does; the report's notes say whether "
+    "reset() clips too)",
+    "ObsRow.step_noise": "the largest deviation step() adds to the observer's value of this index "
+    "(noise added in step() only; null: none)",
     "Joint.qpos_adr": "first index of the joint in MjData.qpos",
     "Joint.dof_adr": "first index of the joint in MjData.qvel (and every nv-sized array)",
     "Joint.range": "joint range in rad (hinge, ball) or m (slide); null if unlimited",

@@ -12,7 +12,7 @@ import math
 
 from mjinspect.introspect.observation.fields import FIELD_SIZES, VECTOR_FIELDS, entity_kind
 from mjinspect.introspect.report import ObsRow, Transform
-from mjinspect.render.fmt import derived, entity
+from mjinspect.render.fmt import derived, entity, step_path
 
 __all__ = ["explain"]
 
@@ -56,12 +56,29 @@ def explain(row: ObsRow) -> str:
     Args:
         row: one row of a layout (as from ``mjinspect.introspect.observation.derive_layout``).
 
+    What ``step()`` does after the observer follows the source (``; step() clips to [lo, hi]``).
+
     Returns:
         The line, without a newline.
     """
+    line = _line(row)
+    step = step_path(row)
+    if not step:
+        return line
+    mark = _mark(row)
+    return line.removesuffix(mark) + step + mark
+
+
+def _mark(row: ObsRow) -> str:
+    """The row's liveness marker: `` [dead: RULE]``, `` [idle]`` or nothing."""
     rule = getattr(row, "dead_rule", None)
-    dead = f" [dead: {rule}]" if row.dead and rule else " [dead]" if row.dead else ""
-    dead = " [idle]" if not row.dead and getattr(row, "idle", False) else dead
+    if row.dead:
+        return f" [dead: {rule}]" if rule else " [dead]"
+    return " [idle]" if getattr(row, "idle", False) else ""
+
+
+def _line(row: ObsRow) -> str:
+    dead = _mark(row)
     name = (
         f"{row.key}[{row.index}]" if getattr(row, "key", None) is not None else f"obs[{row.index}]"
     )

@@ -104,6 +104,8 @@ def test_to_jsonable_nests_dataclasses_field_by_field():
         "derivation_minus": None,
         "dead_rule": None,
         "idle": False,
+        "step_clip": None,
+        "step_noise": None,
     }
     assert type(to_jsonable(row)["element"]) is int
 
