@@ -60,9 +60,42 @@ def env_source(env: Env) -> dict[str, str]:
         ``{name: dedented source}`` in discovery order; a member whose source Python cannot find
         is left out.
     """
+    return _follow(env, ("_get_obs", "step", "reset_model"))
+
+
+def self_reads(env: Env, roots: tuple[str, ...] = ("_get_obs",)) -> set[str]:
+    """The names ``self.<name>`` loaded by the code behind ``roots`` (by default the
+    observation's ``_get_obs``), followed as `env_source` follows it.
+
+    Args:
+        env: any Gymnasium env.
+        roots: the unwrapped env's methods to start from.
+
+    Returns:
+        Every attribute name read from ``self`` (``_target_pos`` in Meta-World's
+        ``_get_pos_goal``), methods and properties included; empty when no root has source.
+    """
+    names: set[str] = set()
+    for text in _follow(env, roots).values():
+        try:
+            tree = ast.parse(text)
+        except SyntaxError:
+            continue
+        for node in ast.walk(tree):
+            if (
+                isinstance(node, ast.Attribute)
+                and isinstance(node.ctx, ast.Load)
+                and isinstance(node.value, ast.Name)
+                and node.value.id == "self"
+            ):
+                names.add(node.attr)
+    return names
+
+
+def _follow(env: Env, roots: tuple[str, ...]) -> dict[str, str]:
+    """``{name: source}`` of ``roots`` and every own member and module function they reach."""
     cls = type(env.unwrapped)
     own = task_classes(env.unwrapped)
-    roots = ("_get_obs", "step", "reset_model")
     sources: dict[str, str] = {}
     queue: list[tuple[str, Callable]] = []
     for name in roots:

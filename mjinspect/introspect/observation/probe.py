@@ -55,6 +55,7 @@ from mjinspect.introspect.observation.screen import EnvRaised, dependence, fit_p
 from mjinspect.introspect.observation.sources import attributes, drawn_at, history, resolve
 from mjinspect.introspect.physics import Observer, ObsKeys, Physics, find_observer, find_physics
 from mjinspect.introspect.report import ObsRow, Transform
+from mjinspect.introspect.source import self_reads
 from mjinspect.introspect.state import restore, save
 
 __all__ = ["Derived", "Observed", "derive", "derive_layout", "observed", "refit_derived"]
@@ -185,7 +186,9 @@ def derive(env: gymnasium.Env) -> Derived:
                 if not depends[i].any() and not field_reads[:, i].any() and i not in copies
             ]
             root = getattr(env, "unwrapped", env)
-            held = attributes(root, observe, unexplained, base)
+            held = attributes(root, observe, unexplained, base, reads=_reads(env))
+            tied = {i: a for i, a in held.items() if a.tied}
+            held = {i: a for i, a in held.items() if not a.tied}
     finally:
         restore(model, data, saved)
     drawn = {}  # an attribute (a goal) that equals where a site or body is, in this state
@@ -212,10 +215,16 @@ def derive(env: gymnasium.Env) -> Derived:
         elif i in held:
             row = special(i, Transform.ATTRIBUTE, held[i].source, "env attribute")
             place = drawn.get(held[i].path)
+            notes = [held[i].note] if held[i].note else []
             if place is not None:
-                row = dataclasses.replace(
-                    row, note=f"{held[i].path} equals the position of {place} in this state"
-                )
+                notes.append(f"{held[i].path} equals the position of {place} in this state")
+            if notes:
+                row = dataclasses.replace(row, note="; ".join(notes))
+        elif i in tied:
+            sources = ", ".join((tied[i].source, *tied[i].tied))
+            row = unattributed(
+                i, f"writing any of {sources} moves it, and no test tells which one the code reads"
+            )
         elif not hidden[i] and picked.size in (1, 2) and y is not None:
             row = element_row(
                 i, picked, elements, fields, semantics, x, y[:, i], obs.rtol, float(tol[i])
@@ -244,6 +253,14 @@ def derive(env: gymnasium.Env) -> Derived:
     rows = _derived_rows(obs, rows, involved, spread, copies, held)
     not_probed = {fields[fi].name: why for fi, why in raised.items()}
     return Derived(tuple(rows), not_probed, spread, involved)
+
+
+def _reads(env: gymnasium.Env) -> set[str]:
+    """The ``self.<name>`` the unwrapped env's ``_get_obs`` code loads (empty without it)."""
+    try:
+        return self_reads(env)
+    except Exception:  # noqa: BLE001 - source Python cannot read or parse: no names to go by
+        return set()
 
 
 def derive_layout(env: gymnasium.Env) -> tuple[ObsRow, ...]:

@@ -6,7 +6,8 @@
   since an env reads its observation once per step.
 - `attributes`: an index equal to an element of a number array the env holds (a goal, Meta-World's
   ``_target_pos``) is tied to it by writing a new value into that element and seeing the index
-  follow; the array is restored.
+  follow; among several that move it (views of one array), the one whose binding the code reads,
+  by replacing each binding with a changed copy; the arrays are restored.
 
 Both probe; neither trusts a name.
 """
@@ -15,7 +16,7 @@ from __future__ import annotations
 
 import ast
 import contextlib
-from collections.abc import Callable, Iterator, Mapping
+from collections.abc import Callable, Collection, Iterator, Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -68,10 +69,17 @@ def history(
 @dataclass(frozen=True)
 class Attribute:
     """An element of a number array the env holds: ``path`` from ``env.unwrapped`` (e.g.
-    ``goal``, ``_target_pos``, ``goal['kettle']``) and the flat ``element``."""
+    ``goal``, ``_target_pos``, ``goal['kettle']``) and the flat ``element``.
+
+    ``note`` says how it was told from rival attributes that held the same number (None when
+    none did); ``tied`` lists the rivals' sources it could not be told from (then the index is
+    not attributed to any).
+    """
 
     path: str
     element: int
+    note: str | None = None
+    tied: tuple[str, ...] = ()
 
     @property
     def source(self) -> str:
@@ -116,28 +124,42 @@ def _usable(array: np.ndarray) -> bool:
     )
 
 
+def _followed(obs: np.ndarray, index: int, new: float) -> bool:
+    return bool(obs[index] == new or np.isclose(obs[index], new, rtol=1e-6, atol=0))
+
+
 def attributes(
     root: Any,
     observe: Callable[[], np.ndarray],
     indices: list[int],
     base: np.ndarray,
+    reads: Collection[str] = (),
 ) -> dict[int, Attribute]:
-    """Which of ``indices`` equal an element of an array the env holds, checked by writing it.
+    """Which of ``indices`` equal an element of an array the env holds, by intervention.
+
+    Every element equal to an index's value is written, in place, with a new number; the
+    elements the index follows move it. Where several do (two attributes holding one array,
+    views sharing memory, as Meta-World's ``_target_pos`` is a view of ``_last_rand_vec``),
+    each one's binding is replaced by a changed copy: the index follows only the binding the
+    observation code reads. Where that does not tell them apart either, the rival named in
+    ``reads`` (the ``self.<name>`` the observation code loads, `mjinspect.introspect.source.
+    self_reads`) is kept, if exactly one is. Every array is restored, object and contents.
 
     Args:
         root: ``env.unwrapped``.
         observe: reads the flattened observation.
         indices: the flat indices to explain.
         base: the observation now.
+        reads: the attribute names the observation code loads from ``self``.
 
     Returns:
-        ``{index: Attribute}`` for every index that followed a write into one element.
+        ``{index: Attribute}`` for every index that followed a write into an element; one
+        with ``tied`` set where rivals could not be told apart.
     """
-    out: dict[int, Attribute] = {}
+    movers: dict[int, list[tuple[str, int]]] = {}
+    arrays: dict[str, np.ndarray] = {}
     todo = set(indices)
     for path, array in _arrays(root):
-        if not todo:
-            break
         values = array.reshape(-1)
         for element in range(values.size):
             matching = [i for i in todo if base[i] == values[element]]
@@ -153,10 +175,105 @@ def attributes(
             finally:
                 values[element] = old
             for i in matching:
-                if obs[i] == new or np.isclose(obs[i], new, rtol=1e-6, atol=0):
-                    out[i] = Attribute(path, element)
-                    todo.discard(i)
-    return out
+                if _followed(obs, i, new):
+                    movers.setdefault(i, []).append((path, element))
+                    arrays[path] = array
+    return {
+        i: _one(root, observe, i, found, arrays, reads) if len(found) > 1 else Attribute(*found[0])
+        for i, found in movers.items()
+    }
+
+
+def _one(
+    root: Any,
+    observe: Callable[[], np.ndarray],
+    index: int,
+    found: list[tuple[str, int]],
+    arrays: dict[str, np.ndarray],
+    reads: Collection[str],
+) -> Attribute:
+    """The one of several elements that moved ``index`` whose binding the code reads."""
+    names = [f"{p}[{e}]" for p, e in found]
+    shared = any(
+        np.shares_memory(arrays[p], arrays[q]) for p, _ in found for q, _ in found if p != q
+    )
+    how = "views of one array" if shared else "holding one number"
+    rebound = [(p, e) for p, e in found if _rebinding_moves(root, observe, index, p, e, arrays[p])]
+    if len(rebound) == 1:
+        path, element = rebound[0]
+        others = ", ".join(n for n in names if n != f"{path}[{element}]")
+        return Attribute(
+            path,
+            element,
+            note=f"writing {others} moves it too ({how}); only replacing {path} by a changed "
+            "copy moves it, so the observation code reads " + path,
+        )
+    read = [(p, e) for p, e in (rebound or found) if p.split(".")[0].split("[")[0] in reads]
+    if len(read) == 1:
+        path, element = read[0]
+        others = ", ".join(n for n in names if n != f"{path}[{element}]")
+        return Attribute(
+            path,
+            element,
+            note=f"writing {others} moves it too ({how}); the observation code reads self.{path}",
+        )
+    path, element = found[0]
+    return Attribute(path, element, tied=tuple(names[1:]))
+
+
+def _rebinding_moves(
+    root: Any,
+    observe: Callable[[], np.ndarray],
+    index: int,
+    path: str,
+    element: int,
+    array: np.ndarray,
+) -> bool:
+    """Whether ``index`` follows ``path`` bound to a changed copy of ``array`` (the original
+    object is bound again afterwards)."""
+    owner, key = _binding(root, path)
+    if owner is None:
+        return False
+    copy = array.copy()
+    flat_copy = copy.reshape(-1)
+    new = flat_copy[element] + 0.123456789 * (1.0 + abs(flat_copy[element]))
+    flat_copy[element] = new
+    try:
+        _bind(owner, key, copy)
+    except Exception:  # noqa: BLE001 - a binding the object refuses: not a rebindable one
+        return False
+    try:
+        return _followed(observe(), index, new)
+    except Exception:  # noqa: BLE001 - the env's code refused the copy
+        return False
+    finally:
+        _bind(owner, key, array)
+
+
+def _binding(root: Any, path: str) -> tuple[Any, Any]:
+    """The object (or mapping) holding the last part of ``path``, and its attribute or key."""
+    obj = root
+    parts = path.split(".")
+    for part in parts[:-1]:
+        obj = getattr(obj, part, None)
+        if obj is None:
+            return None, None
+    last = parts[-1]
+    if "[" in last:
+        name, _, rest = last.partition("[")
+        key: Any = rest[:-1] if rest.endswith("]") else rest
+        with contextlib.suppress(ValueError, SyntaxError):
+            key = ast.literal_eval(key)
+        mapping = getattr(obj, name, None)
+        return (mapping, (key,)) if isinstance(mapping, Mapping) else (None, None)
+    return obj, last
+
+
+def _bind(owner: Any, key: Any, value: np.ndarray) -> None:
+    if isinstance(key, tuple):
+        owner[key[0]] = value
+    else:
+        setattr(owner, key, value)
 
 
 # Where a goal the env holds may be drawn: positions of sites, bodies and mocap bodies.
