@@ -14,6 +14,8 @@ Nothing is typed in per env: the layout is found by probing.
 - `sources`: indices fed by an env attribute or by the previous step's observation.
 - `derived`: indices MuJoCo derives (Jacobian velocities, Euler angles, positions in another
   frame, distances), fitted on physically consistent states.
+- `rivals`: those fits told apart on states that break coincidences (one operand moved or rotated
+  alone, pushed past clip bounds); the one that survives is kept, saying why.
 - `verify`: `rebuild`, `verify_layout` on random states, `mark_dead`, and `observation_report`,
   which derives, verifies (refusing a layout that does not rebuild the observation) and marks.
 

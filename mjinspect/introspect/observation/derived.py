@@ -8,7 +8,9 @@ numbers written into ``MjData`` do not make such functions meaningful (a random 
 rotation), so these candidates are computed on physically consistent random states (random
 ``qpos``/``qvel`` then ``mj_forward``) and each still unexplained index is compared with every
 candidate, alone or as a difference of two, up to a scale (the env's ``dt``) fitted by least
-squares. ``verify`` then rebuilds every fitted index on other states.
+squares (`sample_derived` lists every fit; formulas that coincide on these states are told apart
+by ``mjinspect.introspect.observation.rivals``). ``verify`` then rebuilds every fitted index on
+other states.
 
 `Derivation` (in ``mjinspect.introspect.report``) names the quantity; `evaluate` computes it.
 """
@@ -17,6 +19,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 
 import mujoco
 import numpy as np
@@ -29,11 +32,18 @@ from mjinspect.introspect.report import Derivation, DerivationKind
 __all__ = [
     "EULER_AXES",
     "QUAT_ORDERS",
+    "Hit",
+    "Sample",
     "candidates",
     "euler",
     "evaluate",
     "fit_derived",
+    "matching",
     "quaternion",
+    "round_scale",
+    "sample_derived",
+    "saturation",
+    "values",
 ]
 
 # Tait–Bryan conventions (s: static/extrinsic, r: rotating/intrinsic axes), as in
@@ -207,7 +217,7 @@ def candidates(model: mujoco.MjModel, involved: Sequence[tuple[str, int]]) -> li
     return out
 
 
-def _values(model: mujoco.MjModel, data: mujoco.MjData, cands: Sequence[Derivation]) -> np.ndarray:
+def values(model: mujoco.MjModel, data: mujoco.MjData, cands: Sequence[Derivation]) -> np.ndarray:
     """All candidates for the current state, vectorized per kind."""
     out = np.empty(len(cands))
     vel_cache: dict[tuple[str, int], np.ndarray] = {}
@@ -236,15 +246,34 @@ def _values(model: mujoco.MjModel, data: mujoco.MjData, cands: Sequence[Derivati
     return out
 
 
-def fit_derived(
+Hit = tuple[int, int | None, float, tuple[float, float] | None]
+"""A candidate fit: (quantity, subtracted quantity or None, scale, clip bounds or None), the
+quantities as positions in `Sample.cands`."""
+
+
+@dataclass(frozen=True)
+class Sample:
+    """Derived candidates on physically consistent random states: ``y`` the observation at
+    ``indices`` ``(states x indices)``, ``c`` every candidate's value ``(states x candidates)``,
+    ``hits`` per index every fit that rebuilds it on all of them (the entities the index reads
+    first, then in `candidates`' order)."""
+
+    cands: list[Derivation]
+    indices: list[int]
+    y: np.ndarray
+    c: np.ndarray
+    hits: dict[int, list[Hit]]
+
+
+def sample_derived(
     model: mujoco.MjModel,
     data: mujoco.MjData,
     observe: Callable[[], np.ndarray],
     indices: Sequence[int],
     involved: dict[int, list[tuple[str, int]]],
-) -> dict[int, tuple[Derivation, Derivation | None, float, tuple[float, float] | None]]:
-    """Which of ``indices`` equal ``scale · q`` or ``scale · (q1 − q2)`` for derived quantities,
-    clipped where the index saturates.
+) -> Sample | None:
+    """Every fit of ``indices`` as ``scale · q`` or ``scale · (q1 − q2)`` for derived quantities,
+    clipped where the index saturates, on physically consistent random states.
 
     Args:
         model, data: the physics (``data`` is overwritten: restore it afterwards).
@@ -253,10 +282,10 @@ def fit_derived(
         involved: per index, the (kind, id) entities whose elements it depends on.
 
     Returns:
-        ``{index: (quantity, subtracted quantity or None, scale, clip bounds or None)}``.
+        The `Sample`, or None when fewer than 6 states could be read (or no index was given).
     """
     if not indices:
-        return {}
+        return None
     every = sorted({e for i in indices for e in involved.get(i, [])})
     cands = candidates(model, every)
     rng = np.random.default_rng(_SEED)
@@ -268,31 +297,54 @@ def fit_derived(
         except Exception:  # noqa: BLE001 - the env's code rejected this state
             continue
         ys.append(obs[list(indices)])
-        cs.append(_values(model, data, cands))
+        cs.append(values(model, data, cands))
     if len(ys) < 6:
-        return {}
+        return None
     y_all, c_all = np.array(ys), np.array(cs)
     finite = np.all(np.isfinite(c_all), axis=0)
-    out: dict[int, tuple[Derivation, Derivation | None, float, tuple[float, float] | None]] = {}
+    hits: dict[int, list[Hit]] = {}
     for col, index in enumerate(indices):
         y = y_all[:, col]
         if not np.all(np.isfinite(y)) or np.ptp(y) == 0:
             continue
-        clip = _saturation(y)
-        # among equal candidates (a site on a body's frame), one whose elements the index reads
-        prefer = np.array(
-            [(d.obj_type, d.obj) in set(involved.get(index, ())) for d in cands], dtype=bool
-        )
-        found = _single(y, c_all, finite, clip, prefer) or (
-            _pair(y, c_all, cands, finite) if clip is None else None
-        )
-        if found is not None:
-            a, b, scale = found
-            out[index] = (cands[a], cands[b] if b is not None else None, scale, clip)
-    return out
+        clip = saturation(y)
+        # among equal candidates (a site on a body's frame), those whose elements the index reads
+        reads = set(involved.get(index, ()))
+        prefer = np.array([(d.obj_type, d.obj) in reads for d in cands], dtype=bool)
+        found: list[Hit] = [(a, None, s, clip) for a, s in _singles(y, c_all, finite, clip)]
+        if not found and clip is None:
+            found = list(_pairs(y, c_all, cands, finite))
+        if found:
+            found.sort(key=lambda h: not prefer[h[0]])  # stable: the order of `candidates` kept
+            hits[index] = found
+    return Sample(cands, list(indices), y_all, c_all, hits)
 
 
-def _saturation(y: np.ndarray) -> tuple[float, float] | None:
+def fit_derived(
+    model: mujoco.MjModel,
+    data: mujoco.MjData,
+    observe: Callable[[], np.ndarray],
+    indices: Sequence[int],
+    involved: dict[int, list[tuple[str, int]]],
+) -> dict[int, tuple[Derivation, Derivation | None, float, tuple[float, float] | None]]:
+    """Which of ``indices`` equal ``scale · q`` or ``scale · (q1 − q2)`` for derived quantities,
+    clipped where the index saturates: the first fit of `sample_derived` (which states may not
+    tell from its rivals; ``mjinspect.introspect.observation.rivals`` separates them).
+
+    Returns:
+        ``{index: (quantity, subtracted quantity or None, scale, clip bounds or None)}``.
+    """
+    sample = sample_derived(model, data, observe, indices, involved)
+    if sample is None:
+        return {}
+    cands = sample.cands
+    return {
+        index: (cands[a], cands[b] if b is not None else None, scale, clip)
+        for index, ((a, b, scale, clip), *_) in sample.hits.items()
+    }
+
+
+def saturation(y: np.ndarray) -> tuple[float, float] | None:
     """Clip bounds where ``y`` sits at its minimum or maximum on several states (Meta-World's
     ``clip(distance / 0.1, 0, 1)``), else None."""
     lo, hi = float(y.min()), float(y.max())
@@ -317,33 +369,32 @@ def _ok(y: np.ndarray, fitted: np.ndarray) -> np.ndarray:
     return np.all(np.abs(fitted - y[:, None]) <= _RTOL * ref + 1e-12, axis=0)
 
 
-def _single(
-    y: np.ndarray,
-    c: np.ndarray,
-    finite: np.ndarray,
-    clip: tuple[float, float] | None = None,
-    prefer: np.ndarray | None = None,
-) -> tuple[int, None, float] | None:
+def matching(
+    y: np.ndarray, c: np.ndarray, clip: tuple[float, float] | None
+) -> tuple[np.ndarray, np.ndarray]:
+    """Per column of ``c`` ``(N x M)``: whether ``y ≈ clip(s·c)`` on every row, and ``s``
+    (fitted by least squares; with a clip, on the rows strictly inside its bounds)."""
     if clip is None:
         s = _scale(y, c)
-        good = _ok(y, c * s) & finite & (s != 0)
-    else:  # the scale from the states inside the bounds, then the clip checked on all
-        inside = (y > clip[0]) & (y < clip[1])
-        s = _scale(y[inside], c[inside])
-        good = _ok(y, np.clip(c * s, *clip)) & finite & (s != 0)
-    hits = np.flatnonzero(good)
-    if hits.size == 0:
-        return None
-    if prefer is not None and prefer[hits].any():
-        hits = hits[prefer[hits]]
-    return int(hits[0]), None, _round(float(s[hits[0]]))
+        return _ok(y, c * s) & (s != 0), s
+    inside = (y > clip[0]) & (y < clip[1])
+    s = _scale(y[inside], c[inside])
+    return _ok(y, np.clip(c * s, *clip)) & (s != 0), s
 
 
-def _pair(
+def _singles(
+    y: np.ndarray, c: np.ndarray, finite: np.ndarray, clip: tuple[float, float] | None
+) -> list[tuple[int, float]]:
+    good, s = matching(y, c, clip)
+    return [(int(n), round_scale(float(s[n]))) for n in np.flatnonzero(good & finite)]
+
+
+def _pairs(
     y: np.ndarray, c: np.ndarray, cands: Sequence[Derivation], finite: np.ndarray
-) -> tuple[int, int, float] | None:
+) -> list[Hit]:
     """``y ≈ s·(c_a − c_b)`` for two velocities of the same component (Fetch's object velocity
-    relative to the gripper)."""
+    relative to the gripper), of the first component that has any; a pair is listed once, in
+    the first order found."""
     for component in range(6):
         cols = [
             n
@@ -357,15 +408,17 @@ def _pair(
         flat = diff.reshape(diff.shape[0], -1)
         s = _scale(y, flat)
         good = _ok(y, flat * s) & (s != 0)
-        hits = np.flatnonzero(good)
-        if hits.size:
-            a, b = divmod(int(hits[0]), len(cols))
-            if a != b:
-                return cols[a], cols[b], _round(float(s[hits[0]]))
-    return None
+        found: list[Hit] = []
+        for hit in np.flatnonzero(good):
+            a, b = divmod(int(hit), len(cols))
+            if a != b and (cols[b], cols[a]) not in {(h[0], h[1]) for h in found}:
+                found.append((cols[a], cols[b], round_scale(float(s[hit])), None))
+        if found:
+            return found
+    return []
 
 
-def _round(value: float) -> float:
+def round_scale(value: float) -> float:
     """A scale fitted by least squares, at the shortest decimal within 1e-12 (``dt`` = 0.04)."""
     return shortest_decimal(
         value, lambda short: abs(short - value) <= 1e-12 * max(abs(value), 1.0), max_digits=15

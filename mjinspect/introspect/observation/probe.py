@@ -39,8 +39,7 @@ import gymnasium
 import numpy as np
 
 from mjinspect.errors import LayoutError
-from mjinspect.introspect.observation.derived import component_name, fit_derived
-from mjinspect.introspect.observation.derived import unit as derived_unit
+from mjinspect.introspect.observation.derived import component_name
 from mjinspect.introspect.observation.fields import Field, Semantics, catalogue, flat, random_state
 from mjinspect.introspect.observation.fit import (
     MAX_TERMS,
@@ -51,6 +50,7 @@ from mjinspect.introspect.observation.fit import (
     unattributed,
     why_unattributed,
 )
+from mjinspect.introspect.observation.rivals import fit_separated
 from mjinspect.introspect.observation.screen import EnvRaised, dependence, fit_probes, guarded
 from mjinspect.introspect.observation.sources import attributes, drawn_at, history, resolve
 from mjinspect.introspect.physics import Observer, ObsKeys, Physics, find_observer, find_physics
@@ -392,24 +392,27 @@ def _derived_rows(
     saved = save(model, data, whole=True)
     try:
         with np.errstate(all="ignore"):
-            found = fit_derived(model, data, obs.observe, todo, involved)
+            found = fit_separated(model, data, obs.observe, todo, involved)
     finally:
         restore(model, data, saved)
     out = list(rows)
-    for i, (quantity, minus, scale, clip) in found.items():
+    for i, fit in found.items():
         r = out[i]
+        if fit.quantity is None:  # rivals no state separates, or none that holds off the manifold
+            out[i] = dataclasses.replace(unattributed(i, fit.note), index=r.index, key=r.key)
+            continue
         out[i] = dataclasses.replace(
             r,
             transform=Transform.DERIVED,
-            clip=clip,
+            clip=fit.clip,
             offset=None,
-            entity=quantity.label,
-            entity_type=quantity.obj_type,
-            component=component_name(quantity),
-            unit=derived_unit(quantity),
-            scale=None if scale == 1.0 else scale,
-            derivation=quantity,
-            derivation_minus=minus,
-            note=None,
+            entity=fit.quantity.label,
+            entity_type=fit.quantity.obj_type,
+            component=component_name(fit.quantity),
+            unit=fit.unit,
+            scale=None if fit.scale == 1.0 else fit.scale,
+            derivation=fit.quantity,
+            derivation_minus=fit.minus,
+            note=fit.note,
         )
     return out
