@@ -8,7 +8,8 @@ this module then builds, for every entity those fits read, states that move it a
 
 - shifted by a random displacement at three magnitudes, the largest far beyond the model's
   extent (which pushes a scaled value past any clip bound);
-- rotated by a random rotation (which rotates a frame positions are expressed in);
+- turned to a random rotation, and to two wide turns about opposite axes (which rotates a frame
+  positions are expressed in, and separates the sign conventions of quaternions);
 - both.
 
 Only that entity's arrays are written (a body's ``xpos``, ``xipos``, ``xmat``, ``ximat`` and
@@ -75,7 +76,7 @@ class _Move:
     kind: str
     obj: int
     label: str
-    how: str  # "shifting", "rotating", "shifting and rotating"
+    how: str  # "shifting", "rotating", "turning", "shifting and rotating"
 
 
 def fit_separated(
@@ -142,14 +143,17 @@ def _breaking(
     extent = float(model.stat.extent) if model.stat.extent > 0 else 1.0
     moves: list[_Move] = []
     ys, cs = [], []
-    plans = [("shifting", m) for m in _SHIFTS] + [("rotating", 0.0), ("shifting and rotating", 0.5)]
     for kind, obj, label in _entities(sub):
-        for how, magnitude in plans:
+        plans = [("shifting", m * extent, None) for m in _SHIFTS] + [
+            ("rotating", 0.0, _random_rotation(rng)),
+            ("turning", 0.0, _wide_turn(rng, 1.0)),
+            ("turning", 0.0, _wide_turn(rng, -1.0)),
+            ("shifting and rotating", 0.5 * extent, _random_rotation(rng)),
+        ]
+        for how, magnitude, rotation in plans:
             random_state(model, data, rng, overwrite=())
             direction = rng.normal(size=3)
-            shift = magnitude * extent * direction / np.linalg.norm(direction)
-            rotation = _random_rotation(rng) if "rotating" in how else None
-            _move(data, kind, obj, shift, rotation)
+            _move(data, kind, obj, magnitude * direction / np.linalg.norm(direction), rotation)
             try:
                 obs = observe()
             except Exception:  # noqa: BLE001 - the env's code rejected this state
@@ -164,7 +168,22 @@ def _breaking(
 
 def _random_rotation(rng: np.random.Generator) -> np.ndarray:
     quat = rng.normal(size=4)
-    quat /= np.linalg.norm(quat)
+    return _matrix(quat / np.linalg.norm(quat))
+
+
+def _wide_turn(rng: np.random.Generator, sign: float) -> np.ndarray:
+    """A rotation by 0.57π–0.63π about an axis near a random coordinate axis, pointing along
+    ``sign`` of it. One of each sign separates quaternion conventions that pick ``q`` or ``−q``
+    differently: the trace is positive (w ≥ 0 where a convention branches on it) while that
+    axis's diagonal element is larger (its component positive where a convention branches on
+    the largest), and one of the two has that component's sign opposite to w's."""
+    axis = 0.15 * rng.normal(size=3)
+    axis[rng.integers(3)] += sign
+    half = 0.5 * math.pi * rng.uniform(0.57, 0.63)
+    return _matrix(np.concatenate([[math.cos(half)], math.sin(half) * axis / np.linalg.norm(axis)]))
+
+
+def _matrix(quat: np.ndarray) -> np.ndarray:
     mat = np.zeros(9)
     mujoco.mju_quat2Mat(mat, quat)
     return mat.reshape(3, 3)
@@ -173,24 +192,24 @@ def _random_rotation(rng: np.random.Generator) -> np.ndarray:
 def _move(
     data: mujoco.MjData, kind: str, obj: int, shift: np.ndarray, rotation: np.ndarray | None
 ) -> None:
-    """Move one body, site or geom alone: rotate its frame about its origin, then shift it."""
+    """Move one body, site or geom alone: turn its frame to ``rotation`` about its origin (a
+    body's inertial frame turning with it), then shift it."""
     if kind == "body":
         if rotation is not None:
             origin = data.xpos[obj].copy()
-            data.xmat[obj] = (rotation @ data.xmat[obj].reshape(3, 3)).reshape(-1)
-            data.ximat[obj] = (rotation @ data.ximat[obj].reshape(3, 3)).reshape(-1)
-            data.xipos[obj] = origin + rotation @ (data.xipos[obj] - origin)
-            turn, quat = np.zeros(4), np.zeros(4)
-            mujoco.mju_mat2Quat(turn, rotation.reshape(-1))
-            mujoco.mju_mulQuat(quat, turn, data.xquat[obj].copy())
+            turn = rotation @ data.xmat[obj].reshape(3, 3).T
+            data.xmat[obj] = rotation.reshape(-1)
+            data.ximat[obj] = (turn @ data.ximat[obj].reshape(3, 3)).reshape(-1)
+            data.xipos[obj] = origin + turn @ (data.xipos[obj] - origin)
+            quat = np.zeros(4)
+            mujoco.mju_mat2Quat(quat, rotation.reshape(-1))
             data.xquat[obj] = quat
         data.xpos[obj] += shift
         data.xipos[obj] += shift
         return
     pos, mat = {"site": ("site_xpos", "site_xmat"), "geom": ("geom_xpos", "geom_xmat")}[kind]
     if rotation is not None:
-        m = getattr(data, mat)
-        m[obj] = (rotation @ m[obj].reshape(3, 3)).reshape(-1)
+        getattr(data, mat)[obj] = rotation.reshape(-1)
     getattr(data, pos)[obj] += shift
 
 
