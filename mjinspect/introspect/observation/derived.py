@@ -34,6 +34,7 @@ __all__ = [
     "QUAT_ORDERS",
     "Hit",
     "Sample",
+    "Values",
     "candidates",
     "euler",
     "evaluate",
@@ -104,26 +105,35 @@ def quaternion(mat: np.ndarray, order: str) -> np.ndarray:
     """
     m = np.asarray(mat, dtype=np.float64)
     flat = m.reshape(-1, 3, 3)
-    out = np.empty((flat.shape[0], 4))
-    for n, r in enumerate(flat):
-        if order == "wxyz":
-            q = np.zeros(4)
-            mujoco.mju_mat2Quat(q, r.reshape(-1))
-            out[n] = q
-            continue
-        decision = np.array([r[0, 0], r[1, 1], r[2, 2], r[0, 0] + r[1, 1] + r[2, 2]])
-        choice = int(np.argmax(decision))
-        q = np.empty(4)
-        if choice != 3:
-            i, j, k = choice, (choice + 1) % 3, (choice + 2) % 3
-            q[i] = 1 - decision[3] + 2 * r[i, i]
-            q[j] = r[j, i] + r[i, j]
-            q[k] = r[k, i] + r[i, k]
-            q[3] = r[k, j] - r[j, k]
-        else:
-            q[:] = r[2, 1] - r[1, 2], r[0, 2] - r[2, 0], r[1, 0] - r[0, 1], 1 + decision[3]
-        out[n] = q / np.linalg.norm(q)
-    return out.reshape(m.shape[:-2] + (4,))
+    if order == "wxyz":
+        out = np.empty((flat.shape[0], 4))
+        for n, r in enumerate(flat):
+            mujoco.mju_mat2Quat(out[n], r.reshape(-1))
+        return out.reshape(m.shape[:-2] + (4,))
+    rows = np.arange(flat.shape[0])
+    diag = np.stack([flat[:, 0, 0], flat[:, 1, 1], flat[:, 2, 2]], axis=1)
+    trace = diag.sum(axis=1)
+    choice = np.argmax(np.concatenate([diag, trace[:, None]], axis=1), axis=1)
+    q = np.empty((flat.shape[0], 4))
+    on_trace = choice == 3
+    q[on_trace] = np.stack(
+        [
+            flat[on_trace, 2, 1] - flat[on_trace, 1, 2],
+            flat[on_trace, 0, 2] - flat[on_trace, 2, 0],
+            flat[on_trace, 1, 0] - flat[on_trace, 0, 1],
+            1 + trace[on_trace],
+        ],
+        axis=1,
+    )
+    n = rows[~on_trace]
+    i = choice[~on_trace]
+    j, k = (i + 1) % 3, (i + 2) % 3
+    q[n, i] = 1 - trace[n] + 2 * flat[n, i, i]
+    q[n, j] = flat[n, j, i] + flat[n, i, j]
+    q[n, k] = flat[n, k, i] + flat[n, i, k]
+    q[n, 3] = flat[n, k, j] - flat[n, j, k]
+    q /= np.sqrt(np.sum(q * q, axis=1))[:, None]
+    return q.reshape(m.shape[:-2] + (4,))
 
 
 def _pos(data: mujoco.MjData, kind: str, obj: int) -> np.ndarray:
@@ -218,32 +228,56 @@ def candidates(model: mujoco.MjModel, involved: Sequence[tuple[str, int]]) -> li
 
 
 def values(model: mujoco.MjModel, data: mujoco.MjData, cands: Sequence[Derivation]) -> np.ndarray:
-    """All candidates for the current state, vectorized per kind."""
-    out = np.empty(len(cands))
-    vel_cache: dict[tuple[str, int], np.ndarray] = {}
-    euler_cache: dict[tuple[str, str], np.ndarray] = {}
-    quat_cache: dict[tuple[str, str], np.ndarray] = {}
-    for n, d in enumerate(cands):
-        if d.kind == DerivationKind.VELOCITY:
-            key = (d.obj_type, d.obj)
-            if key not in vel_cache:
-                vel_cache[key] = _velocity(model, data, d.obj_type, d.obj)
-            out[n] = vel_cache[key][d.component]
-        elif d.kind == DerivationKind.EULER:
-            key2 = (d.obj_type, d.axes or "sxyz")
-            if key2 not in euler_cache:
-                mats = getattr(data, _MAT[d.obj_type]).reshape(-1, 3, 3)
-                euler_cache[key2] = euler(mats, d.axes or "sxyz")
-            out[n] = euler_cache[key2][d.obj, d.component]
-        elif d.kind == DerivationKind.QUATERNION:
-            key3 = (d.obj_type, d.axes or "wxyz")
-            if key3 not in quat_cache:
-                mats = getattr(data, _MAT[d.obj_type]).reshape(-1, 3, 3)
-                quat_cache[key3] = quaternion(mats, d.axes or "wxyz")
-            out[n] = quat_cache[key3][d.obj, d.component]
-        else:
-            out[n] = evaluate(model, data, d)
-    return out
+    """All candidates for the current state (`Values` of ``cands``, once)."""
+    return Values(cands)(model, data)
+
+
+class Values:
+    """The values of a fixed list of candidates, gathered per kind with numpy for any state."""
+
+    def __init__(self, cands: Sequence[Derivation]) -> None:
+        self.size = len(cands)
+        groups: dict[tuple, tuple[list[int], list[int], list[int], list[int]]] = {}
+        for n, d in enumerate(cands):
+            if d.kind in (DerivationKind.RELATIVE, DerivationKind.DISTANCE):
+                key: tuple = (d.kind, d.obj_type, d.ref_type)
+            elif d.kind == DerivationKind.VELOCITY:
+                key = (d.kind, d.obj_type)
+            else:
+                key = (d.kind, d.obj_type, d.axes)
+            where, objs, comps, refs = groups.setdefault(key, ([], [], [], []))
+            where.append(n)
+            objs.append(d.obj)
+            comps.append(d.component)
+            refs.append(d.ref if d.ref is not None else 0)
+        self.groups = {
+            key: tuple(np.array(v, dtype=np.int64) for v in group) for key, group in groups.items()
+        }
+
+    def __call__(self, model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
+        out = np.empty(self.size)
+        for key, (where, objs, comps, refs) in self.groups.items():
+            kind, obj_type = key[0], key[1]
+            if kind in (DerivationKind.RELATIVE, DerivationKind.DISTANCE):
+                ref_type = key[2]
+                delta = getattr(data, _POS[obj_type])[objs] - getattr(data, _POS[ref_type])[refs]
+                if kind == DerivationKind.DISTANCE:
+                    out[where] = np.sqrt(np.sum(delta * delta, axis=1))
+                else:
+                    mats = getattr(data, _MAT[ref_type]).reshape(-1, 3, 3)[refs]
+                    out[where] = np.einsum("ni,ni->n", delta, mats[np.arange(len(refs)), :, comps])
+                continue
+            unique, inverse = np.unique(objs, return_inverse=True)
+            if kind == DerivationKind.VELOCITY:
+                table = np.array([_velocity(model, data, obj_type, int(o)) for o in unique])
+            else:
+                mats = getattr(data, _MAT[obj_type]).reshape(-1, 3, 3)[unique]
+                if kind == DerivationKind.EULER:
+                    table = euler(mats, key[2] or "sxyz")
+                else:
+                    table = quaternion(mats, key[2] or "wxyz")
+            out[where] = table[inverse, comps]
+        return out
 
 
 Hit = tuple[int, int | None, float, tuple[float, float] | None]
@@ -290,6 +324,7 @@ def sample_derived(
     cands = candidates(model, every)
     rng = np.random.default_rng(_SEED)
     ys, cs = [], []
+    evaluate_all = Values(cands)
     for _ in range(_STATES):
         random_state(model, data, rng, overwrite=())
         try:
@@ -297,7 +332,7 @@ def sample_derived(
         except Exception:  # noqa: BLE001 - the env's code rejected this state
             continue
         ys.append(obs[list(indices)])
-        cs.append(values(model, data, cands))
+        cs.append(evaluate_all(model, data))
     if len(ys) < 6:
         return None
     y_all, c_all = np.array(ys), np.array(cs)

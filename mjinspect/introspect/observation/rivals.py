@@ -37,12 +37,12 @@ from mjinspect.introspect.observation.derived import (
     EULER_AXES,
     Hit,
     Sample,
+    Values,
     component_name,
     matching,
     round_scale,
     sample_derived,
     saturation,
-    values,
 )
 from mjinspect.introspect.observation.derived import unit as derived_unit
 from mjinspect.introspect.observation.fields import random_state
@@ -143,6 +143,7 @@ def _breaking(
     extent = float(model.stat.extent) if model.stat.extent > 0 else 1.0
     moves: list[_Move] = []
     ys, cs = [], []
+    evaluate_sub = Values(sub)
     for kind, obj, label in _entities(sub):
         plans = [("shifting", m * extent, None) for m in _SHIFTS] + [
             ("rotating", 0.0, _random_rotation(rng)),
@@ -160,7 +161,7 @@ def _breaking(
                 continue
             moves.append(_Move(kind, obj, label, how))
             ys.append(obs[sample.indices])
-            cs.append(values(model, data, sub))
+            cs.append(evaluate_sub(model, data))
     if not moves:
         return [], np.empty((0, len(sample.indices))), np.empty((0, len(sub)))
     return moves, np.array(ys), np.array(cs)
