@@ -30,6 +30,7 @@ def test_the_package_has_the_modules_it_documents():
         "fields.py",
         "fit.py",
         "probe.py",
+        "rivals.py",
         "screen.py",
         "sources.py",
         "verify.py",
