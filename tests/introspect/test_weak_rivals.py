@@ -5,6 +5,9 @@ coincidences", "Env attributes by intervention").
 - ``ClawEnv``: two sites slide along one axis on either side of each other, so on every
   physically consistent state the distance between them equals one's x in the other's frame
   (× −1); the env observes ``clip(distance / 0.1, 0, 1)``, as Meta-World's gripper opening.
+- ``TurnEnv``: a geom turns about (1, 1, 1), so its quaternion's x, y and z are equal, its body
+  shares its frame and two sign conventions agree on every physical state; the env observes
+  scipy's quaternion of the geom.
 - ``AliasEnv``: the goal the env reads is a view into a longer array it also holds
   (Meta-World's ``_target_pos`` and ``_last_rand_vec``), in either direction, or an equal
   copy it does not read.
@@ -111,6 +114,63 @@ def test_a_norm_equal_to_a_component_on_the_manifold_is_told_apart(tmp_path):
         if expected is not None:
             assert obs[2] == expected
         assert rebuild(report.rows, data)[2] == pytest.approx(obs[2], rel=1e-12)
+
+
+TURN_XML = """
+<mujoco>
+  <option timestep="0.01"/>
+  <worldbody>
+    <body name="lid" pos="0 0 0.5">
+      <joint name="turn" type="hinge" axis="1 1 1" range="0 1.5" limited="true"/>
+      <geom name="lid_geom" type="box" size="0.05 0.04 0.01" mass="0.1"/>
+    </body>
+  </worldbody>
+  <actuator>
+    <motor joint="turn" ctrlrange="-1 1"/>
+  </actuator>
+</mujoco>
+"""
+
+
+class TurnEnv(MujocoEnv):
+    """Observes the geom's quaternion as scipy gives it (x, y, z, w), as Meta-World does. The
+    hinge turns about (1, 1, 1) by at most 1.5 rad, so on every physical state qx = qy = qz, the
+    body's frame is the geom's, and MuJoCo's (w, x, y, z) convention picks the same sign."""
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 50}
+
+    def __init__(self, xml_file: str) -> None:
+        self._rotation = pytest.importorskip("scipy.spatial.transform").Rotation
+        space = Box(-np.inf, np.inf, shape=(4,), dtype=np.float64)
+        super().__init__(xml_file, 2, observation_space=space)
+
+    def _get_obs(self) -> np.ndarray:
+        mat = self.data.geom("lid_geom").xmat.reshape(3, 3)
+        return self._rotation.from_matrix(mat).as_quat()
+
+    def step(self, action):
+        self.do_simulation(action, self.frame_skip)
+        return self._get_obs(), 0.0, False, False, {}
+
+    def reset_model(self):
+        self.set_state(self.init_qpos, self.init_qvel)
+        return self._get_obs()
+
+
+def test_rotating_one_frame_alone_names_the_frame_component_and_convention(tmp_path):
+    env = TurnEnv(_write(tmp_path, "turn.xml", TURN_XML))
+    env.reset(seed=0)
+    report = observation_report(env, states=20)
+    assert report.unattributed == 0 and report.verification.ok
+    found = [(r.derivation.kind, r.derivation.obj_type, r.derivation.label) for r in report.rows]
+    assert found == [(DerivationKind.QUATERNION, "geom", "lid_geom")] * 4
+    assert [(r.derivation.axes, r.derivation.component) for r in report.rows] == [
+        ("xyzw", k) for k in range(4)
+    ]
+    # the body's frame was the geom's (and qy qx's twin) until one was turned alone
+    assert "not qy (xyzw) of body lid (rotating body lid alone separated them)" in (
+        report.rows[1].note or ""
+    )
 
 
 ALIAS_XML = """
@@ -237,3 +297,14 @@ def test_meta_world_goal_names_the_attribute_its_code_reads(reach):
     finally:
         u._last_rand_vec = original
     assert all("_last_rand_vec" in r.note for r in goal)
+
+
+def test_self_reads_lists_what_the_observation_code_loads(tmp_path):
+    from mjinspect.introspect.source import self_reads
+
+    path = _write(tmp_path, "alias.xml", ALIAS_XML)
+    view, base = AliasEnv(path, "view"), AliasEnv(path, "base")
+    assert {"_target_pos", "data", "how"} <= self_reads(view)
+    assert "_rand_vec" in self_reads(base)
+    # the names come from the code, not from the instance: both branches are read
+    assert self_reads(view) == self_reads(base)
