@@ -100,7 +100,7 @@ def test_a_norm_equal_to_a_component_on_the_manifold_is_told_apart(tmp_path):
     assert row.scale == 10.0 and row.clip == (0.0, 1.0) and row.unit == "unitless"
     # the rival that coincided on physical states is named, and what refuted it
     assert row.note is not None
-    assert "not x of left_tip in the frame of right_tip × -10" in row.note
+    assert "not x of site left_tip in the frame of site right_tip × -10" in row.note
     assert "alone separated them" in row.note and "clipped to [0, 1]" in row.note
 
     # the row rebuilds the env's value where the rival does not: one site moved alone, past the

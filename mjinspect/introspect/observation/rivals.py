@@ -19,9 +19,10 @@ the formulas do, so its observation follows the formula it computes. Every fit i
 and clip bounds) on the physical and the breaking states together and the ones that still
 rebuild the index survive. Survivors that are one function (a distance either way round, the
 angular velocity of two frames of one body) count once; the row's note says which state refuted
-the rivals. Where rivals survive everything, the index is left unattributed, naming them, and
-where none does, the index is left unattributed too: a formula that holds on physical states only
-is not known to be the env's.
+the rivals. Where rivals survive everything, the index is left unattributed, naming them. Where
+none does, the env reads an entity no candidate combines (a geom's position in another body's
+frame): if every rival names one quantity of the same bodies, the first is kept, its note saying
+that it holds on physical states only; otherwise the index is left unattributed.
 """
 
 from __future__ import annotations
@@ -248,6 +249,18 @@ def _identity(model: mujoco.MjModel, d: Derivation) -> tuple:
     return (d.kind, d.obj_type, d.obj, d.component, d.ref_type, d.ref, d.axes)
 
 
+def _rigid(model: mujoco.MjModel, cands: Sequence[Derivation], hit: Hit) -> tuple:
+    """A fit's quantity up to which entity of each body it reads (kind, component, convention
+    and the bodies of its operands)."""
+
+    def body_level(d: Derivation) -> tuple:
+        ref = _body_of(model, d.ref_type, d.ref) if d.ref_type and d.ref is not None else None
+        return (d.kind, d.component, d.axes, _body_of(model, d.obj_type, d.obj), ref)
+
+    a, b = hit[0], hit[1]
+    return (body_level(cands[a]), body_level(cands[b]) if b is not None else None)
+
+
 def _judge(
     model: mujoco.MjModel,
     cands: Sequence[Derivation],
@@ -283,11 +296,23 @@ def _judge(
                 f"{' or '.join(tied[:3])}{' …' if len(tied) > 3 else ''}: these agree on every "
                 "state tried, each operand moved and rotated alone, so none is named"
             )
-        else:
+            return Separated(None, None, 1.0, None, "-", note)
+        if len({_rigid(model, cands, h) for h in hits}) == 1:
+            # every rival names one quantity of the same bodies: the env reads a position or a
+            # frame of another entity rigidly placed on them (dm_control's swimmer: the nose
+            # geom's position in the head body's frame), which no candidate mixes
+            a, b, scale, clip = hits[0]
+            quantity, minus = cands[a], cands[b] if b is not None else None
             note = (
-                f"{names[0]} on physically consistent states, but no formula tried follows it "
-                "when one operand is moved alone, so it is not named"
+                f"{names[0]} on physically consistent states only: the env reads another "
+                "entity of the same bodies for one operand (moving one alone breaks every "
+                "formula tried)"
             )
+            return Separated(quantity, minus, scale, clip, _unit(quantity, scale, clip), note)
+        note = (
+            f"{names[0]} on physically consistent states, but no formula tried follows it "
+            "when one operand is moved alone, so it is not named"
+        )
         return Separated(None, None, 1.0, None, "-", note)
     n = next(iter(survivors.values()))
     a, b, _, physical_clip = hits[n]
@@ -380,17 +405,21 @@ def _note(
 
 
 def formula(d: Derivation, minus: Derivation | None, scale: float) -> str:
-    """A fit in words: ``distance from rightclaw to leftclaw × 10``, ``x of rightclaw in the
-    frame of leftclaw × -10``, ``lin_x of grip − lin_x of object0 × 0.04``."""
+    """A fit in words: ``distance from body rightclaw to body leftclaw × 10``, ``y of body
+    rightclaw in the frame of body leftclaw × -10``, ``lin_x of site robot0:grip − lin_x of
+    body object0 × 0.04``."""
     text = _quantity(d) + (f" − {_quantity(minus)}" if minus is not None else "")
     return text if scale == 1.0 else f"{text} × {_number(scale)}"
 
 
 def _quantity(d: Derivation) -> str:
     if d.kind == DerivationKind.DISTANCE:
-        return f"distance from {d.label} to {d.ref_label}"
+        return f"distance from {d.obj_type} {d.label} to {d.ref_type} {d.ref_label}"
     if d.kind == DerivationKind.RELATIVE:
-        return f"{'xyz'[d.component]} of {d.label} in the frame of {d.ref_label}"
+        return (
+            f"{'xyz'[d.component]} of {d.obj_type} {d.label} in the frame of "
+            f"{d.ref_type} {d.ref_label}"
+        )
     return f"{component_name(d)} of {d.obj_type} {d.label}"
 
 
