@@ -14,6 +14,8 @@ Nothing is typed in per env: the layout is found by probing.
 - `sources`: indices fed by an env attribute or by the previous step's observation.
 - `derived`: indices MuJoCo derives (Jacobian velocities, Euler angles, positions in another
   frame, distances), fitted on physically consistent states.
+- `rivals`: those fits told apart on states that break coincidences (one operand moved or rotated
+  alone, pushed past clip bounds); the one that survives is kept, saying why.
 - `steppath`: what ``step()`` and ``reset()`` return against the observer, per index (a clip
   applied in ``step()`` only, noise, a copy of another index), on crafted observer values.
 - `units`: `finalize`, the one place a row's unit is computed from what it reads and how (a

@@ -8,7 +8,9 @@ numbers written into ``MjData`` do not make such functions meaningful (a random 
 rotation), so these candidates are computed on physically consistent random states (random
 ``qpos``/``qvel`` then ``mj_forward``) and each still unexplained index is compared with every
 candidate, alone or as a difference of two, up to a scale (the env's ``dt``) fitted by least
-squares. ``verify`` then rebuilds every fitted index on other states.
+squares (`sample_derived` lists every fit; formulas that coincide on these states are told apart
+by ``mjinspect.introspect.observation.rivals``). ``verify`` then rebuilds every fitted index on
+other states.
 
 `Derivation` (in ``mjinspect.introspect.report``) names the quantity; `evaluate` computes it.
 """
@@ -17,6 +19,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 
 import mujoco
 import numpy as np
@@ -29,11 +32,19 @@ from mjinspect.introspect.report import Derivation, DerivationKind
 __all__ = [
     "EULER_AXES",
     "QUAT_ORDERS",
+    "Hit",
+    "Sample",
+    "Values",
     "candidates",
     "euler",
     "evaluate",
     "fit_derived",
+    "matching",
     "quaternion",
+    "round_scale",
+    "sample_derived",
+    "saturation",
+    "values",
 ]
 
 # Tait–Bryan conventions (s: static/extrinsic, r: rotating/intrinsic axes), as in
@@ -94,26 +105,35 @@ def quaternion(mat: np.ndarray, order: str) -> np.ndarray:
     """
     m = np.asarray(mat, dtype=np.float64)
     flat = m.reshape(-1, 3, 3)
-    out = np.empty((flat.shape[0], 4))
-    for n, r in enumerate(flat):
-        if order == "wxyz":
-            q = np.zeros(4)
-            mujoco.mju_mat2Quat(q, r.reshape(-1))
-            out[n] = q
-            continue
-        decision = np.array([r[0, 0], r[1, 1], r[2, 2], r[0, 0] + r[1, 1] + r[2, 2]])
-        choice = int(np.argmax(decision))
-        q = np.empty(4)
-        if choice != 3:
-            i, j, k = choice, (choice + 1) % 3, (choice + 2) % 3
-            q[i] = 1 - decision[3] + 2 * r[i, i]
-            q[j] = r[j, i] + r[i, j]
-            q[k] = r[k, i] + r[i, k]
-            q[3] = r[k, j] - r[j, k]
-        else:
-            q[:] = r[2, 1] - r[1, 2], r[0, 2] - r[2, 0], r[1, 0] - r[0, 1], 1 + decision[3]
-        out[n] = q / np.linalg.norm(q)
-    return out.reshape(m.shape[:-2] + (4,))
+    if order == "wxyz":
+        out = np.empty((flat.shape[0], 4))
+        for n, r in enumerate(flat):
+            mujoco.mju_mat2Quat(out[n], r.reshape(-1))
+        return out.reshape(m.shape[:-2] + (4,))
+    rows = np.arange(flat.shape[0])
+    diag = np.stack([flat[:, 0, 0], flat[:, 1, 1], flat[:, 2, 2]], axis=1)
+    trace = diag.sum(axis=1)
+    choice = np.argmax(np.concatenate([diag, trace[:, None]], axis=1), axis=1)
+    q = np.empty((flat.shape[0], 4))
+    on_trace = choice == 3
+    q[on_trace] = np.stack(
+        [
+            flat[on_trace, 2, 1] - flat[on_trace, 1, 2],
+            flat[on_trace, 0, 2] - flat[on_trace, 2, 0],
+            flat[on_trace, 1, 0] - flat[on_trace, 0, 1],
+            1 + trace[on_trace],
+        ],
+        axis=1,
+    )
+    n = rows[~on_trace]
+    i = choice[~on_trace]
+    j, k = (i + 1) % 3, (i + 2) % 3
+    q[n, i] = 1 - trace[n] + 2 * flat[n, i, i]
+    q[n, j] = flat[n, j, i] + flat[n, i, j]
+    q[n, k] = flat[n, k, i] + flat[n, i, k]
+    q[n, 3] = flat[n, k, j] - flat[n, j, k]
+    q /= np.sqrt(np.sum(q * q, axis=1))[:, None]
+    return q.reshape(m.shape[:-2] + (4,))
 
 
 def _pos(data: mujoco.MjData, kind: str, obj: int) -> np.ndarray:
@@ -207,33 +227,132 @@ def candidates(model: mujoco.MjModel, involved: Sequence[tuple[str, int]]) -> li
     return out
 
 
-def _values(model: mujoco.MjModel, data: mujoco.MjData, cands: Sequence[Derivation]) -> np.ndarray:
-    """All candidates for the current state, vectorized per kind."""
-    out = np.empty(len(cands))
-    vel_cache: dict[tuple[str, int], np.ndarray] = {}
-    euler_cache: dict[tuple[str, str], np.ndarray] = {}
-    quat_cache: dict[tuple[str, str], np.ndarray] = {}
-    for n, d in enumerate(cands):
-        if d.kind == DerivationKind.VELOCITY:
-            key = (d.obj_type, d.obj)
-            if key not in vel_cache:
-                vel_cache[key] = _velocity(model, data, d.obj_type, d.obj)
-            out[n] = vel_cache[key][d.component]
-        elif d.kind == DerivationKind.EULER:
-            key2 = (d.obj_type, d.axes or "sxyz")
-            if key2 not in euler_cache:
-                mats = getattr(data, _MAT[d.obj_type]).reshape(-1, 3, 3)
-                euler_cache[key2] = euler(mats, d.axes or "sxyz")
-            out[n] = euler_cache[key2][d.obj, d.component]
-        elif d.kind == DerivationKind.QUATERNION:
-            key3 = (d.obj_type, d.axes or "wxyz")
-            if key3 not in quat_cache:
-                mats = getattr(data, _MAT[d.obj_type]).reshape(-1, 3, 3)
-                quat_cache[key3] = quaternion(mats, d.axes or "wxyz")
-            out[n] = quat_cache[key3][d.obj, d.component]
-        else:
-            out[n] = evaluate(model, data, d)
-    return out
+def values(model: mujoco.MjModel, data: mujoco.MjData, cands: Sequence[Derivation]) -> np.ndarray:
+    """All candidates for the current state (`Values` of ``cands``, once)."""
+    return Values(cands)(model, data)
+
+
+class Values:
+    """The values of a fixed list of candidates, gathered per kind with numpy for any state."""
+
+    def __init__(self, cands: Sequence[Derivation]) -> None:
+        self.size = len(cands)
+        groups: dict[tuple, tuple[list[int], list[int], list[int], list[int]]] = {}
+        for n, d in enumerate(cands):
+            if d.kind in (DerivationKind.RELATIVE, DerivationKind.DISTANCE):
+                key: tuple = (d.kind, d.obj_type, d.ref_type)
+            elif d.kind == DerivationKind.VELOCITY:
+                key = (d.kind, d.obj_type)
+            else:
+                key = (d.kind, d.obj_type, d.axes)
+            where, objs, comps, refs = groups.setdefault(key, ([], [], [], []))
+            where.append(n)
+            objs.append(d.obj)
+            comps.append(d.component)
+            refs.append(d.ref if d.ref is not None else 0)
+        self.groups = {
+            key: tuple(np.array(v, dtype=np.int64) for v in group) for key, group in groups.items()
+        }
+
+    def __call__(self, model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
+        out = np.empty(self.size)
+        for key, (where, objs, comps, refs) in self.groups.items():
+            kind, obj_type = key[0], key[1]
+            if kind in (DerivationKind.RELATIVE, DerivationKind.DISTANCE):
+                ref_type = key[2]
+                delta = getattr(data, _POS[obj_type])[objs] - getattr(data, _POS[ref_type])[refs]
+                if kind == DerivationKind.DISTANCE:
+                    out[where] = np.sqrt(np.sum(delta * delta, axis=1))
+                else:
+                    mats = getattr(data, _MAT[ref_type]).reshape(-1, 3, 3)[refs]
+                    out[where] = np.einsum("ni,ni->n", delta, mats[np.arange(len(refs)), :, comps])
+                continue
+            unique, inverse = np.unique(objs, return_inverse=True)
+            if kind == DerivationKind.VELOCITY:
+                table = np.array([_velocity(model, data, obj_type, int(o)) for o in unique])
+            else:
+                mats = getattr(data, _MAT[obj_type]).reshape(-1, 3, 3)[unique]
+                if kind == DerivationKind.EULER:
+                    table = euler(mats, key[2] or "sxyz")
+                else:
+                    table = quaternion(mats, key[2] or "wxyz")
+            out[where] = table[inverse, comps]
+        return out
+
+
+Hit = tuple[int, int | None, float, tuple[float, float] | None]
+"""A candidate fit: (quantity, subtracted quantity or None, scale, clip bounds or None), the
+quantities as positions in `Sample.cands`."""
+
+
+@dataclass(frozen=True)
+class Sample:
+    """Derived candidates on physically consistent random states: ``y`` the observation at
+    ``indices`` ``(states x indices)``, ``c`` every candidate's value ``(states x candidates)``,
+    ``hits`` per index every fit that rebuilds it on all of them (the entities the index reads
+    first, then in `candidates`' order)."""
+
+    cands: list[Derivation]
+    indices: list[int]
+    y: np.ndarray
+    c: np.ndarray
+    hits: dict[int, list[Hit]]
+
+
+def sample_derived(
+    model: mujoco.MjModel,
+    data: mujoco.MjData,
+    observe: Callable[[], np.ndarray],
+    indices: Sequence[int],
+    involved: dict[int, list[tuple[str, int]]],
+) -> Sample | None:
+    """Every fit of ``indices`` as ``scale · q`` or ``scale · (q1 − q2)`` for derived quantities,
+    clipped where the index saturates, on physically consistent random states.
+
+    Args:
+        model, data: the physics (``data`` is overwritten: restore it afterwards).
+        observe: reads the flattened observation.
+        indices: the flat indices still unexplained.
+        involved: per index, the (kind, id) entities whose elements it depends on.
+
+    Returns:
+        The `Sample`, or None when fewer than 6 states could be read (or no index was given).
+    """
+    if not indices:
+        return None
+    every = sorted({e for i in indices for e in involved.get(i, [])})
+    cands = candidates(model, every)
+    rng = np.random.default_rng(_SEED)
+    ys, cs = [], []
+    evaluate_all = Values(cands)
+    for _ in range(_STATES):
+        random_state(model, data, rng, overwrite=())
+        try:
+            obs = observe()
+        except Exception:  # noqa: BLE001 - the env's code rejected this state
+            continue
+        ys.append(obs[list(indices)])
+        cs.append(evaluate_all(model, data))
+    if len(ys) < 6:
+        return None
+    y_all, c_all = np.array(ys), np.array(cs)
+    finite = np.all(np.isfinite(c_all), axis=0)
+    hits: dict[int, list[Hit]] = {}
+    for col, index in enumerate(indices):
+        y = y_all[:, col]
+        if not np.all(np.isfinite(y)) or np.ptp(y) == 0:
+            continue
+        clip = saturation(y)
+        # among equal candidates (a site on a body's frame), those whose elements the index reads
+        reads = set(involved.get(index, ()))
+        prefer = np.array([(d.obj_type, d.obj) in reads for d in cands], dtype=bool)
+        found: list[Hit] = [(a, None, s, clip) for a, s in _singles(y, c_all, finite, clip)]
+        if not found and clip is None:
+            found = list(_pairs(y, c_all, cands, finite))
+        if found:
+            found.sort(key=lambda h: not prefer[h[0]])  # stable: the order of `candidates` kept
+            hits[index] = found
+    return Sample(cands, list(indices), y_all, c_all, hits)
 
 
 def fit_derived(
@@ -244,55 +363,23 @@ def fit_derived(
     involved: dict[int, list[tuple[str, int]]],
 ) -> dict[int, tuple[Derivation, Derivation | None, float, tuple[float, float] | None]]:
     """Which of ``indices`` equal ``scale · q`` or ``scale · (q1 − q2)`` for derived quantities,
-    clipped where the index saturates.
-
-    Args:
-        model, data: the physics (``data`` is overwritten: restore it afterwards).
-        observe: reads the flattened observation.
-        indices: the flat indices still unexplained.
-        involved: per index, the (kind, id) entities whose elements it depends on.
+    clipped where the index saturates: the first fit of `sample_derived` (which states may not
+    tell from its rivals; ``mjinspect.introspect.observation.rivals`` separates them).
 
     Returns:
         ``{index: (quantity, subtracted quantity or None, scale, clip bounds or None)}``.
     """
-    if not indices:
+    sample = sample_derived(model, data, observe, indices, involved)
+    if sample is None:
         return {}
-    every = sorted({e for i in indices for e in involved.get(i, [])})
-    cands = candidates(model, every)
-    rng = np.random.default_rng(_SEED)
-    ys, cs = [], []
-    for _ in range(_STATES):
-        random_state(model, data, rng, overwrite=())
-        try:
-            obs = observe()
-        except Exception:  # noqa: BLE001 - the env's code rejected this state
-            continue
-        ys.append(obs[list(indices)])
-        cs.append(_values(model, data, cands))
-    if len(ys) < 6:
-        return {}
-    y_all, c_all = np.array(ys), np.array(cs)
-    finite = np.all(np.isfinite(c_all), axis=0)
-    out: dict[int, tuple[Derivation, Derivation | None, float, tuple[float, float] | None]] = {}
-    for col, index in enumerate(indices):
-        y = y_all[:, col]
-        if not np.all(np.isfinite(y)) or np.ptp(y) == 0:
-            continue
-        clip = _saturation(y)
-        # among equal candidates (a site on a body's frame), one whose elements the index reads
-        prefer = np.array(
-            [(d.obj_type, d.obj) in set(involved.get(index, ())) for d in cands], dtype=bool
-        )
-        found = _single(y, c_all, finite, clip, prefer) or (
-            _pair(y, c_all, cands, finite) if clip is None else None
-        )
-        if found is not None:
-            a, b, scale = found
-            out[index] = (cands[a], cands[b] if b is not None else None, scale, clip)
-    return out
+    cands = sample.cands
+    return {
+        index: (cands[a], cands[b] if b is not None else None, scale, clip)
+        for index, ((a, b, scale, clip), *_) in sample.hits.items()
+    }
 
 
-def _saturation(y: np.ndarray) -> tuple[float, float] | None:
+def saturation(y: np.ndarray) -> tuple[float, float] | None:
     """Clip bounds where ``y`` sits at its minimum or maximum on several states (Meta-World's
     ``clip(distance / 0.1, 0, 1)``), else None."""
     lo, hi = float(y.min()), float(y.max())
@@ -317,33 +404,32 @@ def _ok(y: np.ndarray, fitted: np.ndarray) -> np.ndarray:
     return np.all(np.abs(fitted - y[:, None]) <= _RTOL * ref + 1e-12, axis=0)
 
 
-def _single(
-    y: np.ndarray,
-    c: np.ndarray,
-    finite: np.ndarray,
-    clip: tuple[float, float] | None = None,
-    prefer: np.ndarray | None = None,
-) -> tuple[int, None, float] | None:
+def matching(
+    y: np.ndarray, c: np.ndarray, clip: tuple[float, float] | None
+) -> tuple[np.ndarray, np.ndarray]:
+    """Per column of ``c`` ``(N x M)``: whether ``y ≈ clip(s·c)`` on every row, and ``s``
+    (fitted by least squares; with a clip, on the rows strictly inside its bounds)."""
     if clip is None:
         s = _scale(y, c)
-        good = _ok(y, c * s) & finite & (s != 0)
-    else:  # the scale from the states inside the bounds, then the clip checked on all
-        inside = (y > clip[0]) & (y < clip[1])
-        s = _scale(y[inside], c[inside])
-        good = _ok(y, np.clip(c * s, *clip)) & finite & (s != 0)
-    hits = np.flatnonzero(good)
-    if hits.size == 0:
-        return None
-    if prefer is not None and prefer[hits].any():
-        hits = hits[prefer[hits]]
-    return int(hits[0]), None, _round(float(s[hits[0]]))
+        return _ok(y, c * s) & (s != 0), s
+    inside = (y > clip[0]) & (y < clip[1])
+    s = _scale(y[inside], c[inside])
+    return _ok(y, np.clip(c * s, *clip)) & (s != 0), s
 
 
-def _pair(
+def _singles(
+    y: np.ndarray, c: np.ndarray, finite: np.ndarray, clip: tuple[float, float] | None
+) -> list[tuple[int, float]]:
+    good, s = matching(y, c, clip)
+    return [(int(n), round_scale(float(s[n]))) for n in np.flatnonzero(good & finite)]
+
+
+def _pairs(
     y: np.ndarray, c: np.ndarray, cands: Sequence[Derivation], finite: np.ndarray
-) -> tuple[int, int, float] | None:
+) -> list[Hit]:
     """``y ≈ s·(c_a − c_b)`` for two velocities of the same component (Fetch's object velocity
-    relative to the gripper)."""
+    relative to the gripper), of the first component that has any; a pair is listed once, in
+    the first order found."""
     for component in range(6):
         cols = [
             n
@@ -357,15 +443,17 @@ def _pair(
         flat = diff.reshape(diff.shape[0], -1)
         s = _scale(y, flat)
         good = _ok(y, flat * s) & (s != 0)
-        hits = np.flatnonzero(good)
-        if hits.size:
-            a, b = divmod(int(hits[0]), len(cols))
-            if a != b:
-                return cols[a], cols[b], _round(float(s[hits[0]]))
-    return None
+        found: list[Hit] = []
+        for hit in np.flatnonzero(good):
+            a, b = divmod(int(hit), len(cols))
+            if a != b and (cols[b], cols[a]) not in {(h[0], h[1]) for h in found}:
+                found.append((cols[a], cols[b], round_scale(float(s[hit])), None))
+        if found:
+            return found
+    return []
 
 
-def _round(value: float) -> float:
+def round_scale(value: float) -> float:
     """A scale fitted by least squares, at the shortest decimal within 1e-12 (``dt`` = 0.04)."""
     return shortest_decimal(
         value, lambda short: abs(short - value) <= 1e-12 * max(abs(value), 1.0), max_digits=15

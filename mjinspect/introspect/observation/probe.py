@@ -39,8 +39,7 @@ import gymnasium
 import numpy as np
 
 from mjinspect.errors import LayoutError
-from mjinspect.introspect.observation.derived import component_name, fit_derived
-from mjinspect.introspect.observation.derived import unit as derived_unit
+from mjinspect.introspect.observation.derived import component_name
 from mjinspect.introspect.observation.fields import Field, Semantics, catalogue, flat, random_state
 from mjinspect.introspect.observation.fit import (
     MAX_TERMS,
@@ -51,11 +50,13 @@ from mjinspect.introspect.observation.fit import (
     unattributed,
     why_unattributed,
 )
+from mjinspect.introspect.observation.rivals import fit_separated
 from mjinspect.introspect.observation.screen import EnvRaised, dependence, fit_probes, guarded
 from mjinspect.introspect.observation.sources import attributes, drawn_at, history, resolve
 from mjinspect.introspect.observation.units import finalize, step_durations
 from mjinspect.introspect.physics import Observer, ObsKeys, Physics, find_observer, find_physics
 from mjinspect.introspect.report import ObsRow, Transform
+from mjinspect.introspect.source import self_reads
 from mjinspect.introspect.state import restore, save
 
 __all__ = ["Derived", "Observed", "derive", "derive_layout", "observed", "refit_derived"]
@@ -186,7 +187,9 @@ def derive(env: gymnasium.Env) -> Derived:
                 if not depends[i].any() and not field_reads[:, i].any() and i not in copies
             ]
             root = getattr(env, "unwrapped", env)
-            held = attributes(root, observe, unexplained, base)
+            held = attributes(root, observe, unexplained, base, reads=_reads(env))
+            tied = {i: a for i, a in held.items() if a.tied}
+            held = {i: a for i, a in held.items() if not a.tied}
     finally:
         restore(model, data, saved)
     drawn = {}  # an attribute (a goal) that equals where a site or body is, in this state
@@ -213,10 +216,16 @@ def derive(env: gymnasium.Env) -> Derived:
         elif i in held:
             row = special(i, Transform.ATTRIBUTE, held[i].source, "env attribute")
             place = drawn.get(held[i].path)
+            notes = [held[i].note] if held[i].note else []
             if place is not None:
-                row = dataclasses.replace(
-                    row, note=f"{held[i].path} equals the position of {place} in this state"
-                )
+                notes.append(f"{held[i].path} equals the position of {place} in this state")
+            if notes:
+                row = dataclasses.replace(row, note="; ".join(notes))
+        elif i in tied:
+            sources = ", ".join((tied[i].source, *tied[i].tied))
+            row = unattributed(
+                i, f"writing any of {sources} moves it, and no test tells which one the code reads"
+            )
         elif not hidden[i] and picked.size in (1, 2) and y is not None:
             row = element_row(
                 i, picked, elements, fields, semantics, x, y[:, i], obs.rtol, float(tol[i])
@@ -246,6 +255,14 @@ def derive(env: gymnasium.Env) -> Derived:
     rows = list(finalize(rows, model, step_durations(env, model)))
     not_probed = {fields[fi].name: why for fi, why in raised.items()}
     return Derived(tuple(rows), not_probed, spread, involved)
+
+
+def _reads(env: gymnasium.Env) -> set[str]:
+    """The ``self.<name>`` the unwrapped env's ``_get_obs`` code loads (empty without it)."""
+    try:
+        return self_reads(env)
+    except Exception:  # noqa: BLE001 - source Python cannot read or parse: no names to go by
+        return set()
 
 
 def derive_layout(env: gymnasium.Env) -> tuple[ObsRow, ...]:
@@ -377,24 +394,27 @@ def _derived_rows(
     saved = save(model, data, whole=True)
     try:
         with np.errstate(all="ignore"):
-            found = fit_derived(model, data, obs.observe, todo, involved)
+            found = fit_separated(model, data, obs.observe, todo, involved)
     finally:
         restore(model, data, saved)
     out = list(rows)
-    for i, (quantity, minus, scale, clip) in found.items():
+    for i, fit in found.items():
         r = out[i]
+        if fit.quantity is None:  # rivals no state separates, or none that holds off the manifold
+            out[i] = dataclasses.replace(unattributed(i, fit.note), index=r.index, key=r.key)
+            continue
         out[i] = dataclasses.replace(
             r,
             transform=Transform.DERIVED,
-            clip=clip,
+            clip=fit.clip,
             offset=None,
-            entity=quantity.label,
-            entity_type=quantity.obj_type,
-            component=component_name(quantity),
-            unit=derived_unit(quantity),
-            scale=None if scale == 1.0 else scale,
-            derivation=quantity,
-            derivation_minus=minus,
-            note=None,
+            entity=fit.quantity.label,
+            entity_type=fit.quantity.obj_type,
+            component=component_name(fit.quantity),
+            unit=fit.unit,
+            scale=None if fit.scale == 1.0 else fit.scale,
+            derivation=fit.quantity,
+            derivation_minus=fit.minus,
+            note=fit.note,
         )
     return out
