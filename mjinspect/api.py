@@ -101,7 +101,7 @@ def describe(
 ) -> EnvReport:
     """Describe a task: an env id (with constructor ``kwargs``) or an MJCF/URDF file.
 
-    The report holds the model (bodies, joints, actuators in action order, tendons, sensors,
+    The report holds the model (bodies, joints, actuators in ctrl order, tendons, sensors,
     options) and, for an env, the verified observation layout, the action layout, the reward
     terms and the statistics of a seeded random-policy rollout — what ``mjinspect describe``
     prints.

@@ -251,7 +251,8 @@ class ModelReport:
     bodies: tuple[Body, ...]
     joints: tuple[Joint, ...]
     actuators: tuple[Actuator, ...]
-    # True when actuator i drives a joint of lower qpos address than actuator i-1 (Ant's does)
+    # True when the actuator of ctrl i drives a joint of lower qpos address than that of ctrl
+    # i-1 (Ant's does): the action order of a model file; an env's is ActionReport.order_differs
     action_order_differs: bool
     action_order_note: str | None
     tendons: tuple[Tendon, ...]
@@ -507,7 +508,8 @@ class ActionVerification:
 class ActionReport:
     size: int
     rows: tuple[ActionRow, ...]
-    # the model's actuator order note; only when action i is actuator i's control
+    # the joints that indices driving one joint's actuator alone drive are out of qpos order
+    # (mjinspect.introspect.action.order: from these rows, never from the ctrl order)
     order_differs: bool
     order_note: str | None
     # every index i is written to ctrl[i] unchanged, verified (Gymnasium's MujocoEnv)

@@ -220,16 +220,14 @@ def _joints_table(joints: Sequence[Joint]) -> Table:
     return t
 
 
-def _actuator_renderables(m: ModelReport) -> list[RenderableType]:
-    """The actuators in action order, after a warning when that is not the joints' order."""
+def _actuator_renderables(m: ModelReport, note: str | None) -> list[RenderableType]:
+    """The actuators in ctrl order, after the action-order warning ``note`` if any."""
     out: list[RenderableType] = []
-    if m.action_order_differs and m.action_order_note:
-        out.append(
-            Panel(escape(m.action_order_note), title="⚠ action order", border_style="yellow")
-        )
+    if note:
+        out.append(Panel(escape(note), title="⚠ action order", border_style="yellow"))
     t = _table(
-        "Actuators (action order)",
-        "action",
+        "Actuators (ctrl order)",
+        "ctrl",
         "actuator",
         "target",
         "qpos adr",
@@ -305,7 +303,13 @@ def _model_renderables(r: EnvReport) -> list[RenderableType]:
     if m.joints:
         out.append(_joints_table(m.joints))
     if m.actuators:
-        out += _actuator_renderables(m)
+        # an env's warning comes from its action layout; a model file's actions are its ctrl
+        note = None
+        if r.action is not None and r.action.order_differs:
+            note = r.action.order_note
+        elif r.target.kind != "env" and m.action_order_differs:
+            note = m.action_order_note
+        out += _actuator_renderables(m, note)
     if m.tendons:
         out.append(_tendons_table(m.tendons))
     if m.sensors:

@@ -41,7 +41,8 @@ class GearRow:
 
 @dataclass(frozen=True)
 class OrderRow:
-    """A task whose actuators act in another order than its joints, with the report's note."""
+    """A task whose actions drive joints in another order than their qpos order (its action
+    layout's note)."""
 
     task: Task
     note: str
@@ -109,8 +110,10 @@ def faq(described: Sequence[Described], comparisons: Mapping[str, Comparison]) -
                 first = [row for row in rows if row.entity == rows[0].entity]
                 components = tuple(row.component or "-" for row in first)
                 cfrc = CfrcExample(d.task, components, first[0].transform, first[0].clip)
-        if r.model.action_order_differs:
-            order.append(OrderRow(d.task, r.model.action_order_note or ""))
+        # from the action layout: an index that moves a mocap body or several actuators names
+        # no joint (mjinspect.introspect.action.order), whatever the actuators' ctrl order
+        if r.action is not None and r.action.order_differs:
+            order.append(OrderRow(d.task, r.action.order_note or ""))
         # the gear an action is multiplied by: actions written to ctrl one to one, scalar gears
         actions = r.action.rows if r.action is not None else ()
         scalar = [a for a in actions if a.mapping == "ctrl" and a.gear and not any(a.gear[1:])]

@@ -233,7 +233,7 @@ SECTION_HEADINGS = (
 def test_the_markdown_has_a_part_for_each_section_in_the_report(sections, shown):
     text = describe_markdown(describe("InvertedPendulum-v5", steps=40, sections=sections))
     assert text.startswith("# InvertedPendulum-v5\n")
-    for heading in ("## Options", "## Body tree", "## Joints", "## Actuators (in action order)"):
+    for heading in ("## Options", "## Body tree", "## Joints", "## Actuators (in ctrl order)"):
         assert f"\n{heading}" in text
     assert [h for h in SECTION_HEADINGS if f"\n{h}" in text] == list(shown)
 

@@ -200,7 +200,7 @@ def test_task_page_has_every_section(built):
         "## 3D view",
         "## Body tree",
         "## Joints",
-        "## Actuators (in action order)",
+        "## Actuators (in ctrl order)",
         "## Observation layout (4 indices)",
         "## Action layout (1 indices)",
         "## Reward",

@@ -16,6 +16,7 @@ import numpy as np
 
 from mjinspect.introspect.action.layout import probe_layout
 from mjinspect.introspect.action.names import Names, label
+from mjinspect.introspect.action.order import action_order
 from mjinspect.introspect.action.prober import ProbeError, Prober, one_line
 from mjinspect.introspect.physics import Physics, find_physics, intercept_step
 from mjinspect.introspect.report import ActionEffect, ActionReport, ActionRow, ModelReport
@@ -150,15 +151,12 @@ def action_report(
         and all(r.mapping == "ctrl" for r in rows)
         and not set_each_step
     )
-    one_to_one = all(
-        len(r.effects) == 1 and r.effects[0].field == "ctrl" and r.effects[0].element == r.index
-        for r in rows
-    )
+    differs, order_note = action_order(rows)
     return ActionReport(
         size=low.size,
         rows=tuple(rows),
-        order_differs=model.action_order_differs and one_to_one,
-        order_note=model.action_order_note if one_to_one else None,
+        order_differs=differs,
+        order_note=order_note,
         identity=identity,
         probes=found.probes,
         verification=found.verification,
