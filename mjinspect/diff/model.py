@@ -1,12 +1,12 @@
-"""Model parameters of two reports: counts, options, bodies, joints and tendons (matched by
-label), and the actuator behind each action index."""
+"""Model parameters of two reports: counts, options, bodies, joints, actuators and tendons
+(matched by label), and what each action index drives (from the action layouts)."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
 from mjinspect.diff.values import Change, by_label, same, value_changes
-from mjinspect.introspect.report import EnvReport
+from mjinspect.introspect.report import ActionReport, ActionRow, EnvReport
 
 COUNTS = ("nbody", "njnt", "nq", "nv", "nu", "ngeom", "nsite", "ntendon", "nsensor")
 """The model counts a version page sets side by side."""
@@ -39,6 +39,7 @@ _JOINT = (
     "frictionloss",
 )
 _ACTUATOR = (
+    "trntype",
     "target",
     "gear",
     "ctrlrange",
@@ -78,12 +79,49 @@ def model_changes(a: EnvReport, b: EnvReport) -> list[Change]:
     )
     out += by_label("body", ma.bodies, mb.bodies, ("mass", "inertia", "pos", "parent"))
     out += by_label("joint", ma.joints, mb.joints, _JOINT)
+    out += by_label("actuator", ma.actuators, mb.actuators, _ACTUATOR)
     out += by_label("tendon", ma.tendons, mb.tendons, ("kind", "range", "stiffness", "damping"))
     return out
 
 
-def action_changes(a: EnvReport, b: EnvReport) -> list[Change]:
-    """Action index by index: the actuator's target, gear, ctrlrange and force range."""
+def _drives(row: ActionRow) -> tuple[str, ...]:
+    """What an action index moves, entry by entry: ``ctrl hip_4``, ``mocap_pos robot0:mocap x``."""
+    out = []
+    for e in row.effects:
+        what = e.entity if e.entity is not None else str(e.element)
+        out.append(" ".join(x for x in (e.field, what, e.component) if x))
+    return tuple(out)
+
+
+def _layout_changes(a: ActionReport, b: ActionReport) -> list[Change]:
+    """Action index by index, from the two probed layouts: how it maps, what it moves, its
+    scales and offsets, its bounds."""
+    out = []
+    for i in range(max(a.size, b.size)):
+        x = a.rows[i] if i < len(a.rows) else None
+        y = b.rows[i] if i < len(b.rows) else None
+        item = f"action {i}"
+        if x is None or y is None:
+            dx = None if x is None else _drives(x)
+            dy = None if y is None else _drives(y)
+            out.append(Change("action", item, "drives", dx, dy))
+            continue
+        values = {
+            "mapping": (x.mapping, y.mapping),
+            "drives": (_drives(x), _drives(y)),
+            "scale": (tuple(e.scale for e in x.effects), tuple(e.scale for e in y.effects)),
+            "offset": (tuple(e.offset for e in x.effects), tuple(e.offset for e in y.effects)),
+            "bounds": ((x.low, x.high), (y.low, y.high)),
+        }
+        for attr, (va, vb) in values.items():
+            if not same(va, vb):
+                out.append(Change("action", item, attr, va, vb))
+    return out
+
+
+def _ctrl_changes(a: EnvReport, b: EnvReport) -> list[Change]:
+    """Control by control, for a model file (its actions are its controls): the actuator's
+    target, gear, ctrlrange and force range."""
     acts_a, acts_b = a.model.actuators, b.model.actuators
     out = []
     for i in range(max(len(acts_a), len(acts_b))):
@@ -99,14 +137,23 @@ def action_changes(a: EnvReport, b: EnvReport) -> list[Change]:
             va, vb = getattr(x, attr), getattr(y, attr)
             if not same(va, vb):
                 out.append(Change("action", item, attr, va, vb))
-    if a.model.action_order_differs != b.model.action_order_differs:
-        out.append(
-            Change(
-                "action",
-                "order",
-                "differs from qpos order",
-                a.model.action_order_differs,
-                b.model.action_order_differs,
-            )
-        )
+    return out
+
+
+def action_changes(a: EnvReport, b: EnvReport) -> list[Change]:
+    """What each action index drives and whether the action order is the joints' order.
+
+    From the two action layouts where both reports have one (an env's action need not be
+    its actuator's control: Fetch's first three move a mocap body); else control by control,
+    as a model file's actions are (the actuators themselves are compared by label in
+    `model_changes`).
+    """
+    if a.action is not None and b.action is not None:
+        out = _layout_changes(a.action, b.action)
+        order = (a.action.order_differs, b.action.order_differs)
+    else:
+        out = _ctrl_changes(a, b)
+        order = (a.model.action_order_differs, b.model.action_order_differs)
+    if order[0] != order[1]:
+        out.append(Change("action", "order", "differs from qpos order", *order))
     return out

@@ -1,10 +1,15 @@
 """Two observation layouts aligned by what each index reads.
 
-Observation rows are matched by what they read — ``(field, entity type, entity, component)`` —
-not by index: the two layouts are aligned as sequences of those keys (``difflib``'s longest
-matching blocks, no junk heuristic), so an inserted or dropped block shifts the indices after it
-without breaking the match. A matched pair whose transform, clip bounds, scale, subtrahend or unit
-differ is ``changed``; rows on one side only are ``removed`` (only in ``a``) or ``added`` (only in
+Observation rows are matched by what they read (`row_key`), not by index: the ``Dict`` key,
+then per row kind an ``MjData`` field element (field, entity type, entity, component), the
+terms of a linear row, a derivation (its kind, entities by name, component, reference and
+axes, and the derivation subtracted), an env attribute (its path), a constant (its value) or
+the previous step's value of an index (what that index reads). The two layouts are aligned as
+sequences of those keys (``difflib``'s longest matching blocks, no junk heuristic), so an
+inserted or dropped block shifts the indices after it without breaking the match; identical
+observation code therefore gives no observation change, whatever the kinds of its rows. A
+matched pair whose transform, clip bounds, scale, subtrahend, offset, threshold or unit differ
+is ``changed``; rows on one side only are ``removed`` (only in ``a``) or ``added`` (only in
 ``b``). Unattributed rows never match anything. A pair read the same way at another index is
 ``moved`` in `observation_changes`, the entries ``mjinspect diff`` lists.
 """
@@ -17,7 +22,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from mjinspect.diff.status import Status
-from mjinspect.introspect.report import ObsRow
+from mjinspect.introspect.report import Derivation, ObsRow, Transform
 
 
 @dataclass(frozen=True)
@@ -55,22 +60,81 @@ class ObsBlock:
         return (self.b_stop or 0) - (self.b_start or 0)
 
 
+def _derivation_key(d: Derivation | None) -> tuple[Any, ...] | None:
+    """A derivation by what it reads: entities by name, not by id (ids shift between models)."""
+    if d is None:
+        return None
+    return (d.kind, d.obj_type, d.label, d.component, d.ref_type, d.ref_label, d.axes)
+
+
+def _reads(row: ObsRow) -> tuple[Any, ...]:
+    """What ``row`` reads, by its kind (a previous-step row: see `layout_keys`)."""
+    if row.field is not None:
+        return ("field", row.field, row.entity_type, row.entity, row.component)
+    if row.transform is Transform.DERIVED and row.derivation is not None:
+        return (
+            "derived",
+            _derivation_key(row.derivation),
+            _derivation_key(row.derivation_minus),
+        )
+    if row.transform is Transform.LINEAR and row.terms:
+        return ("linear", tuple((t.field, t.entity, t.component) for t in row.terms))
+    if row.transform is Transform.ATTRIBUTE and row.source is not None:
+        return ("attribute", row.source)
+    if row.transform is Transform.CONSTANT and row.offset is not None:
+        return ("constant", row.offset)
+    if row.transform is Transform.PREVIOUS and row.source is not None:
+        return ("previous", row.source)
+    return ("unattributed", id(row))
+
+
 def row_key(row: ObsRow) -> tuple[Any, ...]:
-    """What an observation row reads; unattributed rows get a key that matches nothing else."""
-    if row.field is None:
-        return ("unattributed", id(row))
-    return (row.field, row.entity_type, row.entity, row.component)
+    """What an observation row reads, within its ``Dict`` key (see the module docstring);
+    unattributed rows get a key that matches nothing else. A previous-step row is keyed by the
+    label of the index it copies here; `layout_keys` resolves it to what that index reads."""
+    return (row.key, *_reads(row))
+
+
+def _label(row: ObsRow) -> str:
+    """The label a previous-step row's ``source`` gives the index it copies: ``key[i]`` or
+    ``obs[i]``."""
+    return f"{row.key}[{row.index}]" if row.key is not None else f"obs[{row.index}]"
+
+
+def layout_keys(rows: Sequence[ObsRow]) -> list[tuple[Any, ...]]:
+    """`row_key` of every row of one layout, a previous-step row keyed by what the index it
+    copies reads (so that it matches across layouts where that index moved)."""
+    by_label = {_label(r): r for r in rows}
+    keys = []
+    for row in rows:
+        source = by_label.get(row.source or "") if row.transform is Transform.PREVIOUS else None
+        if source is not None and source.transform is not Transform.PREVIOUS:
+            keys.append((row.key, "previous", row_key(source)))
+        else:
+            keys.append(row_key(row))
+    return keys
 
 
 def _how(row: ObsRow) -> tuple[Any, ...]:
+    """How a matched row is made from what it reads: equal on both sides, or ``changed``."""
     minus = None if row.minus is None else (row.minus.field, row.minus.entity)
-    return (row.transform, row.clip, row.scale, minus, row.unit)
+    terms = None if row.terms is None else tuple(t.weight for t in row.terms)
+    return (
+        row.transform,
+        row.clip,
+        row.scale,
+        minus,
+        row.offset,
+        row.threshold,
+        terms,
+        row.unit,
+    )
 
 
 def align_rows(a: Sequence[ObsRow], b: Sequence[ObsRow]) -> tuple[ObsPair, ...]:
     """Pair the rows of two observation layouts by what they read (see module docstring)."""
-    keys_a = [row_key(r) for r in a]
-    keys_b = [row_key(r) for r in b]
+    keys_a = layout_keys(a)
+    keys_b = layout_keys(b)
     matcher = difflib.SequenceMatcher(a=keys_a, b=keys_b, autojunk=False)
     pairs: list[ObsPair] = []
     for tag, i0, i1, j0, j1 in matcher.get_opcodes():
