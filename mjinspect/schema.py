@@ -50,6 +50,8 @@ FIELD_DOCS: dict[str, str] = {
     "ActionEffect.clip": "[lo, hi] the new value is clipped to (inf: no bound seen)",
     "ActionReport.identity": "every index i is written to MjData.ctrl[i] unchanged (verified)",
     "ActionReport.note": "what could not be probed, and why; null when everything was",
+    "ActionReport.order_differs": "the indices that each drive one joint's actuator alone are "
+    "not in the joints' qpos order (from these rows: a mocap or multi-actuator index names none)",
     "SumCheck.constant": "a constant part of the reward that info does not report",
     "Options.dt": "timestep × frame_skip: the env's step duration in s",
     "EnvReport.observation": "null for a model file; present for an env",

@@ -15,7 +15,7 @@ from rich.markup import escape
 from rich.table import Table
 
 from mjinspect.diff import Change, Comparison, ObsPair, Status
-from mjinspect.introspect.report import ObsRow, Target
+from mjinspect.introspect.report import ObsRow, Target, Transform
 from mjinspect.render.fmt import num
 from mjinspect.render.fmt import transform as transform_text
 
@@ -37,6 +37,9 @@ class ObsChange:
     component: str | None
     a_how: str | None  # transform with its parameters, e.g. "clip [-1, 1]"
     b_how: str | None
+    # what a row that reads no MjData element is made from: derived, linear, attribute,
+    # previous or constant (its transform); None for a field's row and an unattributed one
+    kind: str | None = None
 
 
 @dataclass(frozen=True)
@@ -57,6 +60,12 @@ def how(row: ObsRow) -> str:
     return f"{transform_text(row)}, {row.unit}"
 
 
+def _kind(row: ObsRow) -> str | None:
+    if row.field is not None or row.transform is Transform.UNATTRIBUTED:
+        return None
+    return row.transform.value
+
+
 def obs_change(pair: ObsPair) -> ObsChange:
     """One entry of `Comparison.observation`, with its transforms in words."""
     ra, rb = pair.a, pair.b
@@ -71,6 +80,7 @@ def obs_change(pair: ObsPair) -> ObsChange:
         component=row.component,
         a_how=None if ra is None else how(ra),
         b_how=None if rb is None else how(rb),
+        kind=_kind(row),
     )
 
 
@@ -126,7 +136,7 @@ def diff_renderables(d: DiffReport) -> list[RenderableType]:
                 o.status,
                 num(o.a_index),
                 num(o.b_index),
-                escape(o.field or "unattributed"),
+                escape(o.field or o.kind or "unattributed"),
                 escape(o.entity or "-"),
                 escape(o.component or "-"),
                 escape(o.a_how or "-"),
