@@ -43,6 +43,7 @@ from mjinspect.cache import cache_dir
 from mjinspect.errors import UserError
 from mjinspect.introspect.families import entry_point_name, family_of, packages, variants
 from mjinspect.introspect.installed import canonical_name, installed_version, requirement_closure
+from mjinspect.introspect.limits import limit_steps
 from mjinspect.introspect.physics import count_substeps, find_physics
 from mjinspect.introspect.report import CatalogRow
 from mjinspect.introspect.targets import (
@@ -90,15 +91,6 @@ def _flags(entry: Entry) -> str:
     parts = [f"--import {p.module}" for p in packages() if p.module == top]
     parts += [f"--kw {k}={v}" for k, v in entry.kwargs.items()]
     return " ".join(parts)
-
-
-def _time_limit(env: gym.Env) -> int | None:
-    """The ``max_episode_steps`` of the first ``TimeLimit`` in the wrapper chain."""
-    while isinstance(env, gym.Wrapper):
-        if isinstance(env, gym.wrappers.TimeLimit):
-            return int(env._max_episode_steps)
-        env = env.env
-    return None
 
 
 def _dt(env: gym.Env) -> float | None:
@@ -199,7 +191,7 @@ def build_row(entry: Entry) -> CatalogRow | None:
                 njnt=int(physics.model.njnt),
                 nu=int(physics.model.nu),
                 dt=_dt(env),
-                max_episode_steps=entry.spec.max_episode_steps or _time_limit(env),
+                max_episode_steps=limit_steps(env),  # every layer's: TimeLimit, the env's own …
                 entry_point=entry_point_name(entry.spec),
                 kwargs=dict(entry.kwargs),
                 family=family.title if family is not None else None,

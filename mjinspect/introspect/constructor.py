@@ -14,7 +14,8 @@ from typing import Any
 
 import numpy as np
 from gymnasium import Env
-from gymnasium.wrappers import TimeLimit
+
+from mjinspect.introspect.limits import limit_steps
 
 
 @dataclass(frozen=True)
@@ -97,12 +98,6 @@ def constructor_kwargs(env: Env) -> dict[str, Any]:
 
 
 def max_episode_steps(env: Env) -> int | None:
-    """The time limit: ``env.spec.max_episode_steps``, else the first ``TimeLimit`` wrapper's."""
-    if env.spec is not None and env.spec.max_episode_steps is not None:
-        return int(env.spec.max_episode_steps)
-    layer: Any = env
-    while layer is not None:
-        if isinstance(layer, TimeLimit):
-            return int(layer._max_episode_steps)
-        layer = getattr(layer, "env", None)
-    return None
+    """The episode limit: the smallest any layer of ``env`` imposes (its ``TimeLimit``, its own
+    step counter, an environment it wraps: `mjinspect.introspect.limits.limit_steps`)."""
+    return limit_steps(env)

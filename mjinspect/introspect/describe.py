@@ -15,6 +15,7 @@ import numpy as np
 
 from mjinspect.introspect.action import action_report
 from mjinspect.introspect.constructor import constructor_kwargs
+from mjinspect.introspect.limits import episode_limits, with_rollout
 from mjinspect.introspect.model import model_report
 from mjinspect.introspect.physics import count_substeps
 from mjinspect.introspect.report import EnvReport
@@ -89,9 +90,13 @@ def describe_loaded(
         substeps = env_substeps(loaded, seed)
         target = dataclasses.replace(target, physics=loaded.physics.where, substeps=substeps)
         skip = substeps if substeps is not None else skip
-    model = model_report(loaded.model, frame_skip=skip, max_episode_steps=loaded.max_episode_steps)
     if env is None:
+        model = model_report(loaded.model, frame_skip=skip)
         return EnvReport(target=target, versions=versions(), model=model)
+    limits = episode_limits(env, seed=seed)
+    model = model_report(
+        loaded.model, frame_skip=skip, max_episode_steps=None, episode_limits=limits
+    )
 
     # Imported where needed so that the model section alone does not pay for them.
     stats = observation = reward = None
@@ -108,6 +113,11 @@ def describe_loaded(
         from mjinspect.introspect.observation import observation_report
 
         observation = observation_report(env, stats=stats, seed=seed)
+    if stats is not None and limits:
+        options = dataclasses.replace(
+            model.options, episode_limits=with_rollout(limits, stats.episode_lengths)
+        )
+        model = dataclasses.replace(model, options=options)
     action = None
     if Section.ACTION in sections:
         action = action_report(env, model, seed=seed, physics=loaded.physics)

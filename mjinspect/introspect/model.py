@@ -17,6 +17,7 @@ from mjinspect.introspect.report import (
     Actuator,
     Body,
     ContactRule,
+    EpisodeLimit,
     Equality,
     Geom,
     Joint,
@@ -406,7 +407,11 @@ def _contacts(model: mujoco.MjModel, labels: Labels) -> tuple[ContactRule, ...]:
 
 
 def _options(
-    model: mujoco.MjModel, *, frame_skip: int | None, max_episode_steps: int | None
+    model: mujoco.MjModel,
+    *,
+    frame_skip: int | None,
+    max_episode_steps: int | None,
+    episode_limits: tuple[EpisodeLimit, ...],
 ) -> Options:
     opt = model.opt
     return Options(
@@ -424,6 +429,7 @@ def _options(
         frame_skip=frame_skip,
         dt=None if frame_skip is None else float(opt.timestep) * frame_skip,
         max_episode_steps=max_episode_steps,
+        episode_limits=episode_limits,
     )
 
 
@@ -432,13 +438,16 @@ def model_report(
     *,
     frame_skip: int | None = None,
     max_episode_steps: int | None = None,
+    episode_limits: tuple[EpisodeLimit, ...] = (),
 ) -> ModelReport:
     """Describe a compiled model.
 
     Args:
         model: the compiled model.
         frame_skip: the env's frame skip, when the model belongs to an env.
-        max_episode_steps: the env's time limit, when it has one.
+        max_episode_steps: the env's time limit, when it has one and ``episode_limits`` are not
+            given (they decide: the smallest of them).
+        episode_limits: the limits the env's layers impose (`mjinspect.introspect.limits`).
     """
     labels = Labels(model)
     actuators = _actuators(model, labels)
@@ -468,7 +477,14 @@ def model_report(
         sensors=_sensors(model, labels),
         equalities=_equalities(model, labels),
         contacts=_contacts(model, labels),
-        options=_options(model, frame_skip=frame_skip, max_episode_steps=max_episode_steps),
+        options=_options(
+            model,
+            frame_skip=frame_skip,
+            max_episode_steps=(
+                min(x.steps for x in episode_limits) if episode_limits else max_episode_steps
+            ),
+            episode_limits=episode_limits,
+        ),
     )
 
 

@@ -26,6 +26,7 @@ __all__ = [
     "ContactRule",
     "Derivation",
     "EnvReport",
+    "EpisodeLimit",
     "Equality",
     "Geom",
     "GoalForm",
@@ -210,6 +211,22 @@ class ContactRule:
 
 
 @dataclass(frozen=True)
+class EpisodeLimit:
+    """One episode step limit a layer of the env imposes (`mjinspect.introspect.limits`).
+
+    ``source`` is the attribute it was read from (module, class, attribute; a time limit with
+    the control timestep it is divided by); ``confirmed`` when setting it alone to a few steps
+    ended the next episode there, truncated; ``ended_there`` counts the describe rollout's
+    episodes that lasted exactly ``steps`` (None: no rollout).
+    """
+
+    source: str
+    steps: int
+    confirmed: bool
+    ended_there: int | None = None
+
+
+@dataclass(frozen=True)
 class Options:
     timestep: float
     integrator: str
@@ -225,7 +242,8 @@ class Options:
     # only for an env:
     frame_skip: int | None
     dt: float | None  # timestep × frame_skip
-    max_episode_steps: int | None
+    max_episode_steps: int | None  # the smallest of episode_limits (None: no layer has one)
+    episode_limits: tuple[EpisodeLimit, ...] = ()
 
 
 @dataclass(frozen=True)

@@ -26,7 +26,17 @@ from mjinspect.introspect.report import (
     Tendon,
     Transform,
 )
-from mjinspect.render.fmt import controls, gear, num, observation_notes, rng, sentence, uniform, vec
+from mjinspect.render.fmt import (
+    controls,
+    count,
+    gear,
+    num,
+    observation_notes,
+    rng,
+    sentence,
+    uniform,
+    vec,
+)
 from mjinspect.render.fmt import effect as fmt_effect
 from mjinspect.render.fmt import entity as fmt_entity
 from mjinspect.render.fmt import obs_index as fmt_obs_index
@@ -174,6 +184,11 @@ def _options_table(o: Options) -> Table:
         opts.add_row("dt = timestep × frame_skip", f"{num(o.dt)} s")
     if o.max_episode_steps is not None:
         opts.add_row("max episode steps", str(o.max_episode_steps))
+    for x in o.episode_limits:
+        how = "confirmed" if x.confirmed else "not confirmed"
+        if x.ended_there is not None:
+            how += f"; {count(x.ended_there, 'rollout episode')} ended there"
+        opts.add_row(f"  limit {escape(x.source)}", f"{x.steps} ({how})")
     opts.add_row("integrator", o.integrator)
     opts.add_row("solver", f"{o.solver} ({o.iterations} it, tol {num(o.tolerance)})")
     opts.add_row("cone / jacobian", f"{o.cone} / {o.jacobian}")

@@ -134,7 +134,7 @@ def test_hostile_names_render_as_text_in_their_cells(hostile, renderer):
     assert [r[1] for r in table(tables, "id", "joint")[1:]] == names(
         mujoco.mjtObj.mjOBJ_JOINT, model.njnt
     )
-    assert [r[1] for r in table(tables, "action", "actuator")[1:]] == names(
+    assert [r[1] for r in table(tables, "ctrl", "actuator")[1:]] == names(
         mujoco.mjtObj.mjOBJ_ACTUATOR, model.nu
     )
     assert [r[1] for r in table(tables, "id", "tendon")[1:]] == ["`tick`|t"]

@@ -152,8 +152,9 @@ def test_dm_control_walker_keys_and_its_own_time_limit():
     assert [s.kind for s in orientations.sources] == ["xmat"]
     assert "torso" in orientations.sources[0].names
     (size,) = ov.families[0].rows
-    # no TimeLimit wrapper: the suite ends its episodes itself (at 1000 steps, seen in the rollout)
-    assert size.max_episode_steps is None and size.time_limit is None
+    # no TimeLimit wrapper: the suite ends its episodes itself, at its time limit (25 s) over its
+    # control timestep (0.025 s), read from the dm_control Environment shimmy holds
+    assert size.max_episode_steps == 1000 and size.time_limit == 25.0
     assert (size.substeps, size.dt, size.action_kind) == (10, 0.025, "ctrl")
     assert "_physics" in size.physics
 
