@@ -49,6 +49,7 @@ from mjinspect.introspect.families import (
 )
 from mjinspect.introspect.installed import requirement_closure
 from mjinspect.introspect.kwargs import validate_kwargs
+from mjinspect.introspect.limits import limit_steps
 from mjinspect.introspect.modelfile import (
     COMPILE_TIMEOUT,
     MODEL_SUFFIXES,
@@ -79,9 +80,11 @@ class Loaded:
 
     @property
     def max_episode_steps(self) -> int | None:
-        if self.env is None or self.env.spec is None:
+        """The smallest episode limit a layer of the env imposes (`mjinspect.introspect.limits`:
+        its ``TimeLimit``, its own counter, an environment it wraps); None for a model file."""
+        if self.env is None:
             return None
-        return self.env.spec.max_episode_steps
+        return limit_steps(self.env)
 
     def reset(self, seed: int) -> None:
         """The seeded reset state (env) or the model's default state (file), forward-computed."""
