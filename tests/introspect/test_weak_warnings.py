@@ -255,3 +255,20 @@ def test_dm_control_episodes_end_at_the_suites_own_time_limit():
     # the rollout measured it: its two 1000-step episodes ended there (none ended earlier)
     assert report.stats.episode_lengths == (expected, expected) and limit.ended_there == 2
     assert "1000 steps (confirmed" in describe_markdown(report)
+
+
+def test_a_dm_control_composer_task_ends_at_its_time_limit_over_its_control_timestep():
+    use_package("shimmy")
+    loaded = load("dm_control/CmuHumanoidRunWalls-v0")
+    try:
+        inner = loaded.env.unwrapped._env
+        steps = round(inner._time_limit / inner.control_timestep())
+        (limit,) = episode_limits(loaded.env)
+    finally:
+        loaded.close()
+    assert steps == 1000  # 30 s over 0.03 s
+    assert limit.source == (
+        "dm_control.composer.environment.Environment._time_limit / control_timestep() "
+        "(30 s / 0.03 s)"
+    )
+    assert (limit.steps, limit.confirmed) == (steps, True)
