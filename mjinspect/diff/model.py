@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from mjinspect.diff.values import Change, by_label, same, value_changes
@@ -93,6 +94,19 @@ def _drives(row: ActionRow) -> tuple[str, ...]:
     return tuple(out)
 
 
+def _offsets(row: ActionRow) -> tuple[float | None, ...]:
+    """Each effect's offset; None where it follows a state the step reads (``offset_varies``)."""
+    return tuple(None if e.offset_varies else e.offset for e in row.effects)
+
+
+def _bounds(row: ActionRow) -> tuple[float | None, float | None]:
+    """The action space bounds; None for an unprobed space's NaN."""
+    return (
+        None if math.isnan(row.low) else row.low,
+        None if math.isnan(row.high) else row.high,
+    )
+
+
 def _layout_changes(a: ActionReport, b: ActionReport) -> list[Change]:
     """Action index by index, from the two probed layouts: how it maps, what it moves, its
     scales and offsets, its bounds."""
@@ -110,8 +124,8 @@ def _layout_changes(a: ActionReport, b: ActionReport) -> list[Change]:
             "mapping": (x.mapping, y.mapping),
             "drives": (_drives(x), _drives(y)),
             "scale": (tuple(e.scale for e in x.effects), tuple(e.scale for e in y.effects)),
-            "offset": (tuple(e.offset for e in x.effects), tuple(e.offset for e in y.effects)),
-            "bounds": ((x.low, x.high), (y.low, y.high)),
+            "offset": (_offsets(x), _offsets(y)),
+            "bounds": (_bounds(x), _bounds(y)),
         }
         for attr, (va, vb) in values.items():
             if not same(va, vb):

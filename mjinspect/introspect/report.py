@@ -243,7 +243,8 @@ class Options:
     frame_skip: int | None
     dt: float | None  # timestep × frame_skip
     max_episode_steps: int | None  # the smallest of episode_limits (None: no layer has one)
-    episode_limits: tuple[EpisodeLimit, ...] = ()
+    # absent from reports stored before it was read ("later": the schema does not require it)
+    episode_limits: tuple[EpisodeLimit, ...] = field(default=(), metadata={"later": True})
 
 
 @dataclass(frozen=True)
