@@ -2,8 +2,9 @@
 
 A target (an env id with its kwargs, or an MJCF/URDF file) is loaded (`targets`), its physics found
 (`physics`), and a report made of it (`describe`): the model (`model`, `labels`), the observation
-layout (`observation`), the action layout (`action`), the reward terms (`reward`) and the
-statistics of a seeded random-policy rollout (`rollout`), as the frozen dataclasses of `report`.
+layout (`observation`), the action layout (`action`), the reward terms (`reward`), the episode
+limits every layer of the env imposes (`limits`) and the statistics of a seeded random-policy
+rollout (`rollout`), as the frozen dataclasses of `report`.
 `families`, `installed` and `versions` say which packages and versions made it.
 
 Every report depends on this package's code and on nothing else of mjinspect's (bar
