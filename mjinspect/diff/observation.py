@@ -132,9 +132,13 @@ def _how(row: ObsRow) -> tuple[Any, ...]:
 
 
 def align_rows(a: Sequence[ObsRow], b: Sequence[ObsRow]) -> tuple[ObsPair, ...]:
-    """Pair the rows of two observation layouts by what they read (see module docstring)."""
+    """Pair the rows of two observation layouts by what they read (see module docstring); a
+    ``Box`` layout against a ``Dict`` one is aligned without the keys only one side has."""
     keys_a = layout_keys(a)
     keys_b = layout_keys(b)
+    if all(r.key is None for r in a) or all(r.key is None for r in b):
+        keys_a = [(None, *k[1:]) for k in keys_a]
+        keys_b = [(None, *k[1:]) for k in keys_b]
     matcher = difflib.SequenceMatcher(a=keys_a, b=keys_b, autojunk=False)
     pairs: list[ObsPair] = []
     for tag, i0, i1, j0, j1 in matcher.get_opcodes():

@@ -139,6 +139,8 @@ def test_the_same_element_under_another_dict_key_is_another_row():
     a = [_field(0, "qpos", "x", key="achieved_goal")]
     b = [_field(0, "qpos", "x", key="observation")]
     assert _statuses(a, b) == [(Status.REMOVED, 0, None), (Status.ADDED, None, 0)]
+    # a Box layout against a Dict one: the keys only one side has do not part them
+    assert _statuses(a, [_field(0, "qpos", "x")]) == [(Status.SAME, 0, 0)]
 
 
 # --------------------------------------------------------------------------- custom envs
