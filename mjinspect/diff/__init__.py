@@ -1,11 +1,14 @@
 """The one comparison engine: what changed between two reports, by meaning rather than by text.
 
 Two env ids (Ant-v4 vs Ant-v5), one id under two kwarg sets, or an env against an MJCF file are
-described, then compared (`compare`, `diff`): observation indices matched by what they read
-(field, entity, component), so an index that moved is reported old → new rather than as a
-removal and an addition (`mjinspect.diff.observation`); the action order and the actuators' gear
-and ctrlrange, and model parameters (body masses, joint ranges, damping, armature, stiffness,
-timestep, frame_skip …; bodies, joints and tendons matched by label: `mjinspect.diff.model`);
+described, then compared (`compare`, `diff`): observation indices matched by what they read,
+whatever their kind (an MjData element, a derivation, an env attribute, a constant, the previous
+step's value of an index), so an index that moved is reported old → new rather than as a
+removal and an addition, and identical observation code gives no observation change
+(`mjinspect.diff.observation`); what each action index drives, from the action layouts, and
+model parameters (body masses, joint ranges, damping, armature, stiffness, actuator gear and
+ctrlrange, timestep, frame_skip …; bodies, joints, actuators and tendons matched by label:
+`mjinspect.diff.model`);
 reward terms and their weights, and termination settings (`mjinspect.diff.reward`); constructor
 defaults (`mjinspect.diff.kwargs`). Identical targets give an empty diff.
 

@@ -80,7 +80,8 @@ def compare(
     """Compare two reports (``a`` is usually the older or default one).
 
     Observation rows are aligned by what they read (`mjinspect.diff.observation`); bodies,
-    joints and tendons are matched by label, actions by index; reward terms by info key
+    joints, actuators and tendons are matched by label, actions by index (what each drives,
+    from the action layouts); reward terms by info key
     (`mjinspect.diff.reward`).
 
     Args:
