@@ -54,8 +54,8 @@ FIELD_DOCS: dict[str, str] = {
     "not in the joints' qpos order (from these rows: a mocap or multi-actuator index names none)",
     "SumCheck.constant": "a constant part of the reward that info does not report",
     "Options.dt": "timestep × frame_skip: the env's step duration in s",
-    "Options.max_episode_steps": "the smallest episode limit any layer of the env imposes "
-    "(episode_limits); null when none does",
+    "Options.max_episode_steps": "the episode limit episodes run into: the smallest confirmed of "
+    "episode_limits (else the smallest no rollout episode outlasted); null when none",
     "Options.episode_limits": "every episode step limit read from a layer of the env (TimeLimit, "
     "the env's own counter, a wrapped dm_control Environment), confirmed by intervention",
     "EnvReport.observation": "null for a model file; present for an env",

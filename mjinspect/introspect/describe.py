@@ -15,7 +15,7 @@ import numpy as np
 
 from mjinspect.introspect.action import action_report
 from mjinspect.introspect.constructor import constructor_kwargs
-from mjinspect.introspect.limits import episode_limits, with_rollout
+from mjinspect.introspect.limits import effective_steps, episode_limits, with_rollout
 from mjinspect.introspect.model import model_report
 from mjinspect.introspect.physics import count_substeps
 from mjinspect.introspect.report import EnvReport
@@ -114,8 +114,9 @@ def describe_loaded(
 
         observation = observation_report(env, stats=stats, seed=seed)
     if stats is not None and limits:
+        held = with_rollout(limits, stats.episode_lengths)
         options = dataclasses.replace(
-            model.options, episode_limits=with_rollout(limits, stats.episode_lengths)
+            model.options, episode_limits=held, max_episode_steps=effective_steps(held)
         )
         model = dataclasses.replace(model, options=options)
     action = None

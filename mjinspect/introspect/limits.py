@@ -12,7 +12,9 @@ seconds and ``control_timestep()``). The layers are the objects reachable from t
 Each limit read is confirmed by intervention (`episode_limits`): set alone to a few steps, it
 must end the next episode there, truncated and not terminated, while every other layer keeps its
 own; then it is put back. `with_rollout` holds each limit against the episode lengths the
-describe rollout measured.
+describe rollout measured, and `effective_steps` is the one an episode runs into: a limit read
+but neither confirmed nor borne out (an attribute the env keeps and never counts against) is
+named, and does not decide.
 """
 
 from __future__ import annotations
@@ -30,7 +32,7 @@ import numpy as np
 
 from mjinspect.introspect.report import EpisodeLimit
 
-__all__ = ["episode_limits", "limit_steps", "read_limits", "with_rollout"]
+__all__ = ["effective_steps", "episode_limits", "limit_steps", "read_limits", "with_rollout"]
 
 STEP_ATTRIBUTES = ("_max_episode_steps", "max_episode_steps", "max_path_length", "_step_limit")
 """Attributes that count an episode's steps, where a layer keeps one (the conventions above)."""
@@ -187,8 +189,23 @@ def episode_limits(env: gym.Env, *, seed: int = 0) -> tuple[EpisodeLimit, ...]:
 def with_rollout(
     limits: Sequence[EpisodeLimit], episode_lengths: Sequence[int]
 ) -> tuple[EpisodeLimit, ...]:
-    """``limits`` with the number of rollout episodes that ended after exactly their steps."""
+    """``limits`` with the rollout episodes that ended after exactly their steps, and those
+    that lasted longer (a limit they contradict)."""
     return tuple(
-        dataclasses.replace(x, ended_there=sum(n == x.steps for n in episode_lengths))
+        dataclasses.replace(
+            x,
+            ended_there=sum(n == x.steps for n in episode_lengths),
+            longer=sum(n > x.steps for n in episode_lengths),
+        )
         for x in limits
     )
+
+
+def effective_steps(limits: Sequence[EpisodeLimit]) -> int | None:
+    """The limit an episode runs into: the smallest confirmed one; without any, the smallest
+    that no rollout episode outlasted; None when there is neither."""
+    confirmed = [x.steps for x in limits if x.confirmed]
+    if confirmed:
+        return min(confirmed)
+    standing = [x.steps for x in limits if not x.longer]
+    return min(standing) if standing else None

@@ -13,6 +13,7 @@ import mujoco
 import numpy as np
 
 from mjinspect.introspect.labels import Labels, trn_obj
+from mjinspect.introspect.limits import effective_steps
 from mjinspect.introspect.report import (
     Actuator,
     Body,
@@ -446,7 +447,7 @@ def model_report(
         model: the compiled model.
         frame_skip: the env's frame skip, when the model belongs to an env.
         max_episode_steps: the env's time limit, when it has one and ``episode_limits`` are not
-            given (they decide: the smallest of them).
+            given (they decide: `mjinspect.introspect.limits.effective_steps`).
         episode_limits: the limits the env's layers impose (`mjinspect.introspect.limits`).
     """
     labels = Labels(model)
@@ -481,7 +482,7 @@ def model_report(
             model,
             frame_skip=frame_skip,
             max_episode_steps=(
-                min(x.steps for x in episode_limits) if episode_limits else max_episode_steps
+                effective_steps(episode_limits) if episode_limits else max_episode_steps
             ),
             episode_limits=episode_limits,
         ),

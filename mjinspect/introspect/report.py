@@ -216,14 +216,15 @@ class EpisodeLimit:
 
     ``source`` is the attribute it was read from (module, class, attribute; a time limit with
     the control timestep it is divided by); ``confirmed`` when setting it alone to a few steps
-    ended the next episode there, truncated; ``ended_there`` counts the describe rollout's
-    episodes that lasted exactly ``steps`` (None: no rollout).
+    ended the next episode there, truncated; ``ended_there`` and ``longer`` count the describe
+    rollout's episodes that lasted exactly ``steps`` and more (None: no rollout).
     """
 
     source: str
     steps: int
     confirmed: bool
     ended_there: int | None = None
+    longer: int | None = None
 
 
 @dataclass(frozen=True)
@@ -242,7 +243,8 @@ class Options:
     # only for an env:
     frame_skip: int | None
     dt: float | None  # timestep × frame_skip
-    max_episode_steps: int | None  # the smallest of episode_limits (None: no layer has one)
+    # the limit episodes run into (mjinspect.introspect.limits.effective_steps of episode_limits)
+    max_episode_steps: int | None
     # absent from reports stored before it was read ("later": the schema does not require it)
     episode_limits: tuple[EpisodeLimit, ...] = field(default=(), metadata={"later": True})
 

@@ -188,6 +188,8 @@ def _options_table(o: Options) -> Table:
         how = "confirmed" if x.confirmed else "not confirmed"
         if x.ended_there is not None:
             how += f"; {count(x.ended_there, 'rollout episode')} ended there"
+        if x.longer:
+            how += f", {x.longer} lasted longer: it does not decide"
         opts.add_row(f"  limit {escape(x.source)}", f"{x.steps} ({how})")
     opts.add_row("integrator", o.integrator)
     opts.add_row("solver", f"{o.solver} ({o.iterations} it, tol {num(o.tolerance)})")

@@ -14,6 +14,7 @@ Each custom env is built to defeat one weak check:
 
 from __future__ import annotations
 
+import gymnasium as gym
 import mujoco
 import numpy as np
 import pytest
@@ -226,6 +227,23 @@ def test_an_attribute_the_env_does_not_truncate_at_is_not_confirmed():
     assert (limit.steps, limit.confirmed) == (7, False)
 
 
+def test_a_decoy_limit_the_rollout_outlasts_is_named_and_does_not_decide():
+    gym.register("WeakDecoyLimit-v0", entry_point=DecoyLimitEnv)  # no TimeLimit
+    try:
+        loaded = load("WeakDecoyLimit-v0")
+        try:
+            report = describe_loaded(loaded, steps=40, sections=("stats",))
+        finally:
+            loaded.close()
+    finally:
+        gym.registry.pop("WeakDecoyLimit-v0")
+    assert report.stats.episode_lengths == (9, 9, 9, 9)  # the env's own count, 9
+    (limit,) = report.model.options.episode_limits
+    assert (limit.steps, limit.confirmed, limit.ended_there, limit.longer) == (7, False, 0, 4)
+    assert report.model.options.max_episode_steps is None  # 7 is not the limit; none read is
+    assert "4 longer: it does not decide" in describe_markdown(report)
+
+
 def test_a_time_limit_and_the_envs_own_are_both_named_and_the_smaller_decides():
     env = TimeLimit(PathLimitEnv(), max_episode_steps=5)
     limits = episode_limits(env)
@@ -253,7 +271,8 @@ def test_dm_control_episodes_end_at_the_suites_own_time_limit():
     assert (limit.steps, limit.confirmed) == (expected, True)
     assert options.max_episode_steps == expected
     # the rollout measured it: its two 1000-step episodes ended there (none ended earlier)
-    assert report.stats.episode_lengths == (expected, expected) and limit.ended_there == 2
+    assert report.stats.episode_lengths == (expected, expected)
+    assert (limit.ended_there, limit.longer) == (2, 0)
     assert "1000 steps (confirmed" in describe_markdown(report)
 
 
