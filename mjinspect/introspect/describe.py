@@ -119,6 +119,11 @@ def describe_loaded(
             model.options, episode_limits=held, max_episode_steps=effective_steps(held)
         )
         model = dataclasses.replace(model, options=options)
+    if reward is not None and reward.termination is not None and limits:
+        # one limit on the page: the reward section's termination says the options' limit
+        steps = model.options.max_episode_steps
+        termination = dataclasses.replace(reward.termination, max_episode_steps=steps)
+        reward = dataclasses.replace(reward, termination=termination)
     action = None
     if Section.ACTION in sections:
         action = action_report(env, model, seed=seed, physics=loaded.physics)

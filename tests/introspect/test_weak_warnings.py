@@ -232,7 +232,7 @@ def test_a_decoy_limit_the_rollout_outlasts_is_named_and_does_not_decide():
     try:
         loaded = load("WeakDecoyLimit-v0")
         try:
-            report = describe_loaded(loaded, steps=40, sections=("stats",))
+            report = describe_loaded(loaded, steps=40, sections=("stats", "reward"))
         finally:
             loaded.close()
     finally:
@@ -241,6 +241,7 @@ def test_a_decoy_limit_the_rollout_outlasts_is_named_and_does_not_decide():
     (limit,) = report.model.options.episode_limits
     assert (limit.steps, limit.confirmed, limit.ended_there, limit.longer) == (7, False, 0, 4)
     assert report.model.options.max_episode_steps is None  # 7 is not the limit; none read is
+    assert report.reward.termination.max_episode_steps is None  # the same limit on the page
     assert "4 longer: it does not decide" in describe_markdown(report)
 
 
