@@ -288,10 +288,15 @@ def _actuators(model: mujoco.MjModel, labels: Labels) -> tuple[Actuator, ...]:
 
 
 def action_order_check(actuators: Sequence[Actuator]) -> tuple[bool, str | None]:
-    """Whether the action order differs from the qpos order of the joints the actuators drive.
+    """Whether the ctrl order differs from the qpos order of the joints the actuators drive.
+
+    This is the model's own fact, by control (``MjData.ctrl``): a model file's actions, but not
+    an env's, whose actions need not be its controls (Fetch's first three move a mocap body);
+    an env's action-order warning comes from its action layout
+    (`mjinspect.introspect.action.order`).
 
     Returns:
-        ``(differs, note)``; the note lists action index → joint (qpos address) when it differs.
+        ``(differs, note)``; the note lists ctrl index → joint (qpos address) when it differs.
     """
     driven = [
         (a.ctrl_adr, a.target, a.target_qpos_adr)
@@ -301,8 +306,8 @@ def action_order_check(actuators: Sequence[Actuator]) -> tuple[bool, str | None]
     adrs = [adr for _, _, adr in driven]
     if adrs == sorted(adrs):
         return False, None
-    order = ", ".join(f"action {i} → {name} (qpos {adr})" for i, name, adr in driven)
-    return True, f"action order differs from the joints' qpos order: {order}"
+    order = ", ".join(f"ctrl {i} → {name} (qpos {adr})" for i, name, adr in driven)
+    return True, f"ctrl order differs from the joints' qpos order: {order}"
 
 
 def _tendons(model: mujoco.MjModel, labels: Labels) -> tuple[Tendon, ...]:

@@ -69,7 +69,7 @@ def test_actuators_on_joint_tendon_site(sink):
     assert a[3].gear == (0, 0, 1, 0, 0, 0)
     # a position servo has a bias term: its force depends on the state
     assert a[4].biastype == "affine" and a[4].generalized_force_range is None
-    assert sink.action_order_differs  # action 0 drives elbow (qpos 12), action 1 slide_x (11)
+    assert sink.action_order_differs  # ctrl 0 drives elbow (qpos 12), ctrl 1 slide_x (11)
 
 
 def test_action_order_warning_only_when_out_of_qpos_order():
@@ -78,7 +78,7 @@ def test_action_order_warning_only_when_out_of_qpos_order():
       <actuator><motor joint="b"/><motor joint="a"/></actuator></mujoco>"""
     m = model_report(mujoco.MjModel.from_xml_string(xml))
     assert m.action_order_differs
-    assert "action 0 → b (qpos 1)" in m.action_order_note
+    assert "ctrl 0 → b (qpos 1)" in m.action_order_note  # by control: the model has no actions
     xml_ok = xml.replace(
         '<motor joint="b"/><motor joint="a"/>', '<motor joint="a"/><motor joint="b"/>'
     )
