@@ -13,10 +13,12 @@ import mujoco
 import numpy as np
 
 from mjinspect.introspect.labels import Labels, trn_obj
+from mjinspect.introspect.limits import effective_steps
 from mjinspect.introspect.report import (
     Actuator,
     Body,
     ContactRule,
+    EpisodeLimit,
     Equality,
     Geom,
     Joint,
@@ -286,10 +288,15 @@ def _actuators(model: mujoco.MjModel, labels: Labels) -> tuple[Actuator, ...]:
 
 
 def action_order_check(actuators: Sequence[Actuator]) -> tuple[bool, str | None]:
-    """Whether the action order differs from the qpos order of the joints the actuators drive.
+    """Whether the ctrl order differs from the qpos order of the joints the actuators drive.
+
+    This is the model's own fact, by control (``MjData.ctrl``): a model file's actions, but not
+    an env's, whose actions need not be its controls (Fetch's first three move a mocap body);
+    an env's action-order warning comes from its action layout
+    (`mjinspect.introspect.action.order`).
 
     Returns:
-        ``(differs, note)``; the note lists action index → joint (qpos address) when it differs.
+        ``(differs, note)``; the note lists ctrl index → joint (qpos address) when it differs.
     """
     driven = [
         (a.ctrl_adr, a.target, a.target_qpos_adr)
@@ -299,8 +306,8 @@ def action_order_check(actuators: Sequence[Actuator]) -> tuple[bool, str | None]
     adrs = [adr for _, _, adr in driven]
     if adrs == sorted(adrs):
         return False, None
-    order = ", ".join(f"action {i} → {name} (qpos {adr})" for i, name, adr in driven)
-    return True, f"action order differs from the joints' qpos order: {order}"
+    order = ", ".join(f"ctrl {i} → {name} (qpos {adr})" for i, name, adr in driven)
+    return True, f"ctrl order differs from the joints' qpos order: {order}"
 
 
 def _tendons(model: mujoco.MjModel, labels: Labels) -> tuple[Tendon, ...]:
@@ -406,7 +413,11 @@ def _contacts(model: mujoco.MjModel, labels: Labels) -> tuple[ContactRule, ...]:
 
 
 def _options(
-    model: mujoco.MjModel, *, frame_skip: int | None, max_episode_steps: int | None
+    model: mujoco.MjModel,
+    *,
+    frame_skip: int | None,
+    max_episode_steps: int | None,
+    episode_limits: tuple[EpisodeLimit, ...],
 ) -> Options:
     opt = model.opt
     return Options(
@@ -424,6 +435,7 @@ def _options(
         frame_skip=frame_skip,
         dt=None if frame_skip is None else float(opt.timestep) * frame_skip,
         max_episode_steps=max_episode_steps,
+        episode_limits=episode_limits,
     )
 
 
@@ -432,13 +444,16 @@ def model_report(
     *,
     frame_skip: int | None = None,
     max_episode_steps: int | None = None,
+    episode_limits: tuple[EpisodeLimit, ...] = (),
 ) -> ModelReport:
     """Describe a compiled model.
 
     Args:
         model: the compiled model.
         frame_skip: the env's frame skip, when the model belongs to an env.
-        max_episode_steps: the env's time limit, when it has one.
+        max_episode_steps: the env's time limit, when it has one and ``episode_limits`` are not
+            given (they decide: `mjinspect.introspect.limits.effective_steps`).
+        episode_limits: the limits the env's layers impose (`mjinspect.introspect.limits`).
     """
     labels = Labels(model)
     actuators = _actuators(model, labels)
@@ -468,7 +483,14 @@ def model_report(
         sensors=_sensors(model, labels),
         equalities=_equalities(model, labels),
         contacts=_contacts(model, labels),
-        options=_options(model, frame_skip=frame_skip, max_episode_steps=max_episode_steps),
+        options=_options(
+            model,
+            frame_skip=frame_skip,
+            max_episode_steps=(
+                effective_steps(episode_limits) if episode_limits else max_episode_steps
+            ),
+            episode_limits=episode_limits,
+        ),
     )
 
 

@@ -27,6 +27,7 @@ __all__ = [
     "DeadRule",
     "Derivation",
     "EnvReport",
+    "EpisodeLimit",
     "Equality",
     "Geom",
     "GoalForm",
@@ -211,6 +212,23 @@ class ContactRule:
 
 
 @dataclass(frozen=True)
+class EpisodeLimit:
+    """One episode step limit a layer of the env imposes (`mjinspect.introspect.limits`).
+
+    ``source`` is the attribute it was read from (module, class, attribute; a time limit with
+    the control timestep it is divided by); ``confirmed`` when setting it alone to a few steps
+    ended the next episode there, truncated; ``ended_there`` and ``longer`` count the describe
+    rollout's episodes that lasted exactly ``steps`` and more (None: no rollout).
+    """
+
+    source: str
+    steps: int
+    confirmed: bool
+    ended_there: int | None = None
+    longer: int | None = None
+
+
+@dataclass(frozen=True)
 class Options:
     timestep: float
     integrator: str
@@ -226,7 +244,10 @@ class Options:
     # only for an env:
     frame_skip: int | None
     dt: float | None  # timestep × frame_skip
+    # the limit episodes run into (mjinspect.introspect.limits.effective_steps of episode_limits)
     max_episode_steps: int | None
+    # absent from reports stored before it was read ("later": the schema does not require it)
+    episode_limits: tuple[EpisodeLimit, ...] = field(default=(), metadata={"later": True})
 
 
 @dataclass(frozen=True)
@@ -252,7 +273,8 @@ class ModelReport:
     bodies: tuple[Body, ...]
     joints: tuple[Joint, ...]
     actuators: tuple[Actuator, ...]
-    # True when actuator i drives a joint of lower qpos address than actuator i-1 (Ant's does)
+    # True when the actuator of ctrl i drives a joint of lower qpos address than that of ctrl
+    # i-1 (Ant's does): the action order of a model file; an env's is ActionReport.order_differs
     action_order_differs: bool
     action_order_note: str | None
     tendons: tuple[Tendon, ...]
@@ -535,7 +557,8 @@ class ActionVerification:
 class ActionReport:
     size: int
     rows: tuple[ActionRow, ...]
-    # the model's actuator order note; only when action i is actuator i's control
+    # the joints that indices driving one joint's actuator alone drive are out of qpos order
+    # (mjinspect.introspect.action.order: from these rows, never from the ctrl order)
     order_differs: bool
     order_note: str | None
     # every index i is written to ctrl[i] unchanged, verified (Gymnasium's MujocoEnv)

@@ -28,6 +28,7 @@ from mjinspect.introspect.report import (
 )
 from mjinspect.render.fmt import (
     controls,
+    count,
     gear,
     liveness,
     liveness_summary,
@@ -185,6 +186,13 @@ def _options_table(o: Options) -> Table:
         opts.add_row("dt = timestep × frame_skip", f"{num(o.dt)} s")
     if o.max_episode_steps is not None:
         opts.add_row("max episode steps", str(o.max_episode_steps))
+    for x in o.episode_limits:
+        how = "confirmed" if x.confirmed else "not confirmed"
+        if x.ended_there is not None:
+            how += f"; {count(x.ended_there, 'rollout episode')} ended there"
+        if x.longer:
+            how += f", {x.longer} lasted longer: it does not decide"
+        opts.add_row(f"  limit {escape(x.source)}", f"{x.steps} ({how})")
     opts.add_row("integrator", o.integrator)
     opts.add_row("solver", f"{o.solver} ({o.iterations} it, tol {num(o.tolerance)})")
     opts.add_row("cone / jacobian", f"{o.cone} / {o.jacobian}")
@@ -231,16 +239,14 @@ def _joints_table(joints: Sequence[Joint]) -> Table:
     return t
 
 
-def _actuator_renderables(m: ModelReport) -> list[RenderableType]:
-    """The actuators in action order, after a warning when that is not the joints' order."""
+def _actuator_renderables(m: ModelReport, note: str | None) -> list[RenderableType]:
+    """The actuators in ctrl order, after the action-order warning ``note`` if any."""
     out: list[RenderableType] = []
-    if m.action_order_differs and m.action_order_note:
-        out.append(
-            Panel(escape(m.action_order_note), title="⚠ action order", border_style="yellow")
-        )
+    if note:
+        out.append(Panel(escape(note), title="⚠ action order", border_style="yellow"))
     t = _table(
-        "Actuators (action order)",
-        "action",
+        "Actuators (ctrl order)",
+        "ctrl",
         "actuator",
         "target",
         "qpos adr",
@@ -316,7 +322,13 @@ def _model_renderables(r: EnvReport) -> list[RenderableType]:
     if m.joints:
         out.append(_joints_table(m.joints))
     if m.actuators:
-        out += _actuator_renderables(m)
+        # an env's warning comes from its action layout; a model file's actions are its ctrl
+        note = None
+        if r.action is not None and r.action.order_differs:
+            note = r.action.order_note
+        elif r.target.kind != "env" and m.action_order_differs:
+            note = m.action_order_note
+        out += _actuator_renderables(m, note)
     if m.tendons:
         out.append(_tendons_table(m.tendons))
     if m.sensors:

@@ -134,7 +134,7 @@ def test_hostile_names_render_as_text_in_their_cells(hostile, renderer):
     assert [r[1] for r in table(tables, "id", "joint")[1:]] == names(
         mujoco.mjtObj.mjOBJ_JOINT, model.njnt
     )
-    assert [r[1] for r in table(tables, "action", "actuator")[1:]] == names(
+    assert [r[1] for r in table(tables, "ctrl", "actuator")[1:]] == names(
         mujoco.mjtObj.mjOBJ_ACTUATOR, model.nu
     )
     assert [r[1] for r in table(tables, "id", "tendon")[1:]] == ["`tick`|t"]
@@ -233,7 +233,7 @@ SECTION_HEADINGS = (
 def test_the_markdown_has_a_part_for_each_section_in_the_report(sections, shown):
     text = describe_markdown(describe("InvertedPendulum-v5", steps=40, sections=sections))
     assert text.startswith("# InvertedPendulum-v5\n")
-    for heading in ("## Options", "## Body tree", "## Joints", "## Actuators (in action order)"):
+    for heading in ("## Options", "## Body tree", "## Joints", "## Actuators (in ctrl order)"):
         assert f"\n{heading}" in text
     assert [h for h in SECTION_HEADINGS if f"\n{h}" in text] == list(shown)
 
