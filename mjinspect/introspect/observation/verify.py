@@ -24,8 +24,8 @@ from mjinspect.introspect.observation.fit import unattributed
 from mjinspect.introspect.observation.liveness import decide
 from mjinspect.introspect.observation.probe import derive, observed, refit_derived
 from mjinspect.introspect.observation.sources import resolve
-from mjinspect.introspect.observation.units import finalize, step_durations
 from mjinspect.introspect.observation.steppath import step_notes, step_path, with_step_path
+from mjinspect.introspect.observation.units import finalize, step_durations
 from mjinspect.introspect.report import (
     ObservationReport,
     ObsKeyReport,
