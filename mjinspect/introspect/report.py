@@ -4,6 +4,8 @@ Only the introspection modules (``model``, ``observation``, ``action``, ``reward
 touch ``mujoco.MjModel``/``MjData``; they return these dataclasses. Renderers (terminal, Markdown,
 JSON, site) take them and never import mujoco. ``to_jsonable`` turns any of them into plain JSON
 data and ``from_jsonable`` reads it back (`mjinspect.introspect.codec`, re-exported here).
+Together the dataclasses are one schema, describe's JSON: ``mjinspect schema describe`` is
+generated from them, so they stay in one module.
 """
 
 from __future__ import annotations

@@ -29,11 +29,13 @@ def test_the_package_has_the_modules_it_documents():
         "derived.py",
         "fields.py",
         "fit.py",
+        "liveness.py",
         "probe.py",
         "rivals.py",
         "screen.py",
         "sources.py",
         "steppath.py",
+        "units.py",
         "verify.py",
     ]
 

@@ -97,7 +97,7 @@ def test_a_norm_equal_to_a_component_on_the_manifold_is_told_apart(tmp_path):
     assert d.kind == DerivationKind.DISTANCE
     assert {d.label, d.ref_label} == {"left_tip", "right_tip"}
     assert (d.obj_type, d.ref_type) == ("site", "site")
-    assert row.scale == 10.0 and row.clip == (0.0, 1.0) and row.unit == "unitless"
+    assert row.scale == 10.0 and row.clip == (0.0, 1.0) and row.unit == "unitless (÷ 0.1 m)"
     # the rival that coincided on physical states is named, and what refuted it
     assert row.note is not None
     assert "not x of site left_tip in the frame of site right_tip × -10" in row.note
@@ -277,7 +277,7 @@ def test_meta_world_gripper_opening_is_a_clipped_distance(reach):
     assert d.kind == DerivationKind.DISTANCE and row.derivation_minus is None
     assert {d.label, d.ref_label} == {"rightclaw", "leftclaw"}
     assert (d.obj_type, d.ref_type) == ("body", "body")
-    assert row.scale == 10.0 and row.clip == (0.0, 1.0) and row.unit == "unitless"
+    assert row.scale == 10.0 and row.clip == (0.0, 1.0) and row.unit == "unitless (÷ 0.1 m)"
 
 
 def test_meta_world_goal_names_the_attribute_its_code_reads(reach):

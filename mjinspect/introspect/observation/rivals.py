@@ -288,6 +288,9 @@ def _judge(
         a, b = hits[n][0], hits[n][1]
         key = (_identity(model, cands[a]), _identity(model, cands[b]) if b is not None else None)
         survivors.setdefault(key, int(n))
+    alike = _alike(model, cands, hits, survivors)
+    if alike:  # one quantity of the same bodies, equal on every state: one function, named once
+        survivors = dict(list(survivors.items())[:1])
     if len(survivors) != 1:
         names = [formula(cands[a], cands[b] if b is not None else None, s) for a, b, s, _ in hits]
         if survivors:
@@ -327,7 +330,30 @@ def _judge(
             shown.add(key)  # a rival that is the same function as one named is not named again
             refuted.append(m)
     note = _note(cands, hits, n, refuted, y, v, physical, moves, clip, physical_clip)
+    if alike:
+        same = (
+            f"the same value as {' and as '.join(alike[:3])} on every state tried, each operand "
+            "moved and rotated alone (one quantity of the same bodies)"
+        )
+        note = f"{note}; {same}" if note else same
     return Separated(quantity, minus, scale, clip, _unit(quantity, scale, clip), note)
+
+
+def _alike(
+    model: mujoco.MjModel, cands: Sequence[Derivation], hits: Sequence[Hit], survivors: dict
+) -> list[str]:
+    """The formulas of the survivors after the first when every survivor is one quantity of the
+    same bodies (``_rigid``): a site at a body's origin, or a body that cannot rotate, gives
+    the same velocity as the body on every state; nothing in ``MjData`` tells them apart, so they
+    are one function. Empty when the survivors differ in kind or bodies (then none is named)."""
+    picked = list(survivors.values())
+    if len(picked) < 2 or len({_rigid(model, cands, hits[n]) for n in picked}) != 1:
+        return []
+    return [formula(cands[hits[n][0]], _minus(cands, hits[n]), hits[n][2]) for n in picked[1:]]
+
+
+def _minus(cands: Sequence[Derivation], hit: Hit) -> Derivation | None:
+    return cands[hit[1]] if hit[1] is not None else None
 
 
 def _bounds(
