@@ -20,6 +20,7 @@ from mjinspect.audit.check.action import check_action
 from mjinspect.audit.check.common import Checked
 from mjinspect.audit.check.interface import check_arguments, check_info
 from mjinspect.audit.check.observation import check_observation
+from mjinspect.audit.history import read_history
 from mjinspect.audit.result import Finding, TableSummary
 from mjinspect.introspect.report import EnvReport
 
@@ -79,7 +80,9 @@ def check_claims(
         raw: the docstring's text, to look names up in.
         defaults: the constructor's arguments and their defaults (as ``gym.make`` passes
             them); None when unknown (their claims are then not judged).
-        version: the audited id's version (``v4``), for rows marked "(`v4` only)".
+        version: the audited id's version (``v4``), for rows marked "(`v4` only)" and for the
+            Version History's notes of later versions (`mjinspect.audit.history`): a claim a
+            later version's note explains is not judged against this one.
     """
     a = Checked()
     by_kind: dict[str, list[ds.Table]] = defaultdict(list)
@@ -95,10 +98,11 @@ def check_claims(
             a.tables.append(
                 TableSummary(table.line, table.section, "other", table.header, len(table.rows), 0)
             )
-    check_observation(a, report, doc, by_kind["observation"])
+    later = read_history(doc).after(version)  # what the docstring says came after `version`
+    check_observation(a, report, doc, by_kind["observation"], later)
     check_action(a, report, doc, by_kind["action"])
-    check_info(a, report, doc, raw)
-    check_arguments(a, by_kind["arguments"], defaults, version, report.target.kwargs)
+    check_info(a, report, doc, raw, later)
+    check_arguments(a, by_kind["arguments"], defaults, version, report.target.kwargs, later)
     a.findings = _merge(a.findings)
     a.tables.sort(key=lambda t: t.line)
     return a

@@ -4,16 +4,23 @@ constructor's arguments and their defaults."""
 from __future__ import annotations
 
 import re
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 from mjinspect.audit import docstring as ds
+from mjinspect.audit import history as hist
 from mjinspect.audit.check.common import HISTORY, Checked, Where, column, in_section, same_value
 from mjinspect.audit.result import FindingKind, NotJudged, TableSummary
 from mjinspect.introspect.report import EnvReport
 
 
-def check_info(a: Checked, report: EnvReport, doc: ds.Doc, raw: str) -> None:
+def check_info(
+    a: Checked,
+    report: EnvReport,
+    doc: ds.Doc,
+    raw: str,
+    later: Sequence[hist.VersionNote] = (),
+) -> None:
     prose = [ln for ln in doc.prose if not in_section(HISTORY, ln)]
     claims = ds.info_claims(prose)
     keys = report.reward.info_keys if report.reward is not None else ()
@@ -22,6 +29,10 @@ def check_info(a: Checked, report: EnvReport, doc: ds.Doc, raw: str) -> None:
             a.not_judged.append(NotJudged(c.line, c.key, "the report has no info keys"))
         return
     for c in claims:
+        note = hist.naming(list(later), c.key, ("added", "renamed", "replaced", "restored"))
+        if c.key not in keys and note is not None:
+            a.not_judged.append(NotJudged(c.line, c.key, hist.cite(note)))
+            continue
         a.checked += 1
         if c.key not in keys:
             a.find(
@@ -51,6 +62,7 @@ def check_arguments(
     defaults: Mapping[str, Any] | None,
     version: str | None,
     given: Mapping[str, Any],
+    later: Sequence[hist.VersionNote] = (),
 ) -> None:
     for table in tables:
         name_col = 0
@@ -71,6 +83,10 @@ def check_arguments(
                 continue
             if defaults is None:
                 a.not_judged.append(NotJudged(row.line, name, "the constructor is not known"))
+                continue
+            note = hist.naming(list(later), name, ("added", "restored"))
+            if name not in defaults and note is not None:
+                a.not_judged.append(NotJudged(row.line, name, hist.cite(note)))
                 continue
             a.checked += 1
             if name not in defaults:

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from mjinspect.audit import docstring as ds
+from mjinspect.audit import history as hist
 from mjinspect.audit.check.common import (
     FUNCTIONS,
     JOINT_TYPES,
@@ -216,10 +217,22 @@ def _row_joint_type(r: _Row, joint_types: Mapping[str, str]) -> None:
                 )
 
 
-def check_observation(a: Checked, report: EnvReport, doc: ds.Doc, tables: list[ds.Table]) -> None:
+def check_observation(
+    a: Checked,
+    report: EnvReport,
+    doc: ds.Doc,
+    tables: list[ds.Table],
+    later: Sequence[hist.VersionNote] = (),
+) -> None:
+    """The tables' rows, the indices no row describes and the prose's sizes and parts.
+
+    ``later``: the Version History's notes of versions after the audited one; when one of them
+    changes what the observation holds, the docstring's sizes (Box, parts, rows past the end,
+    indices without a row) are not this version's and are not judged (the note is cited)."""
     obs = report.observation
     if obs is None:
         return
+    changed = next((n for n in later if n.observation), None)
     names = model_names(report)
     joint_types = {j.label: j.type for j in report.model.joints if j.named}
     joint_bodies = {j.label: j.body_label for j in report.model.joints if j.named}
@@ -259,6 +272,9 @@ def check_observation(a: Checked, report: EnvReport, doc: ds.Doc, tables: list[d
             if indices == "excluded":
                 continue  # says what the observation leaves out: nothing to hold against a row
             for i in indices:
+                if i >= size_of.get(key, 0) and changed is not None:
+                    a.not_judged.append(NotJudged(row.line, row.text, hist.cite(changed)))
+                    continue
                 if i >= size_of.get(key, 0):
                     a.checked += 1
                     a.find(
@@ -294,6 +310,10 @@ def check_observation(a: Checked, report: EnvReport, doc: ds.Doc, tables: list[d
     for key, key_tables in described.items():
         size = size_of.get(key, 0)
         first = key_tables[0]
+        if changed is not None and set(range(size)) - covered[key]:
+            docs = f"the table describes {len(covered[key])} of {size} indices"
+            a.not_judged.append(NotJudged(first.line, docs, hist.cite(changed)))
+            continue
         a.checked += 1
         for lo, hi in spans(set(range(size)) - covered[key]):
             fields = list(dict.fromkeys(str(rows_of[key][i].field) for i in range(lo, hi + 1)))
@@ -307,9 +327,13 @@ def check_observation(a: Checked, report: EnvReport, doc: ds.Doc, tables: list[d
                 space="observation",
             )
     prose = [ln for ln in doc.prose if in_section(OBSERVATION, ln)]
-    if not keys:
+    if not keys and changed is not None:
+        for claim in ds.box_claims(prose):
+            a.not_judged.append(NotJudged(claim.line, claim.words, hist.cite(changed)))
+        _parts(a, prose, report, covered[None], changed)
+    elif not keys:
         box_sizes(a, prose, obs.size, "observation")
-        _parts(a, prose, report, covered[None])
+        _parts(a, prose, report, covered[None], None)
     else:
         for claim in ds.box_claims(prose):
             a.not_judged.append(
@@ -321,8 +345,16 @@ def _of(key: str | None) -> str:
     return "" if key is None else f"'s key {key}"
 
 
-def _parts(a: Checked, prose: list[ds.Line], report: EnvReport, covered: set[int]) -> None:
-    """The bulleted parts: element counts, component order, clipping not in the tables."""
+def _parts(
+    a: Checked,
+    prose: list[ds.Line],
+    report: EnvReport,
+    covered: set[int],
+    changed: hist.VersionNote | None,
+) -> None:
+    """The bulleted parts: element counts, component order, clipping not in the tables (the
+    counts and the untabled indices not judged when a later version ``changed`` the
+    observation)."""
     obs = report.observation
     assert obs is not None
     claims = ds.part_claims(prose)
@@ -345,8 +377,11 @@ def _parts(a: Checked, prose: list[ds.Line], report: EnvReport, covered: set[int
             if r.field == fld and (r.transform == fn if fn else r.transform not in FUNCTIONS)
         ]
         said = sum(p.size for p in parts)
-        a.checked += 1
-        if said != len(rows):
+        if changed is not None:
+            a.not_judged.append(NotJudged(first.line, first.words, hist.cite(changed)))
+        else:
+            a.checked += 1
+        if changed is None and said != len(rows):
             if obs.unattributed:
                 a.not_judged.append(
                     NotJudged(first.line, first.words, f"{obs.unattributed} indices unattributed")
@@ -363,7 +398,11 @@ def _parts(a: Checked, prose: list[ds.Line], report: EnvReport, covered: set[int
         untabled = [
             r for r in rows if r.index not in covered and r.transform == Transform.CLIP and r.clip
         ]
-        if untabled and "clip" not in text.lower():
+        if untabled and changed is not None:
+            a.not_judged.append(
+                NotJudged(first.line, first.words + " (no clipping said)", hist.cite(changed))
+            )
+        elif untabled and "clip" not in text.lower():
             a.checked += 1
             for bounds in dict.fromkeys(tuple(r.clip) for r in untabled if r.clip):
                 idx = [r.index for r in untabled if r.clip and tuple(r.clip) == bounds]
