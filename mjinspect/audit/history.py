@@ -123,8 +123,8 @@ def cite(note: VersionNote) -> str:
 
 
 def naming(notes: list[VersionNote], name: str, kinds: tuple[str, ...]) -> VersionNote | None:
-    """The first note of one of ``kinds`` that names ``name`` (backquoted or as an info key)."""
-    for n in notes:
-        if n.kind in kinds and (name in n.names or name in n.info_keys):
-            return n
-    return None
+    """The note of one of ``kinds`` that names ``name`` (backquoted or as an info key), the one
+    naming it nearest its verb when several do ("Restored the `xml_file` argument" before
+    "Added support for … models using the `xml_file` argument")."""
+    found = [n for n in notes if n.kind in kinds and (name in n.names or name in n.info_keys)]
+    return min(found, key=lambda n: n.text.find(name), default=None)

@@ -101,13 +101,12 @@ def test_v4_is_audited_against_the_newest_documented_version():
     assert docs.owner == "gymnasium.envs.mujoco.ant_v5.AntEnv"
     assert "Ant-v5" in docs.note and "ant_v4.AntEnv has no docstring" in docs.note
     result = audit_of(committed("Ant-v4"))
-    size = [f for f in result.findings if f.kind is FindingKind.OBSERVATION_SIZE]
-    assert [(f.docs, f.truth) for f in size] == [
-        ("Box(-Inf, Inf, (105,), float64)", "the observation has 27 entries")
-    ]
-    # v5's arguments are not Ant-v4's; "(`v4` only)" rows are
+    # v5's sizes are not Ant-v4's: its Version History says v5 changed the observation
+    # (tests/audit/test_audit_versions.py); "(`v4` only)" rows are judged for v4
+    assert not [f for f in result.findings if f.kind is FindingKind.OBSERVATION_SIZE]
     unknown = {f.docs for f in result.findings if f.kind is FindingKind.ARGUMENT_UNKNOWN}
-    assert "`main_body`" in unknown and not any("use_contact_forces" in u for u in unknown)
+    assert not unknown
+    assert any(j.docs == "main_body" for j in result.not_judged)
 
 
 # --------------------------------------------------------------------------- the facts

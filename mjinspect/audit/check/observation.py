@@ -307,6 +307,32 @@ def check_observation(
                 key,
             )
         )
+    _missing_rows(a, described, size_of, covered, rows_of, changed)
+    prose = [ln for ln in doc.prose if in_section(OBSERVATION, ln)]
+    if not keys and changed is not None:
+        for claim in ds.box_claims(prose):
+            a.not_judged.append(NotJudged(claim.line, claim.words, hist.cite(changed)))
+        _parts(a, prose, report, covered[None], changed)
+    elif not keys:
+        box_sizes(a, prose, obs.size, "observation")
+        _parts(a, prose, report, covered[None], None)
+    else:
+        for claim in ds.box_claims(prose):
+            a.not_judged.append(
+                NotJudged(claim.line, claim.words, "a Box size in a Dict observation's prose")
+            )
+
+
+def _missing_rows(
+    a: Checked,
+    described: Mapping[str | None, list[ds.Table]],
+    size_of: Mapping[str | None, int],
+    covered: Mapping[str | None, set[int]],
+    rows_of: Mapping[str | None, Mapping[int, ObsRow]],
+    changed: hist.VersionNote | None,
+) -> None:
+    """The indices no row of a key's tables describes (not judged when a later version
+    ``changed`` the observation: the tables describe that version's)."""
     for key, key_tables in described.items():
         size = size_of.get(key, 0)
         first = key_tables[0]
@@ -325,19 +351,6 @@ def check_observation(
                 indices=tuple(range(lo, hi + 1)),
                 key=key,
                 space="observation",
-            )
-    prose = [ln for ln in doc.prose if in_section(OBSERVATION, ln)]
-    if not keys and changed is not None:
-        for claim in ds.box_claims(prose):
-            a.not_judged.append(NotJudged(claim.line, claim.words, hist.cite(changed)))
-        _parts(a, prose, report, covered[None], changed)
-    elif not keys:
-        box_sizes(a, prose, obs.size, "observation")
-        _parts(a, prose, report, covered[None], None)
-    else:
-        for claim in ds.box_claims(prose):
-            a.not_judged.append(
-                NotJudged(claim.line, claim.words, "a Box size in a Dict observation's prose")
             )
 
 
