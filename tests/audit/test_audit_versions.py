@@ -192,6 +192,9 @@ def test_ant_v4_sizes_and_v5_arguments_are_not_judged():
     for name in ("main_body", "forward_reward_weight", "include_cfrc_ext_in_observation"):
         (why,) = _why(result, name)
         assert f"Added the `{name}` argument" in why, name
+    # a size the later version did not change is still judged, and holds for v4
+    assert not _why(result, "- *qpos (13 elements by default):*")
+    assert not _why(result, "- *qvel (14 elements):*")
     # kept: the v5 table's names and units hold for v4's first 27 indices as well
     assert {FindingKind.NAME, FindingKind.UNIT, FindingKind.ACTION_UNIT} <= kinds
 

@@ -309,13 +309,18 @@ def check_observation(
         )
     _missing_rows(a, described, size_of, covered, rows_of, changed)
     prose = [ln for ln in doc.prose if in_section(OBSERVATION, ln)]
-    if not keys and changed is not None:
-        for claim in ds.box_claims(prose):
+    if not keys:
+        # a size a later version changed is not this version's: not judged when it differs
+        other = [
+            c
+            for c in ds.box_claims(prose)
+            if changed is not None and not c.conditional and c.size != obs.size
+        ]
+        for claim in other:
             a.not_judged.append(NotJudged(claim.line, claim.words, hist.cite(changed)))
+        lines = {c.line for c in other}
+        box_sizes(a, [ln for ln in prose if ln.number not in lines], obs.size, "observation")
         _parts(a, prose, report, covered[None], changed)
-    elif not keys:
-        box_sizes(a, prose, obs.size, "observation")
-        _parts(a, prose, report, covered[None], None)
     else:
         for claim in ds.box_claims(prose):
             a.not_judged.append(
@@ -390,7 +395,7 @@ def _parts(
             if r.field == fld and (r.transform == fn if fn else r.transform not in FUNCTIONS)
         ]
         said = sum(p.size for p in parts)
-        if changed is not None:
+        if changed is not None and said != len(rows):
             a.not_judged.append(NotJudged(first.line, first.words, hist.cite(changed)))
         else:
             a.checked += 1
