@@ -16,7 +16,10 @@ from dataclasses import dataclass
 from mjinspect.audit import docstring as ds
 
 HISTORY = "Version History"
-_VERSION = re.compile(r"^\s*[-*]\s+`?v(?P<n>\d+)`?\s*:\s*(?P<rest>.*)$")
+# "* v5:", "- v4: …", "- v2 & v1: …" (the newest of them)
+_VERSION = re.compile(
+    r"^\s*[-*]\s+`?v(?P<n>\d+)`?(?:\s*(?:&|,|and)\s*`?v\d+`?)*\s*:\s*(?P<rest>.*)$"
+)
 _NOTE = re.compile(r"^\s*[-*]\s+(?P<text>.+)$")
 _KINDS = (
     "added",
@@ -30,6 +33,7 @@ _KINDS = (
     "updated",
     "moved",
 )
+_PRESENT = {"add": "added", "remove": "removed", "restore": "restored", "fix": "fixed"}
 _INFO = re.compile(r"""info\[\s*["'](\w+)["']\s*\]""")
 _TICKED = re.compile(r"`([A-Za-z_]\w*)(?:=[^`]*)?`")
 # a note that changes what the observation holds: it adds or leaves out elements ("from the
@@ -77,9 +81,23 @@ def version_number(version: str | None) -> int | None:
     return int(m.group(1)) if m else None
 
 
+# the same kinds written after their object or in other words, as Gymnasium-Robotics' histories
+# do: "info['success'] key added", "inherits all features from it such as the `xml_file`
+# argument", "Ant bug fix: …"
+_LATE_KINDS = (
+    ("added", re.compile(r"\b(?:added|introduced|inherits)\b", re.I)),
+    ("removed", re.compile(r"\bremoved\b", re.I)),
+    ("fixed", re.compile(r"\bbug\s+fix(?:ed)?\b", re.I)),
+)
+_SENTENCE = re.compile(r"(?<!e\.g)(?<!i\.e)(?<=[a-z0-9)\]`])\.\s+(?=[A-Za-z])")
+
+
 def _kind(text: str) -> str:
     first = re.sub(r"^[^A-Za-z]+", "", text).split(" ", 1)[0].lower().rstrip(":,")
-    return first if first in _KINDS else "other"
+    first = _PRESENT.get(first, first)
+    if first in _KINDS:
+        return first
+    return next((kind for kind, said in _LATE_KINDS if said.search(text)), "other")
 
 
 def _note(version: int, line: int, text: str) -> VersionNote:
@@ -103,8 +121,10 @@ def read_history(doc: ds.Doc) -> History:
             continue
         if m := _VERSION.match(ln.text):
             version = int(m.group("n"))
-            if m.group("rest").strip():
-                notes.append(_note(version, ln.number, m.group("rest").strip()))
+            # a version's notes on its own line: one note per sentence
+            for sentence in _SENTENCE.split(m.group("rest").strip()):
+                if sentence.strip():
+                    notes.append(_note(version, ln.number, sentence.strip()))
             continue
         if version is None:
             continue

@@ -234,3 +234,28 @@ def test_live_hopper_v4():
     result = audit("Hopper-v4")
     assert not [f for f in result.findings if f.kind is FindingKind.ARGUMENT_UNKNOWN]
     assert _why(result, "xml_file")
+
+
+ROBOTICS = """
+    ## Version History
+    - v5: Is now based on `Gymnasium/MuJoCoAnt-v5/`, and inherits all features from it such as the `xml_file` argument.
+    - v4: Refactor compute_terminated (i.e. a pure function). Maze bug fix: Ant can no longer reset in MazeEnv. info['success'] key added.
+    - v2 & v1: legacy versions.
+    * v0: Add `rainy_probability` to the map.
+"""
+
+
+def test_gymnasium_robotics_history_wording():
+    """Versions with their notes on one line (one note per sentence), a kind said after its
+    object, a bullet naming two versions, a present-tense verb."""
+    notes = read_history(ds.read_doc(textwrap.dedent(ROBOTICS))).notes
+    assert [(n.version, n.kind) for n in notes] == [
+        (5, "added"),
+        (4, "other"),
+        (4, "fixed"),
+        (4, "added"),
+        (2, "other"),
+        (0, "added"),
+    ]
+    assert notes[0].names == ("xml_file",) and notes[3].info_keys == ("success",)
+    assert notes[1].text == "Refactor compute_terminated (i.e. a pure function)"
