@@ -16,6 +16,7 @@ from collections import Counter
 from dataclasses import dataclass
 from typing import Any
 
+from mjinspect.audit.arguments import Probe, make_probe
 from mjinspect.audit.check import check_claims
 from mjinspect.audit.docstring import read_doc
 from mjinspect.audit.result import (
@@ -55,6 +56,7 @@ class Documentation:
     note: str | None  # why it is another class's docstring, or why there is none
     defaults: dict[str, Any] | None  # constructor argument → the default gym.make passes
     version: str | None  # the audited id's version, "v4"
+    probe: Probe | None = None  # tries an argument no signature names (audit.arguments)
 
 
 def _class(entry_point: str) -> type:
@@ -145,7 +147,10 @@ def documentation(entry_point: str, env_id: str | None = None) -> Documentation:
             )
     if doc is None:
         note = f"{_qualified(cls)} has no docstring (nor has another version of it)"
-    return Documentation(doc, owner if doc else None, note, _defaults(cls, spec_kwargs), version)
+    probe = make_probe(env_id) if env_id and spec is not None else None
+    return Documentation(
+        doc, owner if doc else None, note, _defaults(cls, spec_kwargs), version, probe
+    )
 
 
 def docstring_digest(doc: str) -> str:
@@ -158,7 +163,9 @@ def audit_report(report: EnvReport, docs: Documentation) -> AuditReport:
     if docs.doc is None:
         return AuditReport(target, kwargs, AuditStatus.NO_DOCSTRING, None, docs.note, None)
     parsed = read_doc(docs.doc)
-    found = check_claims(report, parsed, docs.doc, defaults=docs.defaults, version=docs.version)
+    found = check_claims(
+        report, parsed, docs.doc, defaults=docs.defaults, version=docs.version, probe=docs.probe
+    )
     status = AuditStatus.AUDITED
     note = docs.note
     if not found.checked:

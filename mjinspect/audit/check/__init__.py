@@ -16,6 +16,7 @@ from collections.abc import Mapping
 from typing import Any
 
 from mjinspect.audit import docstring as ds
+from mjinspect.audit.arguments import Probe
 from mjinspect.audit.check.action import check_action
 from mjinspect.audit.check.common import Checked
 from mjinspect.audit.check.interface import check_arguments, check_info
@@ -70,6 +71,7 @@ def check_claims(
     *,
     defaults: Mapping[str, Any] | None,
     version: str | None,
+    probe: Probe | None = None,
 ) -> Checked:
     """Every claim of ``doc`` (read from the docstring ``raw``) against ``report``.
 
@@ -79,6 +81,8 @@ def check_claims(
         raw: the docstring's text, to look names up in.
         defaults: the constructor's arguments and their defaults (as ``gym.make`` passes
             them); None when unknown (their claims are then not judged).
+        probe: tries an argument no signature names on the live id
+            (`mjinspect.audit.arguments`); None: such an argument is filed as unknown.
         version: the audited id's version (``v4``), for rows marked "(`v4` only)".
     """
     a = Checked()
@@ -98,7 +102,7 @@ def check_claims(
     check_observation(a, report, doc, by_kind["observation"])
     check_action(a, report, doc, by_kind["action"])
     check_info(a, report, doc, raw)
-    check_arguments(a, by_kind["arguments"], defaults, version, report.target.kwargs)
+    check_arguments(a, by_kind["arguments"], defaults, version, report.target.kwargs, probe)
     a.findings = _merge(a.findings)
     a.tables.sort(key=lambda t: t.line)
     return a

@@ -8,6 +8,7 @@ from collections.abc import Mapping
 from typing import Any
 
 from mjinspect.audit import docstring as ds
+from mjinspect.audit.arguments import Probe
 from mjinspect.audit.check.common import HISTORY, Checked, Where, column, in_section, same_value
 from mjinspect.audit.result import FindingKind, NotJudged, TableSummary
 from mjinspect.introspect.report import EnvReport
@@ -51,6 +52,7 @@ def check_arguments(
     defaults: Mapping[str, Any] | None,
     version: str | None,
     given: Mapping[str, Any],
+    probe: Probe | None = None,
 ) -> None:
     for table in tables:
         name_col = 0
@@ -72,16 +74,10 @@ def check_arguments(
             if defaults is None:
                 a.not_judged.append(NotJudged(row.line, name, "the constructor is not known"))
                 continue
-            a.checked += 1
             if name not in defaults:
-                a.find(
-                    FindingKind.ARGUMENT_UNKNOWN,
-                    where,
-                    row.cells[name_col],
-                    f"the constructor takes no argument {name!r}",
-                    space="arguments",
-                )
+                _not_in_signature(a, where, row, name, default_col, probe, given)
                 continue
+            a.checked += 1
             ok, value = ds.parse_default(row.cells[default_col])
             if not ok:
                 a.unreadable(where, row.cells[default_col], f"the default of {name} is no literal")
@@ -113,3 +109,61 @@ def check_arguments(
                     f"the constructor also takes {', '.join(silent)}",
                     space="arguments",
                 )
+
+
+def _not_in_signature(
+    a: Checked,
+    where: Where,
+    row: ds.TableRow,
+    name: str,
+    default_col: int,
+    probe: Probe | None,
+    given: Mapping[str, Any],
+) -> None:
+    """A documented argument no task ``__init__`` names: taken by ``gymnasium.make`` or the
+    constructor's ``**kwargs``, or refused (a real ``TypeError``), as `probe` finds by trying."""
+    if probe is None:
+        a.checked += 1
+        a.find(
+            FindingKind.ARGUMENT_UNKNOWN,
+            where,
+            row.cells[0],
+            f"the constructor takes no argument {name!r}",
+            space="arguments",
+        )
+        return
+    ok, value = ds.parse_default(row.cells[default_col])
+    if not ok:
+        why = f"not in the constructor's signatures, and its default {row.cells[default_col]!r}"
+        a.not_judged.append(NotJudged(row.line, name, why + " is no literal to try it with"))
+        return
+    acc = probe(name, value)
+    if acc.taken is None:
+        a.not_judged.append(NotJudged(row.line, name, acc.by))
+        return
+    a.checked += 1
+    if acc.taken is False:
+        a.find(
+            FindingKind.ARGUMENT_UNKNOWN,
+            where,
+            row.cells[0],
+            f"the constructor refuses it: gymnasium.make({name}={value!r}) raised {acc.error}",
+            space="arguments",
+        )
+        return
+    if not acc.has_default:
+        why = f"taken by {acc.by}; its default is in no signature"
+        a.not_judged.append(NotJudged(row.line, f"{name} = {row.cells[default_col]}", why))
+        return
+    if name in given:
+        a.not_judged.append(NotJudged(row.line, name, "given as a kwarg in the report"))
+        return
+    a.checked += 1
+    if not same_value(value, acc.default):
+        a.find(
+            FindingKind.ARGUMENT_DEFAULT,
+            where,
+            f"{name} = {row.cells[default_col]}",
+            f"taken by {acc.by}; the registration's default is {acc.default!r}",
+            space="arguments",
+        )

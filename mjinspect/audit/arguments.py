@@ -1,0 +1,85 @@
+"""Whether a documented argument reaches the env: decided by trying it.
+
+An argument the task's own ``__init__`` signatures do not name may still be taken: by
+``gymnasium.make`` itself (``max_episode_steps``, ``disable_env_checker`` …), or by the
+constructor's ``**kwargs``, forwarded to a parent or to the framework's env class. `Acceptance`
+says which: a name in ``gymnasium.make``'s signature is taken (its default is the spec's
+attribute of that name, when the spec has one); any other name is passed, with its documented
+value, to ``gymnasium.make`` on the live id, and a ``TypeError`` naming it is the constructor's
+refusal, quoted as the measured truth.
+"""
+
+from __future__ import annotations
+
+import inspect
+import warnings
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+
+@dataclass(frozen=True)
+class Acceptance:
+    """What passing one argument did."""
+
+    taken: bool | None  # True: accepted; False: refused (a TypeError naming it); None: unknown
+    by: str  # "gymnasium.make", "the constructor", or why it is unknown
+    error: str | None = None  # the TypeError's text when refused
+    default: Any = None  # gymnasium.make's default for it (from the spec), when known
+    has_default: bool = False
+
+
+Probe = Callable[[str, Any], Acceptance]
+
+
+def _make_parameters() -> dict[str, inspect.Parameter]:
+    import gymnasium
+
+    params = inspect.signature(gymnasium.make).parameters
+    return {
+        n: p
+        for n, p in params.items()
+        if n != "id" and p.kind not in (p.VAR_POSITIONAL, p.VAR_KEYWORD)
+    }
+
+
+def make_probe(env_id: str) -> Probe:
+    """The probe of ``env_id``'s arguments (envs it makes are closed at once)."""
+    from gymnasium.envs.registration import registry
+
+    spec = registry.get(env_id)
+    made: dict[tuple[str, str], Acceptance] = {}
+
+    def probe(name: str, value: Any) -> Acceptance:
+        if name in _make_parameters():
+            has = spec is not None and hasattr(spec, name)
+            return Acceptance(True, "gymnasium.make", None, getattr(spec, name, None), has)
+        key = (name, repr(value))
+        if key not in made:
+            made[key] = _try(env_id, name, value)
+        return made[key]
+
+    return probe
+
+
+def _try(env_id: str, name: str, value: Any) -> Acceptance:
+    import gymnasium
+
+    env = None
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            env = gymnasium.make(env_id, **{name: value})
+    except TypeError as exc:
+        if name in str(exc):
+            return Acceptance(False, "the constructor", f"TypeError: {exc}")
+        return Acceptance(None, f"passing it raised TypeError: {exc}")
+    except Exception as exc:  # noqa: BLE001 - any other failure leaves the question open
+        return Acceptance(None, f"passing it raised {type(exc).__name__}: {exc}")
+    finally:
+        if env is not None:
+            try:
+                env.close()
+            except Exception:  # noqa: BLE001, S110 - closing is best effort
+                pass
+    return Acceptance(True, "the constructor (through **kwargs)")
