@@ -71,8 +71,9 @@ def _try(env_id: str, name: str, value: Any) -> Acceptance:
             warnings.simplefilter("ignore")
             env = gymnasium.make(env_id, **{name: value})
     except TypeError as exc:
-        if name in str(exc):
-            return Acceptance(False, "the constructor", f"TypeError: {exc}")
+        text = str(exc).split(" was raised from the environment creator")[0]
+        if name in text:
+            return Acceptance(False, "the constructor", f"TypeError: {text}")
         return Acceptance(None, f"passing it raised TypeError: {exc}")
     except Exception as exc:  # noqa: BLE001 - any other failure leaves the question open
         return Acceptance(None, f"passing it raised {type(exc).__name__}: {exc}")

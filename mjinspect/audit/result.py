@@ -47,13 +47,24 @@ class AuditStatus(StrEnum):
 
 
 @dataclass(frozen=True)
-class Finding:
-    """One place where the documentation says otherwise than the env.
+class FindingPart:
+    """The rows of a finding that share one truth, and the docstring line of their first row."""
 
-    ``indices`` are observation (or action) indices, within ``key`` for a ``Dict`` observation;
-    consecutive indices with the same words and truth are one finding. ``docs`` quotes the
-    documentation, ``truth`` says what the live env has, ``line`` is the 1-based line of the
-    docstring (``section`` its heading) where the documentation says it.
+    truth: str
+    indices: tuple[int, ...]
+    line: int
+
+
+@dataclass(frozen=True)
+class Finding:
+    """One wrong claim of the documentation: the words it says, and what the env has instead.
+
+    ``indices`` are the observation (or action) indices of every row that makes the claim,
+    within ``key`` for a ``Dict`` observation: the same words said wrongly in many rows (a unit
+    over every gear group, a name in its position and velocity rows) are one finding. ``docs``
+    quotes the documentation, ``truth`` says what the live env has, ``line`` is the 1-based line
+    of the docstring (``section`` its heading) of its first row. When the rows' truths differ,
+    ``parts`` gives each truth with its rows (``truth`` then joins them).
     """
 
     kind: FindingKind
@@ -64,6 +75,8 @@ class Finding:
     indices: tuple[int, ...] = ()
     key: str | None = None
     space: str | None = None  # observation, action, info, arguments
+    parts: tuple[FindingPart, ...] = ()  # per truth, when the rows' truths differ
+    lines: tuple[int, ...] = ()  # every docstring line of its rows, when more than one
 
 
 @dataclass(frozen=True)

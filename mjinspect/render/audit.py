@@ -50,11 +50,20 @@ def _spans(indices: Sequence[int]) -> str:
 
 
 def index_text(f: Finding) -> str:
-    """``obs[27–104]``, ``action[1]``, ``desired_goal[0]``, or "" for a finding of no index."""
+    """``obs[27–104]`` (78 rows), ``action[1]``, ``desired_goal[0]``, or "" for a finding of no
+    index: the rows the finding's claim covers."""
     if not f.indices:
         return ""
     name = f.key or ("action" if f.space == "action" else "obs")
-    return f"{name}[{_spans(f.indices)}]"
+    count = f" ({len(f.indices)} rows)" if len(f.indices) > 1 else ""
+    return f"{name}[{_spans(f.indices)}]{count}"
+
+
+def _where(f: Finding) -> str:
+    """``line 61 (Observation Space)``, or ``lines 61, 75, 90 (…)`` for a claim over many rows."""
+    lines = f.lines or (f.line,)
+    head = f"line {lines[0]}" if len(lines) == 1 else "lines " + ", ".join(map(str, lines))
+    return head + (f" ({f.section})" if f.section else "")
 
 
 def finding_rows(a: AuditReport) -> list[dict[str, Any]]:
@@ -64,7 +73,7 @@ def finding_rows(a: AuditReport) -> list[dict[str, Any]]:
             "kind": KIND_TITLES[f.kind],
             "line": f.line,
             "section": f.section,
-            "where": f"line {f.line}" + (f" ({f.section})" if f.section else ""),
+            "where": _where(f),
             "index": index_text(f),
             "docs": f.docs,
             "truth": f.truth,
@@ -104,7 +113,7 @@ def audit_renderables(a: AuditReport) -> list[RenderableType]:
     out.append(Text(summary(a)))
     if a.findings:
         table = Table(header_style="bold cyan", show_lines=False)
-        for col in ("kind", "where", "index", "the documentation says", "the env has"):
+        for col in ("kind", "where", "rows", "the documentation says", "the env has"):
             table.add_column(col, overflow="fold")
         for r in finding_rows(a):
             table.add_row(r["kind"], r["where"], r["index"], r["docs"], r["truth"])
@@ -145,6 +154,7 @@ def overview_view(tasks: Sequence[tuple[Any, Any | None]]) -> dict[str, Any]:
     (`mjinspect.site.tasks.Task`), in page order."""
     audited, not_audited = [], []
     per_kind: dict[FindingKind, list[int]] = {k: [0, 0] for k in FindingKind}
+    distinct: set[tuple[Any, ...]] = set()  # one claim of one docstring, on however many tasks
     for task, stored in tasks:
         if stored is None or stored.audit.status is not AuditStatus.AUDITED:
             why = "no audit is stored" if stored is None else stored.audit.note
@@ -152,6 +162,7 @@ def overview_view(tasks: Sequence[tuple[Any, Any | None]]) -> dict[str, Any]:
             continue
         a = stored.audit
         counts = Counter(f.kind for f in a.findings)
+        distinct.update((a.documented_by, f.kind, f.docs, f.truth) for f in a.findings)
         for kind, n in counts.items():
             per_kind[kind][0] += n
             per_kind[kind][1] += 1
@@ -176,5 +187,6 @@ def overview_view(tasks: Sequence[tuple[Any, Any | None]]) -> dict[str, Any]:
             if n
         ],
         "findings": sum(r["findings"] for r in audited),
+        "distinct": len(distinct),
         "agree": sum(1 for r in audited if not r["findings"]),
     }

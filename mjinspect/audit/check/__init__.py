@@ -11,6 +11,7 @@ caller passes in); a claim whose truth the report does not know is listed as not
 
 from __future__ import annotations
 
+import os
 from collections import defaultdict
 from collections.abc import Mapping
 from typing import Any
@@ -18,10 +19,10 @@ from typing import Any
 from mjinspect.audit import docstring as ds
 from mjinspect.audit.arguments import Probe
 from mjinspect.audit.check.action import check_action
-from mjinspect.audit.check.common import Checked
+from mjinspect.audit.check.common import Checked, span_list
 from mjinspect.audit.check.interface import check_arguments, check_info
 from mjinspect.audit.check.observation import check_observation
-from mjinspect.audit.result import Finding, TableSummary
+from mjinspect.audit.result import Finding, FindingPart, TableSummary
 from mjinspect.introspect.report import EnvReport
 
 __all__ = ["Checked", "check_claims"]
@@ -64,6 +65,68 @@ def _merge(findings: list[Finding]) -> list[Finding]:
     return out
 
 
+def _claims(findings: list[Finding]) -> list[Finding]:
+    """One finding per wrong claim: row findings of the same kind, section, words and key (the
+    same cell text said wrongly in many rows) become one finding over all their rows, at the
+    first one's place; their truths, when they differ, are kept per part."""
+    groups: dict[tuple[Any, ...], list[Finding]] = {}
+    order: list[tuple[Any, ...] | int] = []
+    for n, f in enumerate(findings):
+        if not f.indices:
+            order.append(n)
+            continue
+        sig = (f.kind, f.section, f.docs, f.key, f.space)
+        if sig not in groups:
+            groups[sig] = []
+            order.append(sig)
+        groups[sig].append(f)
+    out: list[Finding] = []
+    for item in order:
+        if isinstance(item, int):
+            out.append(findings[item])
+            continue
+        group = groups[item]
+        if len(group) == 1:
+            out.append(group[0])
+            continue
+        out.append(_joined(group))
+    return out
+
+
+def _joined(group: list[Finding]) -> Finding:
+    first = group[0]
+    by_truth: dict[str, list[Finding]] = {}
+    for f in group:
+        by_truth.setdefault(f.truth, []).append(f)
+    parts = tuple(
+        FindingPart(t, tuple(sorted({i for f in fs for i in f.indices})), min(f.line for f in fs))
+        for t, fs in by_truth.items()
+    )
+    if len(parts) == 1:
+        truth = parts[0].truth
+        parts = ()
+    else:
+        name = first.key or ("action" if first.space == "action" else "obs")
+        shared = os.path.commonprefix([p.truth for p in parts])
+        shared = shared[: shared.rfind("; ") + 2] if "; " in shared else ""
+        truth = shared + "; ".join(
+            f"{p.truth[len(shared):]} ({name}[{span_list(p.indices)}])" for p in parts
+        )
+    lines = tuple(sorted({f.line for f in group}))
+    return Finding(
+        first.kind,
+        first.section,
+        min(lines),
+        first.docs,
+        truth,
+        tuple(sorted({i for f in group for i in f.indices})),
+        first.key,
+        first.space,
+        parts,
+        lines if len(lines) > 1 else (),
+    )
+
+
 def check_claims(
     report: EnvReport,
     doc: ds.Doc,
@@ -103,6 +166,6 @@ def check_claims(
     check_action(a, report, doc, by_kind["action"])
     check_info(a, report, doc, raw)
     check_arguments(a, by_kind["arguments"], defaults, version, report.target.kwargs, probe)
-    a.findings = _merge(a.findings)
+    a.findings = _claims(_merge(a.findings))
     a.tables.sort(key=lambda t: t.line)
     return a
