@@ -76,7 +76,7 @@ class Finding:
     key: str | None = None
     space: str | None = None  # observation, action, info, arguments
     parts: tuple[FindingPart, ...] = ()  # per truth, when the rows' truths differ
-    lines: tuple[int, ...] = ()  # every docstring line of its rows, when more than one
+    lines: tuple[int, ...] = ()  # the docstring lines of its runs of rows, when more than one
 
 
 @dataclass(frozen=True)
