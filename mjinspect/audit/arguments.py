@@ -11,6 +11,7 @@ refusal, quoted as the measured truth.
 
 from __future__ import annotations
 
+import contextlib
 import inspect
 import warnings
 from collections.abc import Callable
@@ -79,8 +80,6 @@ def _try(env_id: str, name: str, value: Any) -> Acceptance:
         return Acceptance(None, f"passing it raised {type(exc).__name__}: {exc}")
     finally:
         if env is not None:
-            try:
+            with contextlib.suppress(Exception):  # closing is best effort
                 env.close()
-            except Exception:  # noqa: BLE001, S110 - closing is best effort
-                pass
     return Acceptance(True, "the constructor (through **kwargs)")

@@ -124,8 +124,9 @@ def test_the_issue_s_examples_are_found():
     (angle4,) = _kinds(ant, FindingKind.NAME, (1,))
     assert angle4.docs == "angle_4" and "ankle_4" in angle4.truth and angle4.space == "action"
     assert angle4.line == 19 and angle4.section == "Action Space"
-    (quat,) = _kinds(ant, FindingKind.UNIT, (1, 2, 3, 4))
-    assert quat.docs == "angle (rad)" and quat.truth.startswith("unitless")
+    (angle,) = [f for f in _kinds(ant, FindingKind.UNIT) if f.docs == "angle (rad)"]
+    (quat,) = [p for p in angle.parts if p.indices == (1, 2, 3, 4)]  # one claim, many rows
+    assert quat.truth.startswith("unitless") and set(quat.indices) < set(angle.indices)
     (order,) = _kinds(ant, FindingKind.COMPONENT_ORDER)
     assert "force x, y, z and torque" in order.docs and "torque_x" in order.truth
     (clip,) = [f for f in _kinds(ant, FindingKind.TRANSFORM) if f.indices == tuple(range(27, 105))]
