@@ -63,8 +63,8 @@ def check_arguments(
     defaults: Mapping[str, Any] | None,
     version: str | None,
     given: Mapping[str, Any],
-    later: Sequence[hist.VersionNote] = (),
     probe: Probe | None = None,
+    later: Sequence[hist.VersionNote] = (),
 ) -> None:
     for table in tables:
         name_col = 0
