@@ -12,6 +12,7 @@ caller passes in); a claim whose truth the report does not know is listed as not
 from __future__ import annotations
 
 import os
+import re
 from collections import defaultdict
 from collections.abc import Mapping
 from typing import Any
@@ -111,7 +112,7 @@ def _joined(group: list[Finding]) -> Finding:
         shared = os.path.commonprefix([p.truth for p in parts])
         shared = shared[: shared.rfind("; ") + 2] if "; " in shared else ""
         truth = shared + "; ".join(
-            f"{p.truth[len(shared):]} ({name}[{span_list(p.indices)}])" for p in parts
+            f"{p.truth[len(shared) :]} ({name}[{span_list(p.indices)}])" for p in parts
         )
     lines = tuple(sorted({f.line for f in group}))
     return Finding(
@@ -125,6 +126,27 @@ def _joined(group: list[Finding]) -> Finding:
         first.space,
         parts,
         lines if len(lines) > 1 else (),
+    )
+
+
+_MAKE_VERSION = re.compile(r"make\(\s*['\"][^'\"]*?-(v\d+)['\"]")
+
+
+def _of_another_version(doc: ds.Doc, raw: str, table: ds.Table, version: str | None) -> str | None:
+    """Why an arguments ``table`` is not judged against ``version``: the ``gym.make('…-v5', …)``
+    examples above it in its section name versions, and not ``version`` (Gymnasium's v5
+    docstrings, which its v4 envs share); None when it documents ``version`` or says nothing."""
+    if version is None:
+        return None
+    start = min((ln.number for ln in doc.lines if ln.top == table.top), default=table.line)
+    lines = raw.splitlines()  # code blocks included: the example is one
+    above = [(n, lines[n - 1]) for n in range(start, min(table.line, len(lines) + 1))]
+    named = {v for _, text in above for v in _MAKE_VERSION.findall(text)}
+    if not named or version in named:
+        return None
+    where = next(n for n, text in above if _MAKE_VERSION.search(text))
+    return (
+        f"the table documents {', '.join(sorted(named))} (gym.make at line {where}), not {version}"
     )
 
 
@@ -169,8 +191,10 @@ def check_claims(
     check_observation(a, report, doc, by_kind["observation"], later)
     check_action(a, report, doc, by_kind["action"])
     check_info(a, report, doc, raw, later)
+    tables = by_kind["arguments"]
+    other = {t.line: why for t in tables if (why := _of_another_version(doc, raw, t, version))}
     check_arguments(
-        a, by_kind["arguments"], defaults, version, report.target.kwargs, later=later, probe=probe
+        a, tables, defaults, version, report.target.kwargs, later=later, probe=probe, other=other
     )
     a.findings = _claims(_merge(a.findings))
     a.tables.sort(key=lambda t: t.line)

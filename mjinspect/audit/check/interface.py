@@ -65,7 +65,11 @@ def check_arguments(
     given: Mapping[str, Any],
     probe: Probe | None = None,
     later: Sequence[hist.VersionNote] = (),
+    other: Mapping[int, str] | None = None,
 ) -> None:
+    """Each arguments table's rows against the constructor's ``defaults``. A row a later
+    version's note explains (``later``) is not judged, citing the note; so is every other row of
+    a table that ``other`` (by its line) says documents another version than ``version``."""
     for table in tables:
         name_col = 0
         default_col = column(table.header, "default")
@@ -89,6 +93,9 @@ def check_arguments(
             note = hist.naming(list(later), name, ("added", "restored"))
             if name not in defaults and note is not None:
                 a.not_judged.append(NotJudged(row.line, name, hist.cite(note)))
+                continue
+            if other and table.line in other:
+                a.not_judged.append(NotJudged(row.line, name, other[table.line]))
                 continue
             if name not in defaults:
                 _not_in_signature(a, where, row, name, default_col, probe, given)
@@ -114,7 +121,7 @@ def check_arguments(
                 table.line, table.section, "arguments", table.header, len(table.rows), parsed
             )
         )
-        if defaults is not None:
+        if defaults is not None and not (other and table.line in other):
             a.checked += 1
             silent = [n for n in defaults if n not in documented]
             if silent:

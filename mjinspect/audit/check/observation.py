@@ -72,7 +72,7 @@ def _check_obs_row(
     a: Checked,
     names: Mapping[str, str],
     joint_types: Mapping[str, str],
-    joint_bodies: Mapping[str, str],
+    carriers: Mapping[tuple[str, str], str],
     table: ds.Table,
     row: ds.TableRow,
     index: int,
@@ -86,14 +86,16 @@ def _check_obs_row(
         return
     at = {"indices": (index,), "key": key, "space": "observation"}
     r = _Row(a, table, row, Where(row.line, table.section), index, truth, at)
-    function = _row_names(r, names, joint_bodies)
+    function = _row_names(r, names, carriers)
     _row_function(r, function)
     _row_unit(r)
     _row_clip(r)
     _row_joint_type(r, joint_types)
 
 
-def _row_names(r: _Row, names: Mapping[str, str], joint_bodies: Mapping[str, str]) -> str | None:
+def _row_names(
+    r: _Row, names: Mapping[str, str], carriers: Mapping[tuple[str, str], str]
+) -> str | None:
     """The row's name cells: names no element has, or another element's; the function a name
     cell says (``sin(…)``), if any."""
     a, row, truth, index, where, cols = r.a, r.row, r.truth, r.index, r.where, r.table.header
@@ -124,7 +126,9 @@ def _row_names(r: _Row, names: Mapping[str, str], joint_bodies: Mapping[str, str
                     )
         known = {n for c in claimed for n in (c.name, c.paren) if n is not None}
         # a joint's row named by the body it moves (AntMaze's "torso" for the root joint)
-        carrier = joint_bodies.get(truth.entity) if truth.entity_type == "joint" else None
+        # a sensor's row named by the site (or body, joint) it sits on (AdroitHandHammer's
+        # "S_target" for sensor S_nail, a touch sensor on site S_target)
+        carrier = carriers.get((truth.entity_type, truth.entity))
         right = truth.entity in known or carrier in known
         if not right and all(c.name in names for c in claimed):
             docs = ", ".join(c.name for c in claimed if c.name)
@@ -235,7 +239,8 @@ def check_observation(
     changed = next((n for n in later if n.observation), None)
     names = model_names(report)
     joint_types = {j.label: j.type for j in report.model.joints if j.named}
-    joint_bodies = {j.label: j.body_label for j in report.model.joints if j.named}
+    carriers = {("joint", j.label): j.body_label for j in report.model.joints if j.named}
+    carriers |= {("sensor", x.label): x.object for x in report.model.sensors if x.named}
     keys = [k.name for k in obs.keys if k.name is not None]
     rows_of: dict[str | None, dict[int, ObsRow]] = defaultdict(dict)
     for r in obs.rows:
@@ -289,7 +294,7 @@ def check_observation(
                     continue
                 covered[key].add(i)
                 truth = rows_of[key][i]
-                _check_obs_row(a, names, joint_types, joint_bodies, table, row, i, truth, key)
+                _check_obs_row(a, names, joint_types, carriers, table, row, i, truth, key)
         for row in table.malformed:
             a.unreadable(
                 Where(row.line, table.section),
