@@ -36,6 +36,10 @@ class FindingKind(StrEnum):
     ARGUMENT_DEFAULT = "argument_default"  # another default than the constructor's
     ARGUMENT_UNKNOWN = "argument_unknown"  # a documented argument the constructor does not take
     ARGUMENT_UNDOCUMENTED = "argument_undocumented"  # constructor arguments not in the table
+    EPISODE_STEPS = "episode_steps"  # a step limit stated in prose that episodes do not run into
+    TERMINATION = "termination"  # "never terminates" where rollout episodes terminated
+    GOAL_THRESHOLD = "goal_threshold"  # a goal distance stated that is not the measured one
+    RESET_RANGE = "reset_range"  # a reset distribution the env's seeded resets contradict
 
 
 class AuditStatus(StrEnum):

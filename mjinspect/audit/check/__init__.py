@@ -23,7 +23,10 @@ from mjinspect.audit.check.action import check_action
 from mjinspect.audit.check.common import Checked, span_list
 from mjinspect.audit.check.interface import check_arguments, check_info
 from mjinspect.audit.check.observation import check_observation
+from mjinspect.audit.check.prose import check_prose
 from mjinspect.audit.history import read_history
+from mjinspect.audit.prose import read_prose
+from mjinspect.audit.resets import ResetProbe
 from mjinspect.audit.result import Finding, FindingPart, TableSummary
 from mjinspect.introspect.report import EnvReport
 
@@ -158,6 +161,7 @@ def check_claims(
     defaults: Mapping[str, Any] | None,
     version: str | None,
     probe: Probe | None = None,
+    resets: ResetProbe | None = None,
 ) -> Checked:
     """Every claim of ``doc`` (read from the docstring ``raw``) against ``report``.
 
@@ -172,6 +176,8 @@ def check_claims(
         version: the audited id's version (``v4``), for rows marked "(`v4` only)" and for the
             Version History's notes of later versions (`mjinspect.audit.history`): a claim a
             later version's note explains is not judged against this one.
+        resets: measures the env's reset distribution (`mjinspect.audit.resets`); None: the
+            prose's reset claims are not judged.
     """
     a = Checked()
     by_kind: dict[str, list[ds.Table]] = defaultdict(list)
@@ -195,6 +201,21 @@ def check_claims(
     other = {t.line: why for t in tables if (why := _of_another_version(doc, raw, t, version))}
     check_arguments(
         a, tables, defaults, version, report.target.kwargs, later=later, probe=probe, other=other
+    )
+    tabled = {
+        arg[0]
+        for t in tables
+        for row in t.rows
+        if (arg := ds.parse_argument(row.cells[0])) is not None
+    }
+    check_prose(
+        a,
+        report,
+        read_prose(doc),
+        defaults=defaults,
+        tabled=tabled,
+        later=later,
+        resets=resets,
     )
     a.findings = _claims(_merge(a.findings))
     a.tables.sort(key=lambda t: t.line)
