@@ -148,7 +148,7 @@ def _conditional(s: _Sentence, subject: str | None = None) -> str | None:
         names = _TICK.findall(s.previous)
     else:
         names = _TICK.findall(text[m.start() :])
-    names = [n for n in names if n != subject]
+    names = [n for n in names if n != subject and n not in ("terminated", "truncated")]
     return names[0] if names else ""
 
 
