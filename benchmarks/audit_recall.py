@@ -3,19 +3,22 @@
 ``benchmarks/audit/known.toml`` lists disagreements between the docstrings of Gymnasium-Robotics'
 envs (Adroit door/hammer/pen/relocate, PointMaze, AntMaze v5, the four Mujoco Fetch tasks, Shadow
 Hand reach and block/egg/pen, Franka Kitchen) and five Gymnasium v5 tasks (Ant, Hopper, Humanoid,
-Reacher, Pusher) and the envs themselves. The set was made in December 2026 (branch b6-known) without
-looking at the audit's findings: each docstring was printed with ``inspect.cleandoc`` line numbers
-(the numbering the audit uses), read against the env's source and model, and every entry was
-measured on the live env with default arguments (Adroit and Maze under MuJoCo 4.0.1, Fetch, Hand
-and Kitchen under MuJoCo 3.3.0). Each entry has the audited id, the docstring lines, a kind (one of
-``FindingKind``'s values where one fits, else a descriptive word), the claim, the truth and the
-evidence.
+Reacher, Pusher) and the envs themselves. The set was made in December 2026 (branch b6-known)
+without looking at the audit's findings: each docstring was printed with line numbers, read
+against the env's source and model, and every entry was measured on the live env with default
+arguments (Adroit and Maze under MuJoCo 4.0.1, Fetch, Hand and Kitchen under MuJoCo 3.3.0).
+Each entry has the audited id, the docstring lines, a kind (one of ``FindingKind``'s values where
+one fits, else a descriptive word), the claim, the truth and the evidence. Its lines are the
+audit's numbering, lines of the raw ``Cls.__doc__`` (line 1 is the empty line after the opening
+quotes): ``inspect.cleandoc``'s numbering + 1 for every class here.
 
 This script reads the committed audits (``SITE/reports/*/*.audit.json``) and says, per family
 and overall, how many known entries a finding matches: the same id and at least one shared
 docstring line (a finding's ``line``, ``lines`` or its parts' lines). It lists the known entries no
 finding matches (misses) and the findings that match no known entry (candidates for a precision
-check: a real error the set lacks, or a false finding).
+check: a real error the set lacks, or a false finding). A match by line alone can pair a finding
+with another claim on the same row or bullet, so the table also counts the matches whose finding
+has the entry's kind ("same kind").
 
     python benchmarks/audit_recall.py [--site site] [--known benchmarks/audit/known.toml]
 """
@@ -110,24 +113,29 @@ def main(argv: list[str] | None = None) -> int:
     missed: list[tuple[str, Known]] = []
     for k in known:
         family = families.get(k.id, "(not audited)")
-        hit = any(matches(k, f) for f in found)
-        row = rows.setdefault(family, [0, 0])
+        hits = [f for f in found if matches(k, f)]
+        hit = bool(hits)
+        row = rows.setdefault(family, [0, 0, 0])
         row[0] += 1
         row[1] += hit
+        row[2] += any(f.kind == k.kind for f in hits)
         if not hit:
             missed.append((family, k))
     unmatched = [f for f in found if f.id in ids and not any(matches(k, f) for k in known)]
     per_family = {fam: sum(1 for f in found if f.family == fam and f.id in ids) for fam in rows}
 
     print(f"known entries: {len(known)} over {len(ids)} ids; audits read from {args.site}")
-    print(f"{'family':<16}{'known':>7}{'matched':>9}{'recall':>8}{'findings':>10}{'unmatched':>11}")
+    head = ("family", "known", "matched", "recall", "same kind", "findings", "unmatched")
+    print(f"{head[0]:<16}" + "".join(f"{h:>11}" for h in head[1:]))
     for fam in sorted(rows):
-        n, hit = rows[fam]
+        n, hit, same = rows[fam]
         un = sum(1 for f in unmatched if f.family == fam)
-        print(f"{fam:<16}{n:>7}{hit:>9}{hit / n:>8.0%}{per_family[fam]:>10}{un:>11}")
-    total, hits = len(known), sum(r[1] for r in rows.values())
-    print(f"{'overall':<16}{total:>7}{hits:>9}{hits / total:>8.0%}{sum(per_family.values()):>10}"
-          f"{len(unmatched):>11}")
+        cells = (n, hit, f"{hit / n:.0%}", same, per_family[fam], un)
+        print(f"{fam:<16}" + "".join(f"{c:>11}" for c in cells))
+    total = len(known)
+    hit, same = sum(r[1] for r in rows.values()), sum(r[2] for r in rows.values())
+    cells = (total, hit, f"{hit / total:.0%}", same, sum(per_family.values()), len(unmatched))
+    print(f"{'overall':<16}" + "".join(f"{c:>11}" for c in cells))
 
     print(f"\nmissed ({len(missed)}):")
     for fam, k in missed:
