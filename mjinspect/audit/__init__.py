@@ -13,11 +13,13 @@ import hashlib
 import inspect
 import re
 from collections import Counter
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
 from mjinspect.audit.arguments import Probe, make_probe
 from mjinspect.audit.check import check_claims
+from mjinspect.audit.check.commanded import Laws
 from mjinspect.audit.docstring import read_doc
 from mjinspect.audit.result import (
     AuditReport,
@@ -57,6 +59,7 @@ class Documentation:
     defaults: dict[str, Any] | None  # constructor argument → the default gym.make passes
     version: str | None  # the audited id's version, "v4"
     probe: Probe | None = None  # tries an argument no signature names (audit.arguments)
+    laws: Callable[[], Laws] | None = None  # reads the live env's actuator laws, on first call
 
 
 def _class(entry_point: str) -> type:
@@ -108,8 +111,25 @@ def _defaults(cls: type, spec_kwargs: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
-def documentation(entry_point: str, env_id: str | None = None) -> Documentation:
-    """The docstring that documents the env of ``entry_point`` (registered as ``env_id``).
+def _laws_of(env_id: str, kwargs: dict[str, Any] | None) -> Callable[[], Laws]:
+    """Reads ``env_id``'s actuator laws from a live env the first time it is called."""
+    from mjinspect.introspect.laws import live_laws
+
+    read: list[Laws] = []
+
+    def laws() -> Laws:
+        if not read:
+            read.append(live_laws(env_id, kwargs))
+        return read[0]
+
+    return laws
+
+
+def documentation(
+    entry_point: str, env_id: str | None = None, kwargs: dict[str, Any] | None = None
+) -> Documentation:
+    """The docstring that documents the env of ``entry_point`` (registered as ``env_id``, made
+    with ``kwargs`` for the live reads).
 
     Raises:
         UserError: the env's class cannot be imported, or is a function.
@@ -148,8 +168,9 @@ def documentation(entry_point: str, env_id: str | None = None) -> Documentation:
     if doc is None:
         note = f"{_qualified(cls)} has no docstring (nor has another version of it)"
     probe = make_probe(env_id) if env_id and spec is not None else None
+    laws = _laws_of(env_id, kwargs) if env_id and spec is not None else None
     return Documentation(
-        doc, owner if doc else None, note, _defaults(cls, spec_kwargs), version, probe
+        doc, owner if doc else None, note, _defaults(cls, spec_kwargs), version, probe, laws
     )
 
 
@@ -164,7 +185,13 @@ def audit_report(report: EnvReport, docs: Documentation) -> AuditReport:
         return AuditReport(target, kwargs, AuditStatus.NO_DOCSTRING, None, docs.note, None)
     parsed = read_doc(docs.doc)
     found = check_claims(
-        report, parsed, docs.doc, defaults=docs.defaults, version=docs.version, probe=docs.probe
+        report,
+        parsed,
+        docs.doc,
+        defaults=docs.defaults,
+        version=docs.version,
+        probe=docs.probe,
+        laws=docs.laws,
     )
     status = AuditStatus.AUDITED
     note = docs.note
@@ -247,4 +274,5 @@ def audit_of(report: EnvReport) -> AuditReport:
             "class): there is no class docstring to audit",
             None,
         )
-    return audit_report(report, documentation(entry, report.target.id))
+    kwargs = dict(report.target.kwargs)
+    return audit_report(report, documentation(entry, report.target.id, kwargs))

@@ -30,7 +30,8 @@ class FindingKind(StrEnum):
     JOINT_TYPE = "joint_type"  # hinge documented where the joint is a slide …
     ACTION_SIZE = "action_size"
     ACTION_RANGE = "action_range"  # Control Min/Max that are not the action space's bounds
-    ACTION_UNIT = "action_unit"  # a "torque (N m)" that is gear × action
+    ACTION_UNIT = "action_unit"  # a "torque (N m)" that is gear × action; a servo's other unit
+    ACTION_TARGET_RANGE = "action_target_range"  # "Angle Min/Max" the bounds do not command
     INFO_MISSING = "info_missing"  # an info key promised that info does not have
     INFO_UNDOCUMENTED = "info_undocumented"  # info keys the documentation never names
     ARGUMENT_DEFAULT = "argument_default"  # another default than the constructor's

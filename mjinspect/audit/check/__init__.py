@@ -14,12 +14,13 @@ from __future__ import annotations
 import os
 import re
 from collections import defaultdict
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from typing import Any
 
 from mjinspect.audit import docstring as ds
 from mjinspect.audit.arguments import Probe
 from mjinspect.audit.check.action import check_action
+from mjinspect.audit.check.commanded import Laws
 from mjinspect.audit.check.common import Checked, span_list
 from mjinspect.audit.check.interface import check_arguments, check_info
 from mjinspect.audit.check.observation import check_observation
@@ -158,6 +159,7 @@ def check_claims(
     defaults: Mapping[str, Any] | None,
     version: str | None,
     probe: Probe | None = None,
+    laws: Callable[[], Laws] | None = None,
 ) -> Checked:
     """Every claim of ``doc`` (read from the docstring ``raw``) against ``report``.
 
@@ -172,6 +174,8 @@ def check_claims(
         version: the audited id's version (``v4``), for rows marked "(`v4` only)" and for the
             Version History's notes of later versions (`mjinspect.audit.history`): a claim a
             later version's note explains is not judged against this one.
+        laws: reads the live env's actuator force laws (`mjinspect.introspect.laws`), for what
+            an action table's bound columns and servo units claim; None: those are not judged.
     """
     a = Checked()
     by_kind: dict[str, list[ds.Table]] = defaultdict(list)
@@ -189,7 +193,7 @@ def check_claims(
             )
     later = read_history(doc).after(version)  # what the docstring says came after `version`
     check_observation(a, report, doc, by_kind["observation"], later)
-    check_action(a, report, doc, by_kind["action"])
+    check_action(a, report, doc, by_kind["action"], laws)
     check_info(a, report, doc, raw, later)
     tables = by_kind["arguments"]
     other = {t.line: why for t in tables if (why := _of_another_version(doc, raw, t, version))}

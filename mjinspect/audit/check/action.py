@@ -3,10 +3,18 @@ control range, unit (torque or force: what the env turns the action into) and jo
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 from mjinspect.audit import docstring as ds
+from mjinspect.audit.check.commanded import (
+    Commanded,
+    Laws,
+    bound_columns,
+    check_bounds,
+    check_servo_unit,
+    commanded,
+)
 from mjinspect.audit.check.common import (
     ACTION,
     JOINT_TYPES,
@@ -25,13 +33,29 @@ from mjinspect.audit.result import FindingKind, TableSummary
 from mjinspect.introspect.report import ActionRow, EnvReport
 
 
-def check_action(a: Checked, report: EnvReport, doc: ds.Doc, tables: list[ds.Table]) -> None:
+def check_action(
+    a: Checked,
+    report: EnvReport,
+    doc: ds.Doc,
+    tables: list[ds.Table],
+    laws: Callable[[], Laws] | None = None,
+) -> None:
+    """The action's claims: prose Box sizes and ranges, and every table row (see the module
+    docstring); ``laws`` reads the actuators' force laws of the live env, called only when a
+    table has a bound column or a position/velocity unit to judge (None: unknown)."""
     act = report.action
     if act is None:
         return
     names = model_names(report)
     joint_types = {j.label: j.type for j in report.model.joints if j.named}
+    joints = {j.label: j for j in report.model.joints}
     actuators = {x.ctrl_adr: x for x in report.model.actuators}
+    read: list[Laws] = []
+
+    def meaning(row: ActionRow) -> Commanded | str:
+        if not read:
+            read.append(laws() if laws is not None else "the actuators' force laws were not read")
+        return commanded(row, actuators, joints, read[0])
     rows = {r.index: r for r in act.rows}
     prose = [ln for ln in doc.prose if in_section(ACTION, ln)]
     box_sizes(a, prose, act.size, "action")
@@ -73,6 +97,7 @@ def check_action(a: Checked, report: EnvReport, doc: ds.Doc, tables: list[ds.Tab
                     )
                     continue
                 _check_action_row(a, names, joint_types, actuators, cols, row, where, rows[i])
+                _check_commanded(a, cols, row, where, rows[i], meaning)
         a.tables.append(
             TableSummary(table.line, table.section, "action", table.header, len(table.rows), parsed)
         )
@@ -155,6 +180,30 @@ def _check_action_row(
                     f"joint {truth.target} is a {joint_types[truth.target]} joint",
                     **at,
                 )
+
+
+def _check_commanded(
+    a: Checked,
+    cols: Sequence[str],
+    row: ds.TableRow,
+    where: Where,
+    truth: ActionRow,
+    meaning: Callable[[ActionRow], Commanded | str],
+) -> None:
+    """The row's bound columns and position/velocity unit against what its action commands
+    (`mjinspect.audit.check.commanded`); the laws are read only when the row has one."""
+    unit_col = column(cols, "type (unit)", "unit")
+    unit = ds.parse_unit(row.cells[unit_col]) if unit_col is not None else None
+    servo_unit = unit is not None and (
+        unit.kind in ("position", "velocity")
+        or (unit.kind is None and unit.unit in ("m", "rad", "m/s", "rad/s"))
+    )
+    if not bound_columns(cols) and not servo_unit:
+        return
+    what = meaning(truth)
+    check_bounds(a, cols, row, where, truth, what)
+    if servo_unit and unit is not None:
+        check_servo_unit(a, where, unit, truth, what)
 
 
 def _action_unit(
