@@ -168,7 +168,7 @@ def documentation(
     if doc is None:
         note = f"{_qualified(cls)} has no docstring (nor has another version of it)"
     probe = make_probe(env_id) if env_id and spec is not None else None
-    laws = _laws_of(env_id, kwargs) if env_id and spec is not None else None
+    laws = _laws_of(env_id, kwargs) if env_id else None
     return Documentation(
         doc, owner if doc else None, note, _defaults(cls, spec_kwargs), version, probe, laws
     )

@@ -60,9 +60,11 @@ def live_laws(env_id: str, kwargs: Mapping[str, Any] | None = None) -> dict[int,
     import gymnasium
 
     from mjinspect.introspect.physics import find_physics
+    from mjinspect.introspect.targets import import_claiming_package
 
     env = None
     try:
+        import_claiming_package(env_id)  # gymnasium_robotics for an Adroit id, as describe does
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             env = gymnasium.make(env_id, **dict(kwargs or {}))

@@ -91,7 +91,7 @@ def test_task_section_and_overview_page():
     assert "2 tasks audited" in page and "## Not audited" in page
     names = {k["kind"]: (k["findings"], k["tasks"]) for k in view["kinds"]}
     assert names["name that does not exist"] == (4, 1)  # Ant's angle_1…angle_4
-    assert names["action unit (gear × action)"] == (2, 2)
+    assert names["action unit (gear × action, servo target)"] == (2, 2)
     assert "](tasks/Ant-v5.md#where-the-documentation-differs)" in page
 
 

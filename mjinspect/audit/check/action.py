@@ -56,6 +56,7 @@ def check_action(
         if not read:
             read.append(laws() if laws is not None else "the actuators' force laws were not read")
         return commanded(row, actuators, joints, read[0])
+
     rows = {r.index: r for r in act.rows}
     prose = [ln for ln in doc.prose if in_section(ACTION, ln)]
     box_sizes(a, prose, act.size, "action")
