@@ -138,11 +138,11 @@ def test_the_issue_s_examples_are_found():
         assert c.truth == "clipped to [-10, 10]", env_id
         (y,) = _kinds(result, FindingKind.INFO_MISSING)
         assert "'y_position'" in y.truth and "x_position" in y.truth
+    # the table rows obs[0–44]; the prose's parts (cinert, cvel, qfrc_actuator, cfrc_ext, lines
+    # 43–52, 130 + 78 + 17 + 78 elements, all true) document obs[45–347]: none is undocumented
     humanoid = audit_of(committed("Humanoid-v5"))
-    (missing,) = _kinds(humanoid, FindingKind.MISSING_ROWS)
-    assert missing.docs == "the table describes 45 of 348 indices"
-    assert missing.indices == tuple(range(45, 348))
-    assert "cinert, cvel, qfrc_actuator, cfrc_ext" in missing.truth
+    assert not _kinds(humanoid, FindingKind.MISSING_ROWS)
+    assert not _kinds(humanoid, FindingKind.PART_SIZE)
 
 
 # --------------------------------------------------------------------------- planted errors

@@ -194,7 +194,15 @@ def check_claims(
     tables = by_kind["arguments"]
     other = {t.line: why for t in tables if (why := _of_another_version(doc, raw, t, version))}
     check_arguments(
-        a, tables, defaults, version, report.target.kwargs, later=later, probe=probe, other=other
+        a,
+        tables,
+        defaults,
+        version,
+        report.target.kwargs,
+        later=later,
+        probe=probe,
+        other=other,
+        doc=doc,
     )
     a.findings = _claims(_merge(a.findings))
     a.tables.sort(key=lambda t: t.line)

@@ -46,15 +46,51 @@ def check_info(
     if any("`info`" in ln.text or "info[" in ln.text for ln in prose):
         a.checked += 1
         silent = [k for k in keys if not re.search(rf"\b{re.escape(k)}\b", raw)]
+        group = next((ln for ln in prose if _about_info(ln.text) and _TERMS.search(ln.text)), None)
+        terms = _reward_terms(report)
+        covered = [k for k in silent if k in terms] if group is not None else []
+        silent = [k for k in silent if k not in covered]
         if silent:
             first = next(ln for ln in prose if "`info`" in ln.text or "info[" in ln.text)
+            truth = f"info also has {', '.join(silent)}"
+            if group is not None and covered:
+                one = len(covered) == 1
+                truth += (
+                    f", which no line names; {', '.join(covered)}, also unnamed, "
+                    f"{'is a reward term' if one else 'are reward terms'}, which line "
+                    f"{group.number} documents: {group.text.strip()!r}"
+                )
             a.find(
                 FindingKind.INFO_UNDOCUMENTED,
                 Where(first.number, first.section),
                 "(not named anywhere in the docstring)",
-                f"info also has {', '.join(silent)}",
+                truth,
                 space="info",
             )
+
+
+# a sentence about info that names its reward terms as a group: "`info` contains the individual
+# reward terms" (Gymnasium's v5), "`info` will also contain the individual reward terms"
+# (MaMuJoCo), "`info` also contains the reward" (InvertedPendulum-v5)
+_TERMS = re.compile(
+    r"\breward\s+(?:terms?|components?)\b|\bcontains?\s+the\s+reward\b", re.IGNORECASE
+)
+
+
+def _about_info(text: str) -> bool:
+    return "`info`" in text or bool(re.search(r"\binfo\b", text))
+
+
+def _reward_terms(report: EnvReport) -> set[str]:
+    """The info keys that are reward terms: those the reward sums, those named like a reward
+    term (the sum check's candidates: Ant-v4's duplicate ``forward_reward``), and the ones the
+    report's reward terms name. An alias that is not named like a term (``x_velocity``, equal to
+    ``reward_forward`` only while its weight is 1) is not one."""
+    reward = report.reward
+    if reward is None:
+        return set()
+    check = reward.sum_check
+    return set(check.terms) | set(check.candidates) | {t.key for t in reward.terms}
 
 
 def check_arguments(
@@ -66,10 +102,12 @@ def check_arguments(
     probe: Probe | None = None,
     later: Sequence[hist.VersionNote] = (),
     other: Mapping[int, str] | None = None,
+    doc: ds.Doc | None = None,
 ) -> None:
     """Each arguments table's rows against the constructor's ``defaults``. A row a later
     version's note explains (``later``) is not judged, citing the note; so is every other row of
-    a table that ``other`` (by its line) says documents another version than ``version``."""
+    a table that ``other`` (by its line) says documents another version than ``version``. The
+    arguments no row names are filed with their defaults and where else ``doc`` names them."""
     for table in tables:
         name_col = 0
         default_col = column(table.header, "default")
@@ -129,9 +167,46 @@ def check_arguments(
                     FindingKind.ARGUMENT_UNDOCUMENTED,
                     Where(table.line, table.section),
                     "(not in the table)",
-                    f"the constructor also takes {', '.join(silent)}",
+                    _undocumented_truth(silent, defaults, doc),
                     space="arguments",
                 )
+
+
+def _undocumented_truth(
+    names: Sequence[str], defaults: Mapping[str, Any], doc: ds.Doc | None
+) -> str:
+    """What the Arguments table leaves out: each argument with its default, and the sections
+    (with lines) of ``doc`` whose prose names it anyway (the Version History's "Added
+    `frame_skip` argument"), so the finding says exactly what is and is not documented."""
+    said = []
+    for name in names:
+        notes = [f"default {_short(defaults[name])}"]
+        where = _named_at(doc, name) if doc is not None else {}
+        if where:
+            notes.append(
+                "named only in "
+                + " and ".join(
+                    f"the {sec}, line{'s' if len(ns) > 1 else ''} {', '.join(map(str, ns))}"
+                    for sec, ns in where.items()
+                )
+            )
+        said.append(f"{name} ({'; '.join(notes)})")
+    listed = ", ".join(said[:-1]) + " or " + said[-1] if len(said) > 1 else said[0]
+    return f"the Arguments table does not list {listed}"
+
+
+def _named_at(doc: ds.Doc, name: str) -> dict[str, list[int]]:
+    """The ``##`` sections whose prose names ``name`` (as a word), each with its lines."""
+    out: dict[str, list[int]] = {}
+    for ln in doc.prose:
+        if re.search(rf"(?<![\w.]){re.escape(name)}(?!\w)", ln.text):
+            out.setdefault(ln.top or "docstring's opening", []).append(ln.number)
+    return out
+
+
+def _short(value: Any, width: int = 40) -> str:
+    text = repr(value)
+    return text if len(text) <= width else text[: width - 1] + "…"
 
 
 def _not_in_signature(

@@ -312,8 +312,9 @@ def check_observation(
                 key,
             )
         )
-    _missing_rows(a, described, size_of, covered, rows_of, changed)
     prose = [ln for ln in doc.prose if in_section(OBSERVATION, ln)]
+    prosed = _prose_cover(a, doc, prose if not keys else [], described, covered, size_of, obs.rows)
+    _missing_rows(a, described, size_of, covered, rows_of, changed, prosed)
     if not keys:
         # a size a later version changed is not this version's: not judged when it differs
         other = [
@@ -340,28 +341,109 @@ def _missing_rows(
     covered: Mapping[str | None, set[int]],
     rows_of: Mapping[str | None, Mapping[int, ObsRow]],
     changed: hist.VersionNote | None,
+    prosed: Mapping[str | None, Mapping[int, int]],
 ) -> None:
-    """The indices no row of a key's tables describes (not judged when a later version
-    ``changed`` the observation: the tables describe that version's)."""
+    """The indices neither a row of a key's tables nor its prose (``prosed``: index → the line
+    of the part or sentence that documents it, `_prose_cover`) describes; not judged when a
+    later version ``changed`` the observation (the tables describe that version's)."""
     for key, key_tables in described.items():
         size = size_of.get(key, 0)
         first = key_tables[0]
-        if changed is not None and set(range(size)) - covered[key]:
-            docs = f"the table describes {len(covered[key])} of {size} indices"
+        by_prose = prosed.get(key, {})
+        missing = set(range(size)) - covered[key] - set(by_prose)
+        docs = f"the table describes {len(covered[key])} of {size} indices"
+        if by_prose:
+            lines = ", ".join(str(n) for n in sorted(set(by_prose.values())))
+            docs += f"; the prose (line {lines}) {len(set(by_prose) - covered[key])} more"
+        if changed is not None and missing:
             a.not_judged.append(NotJudged(first.line, docs, hist.cite(changed)))
             continue
         a.checked += 1
-        for lo, hi in spans(set(range(size)) - covered[key]):
+        for lo, hi in spans(missing):
             fields = list(dict.fromkeys(str(rows_of[key][i].field) for i in range(lo, hi + 1)))
             a.find(
                 FindingKind.MISSING_ROWS,
                 Where(first.line, first.section),
-                f"the table describes {len(covered[key])} of {size} indices",
-                f"obs[{span_text(lo, hi)}] ({', '.join(fields)}) have no row",
+                docs,
+                f"obs[{span_text(lo, hi)}] ({', '.join(fields)}) have no row"
+                + (" and the prose names no part they belong to" if by_prose else ""),
                 indices=tuple(range(lo, hi + 1)),
                 key=key,
                 space="observation",
             )
+
+
+_REMAINING = re.compile(
+    r"\bremaining\s+(?:[\d\s*×x+]+=\s*)?(?P<n>\d+)?\s*(?:elements|entries|indices|values)\b",
+    re.IGNORECASE,
+)
+_KEY_BULLET = re.compile(r"^\s*[-*]\s+`[\w-]+`\s*:")
+
+
+def _prose_cover(
+    a: Checked,
+    doc: ds.Doc,
+    box_prose: list[ds.Line],
+    described: Mapping[str | None, list[ds.Table]],
+    covered: Mapping[str | None, set[int]],
+    size_of: Mapping[str | None, int],
+    rows: Sequence[ObsRow],
+) -> dict[str | None, dict[int, int]]:
+    """The indices the prose documents without a table row, each with the docstring line that
+    does: a listed part of a Box observation (``- *cfrc_ext (78 elements):*``, from
+    ``box_prose``) documents every index of its field when no table row describes any of them
+    (a table that rows some of a field's indices is read as meant to row them all; the part's
+    count is `_parts`' claim), and a sentence "The remaining … elements … are …" just below a
+    key's table documents the indices after that table's last row. A count that sentence gives
+    other than theirs is not judged here (the sentence may speak of other arguments): it is
+    listed with the indices' true count."""
+    out: dict[str | None, dict[int, int]] = defaultdict(dict)
+    for claim in ds.part_claims(box_prose):
+        m = re.fullmatch(r"(?:(sin|cos)\((\w+)\)|(\w+))", claim.label)
+        if not m:
+            continue
+        fn, fld = (m.group(1), m.group(2)) if m.group(1) else (None, m.group(3))
+        of_part = [
+            r.index
+            for r in rows
+            if r.key is None
+            and r.field == fld
+            and (r.transform == fn if fn else r.transform not in FUNCTIONS)
+        ]
+        if not set(of_part) & covered.get(None, set()):  # a table that rows some rows them all
+            for i in of_part:
+                out[None].setdefault(i, claim.line)
+    starts = sorted(t.line for t in doc.tables)
+    for key, tables in described.items():
+        for table in tables:
+            end = table.rows[-1].line if table.rows else table.line
+            stop = next((n for n in starts if n > end), None)
+            for ln in doc.prose:
+                if ln.number <= end or (stop is not None and ln.number >= stop):
+                    continue
+                if _KEY_BULLET.match(ln.text) or ln.text.lstrip().startswith("#"):
+                    break
+                m = _REMAINING.search(ln.text)
+                if m is None:
+                    continue
+                last = max((i for i in covered[key]), default=-1)
+                rest = range(last + 1, size_of.get(key, 0))
+                for i in rest:
+                    out[key].setdefault(i, ln.number)
+                if m.group("n") and rest and int(m.group("n")) != len(rest):
+                    inside = [r for r in rows if r.key == key and r.index in rest]
+                    fields = sorted({str(r.field) for r in inside})
+                    a.not_judged.append(
+                        NotJudged(
+                            ln.number,
+                            m.group(0),
+                            f"its count may be said of other arguments; here {len(rest)} indices "
+                            f"follow the table ({key or 'obs'}[{span_text(rest[0], rest[-1])}], "
+                            f"{', '.join(fields)})",
+                        )
+                    )
+                break
+    return out
 
 
 def _of(key: str | None) -> str:
