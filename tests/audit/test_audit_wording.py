@@ -98,7 +98,7 @@ def test_reward_terms_are_documented_by_the_reward_terms_sentence():
     assert f.truth == "info also has x_velocity"
     # with the terms' names gone, the sentence "`info` contains the individual reward terms."
     # still documents them; x_velocity (equal to reward_forward, but no term) is still unnamed
-    text = _without(_hopper_doc(), 'info["reward_', "`info[\"reward_survive\"]`")
+    text = _without(_hopper_doc(), 'info["reward_', '`info["reward_survive"]`')
     (g,) = _kinds(_audit_text(text), FindingKind.INFO_UNDOCUMENTED)
     assert g.truth.startswith("info also has x_velocity, which no line names; ")
     assert "reward_forward, reward_ctrl, reward_survive, also unnamed, are reward terms" in g.truth
@@ -143,3 +143,27 @@ def test_real_partial_tables_whose_prose_documents_the_rest():
     (nj,) = [n for n in maze.not_judged if n.docs.startswith("remaining")]
     assert nj.line == 104 and nj.docs == "remaining 14*6 = 84 elements"
     assert "78 indices follow the table (observation[27–104], cfrc_ext)" in nj.why
+
+
+# --------------------------------------------------------------------------- names
+
+
+def test_an_unknown_name_says_what_the_index_is_and_the_name_without_its_prefix():
+    from test_audit import _replace_in_row
+
+    text = _replace_in_row(_hopper_doc(), 2, "thigh_joint", "robot:thigh_joint")
+    (f,) = _kinds(_audit_text(text), FindingKind.NAME)
+    assert f.docs == "robot:thigh_joint" and f.indices == (2,)
+    assert f.truth == (
+        "no element of the model has this name (the model's joint thigh_joint has it without "
+        "the prefix); the index is qpos.angle of joint thigh_joint"
+    )
+    # a name of no element at all: only what the index is
+    (g,) = _kinds(
+        _audit_text(_replace_in_row(_hopper_doc(), 2, "thigh_joint", "thigh_jont ")),
+        FindingKind.NAME,
+    )
+    assert (
+        g.truth
+        == "no element of the model has this name; the index is qpos.angle of joint thigh_joint"
+    )

@@ -117,13 +117,7 @@ def _row_names(
         for cell in claimed:
             for name in (cell.name, cell.paren):
                 if name is not None and name not in names:
-                    a.find(
-                        FindingKind.NAME,
-                        where,
-                        name,
-                        "no element of the model has this name",
-                        **r.at,
-                    )
+                    a.find(FindingKind.NAME, where, name, _unknown_name(name, names, truth), **r.at)
         known = {n for c in claimed for n in (c.name, c.paren) if n is not None}
         # a joint's row named by the body it moves (AntMaze's "torso" for the root joint)
         # a sensor's row named by the site (or body, joint) it sits on (AdroitHandHammer's
@@ -140,6 +134,17 @@ def _row_names(
                 **r.at,
             )
     return function
+
+
+def _unknown_name(name: str, names: Mapping[str, str], truth: ObsRow) -> str:
+    """The truth of a name no element has: what the index is instead, and the element whose
+    name is the documented one without its prefix (Kitchen's ``robot:r_gripper_finger_joint``:
+    the model has an actuator ``r_gripper_finger_joint``), so the reader sees both."""
+    out = "no element of the model has this name"
+    bare = re.split(r"[:/]", name)[-1]
+    if bare != name and bare in names:
+        out += f" (the model's {names[bare]} {bare} has it without the prefix)"
+    return f"{out}; the index is {_entity_text(truth)}"
 
 
 def _row_function(r: _Row, function: str | None) -> None:
@@ -178,8 +183,9 @@ def _row_unit(r: _Row) -> None:
             unit_wrong = True
             comp = "quaternion" if truth.component in QUATERNION else truth.component
             source = truth.field or truth.entity  # a derived row reads no one field
-            what = f"{source} {comp}" if comp else source
-            a.find(FindingKind.UNIT, where, unit.words, f"{truth_unit} ({what})", **r.at)
+            what = " ".join(str(x) for x in (source, comp) if x)  # none for a derived row
+            said = f"{truth_unit} ({what})" if what else truth_unit
+            a.find(FindingKind.UNIT, where, unit.words, said, **r.at)
     quantity = unit is not None and unit.kind in ("position", "velocity") and not unit_wrong
     if quantity and unit is not None and truth.field in ("qpos", "qvel"):
         a.checked += 1
