@@ -36,6 +36,12 @@ class FindingKind(StrEnum):
     ARGUMENT_DEFAULT = "argument_default"  # another default than the constructor's
     ARGUMENT_UNKNOWN = "argument_unknown"  # a documented argument the constructor does not take
     ARGUMENT_UNDOCUMENTED = "argument_undocumented"  # constructor arguments not in the table
+    REWARD_FORMULA = "reward_formula"  # a total naming terms the reward does not sum, or back
+    REWARD_SIGN = "reward_sign"  # a term said to be negative whose summed values are positive
+    REWARD_WEIGHT = "reward_weight"  # a term's weight argument, or its default, not the env's
+    REWARD_VALUE = "reward_value"  # a fixed or per-step reward value the rollout contradicts
+    TIMESTEP = "timestep"  # a frame_skip, frametime (timestep) or dt that is not the model's
+    GOAL_REWARD = "goal_reward"  # sparse values, threshold or dense form compute_reward lacks
 
 
 class AuditStatus(StrEnum):
@@ -74,7 +80,7 @@ class Finding:
     truth: str
     indices: tuple[int, ...] = ()
     key: str | None = None
-    space: str | None = None  # observation, action, info, arguments
+    space: str | None = None  # observation, action, info, arguments, reward
     parts: tuple[FindingPart, ...] = ()  # per truth, when the rows' truths differ
     lines: tuple[int, ...] = ()  # the docstring lines of its runs of rows, when more than one
 

@@ -36,6 +36,12 @@ KIND_TITLES = {
     FindingKind.ARGUMENT_DEFAULT: "argument default",
     FindingKind.ARGUMENT_UNKNOWN: "argument the constructor does not take",
     FindingKind.ARGUMENT_UNDOCUMENTED: "arguments not documented",
+    FindingKind.REWARD_FORMULA: "reward formula (terms summed)",
+    FindingKind.REWARD_SIGN: "sign of a reward term",
+    FindingKind.REWARD_WEIGHT: "reward term's weight",
+    FindingKind.REWARD_VALUE: "reward value",
+    FindingKind.TIMESTEP: "frame_skip, timestep or dt",
+    FindingKind.GOAL_REWARD: "goal reward (values, threshold, form)",
 }
 
 

@@ -3,7 +3,8 @@ claim (`check_claims`): sizes, table rows (index, name, function, unit, quantity
 type), the parts listed in prose (element counts, component order, clipping:
 `mjinspect.audit.check.observation`), action rows (name, range, unit:
 `mjinspect.audit.check.action`), ``info`` keys and constructor defaults
-(`mjinspect.audit.check.interface`).
+(`mjinspect.audit.check.interface`), the reward section's terms, formula, timing and goal reward
+(`mjinspect.audit.check.reward`).
 
 Every truth comes from the `EnvReport` (and, for defaults, from the constructor's signature the
 caller passes in); a claim whose truth the report does not know is listed as not judged.
@@ -23,6 +24,7 @@ from mjinspect.audit.check.action import check_action
 from mjinspect.audit.check.common import Checked, span_list
 from mjinspect.audit.check.interface import check_arguments, check_info
 from mjinspect.audit.check.observation import check_observation
+from mjinspect.audit.check.reward import check_reward
 from mjinspect.audit.history import read_history
 from mjinspect.audit.result import Finding, FindingPart, TableSummary
 from mjinspect.introspect.report import EnvReport
@@ -191,6 +193,7 @@ def check_claims(
     check_observation(a, report, doc, by_kind["observation"], later)
     check_action(a, report, doc, by_kind["action"])
     check_info(a, report, doc, raw, later)
+    check_reward(a, report, doc, defaults=defaults, version=version, later=later)
     tables = by_kind["arguments"]
     other = {t.line: why for t in tables if (why := _of_another_version(doc, raw, t, version))}
     check_arguments(
