@@ -41,6 +41,12 @@ class FindingKind(StrEnum):
     TERMINATION = "termination"  # "never terminates" where rollout episodes terminated
     GOAL_THRESHOLD = "goal_threshold"  # a goal distance stated that is not the measured one
     RESET_RANGE = "reset_range"  # a reset distribution the env's seeded resets contradict
+    REWARD_FORMULA = "reward_formula"  # a total naming terms the reward does not sum, or back
+    REWARD_SIGN = "reward_sign"  # a term said to be negative whose summed values are positive
+    REWARD_WEIGHT = "reward_weight"  # a term's weight argument, or its default, not the env's
+    REWARD_VALUE = "reward_value"  # a fixed or per-step reward value the rollout contradicts
+    TIMESTEP = "timestep"  # a frame_skip, frametime (timestep) or dt that is not the model's
+    GOAL_REWARD = "goal_reward"  # sparse values, threshold or dense form compute_reward lacks
 
 
 class AuditStatus(StrEnum):
@@ -79,7 +85,7 @@ class Finding:
     truth: str
     indices: tuple[int, ...] = ()
     key: str | None = None
-    space: str | None = None  # observation, action, info, arguments
+    space: str | None = None  # observation, action, info, arguments, reward
     parts: tuple[FindingPart, ...] = ()  # per truth, when the rows' truths differ
     lines: tuple[int, ...] = ()  # the docstring lines of its runs of rows, when more than one
 
