@@ -16,7 +16,7 @@ from collections import Counter
 from dataclasses import dataclass
 from typing import Any
 
-from mjinspect.audit.arguments import Probe, make_probe
+from mjinspect.audit.arguments import Measure, Probe, make_measure, make_probe
 from mjinspect.audit.check import check_claims
 from mjinspect.audit.docstring import read_doc
 from mjinspect.audit.result import (
@@ -57,6 +57,7 @@ class Documentation:
     defaults: dict[str, Any] | None  # constructor argument → the default gym.make passes
     version: str | None  # the audited id's version, "v4"
     probe: Probe | None = None  # tries an argument no signature names (audit.arguments)
+    measure: Measure | None = None  # the spaces' sizes under arguments (audit.arguments)
 
 
 def _class(entry_point: str) -> type:
@@ -147,9 +148,11 @@ def documentation(entry_point: str, env_id: str | None = None) -> Documentation:
             )
     if doc is None:
         note = f"{_qualified(cls)} has no docstring (nor has another version of it)"
-    probe = make_probe(env_id) if env_id and spec is not None else None
+    live = env_id is not None and spec is not None
+    probe = make_probe(env_id) if live and env_id else None
+    measure = make_measure(env_id) if live and env_id else None
     return Documentation(
-        doc, owner if doc else None, note, _defaults(cls, spec_kwargs), version, probe
+        doc, owner if doc else None, note, _defaults(cls, spec_kwargs), version, probe, measure
     )
 
 
@@ -164,7 +167,13 @@ def audit_report(report: EnvReport, docs: Documentation) -> AuditReport:
         return AuditReport(target, kwargs, AuditStatus.NO_DOCSTRING, None, docs.note, None)
     parsed = read_doc(docs.doc)
     found = check_claims(
-        report, parsed, docs.doc, defaults=docs.defaults, version=docs.version, probe=docs.probe
+        report,
+        parsed,
+        docs.doc,
+        defaults=docs.defaults,
+        version=docs.version,
+        probe=docs.probe,
+        measure=docs.measure,
     )
     status = AuditStatus.AUDITED
     note = docs.note

@@ -431,3 +431,112 @@ def info_claims(lines: list[Line]) -> list[InfoClaim]:
         for key in dict.fromkeys(keys):
             out.append(InfoClaim(ln.number, key, ln.text.strip()))
     return out
+
+
+# --------------------------------------------------------------------------- arguments in prose
+
+_ARG = r"(?P<name>[a-z_][a-z0-9]*_\w*|[a-z]+_?[a-z0-9]*)"
+# `name=value`, `name == value`, `name is True`
+_ARG_VALUE = re.compile(rf"`{_ARG}\s*(?:==|=|\s+is\s+)\s*(?P<value>[^`]+?)\s*`")
+# the `name` argument(s) … (set to `value`); argument `name` (is set to `value`)
+_ARG_WORD = re.compile(
+    rf"`{_ARG}`\s+(?:argument|parameter|kwarg)s?\b"
+    rf"|\b(?:argument|parameter|kwarg)\s+`{_ARG.replace('name', 'name2')}`"
+)
+_SET_TO = re.compile(r"^(?:\s+argument)?\s+(?:is\s+)?set\s+to\s+`(?P<value>[^`]+)`")
+_NAMED_SET_TO = re.compile(rf"`{_ARG}`\s+is\s+set\s+to\s+`(?P<value>[^`]+)`")
+# what makes a `name=value` an argument of the constructor, not a constant of the prose
+_ARG_CONTEXT = re.compile(
+    r"\b(?:argument|parameter|passing|pass|construct\w*|initiali[sz]\w*|if|when|unless|"
+    r"regardless|set to)\b",
+    re.I,
+)
+_VERSION_WORD = re.compile(r"\bv(\d+)\b")
+_SHAPE = re.compile(r"shape(?:\s+will\s+be|\s+of|\s+is)?\s+`\(\s*(?P<n>\d+)\s*,?\s*\)`")
+
+
+@dataclass(frozen=True)
+class ArgMention:
+    """A constructor argument the prose names: ``name``, the value it says (``has_value``) and
+    the line it is on."""
+
+    line: int
+    name: str
+    has_value: bool
+    value: Any
+    words: str  # the line, stripped
+
+
+def _literal(text: str) -> tuple[bool, Any]:
+    ok, value = parse_default(f"`{text}`")
+    return (ok, value) if ok else (False, None)
+
+
+def argument_mentions(line: Line) -> list[ArgMention]:
+    """The constructor arguments one prose line names (`` `name=value` ``, "the `name`
+    argument", "argument `name` is set to `True`"), each with the value it says, if any. A
+    ``name=value`` counts only in a sentence about arguments or a condition ("passing …",
+    "if …"), and only when ``value`` is a Python literal (never ``dt = 0.002 s``); a line about
+    ``reset()`` (its ``options``) names none."""
+    text = line.text
+    if "reset(" in text:
+        return []
+    out: dict[str, ArgMention] = {}
+    words = text.strip()
+
+    def add(name: str, has: bool, value: Any) -> None:
+        if name not in out or (has and not out[name].has_value):
+            out[name] = ArgMention(line.number, name, has, value, words)
+
+    if _ARG_CONTEXT.search(text):
+        for m in _ARG_VALUE.finditer(text):
+            ok, value = _literal(m.group("value"))
+            if ok:
+                add(m.group("name"), True, value)
+    for m in _NAMED_SET_TO.finditer(text):
+        ok, value = _literal(m.group("value"))
+        add(m.group("name"), ok, value)
+    for m in _ARG_WORD.finditer(text):
+        name = m.group("name") or m.group("name2")
+        after = _SET_TO.match(text[m.end() :])
+        ok, value = _literal(after.group("value")) if after else (False, None)
+        add(name, ok, value)
+    return list(out.values())
+
+
+def versions_named(text: str) -> set[str]:
+    """The versions a line names (``v4``, "Ant-v3")."""
+    return {f"v{n}" for n in _VERSION_WORD.findall(text)}
+
+
+@dataclass(frozen=True)
+class ShapeClaim:
+    """A size said in prose as "shape `(111,)`", with the sentence it is in."""
+
+    line: int
+    size: int
+    words: str
+    sentence: str
+    conditional: bool
+
+
+def shape_claims(lines: list[Line]) -> list[ShapeClaim]:
+    """Every "shape `(n,)`" the lines name, with its whole sentence (a condition may follow
+    the size: "shape `(111,)` if … `use_contact_forces` …") and whether that is conditional."""
+    out = []
+    for ln in lines:
+        for m in _SHAPE.finditer(ln.text):
+            start = max((b.end() for b in re.finditer(r"[.!?]\s", ln.text[: m.start()])), default=0)
+            end = re.search(r"[.!?](?:\s|$)", ln.text[m.end() :])
+            stop = m.end() + end.start() if end else len(ln.text)
+            sentence = ln.text[start:stop]
+            out.append(
+                ShapeClaim(
+                    ln.number,
+                    int(m.group("n")),
+                    m.group(0),
+                    sentence.strip(),
+                    bool(_CONDITIONAL.search(sentence)),
+                )
+            )
+    return out

@@ -18,9 +18,10 @@ from collections.abc import Mapping
 from typing import Any
 
 from mjinspect.audit import docstring as ds
-from mjinspect.audit.arguments import Probe
+from mjinspect.audit.arguments import Measure, Probe
 from mjinspect.audit.check.action import check_action
 from mjinspect.audit.check.common import Checked, span_list
+from mjinspect.audit.check.conditions import check_prose_arguments
 from mjinspect.audit.check.interface import check_arguments, check_info
 from mjinspect.audit.check.observation import check_observation
 from mjinspect.audit.history import read_history
@@ -158,6 +159,7 @@ def check_claims(
     defaults: Mapping[str, Any] | None,
     version: str | None,
     probe: Probe | None = None,
+    measure: Measure | None = None,
 ) -> Checked:
     """Every claim of ``doc`` (read from the docstring ``raw``) against ``report``.
 
@@ -172,6 +174,9 @@ def check_claims(
         version: the audited id's version (``v4``), for rows marked "(`v4` only)" and for the
             Version History's notes of later versions (`mjinspect.audit.history`): a claim a
             later version's note explains is not judged against this one.
+        measure: builds the env under the arguments a condition of the prose names and reads
+            its spaces' sizes (`mjinspect.audit.arguments.make_measure`); None: such sizes are
+            not judged.
     """
     a = Checked()
     by_kind: dict[str, list[ds.Table]] = defaultdict(list)
@@ -195,6 +200,24 @@ def check_claims(
     other = {t.line: why for t in tables if (why := _of_another_version(doc, raw, t, version))}
     check_arguments(
         a, tables, defaults, version, report.target.kwargs, later=later, probe=probe, other=other
+    )
+    documented = {
+        arg[0]
+        for t in tables
+        for row in t.rows
+        if (arg := ds.parse_argument(row.cells[0])) is not None
+    }
+    check_prose_arguments(
+        a,
+        report,
+        doc,
+        documented=documented,
+        defaults=defaults,
+        version=version,
+        probe=probe,
+        measure=measure,
+        later=later,
+        other=next(iter(other.values()), None),
     )
     a.findings = _claims(_merge(a.findings))
     a.tables.sort(key=lambda t: t.line)

@@ -132,11 +132,10 @@ def span_list(indices: Sequence[int]) -> str:
 
 
 def box_sizes(a: Checked, prose: list[ds.Line], size: int, space: str) -> None:
+    """The unconditional ``Box(…)`` sizes of ``prose`` against ``size`` (a conditional one, "In
+    this case, …", is judged under its arguments: `mjinspect.audit.check.conditions`)."""
     for claim in ds.box_claims(prose):
         if claim.conditional:
-            a.not_judged.append(
-                NotJudged(claim.line, claim.words, "said of other constructor arguments")
-            )
             continue
         a.checked += 1
         if claim.size != size:
