@@ -25,7 +25,7 @@ class FindingKind(StrEnum):
     ENTITY = "entity"  # a name of another element than the one at that index
     QUANTITY = "quantity"  # position documented where the index is a velocity, or back
     UNIT = "unit"
-    TRANSFORM = "transform"  # a clip (with bounds), sin or cos the documentation does not say
+    TRANSFORM = "transform"  # a clip, sin, cos, scaling by dt or division the docs do not say
     COMPONENT_ORDER = "component_order"  # force-first where MuJoCo's is torque-first
     JOINT_TYPE = "joint_type"  # hinge documented where the joint is a slide …
     ACTION_SIZE = "action_size"

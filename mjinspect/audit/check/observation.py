@@ -5,6 +5,8 @@ clipping)."""
 
 from __future__ import annotations
 
+import dataclasses
+import math
 import re
 from collections import defaultdict
 from collections.abc import Mapping, Sequence
@@ -66,6 +68,68 @@ class _Row:
     index: int
     truth: ObsRow
     at: dict[str, Any]  # the finding's indices, key and space
+    said: Mapping[str, ds.Line] = dataclasses.field(default_factory=dict)  # transform → prose
+
+
+# what says a transform, in a row, the prose above its table or its section's prose
+_SAYS = {
+    "dt": re.compile(
+        r"/\s*step\b|\b(?:dt|step time|time ?step)\b.*\b(?:multipl\w*|scal\w*|times)\b|"
+        r"\b(?:multipl\w*|scal\w*|times)\b.*\b(?:dt|step time|time ?step)\b",
+        re.I,
+    ),
+    "division": re.compile(
+        r"\b(?:normali[sz]\w*|divided by|unit vector|over the length)\b|÷", re.I
+    ),
+    "clip": re.compile(r"\bclip", re.I),
+}
+_NOUN = {"dt": "scaling by dt", "division": "division", "clip": "clipping in step()"}
+_POINT_FIELDS = {"site_xpos", "xpos", "xipos", "geom_xpos"}
+
+
+def said_transforms(prose: Sequence[ds.Line]) -> dict[str, ds.Line]:
+    """The first line of ``prose`` that says each transform (``dt``, ``division``, ``clip``)."""
+    out: dict[str, ds.Line] = {}
+    for ln in prose:
+        for kind, pattern in _SAYS.items():
+            if kind not in out and pattern.search(ln.text):
+                out[kind] = ln
+    return out
+
+
+def _hidden_transforms(row: ObsRow) -> list[tuple[str, str]]:
+    """The transforms of ``row`` a unit alone does not show the reader: a scaling by one step
+    (``m/step``), a division by a constant (``unitless (÷ 0.1 m)``, or a difference of two
+    points of one body divided by their fixed distance: a unit vector), a clip only ``step()``
+    applies; each as (kind, what the env does, with its constant)."""
+    out: list[tuple[str, str]] = []
+    unit = row.unit
+    if "/step" in unit:
+        k = f" = {abs(row.scale):g} s" if row.scale else ""
+        out.append(("dt", f"multiplied by the step dt{k} ({unit})"))
+    elif m := re.fullmatch(r"unitless \(÷ (.+)\)", unit):
+        out.append(("division", f"divided by {m.group(1)} (unitless)"))
+    elif unit == "unitless":
+        weights: list[float] = []
+        if row.transform in (Transform.DIFFERENCE, Transform.SCALE) and row.field in _POINT_FIELDS:
+            weights = [row.scale] if row.scale else []
+        elif row.transform == Transform.LINEAR and all(
+            t.field in _POINT_FIELDS for t in row.terms or ()
+        ):
+            weights = [t.weight for t in row.terms or ()]
+        ks = {round(abs(w), 6) for w in weights}
+        if len(ks) == 1 and (k := ks.pop()) and not math.isclose(k, 1.0):
+            out.append(
+                (
+                    "division",
+                    f"divided by {1 / k:.6g} m, the fixed distance between two points of one "
+                    "body (unit-vector components, unitless)",
+                )
+            )
+    if row.step_clip is not None:
+        lo, hi = row.step_clip
+        out.append(("clip", f"step() clips it to [{num_text(lo)}, {num_text(hi)}]"))
+    return out
 
 
 def _check_obs_row(
@@ -78,6 +142,7 @@ def _check_obs_row(
     index: int,
     truth: ObsRow,
     key: str | None,
+    said: Mapping[str, ds.Line],
 ) -> None:
     if truth.transform == Transform.UNATTRIBUTED:
         a.not_judged.append(
@@ -85,11 +150,12 @@ def _check_obs_row(
         )
         return
     at = {"indices": (index,), "key": key, "space": "observation"}
-    r = _Row(a, table, row, Where(row.line, table.section), index, truth, at)
+    r = _Row(a, table, row, Where(row.line, table.section), index, truth, at, said)
     function = _row_names(r, names, carriers)
     _row_function(r, function)
     _row_unit(r)
     _row_clip(r)
+    _row_hidden(r)
     _row_joint_type(r, joint_types)
 
 
@@ -179,7 +245,13 @@ def _row_unit(r: _Row) -> None:
             comp = "quaternion" if truth.component in QUATERNION else truth.component
             source = truth.field or truth.entity  # a derived row reads no one field
             what = f"{source} {comp}" if comp else source
-            a.find(FindingKind.UNIT, where, unit.words, f"{truth_unit} ({what})", **r.at)
+            cite = ""
+            if "/step" in truth_unit and (ln := r.said.get("dt")) is not None:
+                cite = (
+                    f"line {ln.number} of the prose says the values are multiplied by dt: the "
+                    "table's unit contradicts it; "
+                )
+            a.find(FindingKind.UNIT, where, unit.words, f"{cite}{truth_unit} ({what})", **r.at)
     quantity = unit is not None and unit.kind in ("position", "velocity") and not unit_wrong
     if quantity and unit is not None and truth.field in ("qpos", "qvel"):
         a.checked += 1
@@ -201,6 +273,20 @@ def _row_clip(r: _Row) -> None:
             docs = f"Min {num_text(lo)}, Max {num_text(hi)}; no clipping said"
             truth_text = f"clipped to [{num_text(truth.clip[0])}, {num_text(truth.clip[1])}]"
             r.a.find(FindingKind.TRANSFORM, r.where, docs, truth_text, **r.at)
+
+
+def _row_hidden(r: _Row) -> None:
+    """A scaling by dt, a division by a constant or a clip only ``step()`` applies that
+    neither the row, the prose above its table nor its section's prose says."""
+    for kind, truth_text in _hidden_transforms(r.truth):
+        r.a.checked += 1
+        if _SAYS[kind].search(r.row.text + " " + r.table.context) or kind in r.said:
+            continue
+        unit_col = column(r.table.header, "type (unit)", "unit", "unit (type)")
+        cell = r.row.cells[unit_col].strip() if unit_col is not None else ""
+        described = r.row.cells[1] if len(r.row.cells) > 1 else r.row.text
+        docs = f"{cell or described}; "
+        r.a.find(FindingKind.TRANSFORM, r.where, f"{docs}no {_NOUN[kind]} said", truth_text, **r.at)
 
 
 def _row_joint_type(r: _Row, joint_types: Mapping[str, str]) -> None:
@@ -247,6 +333,7 @@ def check_observation(
         rows_of[r.key][r.index] = r
     size_of = {k.name: k.size for k in obs.keys} if keys else {None: obs.size}
     covered: dict[str | None, set[int]] = defaultdict(set)
+    said = said_transforms([ln for ln in doc.prose if in_section(OBSERVATION, ln)])
     described: dict[str | None, list[ds.Table]] = defaultdict(list)
     for table in tables:
         ok, key = _table_key(table, keys)
@@ -294,7 +381,7 @@ def check_observation(
                     continue
                 covered[key].add(i)
                 truth = rows_of[key][i]
-                _check_obs_row(a, names, joint_types, carriers, table, row, i, truth, key)
+                _check_obs_row(a, names, joint_types, carriers, table, row, i, truth, key, said)
         for row in table.malformed:
             a.unreadable(
                 Where(row.line, table.section),
