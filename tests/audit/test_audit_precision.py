@@ -33,7 +33,8 @@ def test_a_v4_env_is_not_held_to_an_arguments_table_of_v5():
     kinds = {FindingKind.ARGUMENT_UNKNOWN, FindingKind.ARGUMENT_DEFAULT}
     assert not [f for f in result.findings if f.kind in kinds], result.findings
     # the rows the Version History explains cite it; the one it omits cites the table's version
-    (cited,) = [n for n in result.not_judged if "the table documents v5" in n.why]
+    table = [n for n in result.not_judged if n.line > 200]  # the Arguments table's rows
+    (cited,) = [n for n in table if "the table documents v5" in n.why]
     assert cited.docs == "exclude_current_positions_from_observation" and "not v4" in cited.why
     assert sum("Added" in n.why for n in result.not_judged) >= 5
 
