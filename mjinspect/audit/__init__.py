@@ -17,7 +17,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
-from mjinspect.audit.arguments import Probe, make_probe
+from mjinspect.audit.arguments import Measure, Probe, make_measure, make_probe
 from mjinspect.audit.check import check_claims
 from mjinspect.audit.check.commanded import Laws
 from mjinspect.audit.docstring import read_doc
@@ -62,6 +62,7 @@ class Documentation:
     probe: Probe | None = None  # tries an argument no signature names (audit.arguments)
     resets: ResetProbe | None = None  # measures the reset distribution (audit.resets)
     laws: Callable[[], Laws] | None = None  # reads the live env's actuator laws, on first call
+    measure: Measure | None = None  # the spaces' sizes under arguments (audit.arguments)
 
 
 def _class(entry_point: str) -> type:
@@ -169,8 +170,10 @@ def documentation(
             )
     if doc is None:
         note = f"{_qualified(cls)} has no docstring (nor has another version of it)"
-    probe = make_probe(env_id) if env_id and spec is not None else None
-    resets = make_reset_probe(env_id) if env_id and spec is not None else None
+    live = env_id is not None and spec is not None
+    probe = make_probe(env_id) if live and env_id else None
+    measure = make_measure(env_id) if live and env_id else None
+    resets = make_reset_probe(env_id) if live and env_id else None
     laws = _laws_of(env_id, kwargs) if env_id else None
     return Documentation(
         doc,
@@ -181,6 +184,7 @@ def documentation(
         probe,
         resets,
         laws,
+        measure,
     )
 
 
@@ -203,6 +207,7 @@ def audit_report(report: EnvReport, docs: Documentation) -> AuditReport:
         probe=docs.probe,
         resets=docs.resets,
         laws=docs.laws,
+        measure=docs.measure,
     )
     status = AuditStatus.AUDITED
     note = docs.note

@@ -25,7 +25,7 @@ KIND_TITLES = {
     FindingKind.ENTITY: "another element",
     FindingKind.QUANTITY: "position vs velocity",
     FindingKind.UNIT: "unit",
-    FindingKind.TRANSFORM: "transform not said (clip, sin, cos)",
+    FindingKind.TRANSFORM: "transform not said (clip, sin, cos, × dt, ÷ a length)",
     FindingKind.COMPONENT_ORDER: "component order",
     FindingKind.JOINT_TYPE: "joint type",
     FindingKind.ACTION_SIZE: "action size",

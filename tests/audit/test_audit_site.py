@@ -73,7 +73,7 @@ def test_task_section_and_overview_page():
     hopper = read_audit(SITE, "gymnasium", "Hopper-v5")
     text = render("site/audit_section.md.j2", audit=task_view(hopper))
     assert (
-        "| transform not said (clip, sin, cos) | line 43 (Observation Space) | obs\\[5–10\\]"
+        "| transform not said (clip, sin, cos, × dt, ÷ a length) | line 43 (Observation Space) | obs\\[5–10\\]"
         in text
     )
     assert "clipped to \\[-10, 10\\]" in text

@@ -19,10 +19,11 @@ from collections.abc import Callable, Mapping
 from typing import Any
 
 from mjinspect.audit import docstring as ds
-from mjinspect.audit.arguments import Probe
+from mjinspect.audit.arguments import Measure, Probe
 from mjinspect.audit.check.action import check_action
 from mjinspect.audit.check.commanded import Laws
 from mjinspect.audit.check.common import Checked, span_list
+from mjinspect.audit.check.conditions import check_prose_arguments
 from mjinspect.audit.check.interface import check_arguments, check_info
 from mjinspect.audit.check.observation import check_observation
 from mjinspect.audit.check.prose import check_prose
@@ -166,6 +167,7 @@ def check_claims(
     probe: Probe | None = None,
     resets: ResetProbe | None = None,
     laws: Callable[[], Laws] | None = None,
+    measure: Measure | None = None,
 ) -> Checked:
     """Every claim of ``doc`` (read from the docstring ``raw``) against ``report``.
 
@@ -184,6 +186,9 @@ def check_claims(
             prose's reset claims are not judged.
         laws: reads the live env's actuator force laws (`mjinspect.introspect.laws`), for what
             an action table's bound columns and servo units claim; None: those are not judged.
+        measure: builds the env under the arguments a condition of the prose names and reads
+            its spaces' sizes (`mjinspect.audit.arguments.make_measure`); None: such sizes are
+            not judged.
     """
     a = Checked()
     by_kind: dict[str, list[ds.Table]] = defaultdict(list)
@@ -231,6 +236,18 @@ def check_claims(
         tabled=tabled,
         later=later,
         resets=resets,
+    )
+    check_prose_arguments(
+        a,
+        report,
+        doc,
+        documented=tabled,
+        defaults=defaults,
+        version=version,
+        probe=probe,
+        measure=measure,
+        later=later,
+        other=next(iter(other.values()), None),
     )
     a.findings = _claims(_merge(a.findings))
     a.tables.sort(key=lambda t: t.line)
