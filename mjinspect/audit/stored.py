@@ -1,10 +1,13 @@
 """The site's committed audits: ``<out>/reports/<family>/<slug>.audit.json`` beside each report.
 
-An audit is computed from the committed report and the installed env class's docstring alone
-(no env is built or described), and stored with what it was computed from: the SHA-256 of the
-report file and the versions of mjinspect and of the package the docstring came from. A build
-where the env's class is not importable (Meta-World absent, a family made in another venv)
-reuses the stored audit, so pages render the same from committed files everywhere.
+An audit is computed from the committed report, the installed env class's docstring and a few
+live probes of the env (its arguments, resets, actuator laws and spaces under other arguments;
+no env is described), and stored with what it was computed from: the SHA-256 of the report file
+and the versions of mjinspect and of the package the docstring came from. A build where the
+env's class is not importable (Meta-World absent), or where its family was not measured to build
+on the installed MuJoCo (Fetch, Shadow Hand and Kitchen beside mujoco 4: their probes would fail
+and leave claims not judged that the family's own venv judges), reuses the stored audit, so pages
+render the same from committed files everywhere.
 """
 
 from __future__ import annotations
@@ -88,6 +91,25 @@ def _reports(out: Path) -> Iterable[tuple[str, str, Path]]:
         yield path.parent.name, name[: -len(".json")], path
 
 
+def _not_here(family: str) -> str | None:
+    """Why the env of a task of ``family`` (a family's name, its reports' directory) is not
+    probed here: the installed MuJoCo is outside the versions the family was measured to build
+    on (`mjinspect.introspect.families`); None: it is, or the family is not catalogued."""
+    from mjinspect.introspect.families import families, mujoco_version, version_key
+
+    fam = next((f for f in families() if f.name == family), None)
+    good = fam.builds_on() if fam is not None else []
+    installed = mujoco_version()
+    if fam is None or not good:
+        return None
+    if version_key(good[0]) <= version_key(installed) <= version_key(good[-1]):
+        return None
+    return (
+        f"{fam.title} builds on mujoco {fam.range_text()} and mujoco {installed} is installed: "
+        "its audit is made in a venv with its pins (`bash scripts/build-site`)"
+    )
+
+
 def refresh_audits(
     out: str | Path = "site", *, tasks: Iterable[tuple[str, str]] | None = None
 ) -> AuditRefresh:
@@ -115,6 +137,10 @@ def refresh_audits(
     reused: dict[str, str] = {}
     for family, slug, path in _reports(root):
         if wanted is not None and (family, slug) not in wanted:
+            continue
+        why = _not_here(family)
+        if why is not None:
+            reused[f"{family}/{slug}"] = why
             continue
         data = path.read_bytes()
         try:

@@ -43,6 +43,10 @@ KIND_TITLES = {
     FindingKind.REWARD_VALUE: "reward value",
     FindingKind.TIMESTEP: "frame_skip, timestep or dt",
     FindingKind.GOAL_REWARD: "goal reward (values, threshold, form)",
+    FindingKind.EPISODE_STEPS: "episode step limit",
+    FindingKind.TERMINATION: "termination",
+    FindingKind.GOAL_THRESHOLD: "goal distance threshold",
+    FindingKind.RESET_RANGE: "reset distribution",
 }
 
 

@@ -99,3 +99,12 @@ def test_committed_overview_page_is_in_the_nav():
     assert "  - Documentation audit: audit.md" in (SITE / "mkdocs.yml").read_text()
     page = (SITE / "docs" / "audit.md").read_text()
     assert "## By kind" in page and "## By task" in page
+
+
+def test_every_finding_kind_has_a_title_on_the_pages():
+    from mjinspect.audit.result import FindingKind
+    from mjinspect.render.audit import KIND_TITLES
+
+    missing = [k.value for k in FindingKind if k not in KIND_TITLES]
+    assert not missing, f"no page title for finding kinds {missing}"
+    assert len(set(KIND_TITLES.values())) == len(KIND_TITLES)  # two kinds, one title: ambiguous
