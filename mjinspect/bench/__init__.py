@@ -6,7 +6,8 @@ The modules, each one concept:
 - `execute`: training a plan in chunks in local processes, with locks and checkpoints, writing one
   `RunRecord` per run; `ray`: the same chunks as tasks on a Ray cluster; `backends`: which of the
   two trains a sweep (`execute`, the function).
-- `record`: the typed run record, its JSON file and its schema.
+- `record`: the typed run record, its JSON file and its schema; `rerun`: the command a record
+  names, which reruns it from a checkout of the repository (no path of the recording machine).
 - `summary`: mean ± std over the seeds of one setting.
 - `report`: ``mjinspect bench report``'s Markdown and learning curves.
 - `sweeps`: TOML sweep files; `status`: how far one has got.
@@ -55,6 +56,18 @@ from mjinspect.bench.record import (
     write_record,
 )
 from mjinspect.bench.report import ReportFiles, write_report
+from mjinspect.bench.rerun import (
+    Command,
+    SingleRun,
+    check_command,
+    check_same_run,
+    command_text,
+    machine_paths,
+    recorded_command,
+    rerun_args,
+    run_command,
+    single_run,
+)
 from mjinspect.bench.summary import (
     FINAL_FRACTION,
     GroupSummary,
@@ -75,6 +88,7 @@ __all__ = [
     "Backend",
     "BenchError",
     "Chunk",
+    "Command",
     "Drift",
     "GroupSummary",
     "Interrupted",
@@ -82,10 +96,14 @@ __all__ = [
     "ReportFiles",
     "RunRecord",
     "RunSpec",
+    "SingleRun",
     "Stat",
     "SweepPlan",
     "build_record",
+    "check_command",
     "check_execution",
+    "check_same_run",
+    "command_text",
     "checkpoint_path",
     "coerce_setting",
     "curve_set",
@@ -96,14 +114,19 @@ __all__ = [
     "load_record_files",
     "load_records",
     "lock_path",
+    "machine_paths",
     "make_chunks",
     "make_env",
     "plan_sweep",
     "read_record",
+    "recorded_command",
+    "rerun_args",
+    "run_command",
     "run_sweep",
     "settable_hints",
     "setting_key",
     "setting_label",
+    "single_run",
     "summarize",
     "train_chunk",
     "training_now",

@@ -14,6 +14,7 @@ from mjinspect.bench.execute import Progress, check_workers, run_sweep
 from mjinspect.bench.plan import SweepPlan
 from mjinspect.bench.ray import run_sweep_ray
 from mjinspect.bench.record import RunRecord
+from mjinspect.bench.rerun import Command
 
 Backend = Literal["local", "ray"]
 BACKENDS: tuple[Backend, ...] = ("local", "ray")
@@ -44,16 +45,25 @@ def execute(
     lockstep: int | None = None,
     progress: Progress | None = None,
     checkpoint_every: int = 25_000,
+    command: Command | None = None,
 ) -> list[RunRecord]:
     """Train ``plan`` on ``backend``: local processes (`run_sweep`) or Ray tasks
-    (`mjinspect.bench.ray.run_sweep_ray`, at ``address``). Returns all the sweep's records.
+    (`mjinspect.bench.ray.run_sweep_ray`, at ``address``). Returns all the sweep's records;
+    each names ``command`` (`mjinspect.bench.rerun`; default: this process's command line).
 
     Raises:
         BenchError: an unknown backend, an ``address`` without Ray, or what the backend raises.
     """
     check_execution(jobs=jobs, lockstep=lockstep, backend=backend, address=address)
     if backend == "ray":
-        return run_sweep_ray(plan, address=address, lockstep=lockstep, progress=progress)
+        return run_sweep_ray(
+            plan, address=address, lockstep=lockstep, progress=progress, command=command
+        )
     return run_sweep(
-        plan, jobs=jobs, lockstep=lockstep, progress=progress, checkpoint_every=checkpoint_every
+        plan,
+        jobs=jobs,
+        lockstep=lockstep,
+        progress=progress,
+        checkpoint_every=checkpoint_every,
+        command=command,
     )

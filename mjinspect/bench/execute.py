@@ -49,6 +49,7 @@ from mjinspect.bench.record import (
     read_record,
     write_record,
 )
+from mjinspect.bench.rerun import Command, command_text
 from mjinspect.introspect.report import to_jsonable
 from mjinspect.introspect.versions import PHYSICS_LIBRARIES, machine, versions
 
@@ -318,7 +319,7 @@ Emit = Callable[[tuple[Any, ...]], None]
 def train_chunk(
     chunk: Chunk,
     results_dir: str | os.PathLike[str],
-    command: str,
+    command: Command,
     events: Any | None,
     *,
     checkpoint_every: int = 0,
@@ -344,7 +345,7 @@ def train_chunk(
 def _train_chunk(
     chunk: Chunk,
     results_dir: str | os.PathLike[str],
-    command: str,
+    command: Command,
     events: Any | None,
     *,
     checkpoint_every: int,
@@ -382,7 +383,7 @@ def _train_claimed(
     chunk: Chunk,
     runs: list[RunSpec],
     results_dir: str | os.PathLike[str],
-    command: str,
+    command: Command,
     emit: Emit,
     checkpoint_every: int,
 ) -> list[str]:
@@ -429,7 +430,9 @@ def _train_claimed(
                 )
                 timed.append((r, res, time.perf_counter() - start + res.wall_offset_s))
         for r, res, wall in timed:
-            record = build_record(r, res, wall_time=wall, lockstep_runs=len(runs), command=command)
+            record = build_record(
+                r, res, wall_time=wall, lockstep_runs=len(runs), command=command_text(command, r)
+            )
             path = write_record(r.path(Path(results_dir)), record)
             paths.append(str(path))
             ckpt = checkpoint_path(results_dir, r)
@@ -490,7 +493,7 @@ def run_sweep(
     jobs: int = 1,
     lockstep: int | None = None,
     progress: Progress | None = None,
-    command: str | None = None,
+    command: Command | None = None,
     checkpoint_every: int = 25_000,
 ) -> list[RunRecord]:
     """Train every run of ``plan`` without a record, then return all the sweep's records.
@@ -501,7 +504,9 @@ def run_sweep(
         lockstep: at most this many runs per process (default: a whole group, within the
             memory cap).
         progress: receives start/episode/finish events.
-        command: recorded as the command (default: ``sys.argv`` joined shell-style).
+        command: what the records name as their command: one text, or `SingleRun` for
+            each run's own (`mjinspect.bench.rerun`; default: ``sys.argv`` joined
+            shell-style).
         checkpoint_every: a resumable agent (DDPG) saves its state every this many env steps
             under ``<results>/.partial/`` and a rerun resumes from it (0: never).
 

@@ -35,11 +35,12 @@ from mjinspect.bench.execute import (
 )
 from mjinspect.bench.plan import SweepPlan
 from mjinspect.bench.record import RunRecord, write_record
+from mjinspect.bench.rerun import Command
 
 MAX_RETRIES = 3
 
 
-def _train_remote(chunk: Chunk, command: str) -> list[tuple[str, str]]:
+def _train_remote(chunk: Chunk, command: Command) -> list[tuple[str, str]]:
     """Ray task body: train ``chunk`` into a scratch directory, return (relative path, text)."""
     with tempfile.TemporaryDirectory(prefix="mjinspect-ray-") as scratch:
         paths = train_chunk(chunk, scratch, command, None)
@@ -60,7 +61,7 @@ def run_sweep_ray(
     address: str | None = None,
     lockstep: int | None = None,
     progress: Progress | None = None,
-    command: str | None = None,
+    command: Command | None = None,
     max_retries: int = MAX_RETRIES,
 ) -> list[RunRecord]:
     """Train every run of ``plan`` without a record as Ray tasks; return all the sweep's records.
@@ -70,7 +71,9 @@ def run_sweep_ray(
         address: a running cluster's address (``host:port``, or ``auto``); None starts a local one.
         lockstep: at most this many runs per task (default: a whole group, within the memory cap).
         progress: receives ``run_finished`` for each run as its task returns.
-        command: recorded as the command (default: ``sys.argv`` joined shell-style).
+        command: what the records name as their command: one text, or `SingleRun` for
+            each run's own (`mjinspect.bench.rerun`; default: ``sys.argv`` joined
+            shell-style).
         max_retries: times Ray reruns a task whose worker died.
 
     Raises:

@@ -7,6 +7,7 @@ mistake prints one line to stderr, in the words of the options, and exits with c
 
 from __future__ import annotations
 
+import sys
 from collections import deque
 from datetime import datetime
 from pathlib import Path
@@ -137,6 +138,56 @@ def summary_table(groups: list[bench.GroupSummary], title: str) -> Table:
     return table
 
 
+def rerun_calls(
+    paths: list[Path], *, sweep_options_given: bool
+) -> tuple[list[dict[str, Any]], list[str]]:
+    """``--rerun``: the `mjinspect.bench.plan_sweep` call of each record's run, and its key.
+
+    Raises:
+        UserError: sweep options given as well; a record that cannot be read.
+    """
+    if sweep_options_given:
+        raise UserError(
+            "--rerun takes the run from the record: drop --config, --algo, --env, --kw, "
+            "--preset, --seeds, --episodes, --steps, --set, --grid and --only"
+        )
+    records = [bench.read_record(p) for p in paths]
+    return [bench.rerun_args(r) for r in records], [r.key for r in records]
+
+
+def check_plans(
+    plans: list[bench.SweepPlan], command: bench.Command, *, rerun: list[Path], keys: list[str]
+) -> None:
+    """Refuse a record's rerun that plans another run, and a command that cannot rerun a run.
+
+    Raises:
+        BenchError: `mjinspect.bench.rerun.NotTheSameRun` or `NotRerunnable`.
+    """
+    for i, plan in enumerate(plans):
+        if rerun:
+            bench.check_same_run(rerun[i], keys[i], [r.key for r in plan.runs])
+        bench.check_command(command, plan.runs)
+
+
+def dry_run_table(plans: list[bench.SweepPlan], command: bench.Command, results: Path) -> Table:
+    """``--dry-run``: every planned run, whether it is recorded, and the command its record
+    names (`mjinspect.bench.rerun`)."""
+    table = Table(title=f"planned runs (records in {results}); nothing trained", show_lines=True)
+    for col in ("run", "key", "state", "its record's command"):
+        table.add_column(col, overflow="fold")
+    for plan in plans:
+        done = {r.key for r in plan.done}
+        for r in plan.runs:
+            what = run_lines(r.env_id, r.env_kwargs, r.algo, r.preset, r.overrides)
+            table.add_row(
+                escape("\n".join([*what, f"seed {r.seed}"])),
+                r.key,
+                "recorded: skipped" if r.key in done else "to train",
+                escape(bench.command_text(command, r)),
+            )
+    return table
+
+
 def sweep_calls(
     *,
     config: Path | None,
@@ -180,6 +231,49 @@ def sweep_calls(
         episodes=episodes, steps=steps, overrides=overrides, grid=axes,
     )  # fmt: skip
     return [call], results
+
+
+def train_plans(
+    console: Console,
+    plans: list[bench.SweepPlan],
+    results: Path,
+    command: bench.Command,
+    *,
+    backend: Any,
+    address: str | None,
+    jobs: int,
+    lockstep: int | None,
+    checkpoint_every: int,
+) -> None:
+    """Train every plan's runs without a record, then print how many and the summary table."""
+    records: list[bench.RunRecord] = []
+    skipped = 0
+    for plan in plans:
+        if plan.done:
+            console.print(
+                f"{plan.algo} on {plan.runs[0].env_id}: {len(plan.done)} of "
+                f"{len(plan.runs)} runs already recorded in {results}: skipped"
+            )
+            drift = bench.version_drift(plan)
+            if drift:
+                console.print(drift_note(drift), soft_wrap=True)
+        progress = RichProgress(console)
+        with progress:
+            records += bench.execute(
+                plan, backend=backend, address=address, jobs=jobs, lockstep=lockstep,
+                progress=progress, checkpoint_every=checkpoint_every, command=command,
+            )  # fmt: skip
+        skipped += progress.skipped
+    console.print(f"{count(len(records), 'run')}, records in {results}", soft_wrap=True)
+    if skipped:
+        console.print(
+            f"[yellow]note:[/] {count(skipped, 'run')} skipped: another "
+            "`mjinspect bench` process is "
+            "training them (or just recorded them); rerun this sweep once it has stopped to "
+            "train any it left",
+            soft_wrap=True,
+        )
+    console.print(summary_table(bench.summarize(records), "mean ± std over seeds"))
 
 
 @app.callback(invoke_without_command=True)
@@ -244,12 +338,25 @@ def run(
     only: Annotated[
         list[str] | None, typer.Option("--only", help="With --config: only this sweep name.")
     ] = None,
+    rerun: Annotated[
+        list[Path] | None,
+        typer.Option(
+            "--rerun",
+            help="A run record (JSON) whose run to train again from its own fields (repeatable; "
+            "instead of the sweep options).",
+        ),
+    ] = None,
+    dry_run: Annotated[
+        bool, typer.Option("--dry-run", help="Check and list the runs; train none.")
+    ] = False,
 ) -> None:
     r"""Train Q-learning, SARSA or DDPG on a MuJoCo task and record every run (`mjinspect bench --algo qlearning`), or report recorded runs (`mjinspect bench report`).
 
     Every run of the sweep the options (or `--config`) ask for that has no record yet is trained, then mean ± std over seeds is printed. The reference agents: tabular Q-learning and SARSA over a discretized observation/action space (one TD core; K buckets per dimension, mixed-radix or hashed state index and joint or factored actions, chosen to fit a memory cap and recorded), and DDPG in numpy (float32, Ornstein-Uhlenbeck or Gaussian noise, target networks, replay buffer). With no `--env` the task is HalfCheetah-v5, the paper's. `--set`/`--grid` values are read by the config field's type (`--set max_table_bytes=64m`, `--grid hidden=[32,16],400x300`, `--set critic_hidden=none`); a mistake names the option and the valid names or type, in one line, exit code 2.
 
     One JSON record per (env, kwargs, algorithm, hyper-parameters, seed), written atomically under `<results>/<env>/<algo>/<key>.json` with schema `mjinspect-bench-run/1` (`mjinspect schema run`); a rerun skips every run that has a record, so a killed sweep resumes. Several `mjinspect bench` processes can share one results directory: the process training a run holds a lock on it (`flock`, released by the kernel if the process dies), and the others skip that run and say so, as they skip a run recorded after they started; no run is trained or written twice. The same seed gives the same record on the same machine; on another, CPU-specific kernels (OpenBLAS picks its kernels per CPU model) round differently and a float32 DDPG run can learn differently, so each record names its CPU and BLAS kernel (`machine`) and the version of the agent that trained it (`agent_version`; the site's benchmark and records pages say which committed records an older agent made and whether the installed one computes the same returns from their seeds).
+
+    Each record names a command that reruns it from a checkout of the repository, on any machine: the command as typed, with a `--config` or `--results` path written from the repository's root (a `--results` directory outside it is left out); with a sweep file outside the repository (which no checkout has), the run's own `mjinspect bench --algo … --env … --preset … --seeds N --steps N` command with a `--kw`/`--set` for each env kwarg and setting the sweep gave, which plans the same run key. A command that would name another path of this machine (an env kwarg's model file outside the repository) is refused before anything trains. `--rerun RECORD` plans a record's run again from the record's own fields (refused if the installed agent's preset no longer gives the recorded config): give another `--results` directory to train it afresh and compare. `--dry-run` checks everything, lists the runs with their keys, whether each is recorded and the command its record names, and trains nothing.
 
     A DDPG run also checkpoints its whole state (weights, Adam moments, replay buffer, generators) every `--checkpoint-every` env steps under `<results>/.partial/`: a run killed half-way resumes from there and writes the same record an uninterrupted run would (a checkpoint names the agent version that wrote it: another version trains the run afresh).
 
@@ -261,45 +368,31 @@ def run(
     """  # noqa: E501
     if ctx.invoked_subcommand is not None:
         return
-    console = Console(stderr=False)
     with bench_errors():
+        console = Console(stderr=False)
         bench.check_execution(jobs=jobs, lockstep=lockstep, backend=backend, address=address)
-        calls, results = sweep_calls(
-            config=config, only=only or [], results=results, algo=algo, env=env, kw=kw or [],
-            preset=preset, seeds=seeds, episodes=episodes, steps=steps, sets=set_ or [],
-            grid=grid or [],
-        )  # fmt: skip
+        keys: list[str] = []
+        if rerun:
+            given = any([config, algo, env, episodes, steps, kw, set_, grid, only, seeds != "0"])
+            calls, keys = rerun_calls(rerun, sweep_options_given=given or preset != "default")
+            command: bench.Command = bench.single_run(results)
+        else:
+            calls, results = sweep_calls(
+                config=config, only=only or [], results=results, algo=algo, env=env,
+                kw=kw or [], preset=preset, seeds=seeds, episodes=episodes, steps=steps,
+                sets=set_ or [], grid=grid or [],
+            )  # fmt: skip
+            command = bench.recorded_command(sys.argv, config=config, results=results)
         import_registering(*dict.fromkeys(c["env_id"] for c in calls if c.get("env_id")))
         # every sweep is checked before any trains: a typo in the last one costs nothing
         plans = [bench.plan_sweep(**call, results_dir=results) for call in calls]
-        records: list[bench.RunRecord] = []
-        skipped = 0
-        for plan in plans:
-            if plan.done:
-                console.print(
-                    f"{plan.algo} on {plan.runs[0].env_id}: {len(plan.done)} of "
-                    f"{len(plan.runs)} runs already recorded in {results}: skipped"
-                )
-                drift = bench.version_drift(plan)
-                if drift:
-                    console.print(drift_note(drift), soft_wrap=True)
-            progress = RichProgress(console)
-            with progress:
-                records += bench.execute(
-                    plan, backend=backend, address=address, jobs=jobs, lockstep=lockstep,
-                    progress=progress, checkpoint_every=checkpoint_every,
-                )  # fmt: skip
-            skipped += progress.skipped
-    console.print(f"{count(len(records), 'run')}, records in {results}", soft_wrap=True)
-    if skipped:
-        console.print(
-            f"[yellow]note:[/] {count(skipped, 'run')} skipped: another "
-            "`mjinspect bench` process is "
-            "training them (or just recorded them); rerun this sweep once it has stopped to "
-            "train any it left",
-            soft_wrap=True,
-        )
-    console.print(summary_table(bench.summarize(records), "mean ± std over seeds"))
+        check_plans(plans, command, rerun=rerun or [], keys=keys)
+        if dry_run:
+            return console.print(dry_run_table(plans, command, results), soft_wrap=True)
+        train_plans(
+            console, plans, results, command, backend=backend, address=address, jobs=jobs,
+            lockstep=lockstep, checkpoint_every=checkpoint_every,
+        )  # fmt: skip
 
 
 @app.command("report")
@@ -430,4 +523,12 @@ def status(
         console.print(t)
 
 
-__all__ = ["RichProgress", "app", "run_lines", "summary_table", "sweep_calls"]
+__all__ = [
+    "RichProgress",
+    "app",
+    "dry_run_table",
+    "rerun_calls",
+    "run_lines",
+    "summary_table",
+    "sweep_calls",
+]
