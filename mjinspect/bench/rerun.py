@@ -178,7 +178,7 @@ def _option_value(args: list[str], i: int, option: str) -> tuple[str, int] | Non
 def _absolute_path(words: Sequence[str]) -> str | None:
     """The first word, or value after ``=``, that is an absolute path (quotes stripped)."""
     for word in words:
-        for text in (word, word.partition("=")[2]):
+        for text in (word.partition("=")[2] or word, word):  # name=VALUE: the value
             text = text.strip("'\"")
             if text and (os.path.isabs(text) or text.startswith("~") or machine_paths(text)):
                 return text

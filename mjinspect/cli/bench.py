@@ -385,8 +385,9 @@ def run(
             command = bench.recorded_command(sys.argv, config=config, results=results)
         import_registering(*dict.fromkeys(c["env_id"] for c in calls if c.get("env_id")))
         # every sweep is checked before any trains: a typo in the last one costs nothing
+        runs = [bench.plan_sweep(**call, results_dir=results, check=False) for call in calls]
+        check_plans(runs, command, rerun=rerun or [], keys=keys)  # before any env is made
         plans = [bench.plan_sweep(**call, results_dir=results) for call in calls]
-        check_plans(plans, command, rerun=rerun or [], keys=keys)
         if dry_run:
             return console.print(dry_run_table(plans, command, results), soft_wrap=True)
         train_plans(
