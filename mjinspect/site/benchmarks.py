@@ -319,8 +319,9 @@ def _sweeps_planning(keys: Sequence[str], progress: Sequence[Any]) -> tuple[tupl
 
 def command_rows(listing: Sequence[RecordEntry], progress: Sequence[Any]) -> tuple[CommandRow, ...]:
     """Each recording command, by name, with the sweeps (``bench.status.SweepProgress``) that
-    plan its runs: a run recorded by a one-off command or a config file outside the repository
-    is rerun by the sweep whose plan has its key."""
+    plan its runs: a run recorded by a one-off command (or from a sweep file outside the
+    repository, which records each run's own command: `mjinspect.bench.rerun`) is also rerun by
+    the sweep whose plan has its key."""
     by_command: dict[str, list[str]] = {}
     for e in listing:
         by_command.setdefault(e.record.command, []).append(e.record.key)
