@@ -451,6 +451,22 @@ def md(text: object) -> str:
     return _MD_SPECIAL.sub(r"\\\1", escaped).replace("~", "&#126;").replace("\n", " ")
 
 
+_AFTER_SEPARATOR = re.compile(r"(?<=[._])(?=.)")
+_HYPHENATED = re.compile(r"[^\s<>]*-[^\s<>]*")
+
+
+def breakable(escaped: str) -> str:
+    """Escaped text (`md`'s) with a ``<wbr>`` after each ``.`` and ``_``, the only places a
+    browser may then break an identifier (CSS ``word-break: keep-all`` in the tables), and each
+    hyphenated word held on one line: ``qpos.<wbr>root\\_<wbr>x``."""
+    parts = _AFTER_SEPARATOR.split(escaped)
+    return "<wbr>".join(_HYPHENATED.sub(_held, p) for p in parts)
+
+
+def _held(match: re.Match[str]) -> str:
+    return f'<span class="mji-nobr">{match.group(0)}</span>'
+
+
 def code(text: object) -> str:
     """Inline code span that survives any content (backticks inside, HTML)."""
     s = str(text).replace("\n", " ")

@@ -51,9 +51,28 @@ def environment() -> jinja2.Environment:
         liveness_summary=fmt.liveness_summary,
         row_notes=fmt.row_notes,
         column_names=column_names,
+        wbr=_wbr,
+        ident=_ident,
     )
     env.globals["dead_rules"] = fmt.DEAD_RULE_TEXT  # what each rule proves, for the tables
     return env
+
+
+# The site's Markdown becomes HTML (Python-Markdown): its pages set ``break_names`` so a name in a
+# table may break after a "." or "_" and nowhere else; the describe command's Markdown stays plain.
+@jinja2.pass_context
+def _wbr(context: jinja2.runtime.Context, escaped: str) -> str:
+    """Escaped text (`fmt.md`'s) with ``<wbr>`` break points on the site, unchanged elsewhere."""
+    return fmt.breakable(escaped) if context.get("break_names") else escaped
+
+
+@jinja2.pass_context
+def _ident(context: jinja2.runtime.Context, text: object) -> str:
+    """An identifier as code: ``<code>`` with ``<wbr>`` break points on the site, a code span
+    elsewhere."""
+    if context.get("break_names"):
+        return f"<code>{fmt.breakable(fmt.md(text))}</code>"
+    return fmt.code(text)
 
 
 def render(template: str, **context: Any) -> str:

@@ -104,6 +104,7 @@ def _common(content: SiteContent, family_pages: Sequence[FamilyPage]) -> dict[st
         "family_titles": {fp.name: fp.title for fp in family_pages},
         "missing_families": dict(content.missing),
         "site": {"name": SITE_NAME, "description": DESCRIPTION, "site_dir": BUILD_DIR},
+        "break_names": True,  # names in tables break after "." and "_" only (`ident`, `wbr`)
         "versions": versions(),
         "tasks": [d.task for d in content.described],
         "version_pairs": content.pairs,
