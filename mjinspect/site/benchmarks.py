@@ -44,6 +44,11 @@ class BenchTask:
     rows: tuple[BenchRow, ...]
     curves: tuple[tuple[str, str], ...]  # (algo, path relative to docs/)
 
+    @property
+    def anchor(self) -> str:
+        """The id of its section on the run-records page (``records.md#runs-Ant-v5``)."""
+        return f"runs-{safe_name(self.env_id)}"
+
 
 @dataclass(frozen=True)
 class RecordEntry:
@@ -114,6 +119,14 @@ class Benchmarks:
     external: tuple[RecordEntry, ...] = ()  # other libraries' runs (schema external-run)
     files: tuple[tuple[str, bytes], ...] = ()  # (path under docs/, JSON bytes) to publish
     older: tuple[OlderAgent, ...] = ()  # records made by an older agent than the installed one
+
+    def by_task(self) -> tuple[tuple[BenchTask, tuple[RecordEntry, ...]], ...]:
+        """Each task with runs, by env id, and its records (ours): the run-records page's
+        sections."""
+        return tuple(
+            (task, tuple(e for e in self.listing if e.record.env_id == env_id))
+            for env_id, task in sorted(self.tasks.items())
+        )
 
 
 def _budget_text(budget: Budget) -> str:
