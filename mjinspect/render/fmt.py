@@ -452,15 +452,17 @@ def md(text: object) -> str:
 
 
 _AFTER_SEPARATOR = re.compile(r"(?<=[._])(?=.)")
-_HYPHENATED = re.compile(r"[^\s<>]*-[^\s<>]*")
+# a word with punctuation a browser may break at ("-", "/", "]["), but for the escapes' "\\"
+_PUNCTUATED = re.compile(r"[^\s<>]*[^\w\s.<>\\][^\s<>]*")
 
 
 def breakable(escaped: str) -> str:
     """Escaped text (`md`'s) with a ``<wbr>`` after each ``.`` and ``_``, the only places a
     browser may then break an identifier (CSS ``word-break: keep-all`` in the tables), and each
-    hyphenated word held on one line: ``qpos.<wbr>root\\_<wbr>x``."""
+    word with other punctuation (``a-b``, ``goal['x'][0]``) held on one line:
+    ``qpos.<wbr>root\\_<wbr>x``."""
     parts = _AFTER_SEPARATOR.split(escaped)
-    return "<wbr>".join(_HYPHENATED.sub(_held, p) for p in parts)
+    return "<wbr>".join(_PUNCTUATED.sub(_held, p) for p in parts)
 
 
 def _held(match: re.Match[str]) -> str:

@@ -456,8 +456,14 @@ def test_task_page_shows_recorded_runs(built):
     page = _page(built, ENV)
     bench = page.split("## Benchmarks", 1)[1]
     assert "From 2 recorded runs" in bench
-    assert f"| {_stat_cells(evals)} | {_stat_cells(finals)} |" in bench
-    assert "3 episodes" in bench and "mujoco " in bench
+    # the results only: evaluation ± sd, then the wall time and a link to the task's records
+    row = next(line for line in bench.splitlines() if line.startswith("| qlearning |"))
+    assert f"| 2 | 3 episodes | {_stat_cells(evals)} | " in row
+    assert row.endswith(f" | [2 runs](../records.md#runs-{ENV}) |")
+    table = bench.split("### ", 1)[0]
+    assert _stat_cells(finals) not in table and "mujoco " not in table
+    records = (built["out"] / "docs" / "records.md").read_text().split(f"{{ #runs-{ENV} }}")[1]
+    assert f"| {_stat_cells(finals)} |" in records and "mujoco " in records
     curve = next(p for p in (built["out"] / "docs" / "assets" / "bench").glob("*qlearning*.png"))
     assert f"(../assets/bench/{curve.name})" in bench
     # the file target has no runs, and says why
@@ -489,9 +495,10 @@ def test_benchmark_page_checks_the_sweeps_and_targets(built):
     assert "| **met** |" in row and "2 of 2 seeds reach 1" in row
     task = _page(built, ENV).split("### Reference targets", 1)[1]
     assert f"| {row.split('|', 2)[1].strip()} | **met** |" in task  # the same row on the task page
-    runs = _page(built, ENV).split("## Benchmarks", 1)[1].split("### ", 1)[0]
+    runs = (built["out"] / "docs" / "records.md").read_text().split(f"{{ #runs-{ENV} }}")[1]
     # which sweep reruns them, and that it plans a third seed of the same setting
-    assert "| `test` | sweep `tiny` plans 3 runs of this setting: 2 recorded, 1 to run |" in runs
+    assert "| sweep `tiny` plans 3 runs of this setting: 2 recorded, 1 to run |" in runs
+    assert "sweep `tiny`" not in _page(built, ENV).split("## Benchmarks", 1)[1]
     # the command that recorded both runs, and the sweep that plans the same two runs
     assert "| `test` | 2 | tiny (2) |" in page
     curve = next((built["out"] / "docs" / "assets" / "bench").glob("*qlearning*.png"))

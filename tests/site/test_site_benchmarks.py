@@ -35,7 +35,9 @@ def test_the_benchmark_and_records_pages_say_when_an_older_agent_made_records(tm
         write_record(tmp_path / rec.env_id / rec.algo / f"{rec.key}.json", rec)
     bench = load_benchmarks(tmp_path, None)
     # no sweep file: the page's reference-benchmark sections are left out
-    ref = SimpleNamespace(sweep_file=None, commands=(), vs_random=(), published={}, side={})
+    ref = SimpleNamespace(
+        sweep_file=None, commands=(), vs_random=(), published={}, side={}, sweeps_of=lambda r: ()
+    )
     for page in ("benchmarks", "records"):
         text = render(f"site/{page}.md.j2", bench=bench, results="results", described=[], ref=ref)
         assert '!!! note "Records of an older ddpg agent"' in text
@@ -50,4 +52,5 @@ def test_the_benchmark_and_records_pages_say_when_an_older_agent_made_records(tm
         assert f"What changed since — version {first.version}: {first.change}." in text
         assert all(f"Version {h.version}: {h.change}." in text for h in rest)
     current = dataclasses.replace(bench, older=())
-    assert "older agent" not in render("site/records.md.j2", bench=current, results="results")
+    page = render("site/records.md.j2", bench=current, results="results", ref=ref)
+    assert "older agent" not in page
