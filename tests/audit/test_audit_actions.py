@@ -155,3 +155,31 @@ def test_shadow_hand_s_table_agrees():
         f for f in result.findings if f.kind == FindingKind.ACTION_UNIT
     ]
     assert not [n for n in result.not_judged if n.docs.startswith("Angle Min")]
+
+
+MOCAP = (
+    "| Num | Action | Control Min | Control Max | Name (in corresponding XML file) | Joint "
+    "| Unit |\n| --- | --- | --- | --- | --- | --- | --- |\n"
+    "| 0 | Displacement of the end effector in the x direction dx | -1 | 1 | robot0:mocap "
+    "| {joint} | position (m) |\n"
+)
+
+
+@pytest.mark.parametrize("joint", ["hinge", "-"])
+def test_a_joint_type_said_of_the_mocap_body_an_action_moves(joint: str) -> None:
+    """Fetch's rows name the mocap body robot0:mocap, which no joint moves: the action adds
+    0.05 × action m to its mocap_pos (the committed FetchPush-v4 report's delta mapping)."""
+    text = "## Action Space\n\n" + MOCAP.format(joint=joint)
+    result = check_claims(
+        committed("FetchPush-v4"), ds.read_doc(text), text, defaults=None, version=None
+    )
+    found = [f for f in result.findings if f.kind == FindingKind.JOINT_TYPE]
+    if joint == "-":  # no type said, nothing to judge
+        assert found == []
+        return
+    (f,) = found
+    assert f.docs == "hinge" and f.indices == (0,) and f.space == "action"
+    assert f.truth == (
+        "robot0:mocap is a mocap body, not a joint: action 0 moves its mocap_pos x by 0.05 × "
+        "action m per step, from the xpos of robot0:gripper_link"
+    )

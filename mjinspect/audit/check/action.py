@@ -169,6 +169,8 @@ def _check_action_row(
         elif unit.kind in ("torque", "force"):
             _action_unit(a, where, unit, truth, actuators.get(truth.index), at)
     type_col = column(cols, "joint", "joint type")
+    if type_col is not None and truth.target_type != "joint":
+        _mocap_joint_type(a, names, cols, row, where, truth, type_col)
     if type_col is not None and truth.target_type == "joint" and truth.target in joint_types:
         said = row.cells[type_col].strip().lower()
         if said in JOINT_TYPES:
@@ -181,6 +183,45 @@ def _check_action_row(
                     f"joint {truth.target} is a {joint_types[truth.target]} joint",
                     **at,
                 )
+
+
+def _mocap_joint_type(
+    a: Checked,
+    names: Mapping[str, str],
+    cols: Sequence[str],
+    row: ds.TableRow,
+    where: Where,
+    truth: ActionRow,
+    type_col: int,
+) -> None:
+    """A joint type said of a row whose name cell is the mocap body the action moves (Fetch's
+    "robot0:mocap | hinge"): a mocap body has no joint, the action sets its position."""
+    said = row.cells[type_col].strip().lower()
+    if said not in JOINT_TYPES:
+        return
+    moved = {
+        e.entity: e
+        for e in truth.effects
+        if e.entity_type == "body" and e.field.startswith("mocap")
+    }
+    cells = [ds.parse_name(row.cells[c]) for c in name_columns(cols)]
+    body = next((c.name for c in cells if c is not None and c.name in moved), None)
+    if body is None or names.get(body) != "body":
+        return
+    a.checked += 1
+    e = moved[body]
+    base = f", from the {e.base.field} of {e.base.entity}" if e.base is not None else ""
+    a.find(
+        FindingKind.JOINT_TYPE,
+        where,
+        said,
+        f"{body} is a mocap body, not a joint: action {truth.index} moves its {e.field} "
+        f"{e.component or ''} by {num_text(e.scale)} × action {e.unit} per step{base}".replace(
+            "  ", " "
+        ),
+        indices=(truth.index,),
+        space="action",
+    )
 
 
 def _check_commanded(
