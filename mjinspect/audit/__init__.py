@@ -63,6 +63,7 @@ class Documentation:
     resets: ResetProbe | None = None  # measures the reset distribution (audit.resets)
     laws: Callable[[], Laws] | None = None  # reads the live env's actuator laws, on first call
     measure: Measure | None = None  # the spaces' sizes under arguments (audit.arguments)
+    specs: dict[str, dict[str, Any]] | None = None  # registered id → its kwargs (check.ids)
 
 
 def _class(entry_point: str) -> type:
@@ -185,6 +186,7 @@ def documentation(
         resets,
         laws,
         measure,
+        {k: dict(s.kwargs) for k, s in registry.items()},
     )
 
 
@@ -208,6 +210,7 @@ def audit_report(report: EnvReport, docs: Documentation) -> AuditReport:
         resets=docs.resets,
         laws=docs.laws,
         measure=docs.measure,
+        specs=docs.specs,
     )
     status = AuditStatus.AUDITED
     note = docs.note

@@ -47,6 +47,7 @@ class FindingKind(StrEnum):
     REWARD_VALUE = "reward_value"  # a fixed or per-step reward value the rollout contradicts
     TIMESTEP = "timestep"  # a frame_skip, frametime (timestep) or dt that is not the model's
     GOAL_REWARD = "goal_reward"  # sparse values, threshold or dense form compute_reward lacks
+    ENV_ID = "env_id"  # an id the docs name that is not registered, or not the variant they say
 
 
 class AuditStatus(StrEnum):

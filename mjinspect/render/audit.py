@@ -47,6 +47,7 @@ KIND_TITLES = {
     FindingKind.TERMINATION: "termination",
     FindingKind.GOAL_THRESHOLD: "goal distance threshold",
     FindingKind.RESET_RANGE: "reset distribution",
+    FindingKind.ENV_ID: "env id not registered, or another variant",
 }
 
 

@@ -8,6 +8,7 @@ except by the CLI tests (through mjinspect's report cache).
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from functools import cache
 from pathlib import Path
@@ -66,9 +67,11 @@ def _rows_accounted(env_id: str) -> AuditStatus:
         assert audited
         return AuditStatus.AUDITED
     result = audit_report(report, docs)
-    if not audited:
-        assert result.status is AuditStatus.NO_CLAIMS and "no table" in result.note
-        return result.status
+    if not audited:  # the env ids it names may still be claims (the touch-sensor classes')
+        assert all(f.kind is FindingKind.ENV_ID for f in result.findings)
+        alone = audit_report(report, dataclasses.replace(docs, specs=None))
+        assert alone.status is AuditStatus.NO_CLAIMS and "no table" in alone.note
+        return alone.status
     assert result.status is AuditStatus.AUDITED
     unparsed_lines = {u.line for u in result.unparsed}
     for t in result.tables:

@@ -24,11 +24,13 @@ from mjinspect.audit.check.action import check_action
 from mjinspect.audit.check.commanded import Laws
 from mjinspect.audit.check.common import Checked, span_list
 from mjinspect.audit.check.conditions import check_prose_arguments
+from mjinspect.audit.check.ids import check_ids
 from mjinspect.audit.check.interface import check_arguments, check_info
 from mjinspect.audit.check.observation import check_observation
 from mjinspect.audit.check.prose import check_prose
 from mjinspect.audit.check.reward import check_reward
 from mjinspect.audit.history import read_history
+from mjinspect.audit.ids import read_ids, vocabulary
 from mjinspect.audit.prose import read_prose
 from mjinspect.audit.resets import ResetProbe
 from mjinspect.audit.result import Finding, FindingPart, TableSummary
@@ -168,6 +170,7 @@ def check_claims(
     resets: ResetProbe | None = None,
     laws: Callable[[], Laws] | None = None,
     measure: Measure | None = None,
+    specs: Mapping[str, Mapping[str, Any]] | None = None,
 ) -> Checked:
     """Every claim of ``doc`` (read from the docstring ``raw``) against ``report``.
 
@@ -189,6 +192,8 @@ def check_claims(
         measure: builds the env under the arguments a condition of the prose names and reads
             its spaces' sizes (`mjinspect.audit.arguments.make_measure`); None: such sizes are
             not judged.
+        specs: the registry (every registered id → its spec's kwargs), for the env ids the
+            docstring names (`mjinspect.audit.check.ids`); None: ids are not read.
     """
     a = Checked()
     by_kind: dict[str, list[ds.Table]] = defaultdict(list)
@@ -204,7 +209,8 @@ def check_claims(
             a.tables.append(
                 TableSummary(table.line, table.section, "other", table.header, len(table.rows), 0)
             )
-    later = read_history(doc).after(version)  # what the docstring says came after `version`
+    history = read_history(doc)
+    later = history.after(version)  # what the docstring says came after `version`
     check_observation(a, report, doc, by_kind["observation"], later)
     check_action(a, report, doc, by_kind["action"], laws)
     check_info(a, report, doc, raw, later)
@@ -249,6 +255,9 @@ def check_claims(
         later=later,
         other=next(iter(other.values()), None),
     )
+    if specs is not None:
+        claims = read_ids(raw, doc, vocabulary(specs))
+        check_ids(a, claims, specs, documents=history.documents, later=later)
     a.findings = _claims(_merge(a.findings))
     a.tables.sort(key=lambda t: t.line)
     return a
