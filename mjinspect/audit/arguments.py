@@ -10,7 +10,9 @@ refusal, quoted as the measured truth.
 
 `make_measure` builds the env under a set of arguments the prose names ("In this case, the
 observation space will be a `Box(…, (107,), …)`") and reads the sizes of its spaces
-(`Measured`), so that a size said under those arguments is judged against the env they make.
+(`Measured`), so that a size said under those arguments is judged against the env they make;
+for a goal env it also measures how ``compute_terminated`` depends on the goal distance there,
+for a termination threshold said under them ("If the task is set not to be continuing …").
 """
 
 from __future__ import annotations
@@ -45,6 +47,7 @@ class Measured:
     action: int | None
     why: str | None = None  # why the env could not be made (sizes are then None)
     refused: str | None = None  # the argument a TypeError named, when the constructor refused
+    termination: Any = None  # compute_terminated's GoalShape under them (a goal env's), or None
 
 
 Measure = Callable[[Mapping[str, Any]], Measured]
@@ -112,6 +115,17 @@ def _sizes(space: Any) -> dict[str | None, int]:
     return {None: int(spaces.flatdim(space))}
 
 
+def _ends(env: Any) -> Any:
+    """How the goal env's termination depends on the goal distance (`termination_shape`), or
+    None (not a goal env, or probing it failed)."""
+    from mjinspect.introspect.reward.goal import termination_shape
+
+    try:
+        return termination_shape(env)
+    except Exception:  # noqa: BLE001 - an env that cannot be probed leaves it unknown
+        return None
+
+
 def make_measure(env_id: str) -> Measure:
     """The sizes of ``env_id``'s spaces under extra arguments (each set built once; the env
     is closed at once): a refusal (a ``TypeError`` naming one of them) and any other failure
@@ -136,7 +150,7 @@ def _build(env_id: str, kwargs: dict[str, Any]) -> Measured:
             warnings.simplefilter("ignore")
             env = gymnasium.make(env_id, **kwargs)
             action = sum(_sizes(env.action_space).values())
-            return Measured(_sizes(env.observation_space), action)
+            return Measured(_sizes(env.observation_space), action, termination=_ends(env))
     except TypeError as exc:
         text = str(exc).split(" was raised from the environment creator")[0]
         named = next((n for n in kwargs if n in text), None)

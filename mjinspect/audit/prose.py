@@ -63,6 +63,7 @@ class ProseClaim:
     size: int | None = None
     part: str | None = None
     inclusive: bool | None = None
+    names: tuple[str, ...] = ()  # a condition's: backquoted names in it, then before it
 
 
 @dataclass(frozen=True)
@@ -71,6 +72,7 @@ class _Sentence:
     starts: tuple[tuple[int, int], ...]  # (offset in text, docstring line) of each line
     section: str
     previous: str  # the sentence before it in its paragraph
+    before: str = ""  # its paragraph's text before it
 
     def line_at(self, offset: int) -> int:
         line = self.starts[0][1]
@@ -128,7 +130,7 @@ def _sentences(doc: ds.Doc) -> list[_Sentence]:
             offset = text.index(piece, at)
             at = offset + len(piece)
             inner = tuple((o - offset, n) for o, n in starts if o < offset + len(piece))
-            out.append(_Sentence(piece, inner, para[0].section, previous))
+            out.append(_Sentence(piece, inner, para[0].section, previous, text[:offset]))
             previous = piece
     return out
 
@@ -248,9 +250,11 @@ def _claims_of(s: _Sentence) -> list[ProseClaim]:
         value = float(m.group("v")) if m else None
         inclusive = None if m is None else "equal" in m.group("op").lower()
         at = m.start("v") if m else 0
+        names = tuple(dict.fromkeys(_TICK.findall(text) + _TICK.findall(s.before)[::-1]))
+        cond = _conditional(s)
         out.append(
             _claim(
-                s, "condition", at, value=value, conditional=_conditional(s), inclusive=inclusive
+                s, "condition", at, value=value, conditional=cond, inclusive=inclusive, names=names
             )
         )
     return out

@@ -64,7 +64,9 @@ def test_an_unknown_id_and_another_variant_are_findings_at_their_lines():
         "said to make reward_type='dense', but the example makes Thing-v3, registered with "
         "reward_type='sparse'"
     )
-    assert by_line[14].truth.startswith("ThingSparce-v3 is not registered; the registered ids closest")
+    assert by_line[14].truth.startswith(
+        "ThingSparce-v3 is not registered; the registered ids closest"
+    )
     assert "Thing-v3" in by_line[14].truth
     why = {n.line: n.why for n in result.not_judged}
     assert "no registered id begins with Unrelated" in why[15]
@@ -126,3 +128,66 @@ def test_hand_reach_names_v2_ids_the_registry_lacks():
         (172, (172, 177)): "HandReachDense-v2 is not registered; HandReachDense is registered "
         "as HandReachDense-v0, HandReachDense-v3",
     }
+
+
+# ---- a goal threshold said under a non-default argument, judged on the env built with it
+
+ENDS = """A test env.
+
+## Episode End
+* `terminated` - The task can be set to be continuing with the `continuing_task` argument. In
+this case the episode will never terminate. If the task is set not to be continuing the episode
+will be terminated when the Euclidean distance to the goal is less or equal to {value}.
+"""
+
+
+def _ends(value: float, measure=None, defaults=None):  # noqa: ANN001, ANN202
+    from mjinspect.audit import docstring as ds
+    from mjinspect.audit.check import check_claims
+
+    text = ENDS.format(value=value)
+    report = committed("PointMaze_UMaze-v3")
+    defaults = {"continuing_task": True} if defaults is None else defaults
+    doc = ds.read_doc(text)
+    return check_claims(report, doc, text, defaults=defaults, version="v3", measure=measure)
+
+
+def _measured(kwargs):  # noqa: ANN001, ANN202
+    from mjinspect.audit.arguments import Measured
+    from mjinspect.introspect.report import GoalKind, GoalShape
+
+    assert dict(kwargs) == {"continuing_task": False}
+    shape = GoalShape(None, 2, GoalKind.SPARSE, threshold=0.45, inclusive=True)
+    return Measured({None: 4}, 2, termination=shape)
+
+
+def test_a_threshold_said_when_not_continuing_is_judged_with_the_flag_flipped():
+    wrong = _ends(0.5, measure=_measured)
+    (f,) = [f for f in wrong.findings if f.kind == FindingKind.GOAL_THRESHOLD]
+    assert f.line == 6 and "less or equal to 0.5" in f.docs
+    assert f.truth.startswith("under continuing_task=False, compute_terminated is true at goal")
+    assert "≤ 0.45" in f.truth
+    right = _ends(0.45, measure=_measured)
+    assert not [f for f in right.findings if f.kind == FindingKind.GOAL_THRESHOLD]
+    assert right.checked == wrong.checked
+
+
+def test_without_a_live_env_or_a_boolean_flag_it_is_not_judged():
+    alone = _ends(0.5)
+    assert any(n.line == 6 and "no live env" in n.why for n in alone.not_judged)
+    unknown = _ends(0.5, measure=_measured, defaults={"continuing_task": 1})
+    assert any(n.line == 6 and n.why == "said of another setting" for n in unknown.not_judged)
+    assert not [f for f in unknown.findings if f.kind == FindingKind.GOAL_THRESHOLD]
+
+
+def test_maze_terminates_at_045_when_not_continuing_not_05():
+    _robotics()
+    for env_id, line in (("PointMaze_UMaze-v3", 254), ("AntMaze_UMaze-v5", 154)):
+        result = audit_of(committed(env_id))
+        (f,) = [
+            f for f in result.findings if f.kind == FindingKind.GOAL_THRESHOLD and f.line == line
+        ]
+        assert f.truth == (
+            "under continuing_task=False, compute_terminated is true at goal distance ≤ 0.45 "
+            "(measured along the goal's axes)"
+        )

@@ -242,6 +242,7 @@ def check_claims(
         tabled=tabled,
         later=later,
         resets=resets,
+        measure=measure,
     )
     check_prose_arguments(
         a,

@@ -13,6 +13,7 @@ from collections.abc import Callable, Collection, Mapping, Sequence
 from typing import Any
 
 from mjinspect.audit import history as hist
+from mjinspect.audit.arguments import Measure
 from mjinspect.audit.check.common import Checked, Where, num_text, same_value, span_list
 from mjinspect.audit.prose import STEPS, ProseClaim
 from mjinspect.audit.resets import ResetProbe, ResetSample
@@ -34,10 +35,12 @@ def check_prose(
     tabled: Collection[str],
     later: Sequence[hist.VersionNote],
     resets: ResetProbe | None,
+    measure: Measure | None = None,
 ) -> None:
     """Each prose claim against the report (see the module docstring). ``tabled`` are the
     argument names an Arguments table documents: `check_arguments` judges their defaults, so
-    a prose default of one of them is not read again."""
+    a prose default of one of them is not read again. ``measure`` builds the env under other
+    arguments: a goal threshold said of another setting is judged there (`_conditioned`)."""
     judge: dict[str, Callable[..., None]] = {
         "steps": _steps,
         "never": _never,
@@ -47,6 +50,9 @@ def check_prose(
     }
     for c in claims:
         if c.kind == "default" and c.name in tabled:
+            continue
+        if c.kind == "condition" and c.conditional is not None and c.value is not None:
+            _conditioned(a, c, defaults=defaults, measure=measure)
             continue
         if c.conditional is not None:
             of = f" (`{c.conditional}`)" if c.conditional else ""
@@ -127,6 +133,45 @@ def _condition(a: Checked, report: EnvReport, c: ProseClaim, **_: Any) -> None:
         f"the goal counts as reached at distance {op} {num_text(shape.threshold)} "
         f"({goal.function})",
     )
+
+
+def _conditioned(
+    a: Checked, c: ProseClaim, *, defaults: Mapping[str, Any] | None, measure: Measure | None
+) -> None:
+    """A goal distance a termination sentence states of another setting, judged on the env
+    built under that setting: the one boolean argument the sentence (or the one before it)
+    names, set to the other value than its default (the sentence is said of a non-default
+    setting); its ``compute_terminated`` is probed along the goal's axes (`Measured`)."""
+
+    def skip(why: str) -> None:
+        a.not_judged.append(NotJudged(c.line, c.words, why))
+
+    flags = [n for n in c.names if isinstance((defaults or {}).get(n), bool)]
+    if c.conditional:
+        flags = [n for n in flags if n == c.conditional]
+    if len(flags) != 1:
+        return skip(f"said of another setting{f' (`{c.conditional}`)' if c.conditional else ''}")
+    name = flags[0]
+    setting = {name: not (defaults or {})[name]}
+    said = f"{name}={setting[name]}"
+    if measure is None:
+        return skip(f"said under {said}: no live env to build with it")
+    shape = measure(setting).termination
+    if shape is None or shape.threshold is None:
+        return skip(f"said under {said}: no termination threshold was measured there")
+    a.checked += 1
+    same = math.isclose(c.value, shape.threshold, rel_tol=1e-9, abs_tol=1e-12)
+    if same and (c.inclusive is None or shape.inclusive is None or c.inclusive == shape.inclusive):
+        return None
+    op = {True: "≤", False: "<", None: "within"}[shape.inclusive]
+    a.find(
+        FindingKind.GOAL_THRESHOLD,
+        _where(c),
+        c.words,
+        f"under {said}, compute_terminated is true at goal distance {op} "
+        f"{num_text(shape.threshold)} (measured along the goal's axes)",
+    )
+    return None
 
 
 def _default(

@@ -39,7 +39,7 @@ from mjinspect.introspect.reward.failures import failure
 from mjinspect.introspect.reward.tolerance import RELATIVE_TOLERANCE, tidy_number
 from mjinspect.introspect.rollout import RandomRollout
 
-__all__ = ["goal_function", "goal_reward"]
+__all__ = ["goal_function", "goal_reward", "termination_shape"]
 
 _GOAL_KEYS = ("achieved_goal", "desired_goal")
 _GOAL_GRID = np.geomspace(1e-5, 1e3, 41)  # distances probed along each direction
@@ -73,6 +73,30 @@ def goal_function(env: Env) -> Callable[..., Any] | None:
     positional = sum(p.kind in kinds for p in parameters)
     variadic = any(p.kind is inspect.Parameter.VAR_POSITIONAL for p in parameters)
     return compute if positional >= 3 or variadic else None
+
+
+def termination_shape(env: Env, seed: int = 0) -> GoalShape | None:
+    """How ``env.unwrapped.compute_terminated(achieved_goal, desired_goal, info)`` depends on
+    the distance between the two goals, probed as ``compute_reward`` is (`_probe_shape`, on
+    1.0 for terminated and 0.0 for not) around the desired goal of a seeded reset: a threshold
+    (with ``≤`` or ``<``) where it terminates near the goal, ``constant`` where it never does.
+    None when the env is not goal-conditioned, has no ``compute_terminated`` or its desired goal
+    is not one array (Franka Kitchen's per-task ``Dict``)."""
+    space = env.observation_space
+    compute = getattr(env.unwrapped, "compute_terminated", None)
+    if not isinstance(space, Dict) or not all(k in space.spaces for k in _GOAL_KEYS):
+        return None
+    if not callable(compute):
+        return None
+    obs, info = env.reset(seed=seed)
+    base = obs["desired_goal"]
+    if not isinstance(base, np.ndarray):
+        return None
+
+    def terminated(achieved: np.ndarray, desired: np.ndarray) -> float:
+        return 1.0 if bool(compute(achieved, desired, dict(info))) else 0.0
+
+    return _probe_shape(terminated, base.astype(np.float64), None, np.random.default_rng(seed))
 
 
 def _goal_leaves(obs_keys: ObsKeys, top: str) -> list[ObsKey]:
