@@ -101,8 +101,11 @@ def test_reward_terms_are_documented_by_the_reward_terms_sentence():
     text = _without(_hopper_doc(), 'info["reward_', '`info["reward_survive"]`')
     (g,) = _kinds(_audit_text(text), FindingKind.INFO_UNDOCUMENTED)
     assert g.truth.startswith("info also has x_velocity, which no line names; ")
-    assert "reward_forward, reward_ctrl, reward_survive, also unnamed, are reward terms" in g.truth
-    assert g.truth.endswith("line 71 documents: '`info` contains the individual reward terms.'")
+    assert g.truth.endswith(
+        "; reward_forward, reward_ctrl, reward_survive are reward terms: line 71 says info holds "
+        "the reward terms ('`info` contains the individual reward terms.') but no line names "
+        "these keys"
+    )
     # without that sentence as well, they are undocumented like x_velocity
     bare = _without(text, "`info` contains the individual reward terms")
     (h,) = _kinds(_audit_text(bare), FindingKind.INFO_UNDOCUMENTED)
@@ -112,9 +115,14 @@ def test_reward_terms_are_documented_by_the_reward_terms_sentence():
 def test_ant_v5_reward_contact_is_a_documented_reward_term():
     (f,) = _kinds(audit_of(committed("Ant-v5")), FindingKind.INFO_UNDOCUMENTED)
     assert f.truth.startswith("info also has x_velocity, y_velocity, which no line names; ")
-    assert "reward_contact, also unnamed, is a reward term, which line 128 documents" in f.truth
-    # every key of HumanoidStandup-v5's info that the docstring does not name is a reward term
-    assert not _kinds(audit_of(committed("HumanoidStandup-v5")), FindingKind.INFO_UNDOCUMENTED)
+    assert "; reward_contact is a reward term: line 128 says info holds the reward terms" in f.truth
+    # every key of HumanoidStandup-v5's info that the docstring does not name is a reward term:
+    # the sentence says they are in info, not under which keys (the docs call the terms uph_cost,
+    # quad_ctrl_cost, quad_impact_cost; info names them reward_linup, reward_quadctrl, …)
+    (g,) = _kinds(audit_of(committed("HumanoidStandup-v5")), FindingKind.INFO_UNDOCUMENTED)
+    assert g.truth.startswith(
+        "reward_linup, reward_quadctrl, reward_impact are reward terms: line "
+    ) and g.truth.endswith("but no line names these keys")
 
 
 # --------------------------------------------------------------------------- rows in prose

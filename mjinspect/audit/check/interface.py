@@ -49,17 +49,21 @@ def check_info(
         group = next((ln for ln in prose if _about_info(ln.text) and _TERMS.search(ln.text)), None)
         terms = _reward_terms(report)
         covered = [k for k in silent if k in terms] if group is not None else []
-        silent = [k for k in silent if k not in covered]
+        others = [k for k in silent if k not in covered]
         if silent:
             first = next(ln for ln in prose if "`info`" in ln.text or "info[" in ln.text)
-            truth = f"info also has {', '.join(silent)}"
+            named = ", which no line names" if covered else ""
+            parts = [f"info also has {', '.join(others)}{named}"] if others else []
             if group is not None and covered:
                 one = len(covered) == 1
-                truth += (
-                    f", which no line names; {', '.join(covered)}, also unnamed, "
-                    f"{'is a reward term' if one else 'are reward terms'}, which line "
-                    f"{group.number} documents: {group.text.strip()!r}"
+                what, key = (
+                    ("is a reward term", "this key") if one else ("are reward terms", "these keys")
                 )
+                parts.append(
+                    f"{', '.join(covered)} {what}: line {group.number} says info holds the "
+                    f"reward terms ({group.text.strip()!r}) but no line names {key}"
+                )
+            truth = "; ".join(parts)
             a.find(
                 FindingKind.INFO_UNDOCUMENTED,
                 Where(first.number, first.section),
