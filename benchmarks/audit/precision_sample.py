@@ -81,8 +81,15 @@ def draw(root: Path, n: int, seed: int, scheme: str) -> list[dict]:
         else:
             found = sorted(strata[k], key=lambda f: (f["target"], f["line"]))
         for f in rng.sample(found, min(take[k], len(found))):
-            out.append({"n": len(out) + 1, "family": k[0], "stratum_size": sizes[k],
-                        "stratum_take": take[k], **f})
+            out.append(
+                {
+                    "n": len(out) + 1,
+                    "family": k[0],
+                    "stratum_size": sizes[k],
+                    "stratum_take": take[k],
+                    **f,
+                }
+            )
     return out
 
 

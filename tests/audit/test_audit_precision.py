@@ -44,3 +44,48 @@ def test_the_same_table_is_still_judged_for_the_version_it_documents():
     (default,) = [f for f in result.findings if f.kind == FindingKind.ARGUMENT_DEFAULT]
     assert "reward_control_weight" in default.docs and "1" in default.truth
     assert not [n for n in result.not_judged if "the table documents" in n.why]
+
+
+# ------------------------------------------------ the hand check of seed 2032 (precision-2032.md)
+
+
+def _humanoid(text: str | None = None):
+    """The audit of Humanoid-v5 against its docstring, or against ``text`` (a planted copy)."""
+    from gymnasium.envs.registration import registry
+
+    from mjinspect.audit import audit_report, documentation
+
+    docs = documentation(registry["Humanoid-v5"].entry_point, "Humanoid-v5")
+    if text is not None:
+        docs = type(docs)(text, docs.owner, None, docs.defaults, "v5")
+    return docs.doc, audit_report(committed("Humanoid-v5"), docs)
+
+
+def test_a_component_order_is_filed_at_the_line_of_its_parenthesis():
+    doc, result = _humanoid()
+    lines = doc.expandtabs().splitlines()
+    orders = [f for f in result.findings if f.kind == FindingKind.COMPONENT_ORDER]
+    assert {f.truth.split("'s ")[1].split()[0] for f in orders} == {"cvel", "cfrc_ext"}
+    for f in orders:  # "(com velocity - …)" is two lines below the bullet "- *cvel (78 …"
+        assert f.docs in lines[f.line - 1], (f.line, f.docs)
+    # a parenthesis wrapped over two lines is filed at the line where it opens
+    cfrc = next(f for f in orders if "cfrc_ext" in f.truth)
+    planted = "\n".join(
+        ln.replace("force x, y, z and", "force x, y, z\nand") if i == cfrc.line - 1 else ln
+        for i, ln in enumerate(doc.splitlines())
+    )
+    _, moved = _humanoid(planted)
+    (again,) = [f for f in moved.findings if "cfrc_ext" in f.truth and f.kind == cfrc.kind]
+    assert again.line == cfrc.line
+
+
+def test_a_component_order_the_docs_get_right_is_no_finding():
+    doc, _ = _humanoid()
+    # written in MuJoCo's order (rotation first) the claim holds: no finding
+    fixed = doc.replace(
+        "(external forces - force x, y, z and torque x, y, z)",
+        "(external forces - torque x, y, z and force x, y, z)",
+    )
+    _, right = _humanoid(fixed)
+    kinds = [f for f in right.findings if f.kind == FindingKind.COMPONENT_ORDER]
+    assert [f.truth.split("'s ")[1].split()[0] for f in kinds] == ["cvel"]

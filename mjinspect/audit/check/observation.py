@@ -592,7 +592,7 @@ def _parts(
                 docs = " + ".join(p.words for p in parts)
                 a.find(FindingKind.PART_SIZE, where, docs, truth, space="observation")
         text = " ".join(p.text for p in parts)
-        _component_order(a, where, text, rows)
+        _component_order(a, where, text, rows, [ln for ln in prose if ln.number >= first.line])
         untabled = [
             r for r in rows if r.index not in covered and r.transform == Transform.CLIP and r.clip
         ]
@@ -615,9 +615,13 @@ def _parts(
                 )
 
 
-def _component_order(a: Checked, where: Where, text: str, rows: Sequence[ObsRow]) -> None:
+def _component_order(
+    a: Checked, where: Where, text: str, rows: Sequence[ObsRow], below: Sequence[ds.Line]
+) -> None:
     """ "(external forces - force x, y, z and torque x, y, z)": which comes first, against the
-    components of the field's first rows."""
+    components of the field's first rows. The finding is filed at the line of ``below`` (the
+    prose from the part's bullet on) where the parenthesis opens: it may sit lines under the
+    bullet ``where`` names."""
     comps = [r.component or "" for r in rows]
     if not comps or not any(c.startswith(ROTATIONAL) for c in comps):
         return
@@ -638,9 +642,11 @@ def _component_order(a: Checked, where: Where, text: str, rows: Sequence[ObsRow]
     truth_rot_first = comps[0].startswith(ROTATIONAL)
     if docs_rot_first != truth_rot_first:
         block = ", ".join(dict.fromkeys(comps[:6]))
+        opening = " ".join(m.group(0).split()[:3])
+        at = next((ln for ln in below if opening in " ".join(ln.text.split())), None)
         a.find(
             FindingKind.COMPONENT_ORDER,
-            where,
+            where if at is None else Where(at.number, where.section),
             m.group(0),
             f"each body's {rows[0].field} block is ({block})",
             space="observation",
