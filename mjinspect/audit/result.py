@@ -26,7 +26,8 @@ class FindingKind(StrEnum):
     QUANTITY = "quantity"  # position documented where the index is a velocity, or back
     UNIT = "unit"
     TRANSFORM = "transform"  # a clip, sin, cos, scaling by dt or division the docs do not say
-    COMPONENT_ORDER = "component_order"  # force-first where MuJoCo's is torque-first
+    COMPONENT_ORDER = "component_order"  # force-first where MuJoCo's is torque-first; x, y, z, w
+    COMPONENT = "component"  # an axis (x, y, z) said of an index that is another axis's
     JOINT_TYPE = "joint_type"  # hinge documented where the joint is a slide …
     ACTION_SIZE = "action_size"
     ACTION_RANGE = "action_range"  # Control Min/Max that are not the action space's bounds
@@ -47,6 +48,7 @@ class FindingKind(StrEnum):
     REWARD_VALUE = "reward_value"  # a fixed or per-step reward value the rollout contradicts
     TIMESTEP = "timestep"  # a frame_skip, frametime (timestep) or dt that is not the model's
     GOAL_REWARD = "goal_reward"  # sparse values, threshold or dense form compute_reward lacks
+    GOAL_VALUE = "goal_value"  # a task's documented goal value that is not the env's desired goal
 
 
 class AuditStatus(StrEnum):

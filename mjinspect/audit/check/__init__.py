@@ -24,10 +24,12 @@ from mjinspect.audit.check.action import check_action
 from mjinspect.audit.check.commanded import Laws
 from mjinspect.audit.check.common import Checked, span_list
 from mjinspect.audit.check.conditions import check_prose_arguments
+from mjinspect.audit.check.goals import check_goals, is_goal_table
 from mjinspect.audit.check.interface import check_arguments, check_info
 from mjinspect.audit.check.observation import check_observation
 from mjinspect.audit.check.prose import check_prose
 from mjinspect.audit.check.reward import check_reward
+from mjinspect.audit.check.timing import check_timing
 from mjinspect.audit.history import read_history
 from mjinspect.audit.prose import read_prose
 from mjinspect.audit.resets import ResetProbe
@@ -199,6 +201,8 @@ def check_claims(
         later = kind == "observation" and bool(by_kind["observation"])
         if boxed and later and "observation" not in table.context.lower():
             kind = "other"  # Reacher's table of reacher.xml's joints, below the real one
+        if kind == "other" and is_goal_table(table, report):
+            kind = "goals"  # Kitchen's goal value per task
         by_kind[kind].append(table)
         if kind == "other":
             a.tables.append(
@@ -206,9 +210,11 @@ def check_claims(
             )
     later = read_history(doc).after(version)  # what the docstring says came after `version`
     check_observation(a, report, doc, by_kind["observation"], later)
+    check_goals(a, report, by_kind["goals"])
     check_action(a, report, doc, by_kind["action"], laws)
     check_info(a, report, doc, raw, later)
     check_reward(a, report, doc, defaults=defaults, version=version, later=later)
+    check_timing(a, report, doc)
     tables = by_kind["arguments"]
     other = {t.line: why for t in tables if (why := _of_another_version(doc, raw, t, version))}
     check_arguments(

@@ -33,6 +33,7 @@ from mjinspect.audit.check.common import (
     span_text,
     spans,
 )
+from mjinspect.audit.check.components import quaternion_order, row_axis, row_operands
 from mjinspect.audit.result import FindingKind, NotJudged, TableSummary, Unparsed
 from mjinspect.introspect.report import EnvReport, ObsRow, Transform
 
@@ -151,7 +152,9 @@ def _check_obs_row(
         return
     at = {"indices": (index,), "key": key, "space": "observation"}
     r = _Row(a, table, row, Where(row.line, table.section), index, truth, at, said)
-    function = _row_names(r, names, carriers)
+    listed = row_operands(a, r.where, row, table.header, truth, names, at)
+    function = _row_names(r, names, carriers, listed)
+    row_axis(a, r.where, row, truth, at)
     _row_function(r, function)
     _row_unit(r)
     _row_clip(r)
@@ -160,14 +163,19 @@ def _check_obs_row(
 
 
 def _row_names(
-    r: _Row, names: Mapping[str, str], carriers: Mapping[tuple[str, str], str]
+    r: _Row,
+    names: Mapping[str, str],
+    carriers: Mapping[tuple[str, str], str],
+    listed: set[int] = frozenset(),
 ) -> str | None:
-    """The row's name cells: names no element has, or another element's; the function a name
+    """The row's name cells (but the columns ``listed``, cells naming several elements that
+    `row_operands` read): names no element has, or another element's; the function a name
     cell says (``sin(…)``), if any."""
     a, row, truth, index, where, cols = r.a, r.row, r.truth, r.index, r.where, r.table.header
-    name_cells = [ds.parse_name(row.cells[i]) for i in name_columns(cols)]
+    columns = [i for i in name_columns(cols) if i not in listed]
+    name_cells = [ds.parse_name(row.cells[i]) for i in columns]
     function = None
-    for i, cell in zip(name_columns(cols), name_cells, strict=True):
+    for i, cell in zip(columns, name_cells, strict=True):
         a.checked += 1
         if cell is None:
             a.unreadable(where, row.cells[i], f"the {cols[i]!r} cell is not a name")
@@ -360,6 +368,7 @@ def check_observation(
             )
             continue
         described[key].append(table)
+        singles: list[tuple[ds.TableRow, ObsRow]] = []
         for row in table.rows:
             where = Where(row.line, table.section)
             indices = ds.parse_index(row.cells[0])
@@ -388,6 +397,9 @@ def check_observation(
                 covered[key].add(i)
                 truth = rows_of[key][i]
                 _check_obs_row(a, names, joint_types, carriers, table, row, i, truth, key, said)
+                if len(indices) == 1 and truth.transform != Transform.UNATTRIBUTED:
+                    singles.append((row, truth))
+        quaternion_order(a, table, singles, {"key": key})
         for row in table.malformed:
             a.unreadable(
                 Where(row.line, table.section),
@@ -523,8 +535,9 @@ def _prose_cover(
                 rest = range(last + 1, size_of.get(key, 0))
                 for i in rest:
                     out[key].setdefault(i, ln.number)
+                inside = [r for r in rows if r.key == key and r.index in rest]
+                _component_order(a, Where(ln.number, OBSERVATION), ln.text, inside)
                 if m.group("n") and rest and int(m.group("n")) != len(rest):
-                    inside = [r for r in rows if r.key == key and r.index in rest]
                     fields = sorted({str(r.field) for r in inside})
                     a.not_judged.append(
                         NotJudged(
