@@ -69,7 +69,9 @@ def _audit(env_id: str, text: str, version: str = "v5"):
 
 
 def _reward_findings(result):
-    return [f for f in result.findings if f.kind in REWARD_KINDS]
+    """The reward section's findings (a control frequency in the description is a timestep
+    finding of another section: `mjinspect.audit.check.timing`)."""
+    return [f for f in result.findings if f.kind in REWARD_KINDS and f.space == "reward"]
 
 
 def test_numbers_as_the_docstrings_write_them():
