@@ -536,7 +536,7 @@ def _prose_cover(
                 for i in rest:
                     out[key].setdefault(i, ln.number)
                 inside = [r for r in rows if r.key == key and r.index in rest]
-                _component_order(a, Where(ln.number, OBSERVATION), ln.text, inside)
+                _component_order(a, Where(ln.number, OBSERVATION), ln.text, inside, [ln])
                 if m.group("n") and rest and int(m.group("n")) != len(rest):
                     fields = sorted({str(r.field) for r in inside})
                     a.not_judged.append(
