@@ -26,7 +26,8 @@ class FindingKind(StrEnum):
     QUANTITY = "quantity"  # position documented where the index is a velocity, or back
     UNIT = "unit"
     TRANSFORM = "transform"  # a clip, sin, cos, scaling by dt or division the docs do not say
-    COMPONENT_ORDER = "component_order"  # force-first where MuJoCo's is torque-first
+    COMPONENT_ORDER = "component_order"  # force-first where MuJoCo's is torque-first; x, y, z, w
+    COMPONENT = "component"  # an axis (x, y, z) said of an index that is another axis's
     JOINT_TYPE = "joint_type"  # hinge documented where the joint is a slide …
     ACTION_SIZE = "action_size"
     ACTION_RANGE = "action_range"  # Control Min/Max that are not the action space's bounds
@@ -48,6 +49,7 @@ class FindingKind(StrEnum):
     TIMESTEP = "timestep"  # a frame_skip, frametime (timestep) or dt that is not the model's
     GOAL_REWARD = "goal_reward"  # sparse values, threshold or dense form compute_reward lacks
     ENV_ID = "env_id"  # an id the docs name that is not registered, or not the variant they say
+    GOAL_VALUE = "goal_value"  # a task's documented goal value that is not the env's desired goal
 
 
 class AuditStatus(StrEnum):

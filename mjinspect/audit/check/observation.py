@@ -33,6 +33,7 @@ from mjinspect.audit.check.common import (
     span_text,
     spans,
 )
+from mjinspect.audit.check.components import quaternion_order, row_axis, row_operands
 from mjinspect.audit.result import FindingKind, NotJudged, TableSummary, Unparsed
 from mjinspect.introspect.report import EnvReport, ObsRow, Transform
 
@@ -151,7 +152,9 @@ def _check_obs_row(
         return
     at = {"indices": (index,), "key": key, "space": "observation"}
     r = _Row(a, table, row, Where(row.line, table.section), index, truth, at, said)
-    function = _row_names(r, names, carriers)
+    listed = row_operands(a, r.where, row, table.header, truth, names, at)
+    function = _row_names(r, names, carriers, listed)
+    row_axis(a, r.where, row, truth, at)
     _row_function(r, function)
     _row_unit(r)
     _row_clip(r)
@@ -160,14 +163,19 @@ def _check_obs_row(
 
 
 def _row_names(
-    r: _Row, names: Mapping[str, str], carriers: Mapping[tuple[str, str], str]
+    r: _Row,
+    names: Mapping[str, str],
+    carriers: Mapping[tuple[str, str], str],
+    listed: set[int] = frozenset(),
 ) -> str | None:
-    """The row's name cells: names no element has, or another element's; the function a name
+    """The row's name cells (but the columns ``listed``, cells naming several elements that
+    `row_operands` read): names no element has, or another element's; the function a name
     cell says (``sin(…)``), if any."""
     a, row, truth, index, where, cols = r.a, r.row, r.truth, r.index, r.where, r.table.header
-    name_cells = [ds.parse_name(row.cells[i]) for i in name_columns(cols)]
+    columns = [i for i in name_columns(cols) if i not in listed]
+    name_cells = [ds.parse_name(row.cells[i]) for i in columns]
     function = None
-    for i, cell in zip(name_columns(cols), name_cells, strict=True):
+    for i, cell in zip(columns, name_cells, strict=True):
         a.checked += 1
         if cell is None:
             a.unreadable(where, row.cells[i], f"the {cols[i]!r} cell is not a name")
@@ -360,6 +368,7 @@ def check_observation(
             )
             continue
         described[key].append(table)
+        singles: list[tuple[ds.TableRow, ObsRow]] = []
         for row in table.rows:
             where = Where(row.line, table.section)
             indices = ds.parse_index(row.cells[0])
@@ -388,6 +397,9 @@ def check_observation(
                 covered[key].add(i)
                 truth = rows_of[key][i]
                 _check_obs_row(a, names, joint_types, carriers, table, row, i, truth, key, said)
+                if len(indices) == 1 and truth.transform != Transform.UNATTRIBUTED:
+                    singles.append((row, truth))
+        quaternion_order(a, table, singles, {"key": key})
         for row in table.malformed:
             a.unreadable(
                 Where(row.line, table.section),
@@ -523,8 +535,9 @@ def _prose_cover(
                 rest = range(last + 1, size_of.get(key, 0))
                 for i in rest:
                     out[key].setdefault(i, ln.number)
+                inside = [r for r in rows if r.key == key and r.index in rest]
+                _component_order(a, Where(ln.number, OBSERVATION), ln.text, inside, [ln])
                 if m.group("n") and rest and int(m.group("n")) != len(rest):
-                    inside = [r for r in rows if r.key == key and r.index in rest]
                     fields = sorted({str(r.field) for r in inside})
                     a.not_judged.append(
                         NotJudged(
@@ -592,7 +605,7 @@ def _parts(
                 docs = " + ".join(p.words for p in parts)
                 a.find(FindingKind.PART_SIZE, where, docs, truth, space="observation")
         text = " ".join(p.text for p in parts)
-        _component_order(a, where, text, rows)
+        _component_order(a, where, text, rows, [ln for ln in prose if ln.number >= first.line])
         untabled = [
             r for r in rows if r.index not in covered and r.transform == Transform.CLIP and r.clip
         ]
@@ -615,9 +628,13 @@ def _parts(
                 )
 
 
-def _component_order(a: Checked, where: Where, text: str, rows: Sequence[ObsRow]) -> None:
+def _component_order(
+    a: Checked, where: Where, text: str, rows: Sequence[ObsRow], below: Sequence[ds.Line]
+) -> None:
     """ "(external forces - force x, y, z and torque x, y, z)": which comes first, against the
-    components of the field's first rows."""
+    components of the field's first rows. The finding is filed at the line of ``below`` (the
+    prose from the part's bullet on) where the parenthesis opens: it may sit lines under the
+    bullet ``where`` names."""
     comps = [r.component or "" for r in rows]
     if not comps or not any(c.startswith(ROTATIONAL) for c in comps):
         return
@@ -638,9 +655,11 @@ def _component_order(a: Checked, where: Where, text: str, rows: Sequence[ObsRow]
     truth_rot_first = comps[0].startswith(ROTATIONAL)
     if docs_rot_first != truth_rot_first:
         block = ", ".join(dict.fromkeys(comps[:6]))
+        opening = " ".join(m.group(0).split()[:3])
+        at = next((ln for ln in below if opening in " ".join(ln.text.split())), None)
         a.find(
             FindingKind.COMPONENT_ORDER,
-            where,
+            where if at is None else Where(at.number, where.section),
             m.group(0),
             f"each body's {rows[0].field} block is ({block})",
             space="observation",
