@@ -21,7 +21,7 @@ from mjinspect.audit.arguments import Measure, Probe, make_measure, make_probe
 from mjinspect.audit.check import check_claims
 from mjinspect.audit.check.commanded import Laws
 from mjinspect.audit.docstring import read_doc
-from mjinspect.audit.resets import ResetProbe, make_reset_probe
+from mjinspect.audit.resets import ResetProbe, StateProbe, make_reset_probe, make_state_probe
 from mjinspect.audit.result import (
     AuditReport,
     AuditStatus,
@@ -63,6 +63,7 @@ class Documentation:
     resets: ResetProbe | None = None  # measures the reset distribution (audit.resets)
     laws: Callable[[], Laws] | None = None  # reads the live env's actuator laws, on first call
     measure: Measure | None = None  # the spaces' sizes under arguments (audit.arguments)
+    states: StateProbe | None = None  # element states after seeded resets (audit.resets)
 
 
 def _class(entry_point: str) -> type:
@@ -175,6 +176,7 @@ def documentation(
     measure = make_measure(env_id) if live and env_id else None
     resets = make_reset_probe(env_id) if live and env_id else None
     laws = _laws_of(env_id, kwargs) if env_id else None
+    states = make_state_probe(env_id) if live and env_id else None
     return Documentation(
         doc,
         owner if doc else None,
@@ -185,6 +187,7 @@ def documentation(
         resets,
         laws,
         measure,
+        states,
     )
 
 
@@ -208,6 +211,7 @@ def audit_report(report: EnvReport, docs: Documentation) -> AuditReport:
         resets=docs.resets,
         laws=docs.laws,
         measure=docs.measure,
+        states=docs.states,
     )
     status = AuditStatus.AUDITED
     note = docs.note

@@ -47,6 +47,7 @@ class FindingKind(StrEnum):
     REWARD_VALUE = "reward_value"  # a fixed or per-step reward value the rollout contradicts
     TIMESTEP = "timestep"  # a frame_skip, frametime (timestep) or dt that is not the model's
     GOAL_REWARD = "goal_reward"  # sparse values, threshold or dense form compute_reward lacks
+    STARTING_STATE = "starting_state"  # an element's or goal's stated reset place no reset gives
 
 
 class AuditStatus(StrEnum):

@@ -47,6 +47,7 @@ KIND_TITLES = {
     FindingKind.TERMINATION: "termination",
     FindingKind.GOAL_THRESHOLD: "goal distance threshold",
     FindingKind.RESET_RANGE: "reset distribution",
+    FindingKind.STARTING_STATE: "starting state (where an element or the goal is after reset)",
 }
 
 

@@ -26,11 +26,13 @@ from mjinspect.audit.check.common import Checked, span_list
 from mjinspect.audit.check.conditions import check_prose_arguments
 from mjinspect.audit.check.interface import check_arguments, check_info
 from mjinspect.audit.check.observation import check_observation
+from mjinspect.audit.check.placement import check_placements
 from mjinspect.audit.check.prose import check_prose
 from mjinspect.audit.check.reward import check_reward
 from mjinspect.audit.history import read_history
+from mjinspect.audit.placement import read_placements
 from mjinspect.audit.prose import read_prose
-from mjinspect.audit.resets import ResetProbe
+from mjinspect.audit.resets import ResetProbe, StateProbe
 from mjinspect.audit.result import Finding, FindingPart, TableSummary
 from mjinspect.introspect.report import EnvReport
 
@@ -168,6 +170,7 @@ def check_claims(
     resets: ResetProbe | None = None,
     laws: Callable[[], Laws] | None = None,
     measure: Measure | None = None,
+    states: StateProbe | None = None,
 ) -> Checked:
     """Every claim of ``doc`` (read from the docstring ``raw``) against ``report``.
 
@@ -189,6 +192,9 @@ def check_claims(
         measure: builds the env under the arguments a condition of the prose names and reads
             its spaces' sizes (`mjinspect.audit.arguments.make_measure`); None: such sizes are
             not judged.
+        states: measures where every element and the goal are after seeded resets
+            (`mjinspect.audit.resets.make_state_probe`), for the starting-state placements
+            (`mjinspect.audit.placement`); None: those are not judged.
     """
     a = Checked()
     by_kind: dict[str, list[ds.Table]] = defaultdict(list)
@@ -249,6 +255,7 @@ def check_claims(
         later=later,
         other=next(iter(other.values()), None),
     )
+    check_placements(a, report, doc, read_placements(doc), states)
     a.findings = _claims(_merge(a.findings))
     a.tables.sort(key=lambda t: t.line)
     return a
