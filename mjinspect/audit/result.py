@@ -49,6 +49,7 @@ class FindingKind(StrEnum):
     TIMESTEP = "timestep"  # a frame_skip, frametime (timestep) or dt that is not the model's
     GOAL_REWARD = "goal_reward"  # sparse values, threshold or dense form compute_reward lacks
     GOAL_VALUE = "goal_value"  # a task's documented goal value that is not the env's desired goal
+    STARTING_STATE = "starting_state"  # an element's or goal's stated reset place no reset gives
 
 
 class AuditStatus(StrEnum):
