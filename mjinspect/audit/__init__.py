@@ -31,6 +31,7 @@ from mjinspect.audit.result import (
     TableSummary,
     Unparsed,
 )
+from mjinspect.audit.variant import Variants, make_variants
 from mjinspect.errors import UserError
 from mjinspect.introspect.report import EnvReport
 
@@ -63,6 +64,7 @@ class Documentation:
     resets: ResetProbe | None = None  # measures the reset distribution (audit.resets)
     laws: Callable[[], Laws] | None = None  # reads the live env's actuator laws, on first call
     measure: Measure | None = None  # the spaces' sizes under arguments (audit.arguments)
+    variants: Variants | None = None  # another reward variant's env (audit.variant)
 
 
 def _class(entry_point: str) -> type:
@@ -175,6 +177,7 @@ def documentation(
     measure = make_measure(env_id) if live and env_id else None
     resets = make_reset_probe(env_id) if live and env_id else None
     laws = _laws_of(env_id, kwargs) if env_id else None
+    variants = make_variants(env_id) if live and env_id else None
     return Documentation(
         doc,
         owner if doc else None,
@@ -185,6 +188,7 @@ def documentation(
         resets,
         laws,
         measure,
+        variants,
     )
 
 
@@ -208,6 +212,7 @@ def audit_report(report: EnvReport, docs: Documentation) -> AuditReport:
         resets=docs.resets,
         laws=docs.laws,
         measure=docs.measure,
+        variants=docs.variants,
     )
     status = AuditStatus.AUDITED
     note = docs.note

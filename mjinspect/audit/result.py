@@ -46,6 +46,7 @@ class FindingKind(StrEnum):
     REWARD_WEIGHT = "reward_weight"  # a term's weight argument, or its default, not the env's
     REWARD_VALUE = "reward_value"  # a fixed or per-step reward value the rollout contradicts
     TIMESTEP = "timestep"  # a frame_skip, frametime (timestep) or dt that is not the model's
+    REWARD_FORM = "reward_form"  # "the norm of the joint velocities" where step() sums squares
     GOAL_REWARD = "goal_reward"  # sparse values, threshold or dense form compute_reward lacks
 
 

@@ -75,6 +75,7 @@ class Item:
     text: str
     variant: str | None  # sparse or dense: the reward variant it speaks of; None: every one
     starts: tuple[tuple[int, int], ...] = ()  # (offset in text, docstring line) of each line
+    indent: int = 0  # a bullet's indentation: deeper than its list's first, it is nested
 
     def line_at(self, offset: int) -> int:
         """The docstring line of the character at ``offset`` of ``text``."""
@@ -106,6 +107,12 @@ class TermClaim:
     text: str
     stated: tuple[str, ...] = ()  # its other stated numbers: "scaled by a factor of `0.1`"
     negative_line: int = 0  # the line saying it is negative
+    nested: bool = False  # a bullet under another ("If this condition is met …: - …")
+    starts: tuple[tuple[int, int], ...] = ()  # (offset in text, docstring line) of each line
+
+    def line_at(self, offset: int) -> int:
+        """The docstring line of the character at ``offset`` of ``text``."""
+        return max((n for at, n in self.starts if at <= offset), default=self.line)
 
 
 @dataclass(frozen=True)
@@ -190,6 +197,7 @@ def items(doc: ds.Doc) -> list[Item]:
     para_variant: str | None = None
     current: list[ds.Line] = []
     label: str | None = None
+    indent = 0
 
     def close() -> None:
         if current:
@@ -201,7 +209,15 @@ def items(doc: ds.Doc) -> list[Item]:
                 starts.append((at, ln.number))
                 at += len(part) + 1
             out.append(
-                Item(current[0].number, current[0].section, label, text, variant, tuple(starts))
+                Item(
+                    current[0].number,
+                    current[0].section,
+                    label,
+                    text,
+                    variant,
+                    tuple(starts),
+                    indent if label is not None else 0,
+                )
             )
 
     for ln in doc.prose:
@@ -216,6 +232,7 @@ def items(doc: ds.Doc) -> list[Item]:
         if m:
             close()
             current, label = [ln], (m.group("star") or m.group("tick")).strip()
+            indent = len(m.group("indent"))
             continue
         if label is None and not current:
             para_variant = _named_variant(text)
@@ -295,8 +312,17 @@ def read_reward(doc: ds.Doc) -> RewardClaims:
     timings: list[TimingClaim] = []
     goals: list[GoalClaim] = []
     values: list[ValueClaim] = []
-    for item in items(doc):
+    listed = items(doc)
+    for item in listed:
         text = item.text
+        outer = min(  # the indentation of its list's outermost bullets
+            (
+                it.indent
+                for it in listed
+                if it.label is not None and (it.section, it.variant) == (item.section, item.variant)
+            ),
+            default=item.indent,
+        )
         for m in _FORMULA.finditer(text):
             claim = _formula(item, item.line_at(m.start()), m.group("expr"), text[: m.start()])
             if claim is not None:
@@ -326,6 +352,8 @@ def read_reward(doc: ds.Doc) -> RewardClaims:
                         if _STATED.search(sentence) and not (weight and weight.words in sentence)
                     ),
                     item.line_at(neg.start()) if neg else item.line,
+                    item.indent > outer,
+                    item.starts,
                 )
             )
         fs, ft, dt = _FRAME_SKIP.search(text), _FRAMETIME.search(text), _DT.search(text)

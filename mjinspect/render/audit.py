@@ -41,6 +41,7 @@ KIND_TITLES = {
     FindingKind.REWARD_SIGN: "sign of a reward term",
     FindingKind.REWARD_WEIGHT: "reward term's weight",
     FindingKind.REWARD_VALUE: "reward value",
+    FindingKind.REWARD_FORM: "how a reward term depends on a quantity (norm, squares)",
     FindingKind.TIMESTEP: "frame_skip, timestep or dt",
     FindingKind.GOAL_REWARD: "goal reward (values, threshold, form)",
     FindingKind.EPISODE_STEPS: "episode step limit",

@@ -210,7 +210,8 @@ def test_a_later_version_s_reward_is_not_judged_on_v4():
 def test_maze_s_sparse_threshold_is_0_45():
     pytest.importorskip("gymnasium_robotics")
     for env_id, line in (("PointMaze_UMaze-v3", 223), ("AntMaze_UMaze-v5", 125)):
-        (f,) = _reward_findings(audit_of(committed(env_id)))
+        # AntMaze's dense form (line 126) is judged on its dense id: test_audit_dense.py
+        (f,) = [f for f in _reward_findings(audit_of(committed(env_id))) if f.line != 126]
         assert f.kind is FindingKind.GOAL_REWARD and f.line == line
         assert f.truth == "the goal is reached at ‖achieved − desired‖ ≤ 0.45, not 0.5"
 
@@ -218,9 +219,11 @@ def test_maze_s_sparse_threshold_is_0_45():
 def test_adroit_sparse_values():
     pytest.importorskip("gymnasium_robotics")
     result = audit_of(committed("AdroitHandDoorSparse-v1"))
-    assert _reward_findings(result) == []
+    # the sparse values agree; the dense bullets are judged on AdroitHandDoor-v1 (their findings:
+    # test_audit_dense.py), those its probes do not isolate stay not judged
+    assert [f for f in _reward_findings(result) if f.line not in (100, 104)] == []
     assert any(n.line == 108 and "success is not measured" in n.why for n in result.not_judged)
-    assert any(n.line == 100 and "`dense` reward variant" in n.why for n in result.not_judged)
+    assert any(n.line == 105 and "`dense` reward variant" in n.why for n in result.not_judged)
 
 
 def test_the_readers_claims_of_every_gymnasium_reward_section():

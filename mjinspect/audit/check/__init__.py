@@ -32,6 +32,7 @@ from mjinspect.audit.history import read_history
 from mjinspect.audit.prose import read_prose
 from mjinspect.audit.resets import ResetProbe
 from mjinspect.audit.result import Finding, FindingPart, TableSummary
+from mjinspect.audit.variant import Variants
 from mjinspect.introspect.report import EnvReport
 
 __all__ = ["Checked", "check_claims"]
@@ -168,6 +169,7 @@ def check_claims(
     resets: ResetProbe | None = None,
     laws: Callable[[], Laws] | None = None,
     measure: Measure | None = None,
+    variants: Variants | None = None,
 ) -> Checked:
     """Every claim of ``doc`` (read from the docstring ``raw``) against ``report``.
 
@@ -189,6 +191,8 @@ def check_claims(
         measure: builds the env under the arguments a condition of the prose names and reads
             its spaces' sizes (`mjinspect.audit.arguments.make_measure`); None: such sizes are
             not judged.
+        variants: builds the env of another reward variant (`mjinspect.audit.variant`), for
+            the reward claims said of it; None: those are not judged.
     """
     a = Checked()
     by_kind: dict[str, list[ds.Table]] = defaultdict(list)
@@ -208,7 +212,7 @@ def check_claims(
     check_observation(a, report, doc, by_kind["observation"], later)
     check_action(a, report, doc, by_kind["action"], laws)
     check_info(a, report, doc, raw, later)
-    check_reward(a, report, doc, defaults=defaults, version=version, later=later)
+    check_reward(a, report, doc, defaults=defaults, version=version, later=later, variants=variants)
     tables = by_kind["arguments"]
     other = {t.line: why for t in tables if (why := _of_another_version(doc, raw, t, version))}
     check_arguments(

@@ -10,8 +10,9 @@
   ``report.reward.goal`` (measured by calling ``compute_reward`` at chosen distances);
 - the values of a whole reward ("10 for success and -0.1 otherwise") against the rollout's.
 
-A claim about another reward variant than the audited id's (``reward_type``), under another
-condition, or that a later version's note explains, is not judged; nor is one whose truth the
+A claim about another reward variant than the audited id's (``reward_type``) is judged on that
+variant's env when the audit can build it (`mjinspect.audit.check.dense`), else not judged; one
+under another condition, or that a later version's note explains, is not judged; nor is one whose truth the
 report does not measure.
 """
 
@@ -26,7 +27,9 @@ from mjinspect.audit import docstring as ds
 from mjinspect.audit import history as hist
 from mjinspect.audit import reward as rw
 from mjinspect.audit.check.common import Checked, Where, num_text
+from mjinspect.audit.check.dense import check_variant_goal, check_variant_terms
 from mjinspect.audit.result import FindingKind, NotJudged
+from mjinspect.audit.variant import Variants
 from mjinspect.introspect.report import EnvReport, GoalKind, RewardKind, RewardTerm
 
 SPACE = "reward"
@@ -101,14 +104,12 @@ def _other_variant(a: Checked, claim: Any, words: str, variant: str | None) -> b
     said = getattr(claim, "variant", None)
     if said is None or variant is None or said == variant:
         return False
-    a.not_judged.append(
-        NotJudged(
-            claim.line,
-            words,
-            f"said of the `{said}` reward variant; this id's reward_type is '{variant}'",
-        )
-    )
+    a.not_judged.append(NotJudged(claim.line, words, _why_other(said, variant)))
     return True
+
+
+def _why_other(said: str, variant: str | None) -> str:
+    return f"said of the `{said}` reward variant; this id's reward_type is '{variant}'"
 
 
 def _value_of(report: EnvReport, kwarg: str, defaults: Mapping[str, Any] | None) -> Any:
@@ -390,7 +391,12 @@ _FORMS = {
 }
 
 
-def _check_dense(a: Checked, where: Where, words: str, part: Any, form: str) -> None:
+def _check_dense(
+    a: Checked, where: Where, words: str, part: Any, form: str, *, on: str | None = None
+) -> None:
+    """A dense form said (``form``) against a measured `GoalShape` ``part`` (``on``: the env
+    of another variant it was measured on, named in the truth)."""
+    measured = f" (measured on {on})" if on else ""
     if form == "composite" or part is None:
         why = "a sum of a distance and an angle: the report measures one distance per goal"
         a.not_judged.append(NotJudged(where.line, words, why))
@@ -401,7 +407,7 @@ def _check_dense(a: Checked, where: Where, words: str, part: Any, form: str) -> 
             FindingKind.GOAL_REWARD,
             where,
             words,
-            f"compute_reward is {part.kind.value}, not dense",
+            f"compute_reward is {part.kind.value}, not dense{measured}",
             space=SPACE,
         )
         return
@@ -416,7 +422,7 @@ def _check_dense(a: Checked, where: Where, words: str, part: Any, form: str) -> 
             FindingKind.GOAL_REWARD,
             where,
             words,
-            f"compute_reward is {have}, d = ‖achieved_goal − desired_goal‖",
+            f"compute_reward is {have}, d = ‖achieved_goal − desired_goal‖{measured}",
             space=SPACE,
         )
 
@@ -466,9 +472,12 @@ def check_reward(
     defaults: Mapping[str, Any] | None,
     version: str | None,
     later: Sequence[hist.VersionNote] = (),
+    variants: Variants | None = None,
 ) -> None:
     """Every claim of the reward section of ``doc`` against ``report.reward`` (see the module
-    docstring): findings and not-judged claims go to ``a``."""
+    docstring): findings and not-judged claims go to ``a``; a claim said of another reward
+    variant is judged on that variant's env when ``variants`` builds it
+    (`mjinspect.audit.check.dense`)."""
     claims = rw.read_reward(doc)
     if report.reward is None:
         for c in (*claims.terms, *claims.formulas, *claims.goals, *claims.values):
@@ -477,9 +486,13 @@ def check_reward(
     variant = _variant(report)
     tied: dict[str, str] = {}
     kwargs_of: dict[str, str] = {}
+    others: dict[str, list[rw.TermClaim]] = {}
     for c in claims.terms:
         if c.weight is not None:
             kwargs_of[c.name] = c.weight.kwarg
+        if variants is not None and c.variant and variant and c.variant != variant:
+            others.setdefault(c.variant, []).append(c)
+            continue
         if not _has_claim(c) or _other_variant(a, c, _words(c), variant):
             continue
         if c.stated and not (c.weight or c.negative or c.fixed):
@@ -501,8 +514,16 @@ def check_reward(
         _check_formula(a, report, f, tied, kwargs_of, later, superseded)
     for t in claims.timings:
         _check_timing(a, report, t)
+    for said, terms in others.items():
+        check_variant_terms(
+            a, terms, variants(said) if variants else None, _why_other(said, variant)
+        )
     for g in claims.goals:
-        if not _other_variant(a, g, _rename(g.words), variant):
+        if variants is not None and g.variant and variant and g.variant != variant:
+            v = variants(g.variant)
+            why = _why_other(g.variant, variant)
+            check_variant_goal(a, g, _rename(g.words), v, why, _check_dense)
+        elif not _other_variant(a, g, _rename(g.words), variant):
             _check_goal(a, report, g)
     for v in claims.values:
         if not _other_variant(a, v, v.words, variant):
