@@ -31,6 +31,7 @@ from mjinspect.audit.result import (
     TableSummary,
     Unparsed,
 )
+from mjinspect.audit.variant import Variants, make_variants
 from mjinspect.errors import UserError
 from mjinspect.introspect.report import EnvReport
 
@@ -64,6 +65,7 @@ class Documentation:
     laws: Callable[[], Laws] | None = None  # reads the live env's actuator laws, on first call
     measure: Measure | None = None  # the spaces' sizes under arguments (audit.arguments)
     states: StateProbe | None = None  # element states after seeded resets (audit.resets)
+    variants: Variants | None = None  # another reward variant's env (audit.variant)
 
 
 def _class(entry_point: str) -> type:
@@ -177,6 +179,7 @@ def documentation(
     resets = make_reset_probe(env_id) if live and env_id else None
     laws = _laws_of(env_id, kwargs) if env_id else None
     states = make_state_probe(env_id) if live and env_id else None
+    variants = make_variants(env_id) if live and env_id else None
     return Documentation(
         doc,
         owner if doc else None,
@@ -188,6 +191,7 @@ def documentation(
         laws,
         measure,
         states,
+        variants,
     )
 
 
@@ -212,6 +216,7 @@ def audit_report(report: EnvReport, docs: Documentation) -> AuditReport:
         laws=docs.laws,
         measure=docs.measure,
         states=docs.states,
+        variants=docs.variants,
     )
     status = AuditStatus.AUDITED
     note = docs.note

@@ -36,6 +36,7 @@ from mjinspect.audit.placement import read_placements
 from mjinspect.audit.prose import read_prose
 from mjinspect.audit.resets import ResetProbe, StateProbe
 from mjinspect.audit.result import Finding, FindingPart, TableSummary
+from mjinspect.audit.variant import Variants
 from mjinspect.introspect.report import EnvReport
 
 __all__ = ["Checked", "check_claims"]
@@ -173,6 +174,7 @@ def check_claims(
     laws: Callable[[], Laws] | None = None,
     measure: Measure | None = None,
     states: StateProbe | None = None,
+    variants: Variants | None = None,
 ) -> Checked:
     """Every claim of ``doc`` (read from the docstring ``raw``) against ``report``.
 
@@ -197,6 +199,8 @@ def check_claims(
         states: measures where every element and the goal are after seeded resets
             (`mjinspect.audit.resets.make_state_probe`), for the starting-state placements
             (`mjinspect.audit.placement`); None: those are not judged.
+        variants: builds the env of another reward variant (`mjinspect.audit.variant`), for
+            the reward claims said of it; None: those are not judged.
     """
     a = Checked()
     by_kind: dict[str, list[ds.Table]] = defaultdict(list)
@@ -219,7 +223,7 @@ def check_claims(
     check_goals(a, report, by_kind["goals"])
     check_action(a, report, doc, by_kind["action"], laws)
     check_info(a, report, doc, raw, later)
-    check_reward(a, report, doc, defaults=defaults, version=version, later=later)
+    check_reward(a, report, doc, defaults=defaults, version=version, later=later, variants=variants)
     check_timing(a, report, doc)
     tables = by_kind["arguments"]
     other = {t.line: why for t in tables if (why := _of_another_version(doc, raw, t, version))}
