@@ -21,7 +21,7 @@ from mjinspect.audit.arguments import Measure, Probe, make_measure, make_probe
 from mjinspect.audit.check import check_claims
 from mjinspect.audit.check.commanded import Laws
 from mjinspect.audit.docstring import read_doc
-from mjinspect.audit.resets import ResetProbe, make_reset_probe
+from mjinspect.audit.resets import ResetProbe, StateProbe, make_reset_probe, make_state_probe
 from mjinspect.audit.result import (
     AuditReport,
     AuditStatus,
@@ -31,6 +31,7 @@ from mjinspect.audit.result import (
     TableSummary,
     Unparsed,
 )
+from mjinspect.audit.variant import Variants, make_variants
 from mjinspect.errors import UserError
 from mjinspect.introspect.report import EnvReport
 
@@ -64,6 +65,8 @@ class Documentation:
     laws: Callable[[], Laws] | None = None  # reads the live env's actuator laws, on first call
     measure: Measure | None = None  # the spaces' sizes under arguments (audit.arguments)
     specs: dict[str, dict[str, Any]] | None = None  # registered id → its kwargs (check.ids)
+    states: StateProbe | None = None  # element states after seeded resets (audit.resets)
+    variants: Variants | None = None  # another reward variant's env (audit.variant)
 
 
 def _class(entry_point: str) -> type:
@@ -176,6 +179,8 @@ def documentation(
     measure = make_measure(env_id) if live and env_id else None
     resets = make_reset_probe(env_id) if live and env_id else None
     laws = _laws_of(env_id, kwargs) if env_id else None
+    states = make_state_probe(env_id) if live and env_id else None
+    variants = make_variants(env_id) if live and env_id else None
     return Documentation(
         doc,
         owner if doc else None,
@@ -187,6 +192,8 @@ def documentation(
         laws,
         measure,
         {k: dict(s.kwargs) for k, s in registry.items()},
+        states,
+        variants,
     )
 
 
@@ -211,6 +218,8 @@ def audit_report(report: EnvReport, docs: Documentation) -> AuditReport:
         laws=docs.laws,
         measure=docs.measure,
         specs=docs.specs,
+        states=docs.states,
+        variants=docs.variants,
     )
     status = AuditStatus.AUDITED
     note = docs.note

@@ -42,6 +42,7 @@ KIND_TITLES = {
     FindingKind.REWARD_SIGN: "sign of a reward term",
     FindingKind.REWARD_WEIGHT: "reward term's weight",
     FindingKind.REWARD_VALUE: "reward value",
+    FindingKind.REWARD_FORM: "how a reward term depends on a quantity (norm, squares)",
     FindingKind.TIMESTEP: "frame_skip, timestep, dt or control frequency",
     FindingKind.GOAL_REWARD: "goal reward (values, threshold, form)",
     FindingKind.GOAL_VALUE: "goal value",
@@ -50,6 +51,7 @@ KIND_TITLES = {
     FindingKind.GOAL_THRESHOLD: "goal distance threshold",
     FindingKind.RESET_RANGE: "reset distribution",
     FindingKind.ENV_ID: "env id not registered, or another variant",
+    FindingKind.STARTING_STATE: "starting state (where an element or the goal is after reset)",
 }
 
 

@@ -28,14 +28,17 @@ from mjinspect.audit.check.goals import check_goals, is_goal_table
 from mjinspect.audit.check.ids import check_ids
 from mjinspect.audit.check.interface import check_arguments, check_info
 from mjinspect.audit.check.observation import check_observation
+from mjinspect.audit.check.placement import check_placements
 from mjinspect.audit.check.prose import check_prose
 from mjinspect.audit.check.reward import check_reward
 from mjinspect.audit.check.timing import check_timing
 from mjinspect.audit.history import read_history
 from mjinspect.audit.ids import read_ids, vocabulary
+from mjinspect.audit.placement import read_placements
 from mjinspect.audit.prose import read_prose
-from mjinspect.audit.resets import ResetProbe
+from mjinspect.audit.resets import ResetProbe, StateProbe
 from mjinspect.audit.result import Finding, FindingPart, TableSummary
+from mjinspect.audit.variant import Variants
 from mjinspect.introspect.report import EnvReport
 
 __all__ = ["Checked", "check_claims"]
@@ -173,6 +176,8 @@ def check_claims(
     laws: Callable[[], Laws] | None = None,
     measure: Measure | None = None,
     specs: Mapping[str, Mapping[str, Any]] | None = None,
+    states: StateProbe | None = None,
+    variants: Variants | None = None,
 ) -> Checked:
     """Every claim of ``doc`` (read from the docstring ``raw``) against ``report``.
 
@@ -196,6 +201,11 @@ def check_claims(
             not judged.
         specs: the registry (every registered id → its spec's kwargs), for the env ids the
             docstring names (`mjinspect.audit.check.ids`); None: ids are not read.
+        states: measures where every element and the goal are after seeded resets
+            (`mjinspect.audit.resets.make_state_probe`), for the starting-state placements
+            (`mjinspect.audit.placement`); None: those are not judged.
+        variants: builds the env of another reward variant (`mjinspect.audit.variant`), for
+            the reward claims said of it; None: those are not judged.
     """
     a = Checked()
     by_kind: dict[str, list[ds.Table]] = defaultdict(list)
@@ -219,7 +229,7 @@ def check_claims(
     check_goals(a, report, by_kind["goals"])
     check_action(a, report, doc, by_kind["action"], laws)
     check_info(a, report, doc, raw, later)
-    check_reward(a, report, doc, defaults=defaults, version=version, later=later)
+    check_reward(a, report, doc, defaults=defaults, version=version, later=later, variants=variants)
     check_timing(a, report, doc)
     tables = by_kind["arguments"]
     other = {t.line: why for t in tables if (why := _of_another_version(doc, raw, t, version))}
@@ -265,6 +275,7 @@ def check_claims(
     if specs is not None:
         claims = read_ids(raw, doc, vocabulary(specs))
         check_ids(a, claims, specs, documents=history.documents, later=later)
+    check_placements(a, report, doc, read_placements(doc), states)
     a.findings = _claims(_merge(a.findings))
     a.tables.sort(key=lambda t: t.line)
     return a
