@@ -64,6 +64,7 @@ class Documentation:
     resets: ResetProbe | None = None  # measures the reset distribution (audit.resets)
     laws: Callable[[], Laws] | None = None  # reads the live env's actuator laws, on first call
     measure: Measure | None = None  # the spaces' sizes under arguments (audit.arguments)
+    specs: dict[str, dict[str, Any]] | None = None  # registered id → its kwargs (check.ids)
     states: StateProbe | None = None  # element states after seeded resets (audit.resets)
     variants: Variants | None = None  # another reward variant's env (audit.variant)
 
@@ -190,6 +191,7 @@ def documentation(
         resets,
         laws,
         measure,
+        {k: dict(s.kwargs) for k, s in registry.items()},
         states,
         variants,
     )
@@ -215,6 +217,7 @@ def audit_report(report: EnvReport, docs: Documentation) -> AuditReport:
         resets=docs.resets,
         laws=docs.laws,
         measure=docs.measure,
+        specs=docs.specs,
         states=docs.states,
         variants=docs.variants,
     )

@@ -25,6 +25,7 @@ from mjinspect.audit.check.commanded import Laws
 from mjinspect.audit.check.common import Checked, span_list
 from mjinspect.audit.check.conditions import check_prose_arguments
 from mjinspect.audit.check.goals import check_goals, is_goal_table
+from mjinspect.audit.check.ids import check_ids
 from mjinspect.audit.check.interface import check_arguments, check_info
 from mjinspect.audit.check.observation import check_observation
 from mjinspect.audit.check.placement import check_placements
@@ -32,6 +33,7 @@ from mjinspect.audit.check.prose import check_prose
 from mjinspect.audit.check.reward import check_reward
 from mjinspect.audit.check.timing import check_timing
 from mjinspect.audit.history import read_history
+from mjinspect.audit.ids import read_ids, vocabulary
 from mjinspect.audit.placement import read_placements
 from mjinspect.audit.prose import read_prose
 from mjinspect.audit.resets import ResetProbe, StateProbe
@@ -173,6 +175,7 @@ def check_claims(
     resets: ResetProbe | None = None,
     laws: Callable[[], Laws] | None = None,
     measure: Measure | None = None,
+    specs: Mapping[str, Mapping[str, Any]] | None = None,
     states: StateProbe | None = None,
     variants: Variants | None = None,
 ) -> Checked:
@@ -196,6 +199,8 @@ def check_claims(
         measure: builds the env under the arguments a condition of the prose names and reads
             its spaces' sizes (`mjinspect.audit.arguments.make_measure`); None: such sizes are
             not judged.
+        specs: the registry (every registered id → its spec's kwargs), for the env ids the
+            docstring names (`mjinspect.audit.check.ids`); None: ids are not read.
         states: measures where every element and the goal are after seeded resets
             (`mjinspect.audit.resets.make_state_probe`), for the starting-state placements
             (`mjinspect.audit.placement`); None: those are not judged.
@@ -218,7 +223,8 @@ def check_claims(
             a.tables.append(
                 TableSummary(table.line, table.section, "other", table.header, len(table.rows), 0)
             )
-    later = read_history(doc).after(version)  # what the docstring says came after `version`
+    history = read_history(doc)
+    later = history.after(version)  # what the docstring says came after `version`
     check_observation(a, report, doc, by_kind["observation"], later)
     check_goals(a, report, by_kind["goals"])
     check_action(a, report, doc, by_kind["action"], laws)
@@ -252,6 +258,7 @@ def check_claims(
         tabled=tabled,
         later=later,
         resets=resets,
+        measure=measure,
     )
     check_prose_arguments(
         a,
@@ -265,6 +272,9 @@ def check_claims(
         later=later,
         other=next(iter(other.values()), None),
     )
+    if specs is not None:
+        claims = read_ids(raw, doc, vocabulary(specs))
+        check_ids(a, claims, specs, documents=history.documents, later=later)
     check_placements(a, report, doc, read_placements(doc), states)
     a.findings = _claims(_merge(a.findings))
     a.tables.sort(key=lambda t: t.line)
