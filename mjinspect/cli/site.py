@@ -182,7 +182,7 @@ def build(
     try:
         with warnings.catch_warnings(), _progress_bar(Console(stderr=True, highlight=False)) as bar:
             warnings.simplefilter("ignore")
-            task = bar.add_task("checking" if check else "describing", total=None, last="")
+            task = bar.add_task("checking" if check else "building", total=None, last="")
 
             def progress(label: str, done: int, total: int) -> None:
                 bar.update(task, completed=done, total=total, last=label)

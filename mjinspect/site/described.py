@@ -23,3 +23,16 @@ class Described:
     error: str | None = None
     # why its pictures could not be made (the env's own step failed while animating)
     pictures_error: str | None = None
+    # the files of ``pictures`` found under docs/ when the pages were rendered (None: every
+    # file, as a check compares the committed pages with the full site the manifest records)
+    built: frozenset[str] | None = None
+
+    def has(self, path: str) -> bool:
+        """Whether the picture file ``path`` (relative to docs/) is there to link."""
+        return self.pictures is not None and (self.built is None or path in self.built)
+
+    def missing_pictures(self) -> tuple[str, ...]:
+        """The files of ``pictures`` that are not there (none when there are no pictures)."""
+        if self.pictures is None:
+            return ()
+        return tuple(f for f in self.pictures.files() if not self.has(f))

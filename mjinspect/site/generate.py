@@ -299,34 +299,41 @@ def prune_reports(plan: Plan, options: BuildOptions) -> None:
 
 
 def _described(
-    task: Task, meta: TaskMeta | None, out: Path, *, pictures: bool, page: bool
+    task: Task, meta: TaskMeta | None, options: BuildOptions, *, page: bool
 ) -> Described:
-    """A task read back from the store; with its picture set if it has a ``page`` and the
-    build makes ``pictures``, and why its pictures failed if the build makes them."""
+    """A task read back from the store, with its picture set if it has a ``page`` and why its
+    pictures failed. A build links the picture files found under docs/ (whatever made them:
+    this build, an earlier one, the venv of another family), so a page never shows a broken
+    picture and says how to build the missing ones; ``--no-pictures`` renders none but still
+    links those there. A check compares with the full site the stored metas record (every
+    file there), unless it is a ``--no-pictures`` check, whose pages have none."""
+    out = options.out
     report = read_report(out, task.family, task.slug) if meta is not None else None
     error = None
     if meta is None or report is None:
         error = meta.error if meta is not None and meta.error else "no report: not described yet"
+    wanted = options.pictures or options.write
+    pictures = meta.pictures if (page and meta is not None and wanted) else None
+    built = None
+    if pictures is not None and options.write:
+        built = frozenset(f for f in pictures.files() if (out / DOCS / f).is_file())
     return Described(
         task,
         report,
-        meta.pictures if (page and meta is not None and pictures) else None,
+        pictures,
         meta.layout_error if meta is not None else None,
-        pictures_error=meta.pictures_error if meta is not None and pictures else None,
+        pictures_error=meta.pictures_error if meta is not None and wanted else None,
         error=error,
+        built=built,
     )
 
 
 def load(plan: Plan, metas: dict[str, TaskMeta | None], options: BuildOptions) -> Loaded:
     """Every planned task read back from the store, the run records (their curves written
     under docs/ when writing), and the stored audits (refreshed first when writing)."""
-    out, pictures = options.out, options.pictures
-    described = [
-        _described(t, metas.get(t.slug), out, pictures=pictures, page=True) for t in plan.tasks
-    ]
+    described = [_described(t, metas.get(t.slug), options, page=True) for t in plan.tasks]
     companions = {
-        c.target: _described(c, metas.get(c.slug), out, pictures=pictures, page=False)
-        for c in plan.companions
+        c.target: _described(c, metas.get(c.slug), options, page=False) for c in plan.companions
     }
     docs = options.out / DOCS if options.write else None
     bench = load_benchmarks(options.results, docs, curves_for={t.target for t in plan.tasks})

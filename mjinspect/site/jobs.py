@@ -119,7 +119,9 @@ def run_job(job: Job) -> JobResult:
             if job.pictures is not None and (outcome is None or outcome.error is None):
                 try:
                     pictures, glb = plan_pictures(loaded, task, job.settings, job.pictures)
-                    render_pictures(loaded, pictures, Path(job.docs), job.settings)
+                    render_pictures(
+                        loaded, pictures, Path(job.docs), job.settings, reset=False
+                    )
                 except Exception as exc:  # noqa: BLE001 - GL and codec failures, in one line
                     if _in_env_step(exc):  # the env's physics, not the renderer: this task only
                         failed = f"the env's step raised {error_line(exc)}"

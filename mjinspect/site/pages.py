@@ -32,6 +32,8 @@ if TYPE_CHECKING:
     from mjinspect.site.store import StoredFamily
 
 DOCS = "docs"
+# the command a page names where its pictures were not built (README: The site)
+BUILD_PICTURES = "bash scripts/site"
 BUILD_DIR = "_build"
 TEMPLATES = "site"
 MANIFEST = "manifest.json"
@@ -106,6 +108,10 @@ def _common(content: SiteContent, family_pages: Sequence[FamilyPage]) -> dict[st
         "site": {"name": SITE_NAME, "description": DESCRIPTION, "site_dir": BUILD_DIR},
         "break_names": True,  # names in tables break after "." and "_" only (`ident`, `wbr`)
         "versions": versions(),
+        "build_pictures": BUILD_PICTURES,
+        "unbuilt_thumbs": sum(
+            d.pictures is not None and not d.has(d.pictures.thumb) for d in content.described
+        ),
         "tasks": [d.task for d in content.described],
         "version_pairs": content.pairs,
         "bench": content.bench,
@@ -127,6 +133,7 @@ def _task_pages(
             task=d.task,
             pictures=d.pictures,
             pictures_error=d.pictures_error,
+            built=_built(d),
             layout_error=d.layout_error,
             pair=pair_of.get(d.task.target),
             atlas=page_of_family.get(d.task.family),
@@ -136,6 +143,23 @@ def _task_pages(
             **common,
         )
     return out
+
+
+def _built(d: Described) -> dict[str, Any] | None:
+    """Which pictures of a task page are there to show: its stills, whether its animation and
+    GLB file are, and how many of its pictures (stills, animation) are not."""
+    if d.pictures is None:
+        return None
+    p = d.pictures
+    stills = [s for s in p.stills if d.has(s.path)]
+    animation = d.has(p.animation.path)
+    return {
+        "stills": stills,
+        "animation": animation,
+        "glb": d.has(p.glb.path),
+        "total": len(p.stills) + 1,
+        "missing": len(p.stills) - len(stills) + (not animation),
+    }
 
 
 def _version_pages(content: SiteContent, common: Mapping[str, Any]) -> dict[str, str]:

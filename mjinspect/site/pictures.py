@@ -147,9 +147,10 @@ def plan_pictures(
     from mjinspect.render.images import frame_stride
 
     base = f"assets/tasks/{task.slug}"
-    if loaded.env is not None:
-        substeps = substeps if substeps is not None else control_substeps(loaded, settings.seed)
-    loaded.reset(settings.seed)
+    if loaded.env is not None and substeps is None:
+        substeps = control_substeps(loaded, settings.seed)  # leaves the env at its seeded reset
+    else:
+        loaded.reset(settings.seed)
     model, data = current_physics(loaded)
     labels = Labels(model)
     stills = [StillFile("free", "free camera", None, f"{base}/free.webp")]
@@ -212,13 +213,20 @@ def plan_pictures(
     return pictures, glb.data
 
 
-def render_pictures(loaded: Any, pictures: PictureSet, docs: Path, settings: Any) -> None:
-    """Render the stills, thumbnail and animation of ``pictures`` into ``docs``."""
+def render_pictures(
+    loaded: Any, pictures: PictureSet, docs: Path, settings: Any, *, reset: bool = True
+) -> None:
+    """Render the stills, thumbnail and animation of ``pictures`` into ``docs``, all from one
+    reset state (the stills only read it): the seeded reset, or with ``reset=False`` the state
+    `plan_pictures` left, which its GLB file shows. A dm_control composer task draws a new
+    arena (a maze, food) at every reset, whatever the seed, so the stills, animation and GLB
+    file agree only when they share one reset; each reset of such a task also takes seconds."""
     import numpy as np
 
     from mjinspect.render import images
 
-    loaded.reset(settings.seed)
+    if reset:
+        loaded.reset(settings.seed)
     model, data = current_physics(loaded)
     stills = images.render_stills(model, data, settings)
     for still, planned in zip(stills, pictures.stills, strict=True):
@@ -232,8 +240,6 @@ def render_pictures(loaded: Any, pictures: PictureSet, docs: Path, settings: Any
             stills[0].pixels, width=settings.thumb_width, quality=settings.still_quality
         ),
     )
-    loaded.reset(settings.seed)
-    model, data = current_physics(loaded)
     rng = np.random.default_rng(settings.seed)
     anim = pictures.animation
     if loaded.env is not None and camera_images(loaded) is None:
