@@ -11,9 +11,11 @@ Read from the registry and `mjinspect list`'s catalog rows only, never a per-env
   for the page comparing the two (``mjinspect diff``).
 - Ids with one required task kwarg (Meta-World's ``MT1``, ``families.toml [[variants]]``) have a
   page per task.
-- An env whose constructor takes a ``seed`` that defaults to None (Meta-World's: with None it
-  samples its goal and object positions unseeded, so no two processes describe the same reset
-  state) is described with ``seed=0``; its page says so in its kwargs.
+- An env whose constructor takes a seed that defaults to None is described seeded (`SEEDS`):
+  Meta-World's ``seed=0`` (with None it samples its goal and object positions unseeded, so no
+  two processes describe the same reset state), dm_control composer envs' ``random_state=0``
+  (Maze forage draws a new maze), dm_control suite tasks' ``task_kwargs={'random': 0}`` (lqr
+  draws its joint stiffness when the model is made); its page says so in its kwargs.
 
 Everything else a family registers is listed on its index page with why it has no page.
 """
@@ -93,11 +95,6 @@ def _stable(value: Any) -> str:
     return json.dumps(clean(value), sort_keys=True)
 
 
-def _naming(kwargs: dict[str, Any]) -> list[str]:
-    """The kwargs values that name a task (not the seed it is described with)."""
-    return [str(v) for k, v in kwargs.items() if k != "seed"]
-
-
 def task_slug(env_id: str, kwargs: dict[str, Any]) -> str:
     """The page name of an id and its task kwargs: ``Meta-World_MT1_reach-v3``."""
     return safe_name("_".join([env_id, *_naming(kwargs)]))
@@ -132,11 +129,23 @@ def _spec_kwargs(env_id: str) -> dict[str, Any]:
 
 
 SEED_KWARG = "seed"
+# Constructor arguments that seed what an env draws, each with the value that seeds it: a
+# ``seed`` (Meta-World's), a dm_control composer env's ``random_state`` (its arena: Maze forage's
+# maze, its food), a dm_control suite task's ``task_kwargs`` (the task's ``random``: lqr draws its
+# joints' stiffness and damping from it when the model is made, other tasks their initial state).
+SEEDS: dict[str, Any] = {SEED_KWARG: 0, "random_state": 0, "task_kwargs": {"random": 0}}
+
+
+def _naming(kwargs: dict[str, Any]) -> list[str]:
+    """The kwargs values that name a task (not the seeds it is described with)."""
+    return [str(v) for k, v in kwargs.items() if k not in SEEDS]
 
 
 @functools.cache
-def takes_seed(env_id: str) -> bool:
-    """Whether the id's entry point takes a ``seed`` keyword that defaults to None."""
+def seed_kwargs(env_id: str) -> tuple[tuple[str, Any], ...]:
+    """The seeding arguments (`SEEDS`) the id's entry point takes and leaves unseeded (default
+    None), with the values that seed them; a ``task_kwargs`` only where the entry point also
+    names a ``domain_name`` (shimmy's dm_control suite loader)."""
     import inspect
 
     import gymnasium as gym
@@ -146,10 +155,23 @@ def takes_seed(env_id: str) -> bool:
         ep = gym.spec(env_id).entry_point
         creator = load_env_creator(ep) if isinstance(ep, str) else ep
         creator = creator.func if isinstance(creator, functools.partial) else creator
-        parameter = inspect.signature(creator).parameters.get(SEED_KWARG)
+        parameters = inspect.signature(creator).parameters
     except Exception:  # noqa: BLE001 - unresolvable or not introspectable: no seed to give
-        return False
-    return parameter is not None and parameter.default is None
+        return ()
+    out = []
+    for name, value in SEEDS.items():
+        parameter = parameters.get(name)
+        if parameter is None or parameter.default is not None:
+            continue
+        if name == "task_kwargs" and "domain_name" not in parameters:
+            continue
+        out.append((name, value))
+    return tuple(out)
+
+
+def takes_seed(env_id: str) -> bool:
+    """Whether the id's entry point takes a ``seed`` keyword that defaults to None."""
+    return any(name == SEED_KWARG for name, _ in seed_kwargs(env_id))
 
 
 def _version(env_id: str) -> TaskVersion:
@@ -171,7 +193,7 @@ def plan_family(
     ``spec_kwargs(env_id)`` gives an id's registered kwargs (default: the Gymnasium registry's).
     """
     kwargs_of = spec_kwargs or _spec_kwargs
-    seed_of = takes_seed if spec_kwargs is None else (lambda _id: False)
+    seed_of = seed_kwargs if spec_kwargs is None else (lambda _id: ())
     prefixes = tuple(prefixes)
     # 1. reward variants: one head per (entry point, version, kwargs but reward_type, task)
     first: dict[str, int] = {}
@@ -197,7 +219,7 @@ def plan_family(
             (h for h, m in newest_of.items() if m == n and h != n),
             key=lambda h: -_version(rows[h].id).version,
         )
-        seeded = {SEED_KWARG: 0} if seed_of(row.id) and SEED_KWARG not in row.kwargs else {}
+        seeded = {k: v for k, v in seed_of(row.id) if k not in row.kwargs}
         tasks[n] = AtlasTask(
             env_id=row.id,
             kwargs=dict(row.kwargs) | seeded,
