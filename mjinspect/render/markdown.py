@@ -55,6 +55,7 @@ def environment() -> jinja2.Environment:
         ident=_ident,
     )
     env.globals["dead_rules"] = fmt.DEAD_RULE_TEXT  # what each rule proves, for the tables
+    env.globals["unindexed"] = _unindexed
     return env
 
 
@@ -73,6 +74,17 @@ def _ident(context: jinja2.runtime.Context, text: object) -> str:
     if context.get("break_names"):
         return f"<code>{fmt.breakable(fmt.md(text))}</code>"
     return fmt.code(text)
+
+
+# The site's search index would otherwise hold every table cell (8 MB over the atlas) and show a
+# whole table as the snippet of a hit; its pages set ``unindex_tables`` so a table's section
+# heading carries Material's ``data-search-exclude`` (attr_list), and the names are found in the
+# compact list at the top of the page instead (``site/names.md.j2``).
+@jinja2.pass_context
+def _unindexed(context: jinja2.runtime.Context) -> str:
+    """The attr_list that keeps a heading's section out of the site's search index, or ``""``
+    outside the site (the describe command's Markdown)."""
+    return " { data-search-exclude }" if context.get("unindex_tables") else ""
 
 
 def render(template: str, **context: Any) -> str:

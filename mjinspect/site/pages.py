@@ -105,6 +105,7 @@ def _common(content: SiteContent, family_pages: Sequence[FamilyPage]) -> dict[st
         "missing_families": dict(content.missing),
         "site": {"name": SITE_NAME, "description": DESCRIPTION, "site_dir": BUILD_DIR},
         "break_names": True,  # names in tables break after "." and "_" only (`ident`, `wbr`)
+        "unindex_tables": True,  # the tables' sections stay out of the search index (`unindexed`)
         "versions": versions(),
         "tasks": [d.task for d in content.described],
         "version_pairs": content.pairs,
