@@ -152,6 +152,15 @@ def _wait(drv, script: str, timeout: float) -> bool:
 
 _IMAGES_DONE = "return [...document.images].every(i => i.complete)"
 _VIEWER_LOADED = "const v = document.querySelector('model-viewer'); return !!(v && v.loaded);"
+# The 3D view is a closed <details>: open it and scroll to it, which loads the viewer's script.
+_OPEN_VIEWER = (
+    "const v = document.querySelector('model-viewer'); v.closest('details').open = true;"
+    "v.scrollIntoView();"
+)
+_VIEWER_SCRIPT = (
+    "return performance.getEntriesByType('resource').map(e => e.name)"
+    ".filter(n => n.endsWith('/model-viewer.min.js')).length"
+)
 
 
 def test_task_page_in_chromium(served, driver):
@@ -183,9 +192,13 @@ def test_task_page_in_chromium(served, driver):
     assert len(sizes) >= 2 and all(w > 0 for _, w in sizes), sizes
     assert any(src.endswith("rollout.webp") for src, _ in sizes)
 
-    # the bundled 3D viewer started and loaded the GLB
+    # the bundled 3D viewer is not fetched until its section is opened and scrolled to
+    time.sleep(1.0)
+    assert driver.execute_script(_VIEWER_SCRIPT) == 0
+    assert driver.execute_script("return customElements.get('model-viewer') === undefined")
+    driver.execute_script(_OPEN_VIEWER)
     assert _wait(driver, _VIEWER_LOADED, 60), "model-viewer did not load its model"
-    driver.execute_script("document.querySelector('model-viewer').scrollIntoView()")
+    assert driver.execute_script(_VIEWER_SCRIPT) == 1
     time.sleep(1.0)
 
     # nothing came from outside this server
@@ -218,6 +231,7 @@ def test_evil_names_render_inert(served, driver):
         ".length + document.querySelectorAll('img[onerror], [src=x]').length"
     )
     assert injected == 0
+    driver.execute_script(_OPEN_VIEWER)
     assert _wait(driver, _VIEWER_LOADED, 60)
     ARTIFACTS.mkdir(exist_ok=True)
     driver.save_screenshot(str(ARTIFACTS / "site-evil-names.png"))

@@ -20,6 +20,7 @@ from mjinspect.site.store import read_family, read_meta
 from tests.conftest import use_package
 from tests.site.test_site_browser import (
     _IMAGES_DONE,
+    _OPEN_VIEWER,
     _VIEWER_LOADED,
     _errors,
     _material_search,
@@ -90,6 +91,7 @@ def test_a_page_of_every_family_loads_in_chromium(family_site, driver):
         )
         assert len(sizes) >= 2 and all(w > 0 for _, w in sizes), (family, sizes)
         assert any("rollout" in src for src, _ in sizes), (family, sizes)
+        driver.execute_script(_OPEN_VIEWER)
         assert _wait(driver, _VIEWER_LOADED, 90), f"{family}: model-viewer did not load its model"
         assert _errors(driver) == [], family
 
