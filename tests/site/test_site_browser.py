@@ -322,9 +322,10 @@ MAZE = "PointMaze_UMaze-v3"
 SEARCHES = {
     "ball_x": (MAZE, "first"),  # PointMaze's joint: one word, not "ball" and "x"
     "robot0:gripper_link": ("colon", "first"),  # a body, by its full name
-    "gripper": ("colon", "first"),  # … and by a part between the colon and an underscore
+    "gripper": ("colon", "first"),  # … and by the start of its name after the colon
     "robot0:grip": ("colon", "first"),  # a site
-    "fftip": ("colon", "first"),  # the last part of a sensor's name
+    "ST_Tch_fftip": ("colon", "first"),  # a sensor, by its name after the colon
+    "robot0:ST_Tch": ("colon", "first"),  # … and by a prefix of it (every word is a prefix)
     "robot0:l_gripper_finger_joint": ("colon", "listed"),  # a joint, by its full name
     "finger_tendon": ("colon", "listed"),  # a tendon, by its parts after the colon
     "pole": (ENV, "first"),  # InvertedPendulum's body
@@ -459,7 +460,12 @@ def test_search_index_uses_the_configured_separator(search_sites):
 
     with urllib.request.urlopen(f"{search_sites['mkdocs']}/search/search_index.json") as f:
         config = json.load(f)["config"]
-    assert "(?<=[^\\W_]{3})_(?=[^\\W_]{3})" in config["separator"] and ":" in config["separator"]
+    import re
+
+    # names are one word each but for a colon prefix (see mkdocs.yml.j2 for why it splits)
+    words = [w for w in re.split(config["separator"], "robot0:l_gripper walker/hip_4 0.05 a.b") if w]
+    assert words == ["robot0", "l_gripper", "walker/hip_4", "0.05", "a.b"]
+    assert config["pipeline"] == ["stopWordFilter", "trimmer"]  # no stemmer
 
 
 def test_overview_page_links_every_task(search_sites, driver):
