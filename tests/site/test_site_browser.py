@@ -152,6 +152,15 @@ def _wait(drv, script: str, timeout: float) -> bool:
 
 _IMAGES_DONE = "return [...document.images].every(i => i.complete)"
 _VIEWER_LOADED = "const v = document.querySelector('model-viewer'); return !!(v && v.loaded);"
+# The 3D view is a closed <details>: open it and scroll to it, which loads the viewer's script.
+_OPEN_VIEWER = (
+    "const v = document.querySelector('model-viewer'); v.closest('details').open = true;"
+    "v.scrollIntoView();"
+)
+_VIEWER_SCRIPT = (
+    "return performance.getEntriesByType('resource').map(e => e.name)"
+    ".filter(n => n.endsWith('/model-viewer.min.js')).length"
+)
 
 
 def test_task_page_in_chromium(served, driver):
@@ -183,9 +192,13 @@ def test_task_page_in_chromium(served, driver):
     assert len(sizes) >= 2 and all(w > 0 for _, w in sizes), sizes
     assert any(src.endswith("rollout.webp") for src, _ in sizes)
 
-    # the bundled 3D viewer started and loaded the GLB
+    # the bundled 3D viewer is not fetched until its section is opened and scrolled to
+    time.sleep(1.0)
+    assert driver.execute_script(_VIEWER_SCRIPT) == 0
+    assert driver.execute_script("return customElements.get('model-viewer') === undefined")
+    driver.execute_script(_OPEN_VIEWER)
     assert _wait(driver, _VIEWER_LOADED, 60), "model-viewer did not load its model"
-    driver.execute_script("document.querySelector('model-viewer').scrollIntoView()")
+    assert driver.execute_script(_VIEWER_SCRIPT) == 1
     time.sleep(1.0)
 
     # nothing came from outside this server
@@ -218,6 +231,7 @@ def test_evil_names_render_inert(served, driver):
         ".length + document.querySelectorAll('img[onerror], [src=x]').length"
     )
     assert injected == 0
+    driver.execute_script(_OPEN_VIEWER)
     assert _wait(driver, _VIEWER_LOADED, 60)
     ARTIFACTS.mkdir(exist_ok=True)
     driver.save_screenshot(str(ARTIFACTS / "site-evil-names.png"))
@@ -308,9 +322,10 @@ MAZE = "PointMaze_UMaze-v3"
 SEARCHES = {
     "ball_x": (MAZE, "first"),  # PointMaze's joint: one word, not "ball" and "x"
     "robot0:gripper_link": ("colon", "first"),  # a body, by its full name
-    "gripper": ("colon", "first"),  # … and by a part between the colon and an underscore
+    "gripper": ("colon", "first"),  # … and by the start of its name after the colon
     "robot0:grip": ("colon", "first"),  # a site
-    "fftip": ("colon", "first"),  # the last part of a sensor's name
+    "ST_Tch_fftip": ("colon", "first"),  # a sensor, by its name after the colon
+    "robot0:ST_Tch": ("colon", "first"),  # … and by a prefix of it (every word is a prefix)
     "robot0:l_gripper_finger_joint": ("colon", "listed"),  # a joint, by its full name
     "finger_tendon": ("colon", "listed"),  # a tendon, by its parts after the colon
     "pole": (ENV, "first"),  # InvertedPendulum's body
@@ -445,7 +460,12 @@ def test_search_index_uses_the_configured_separator(search_sites):
 
     with urllib.request.urlopen(f"{search_sites['mkdocs']}/search/search_index.json") as f:
         config = json.load(f)["config"]
-    assert "(?<=[^\\W_]{3})_(?=[^\\W_]{3})" in config["separator"] and ":" in config["separator"]
+    import re
+
+    # names are one word each but for a colon prefix (see mkdocs.yml.j2 for why it splits)
+    words = [w for w in re.split(config["separator"], "robot0:l_gripper walker/hip_4 0.05 a.b") if w]
+    assert words == ["robot0", "l_gripper", "walker/hip_4", "0.05", "a.b"]
+    assert config["pipeline"] == ["stopWordFilter", "trimmer"]  # no stemmer
 
 
 def test_overview_page_links_every_task(search_sites, driver):
