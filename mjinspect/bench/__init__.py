@@ -48,6 +48,7 @@ from mjinspect.bench.plan import (
 from mjinspect.bench.record import (
     PARTIAL_DIR,
     RECORD_SCHEMA,
+    Reproduction,
     RunRecord,
     load_record_files,
     load_records,
@@ -94,6 +95,7 @@ __all__ = [
     "Interrupted",
     "Progress",
     "ReportFiles",
+    "Reproduction",
     "RunRecord",
     "RunSpec",
     "SingleRun",

@@ -104,6 +104,7 @@ def build_record(
         machine=Machine(
             cpu=here["cpu"], cores=here["cores"], blas=tuple(Blas(**b) for b in here["blas"])
         ),
+        reproduces=run.reproduces,
         env_steps=int(result.env_steps),
         episodes=Episodes(
             returns=tuple(float(e.ret) for e in eps),

@@ -10,6 +10,8 @@ A run's **key** is the first 16 hex digits of the SHA-256 of the canonical JSON 
 kwargs, algorithm, full config, seed, budget); its record is ``<results>/<env id>/<algo>/<key>
 .json``. Runs that share env, algorithm, budget and every config field outside the agent's
 ``LOCKSTEP_FIELDS`` form a group, which the tabular agents train in lockstep in one process.
+A reproduction (``reproduces``: the same run again under the installed agent, recorded beside
+the record it reproduces) adds that record's key and the installed agent's version to the hash.
 """
 
 from __future__ import annotations
@@ -40,7 +42,7 @@ from mjinspect.bench.errors import (
     UnknownSetting,
     Unwritable,
 )
-from mjinspect.bench.record import setting_label
+from mjinspect.bench.record import Reproduction, setting_label
 from mjinspect.digest import canonical_json, digest
 from mjinspect.errors import UserError
 
@@ -64,11 +66,13 @@ class RunSpec:
     config: Any
     seed: int
     budget: Budget
+    reproduces: Reproduction | None = None  # the record this run trains again, if any
 
     @property
     def key(self) -> str:
-        """Stable hash of (env id, kwargs, algorithm, full config, seed, budget)."""
-        payload = {
+        """Stable hash of (env id, kwargs, algorithm, full config, seed, budget), and for a
+        reproduction the reproduced record's key and the installed agent's version."""
+        payload: dict[str, Any] = {
             "env_id": self.env_id,
             "env_kwargs": self.env_kwargs,
             "algo": self.algo,
@@ -76,6 +80,9 @@ class RunSpec:
             "seed": self.seed,
             "budget": self.budget,
         }
+        if self.reproduces is not None:  # beside the record, not in its place
+            payload["reproduces"] = self.reproduces.key
+            payload["agent_version"] = registry.get(self.algo).version
         return digest(payload)[:16]
 
     @property
@@ -269,6 +276,7 @@ def plan_sweep(
     grid: Mapping[str, Sequence[Any]] | None = None,
     results_dir: str | os.PathLike[str] = "results",
     check: bool = True,
+    reproduces: Reproduction | None = None,
 ) -> SweepPlan:
     """Check a sweep and list its runs, before any training.
 
@@ -286,6 +294,8 @@ def plan_sweep(
         results_dir: where records live.
         check: False only lists the runs and which are recorded: no env is made, the results
             directory is not checked for writing and the groups carry no preflight facts.
+        reproduces: the record the (single) run trains again under the installed agent, to be
+            recorded beside it under its own key.
 
     Returns:
         The `SweepPlan`.
@@ -329,7 +339,8 @@ def plan_sweep(
         except (TypeError, ValueError) as exc:
             raise BenchError(f"bad setting for {name}: {exc}") from None
         for seed in seeds:
-            runs.append(RunSpec(env_id, env_kwargs, name, preset, values, cfg, int(seed), budget))
+            run = RunSpec(env_id, env_kwargs, name, preset, values, cfg, int(seed), budget)
+            runs.append(dataclasses.replace(run, reproduces=reproduces))
     if check:
         check_writable(results)
     done = tuple(r for r in runs if r.path(results).exists())

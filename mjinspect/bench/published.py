@@ -50,6 +50,7 @@ class Published:
     algo: str
     label: str
     value: float
+    env_id: str  # the task the source ran (``HalfCheetah-v1``), not the one recorded here
 
 
 def published(path: str | Path | None = None) -> list[Published]:
@@ -79,5 +80,5 @@ def published(path: str | Path | None = None) -> list[Published]:
         for col in src.columns:
             if col.label in r["values"]:
                 out.append(Published(src, r["family"], col.algo, col.label,
-                                     float(r["values"][col.label])))  # fmt: skip
+                                     float(r["values"][col.label]), r["env_id"]))  # fmt: skip
     return out

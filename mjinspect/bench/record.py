@@ -9,7 +9,7 @@ steps/s, peak resident memory and how many runs shared the process. Everything o
 
 ``RunRecord.to_json`` writes the fields in the order of the dataclasses, which is the order of
 every record written so far, so a record read and written again is the same file, byte for byte.
-Four fields came later than the first records: ``agent_version``, ``machine``,
+Five fields came later than the first records: ``agent_version``, ``machine``, ``reproduces``,
 ``timing.evaluation_wall_time_s`` and ``timing.resumed_at_steps``. A record without them still has
 schema ``mjinspect-bench-run/1``: the field is None in the `RunRecord` (not recorded, not "empty")
 and left out when it is written again, so no migration is needed. The shipped JSON Schema
@@ -83,6 +83,15 @@ class Machine:
     cpu: str
     cores: int | None
     blas: tuple[Blas, ...]
+
+
+@dataclass(frozen=True)
+class Reproduction:
+    """The record a reproduction run trains again (``mjinspect bench --reproduce RECORD``): the
+    same settings and seed, under the installed agent."""
+
+    key: str = field(metadata=_doc("the run key of the record reproduced"))
+    agent_version: int = field(metadata=_doc("the version of the agent that made that record"))
 
 
 @dataclass(frozen=True)
@@ -176,6 +185,15 @@ class RunRecord:
     machine: Machine | None = field(
         default=None, metadata=_doc("absent in records written before it was kept", **_LATER)
     )
+    reproduces: Reproduction | None = field(
+        default=None,
+        metadata=_doc(
+            "the record this run trains again with the same settings and seed under the "
+            "installed agent (`mjinspect bench --reproduce`); absent in every other record, and "
+            "a reproduction is left out of the summaries over seeds",
+            **_LATER,
+        ),
+    )
     env_steps: int
     episodes: Episodes
     evaluations: tuple[Evaluation, ...]
@@ -237,7 +255,7 @@ def _tuple(values: Sequence[Any] | None) -> tuple[Any, ...] | None:
 
 
 def _from_json(d: Mapping[str, Any]) -> RunRecord:
-    ep, t, m = d["episodes"], d["timing"], d.get("machine")
+    ep, t, m, again = d["episodes"], d["timing"], d.get("machine"), d.get("reproduces")
     return RunRecord(
         schema=d["schema"],
         key=d["key"],
@@ -255,6 +273,7 @@ def _from_json(d: Mapping[str, Any]) -> RunRecord:
         machine=None
         if m is None
         else Machine(cpu=m["cpu"], cores=m["cores"], blas=tuple(Blas(**b) for b in m["blas"])),
+        reproduces=None if again is None else Reproduction(**again),
         env_steps=d["env_steps"],
         episodes=Episodes(
             returns=tuple(ep["returns"]),

@@ -92,9 +92,12 @@ def setting_key(run: RunSpec | RunRecord) -> str:
 
 
 def summarize(records: Iterable[RunRecord]) -> list[GroupSummary]:
-    """Group records by setting and summarize over seeds."""
+    """Group records by setting and summarize over seeds. A reproduction (``reproduces``) is
+    left out: it is a seed already counted, trained again by another agent version."""
     groups: dict[str, list[RunRecord]] = {}
     for rec in records:
+        if rec.reproduces is not None:
+            continue
         groups.setdefault(setting_key(rec), []).append(rec)
     out = []
     for recs in groups.values():

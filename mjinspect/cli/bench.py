@@ -155,6 +155,24 @@ def rerun_calls(
     return [bench.rerun_args(r) for r in records], [r.key for r in records]
 
 
+def reproduce_calls(
+    paths: list[Path], *, sweep_options_given: bool
+) -> tuple[list[dict[str, Any]], list[str], list[dict[str, Any]]]:
+    """``--reproduce``: as `rerun_calls`, and the calls that plan each run as a reproduction of
+    its record (recorded beside it under its own key, `mjinspect.bench.Reproduction`).
+
+    Raises:
+        UserError: sweep options given as well; a record that cannot be read.
+    """
+    calls, keys = rerun_calls(paths, sweep_options_given=sweep_options_given)
+    agents = [bench.read_record(p).agent for p in paths]
+    again = [
+        {**c, "reproduces": bench.Reproduction(key=k, agent_version=a)}
+        for c, k, a in zip(calls, keys, agents, strict=True)
+    ]
+    return calls, keys, again
+
+
 def check_plans(
     plans: list[bench.SweepPlan], command: bench.Command, *, rerun: list[Path], keys: list[str]
 ) -> None:
@@ -346,6 +364,14 @@ def run(
             "instead of the sweep options).",
         ),
     ] = None,
+    reproduce: Annotated[
+        list[Path] | None,
+        typer.Option(
+            "--reproduce",
+            help="A run record (JSON) whose run to train again with the installed agent, "
+            "recorded beside it under its own key (repeatable; instead of the sweep options).",
+        ),
+    ] = None,
     dry_run: Annotated[
         bool, typer.Option("--dry-run", help="Check and list the runs; train none.")
     ] = False,
@@ -356,7 +382,7 @@ def run(
 
     One JSON record per (env, kwargs, algorithm, hyper-parameters, seed), written atomically under `<results>/<env>/<algo>/<key>.json` with schema `mjinspect-bench-run/1` (`mjinspect schema run`); a rerun skips every run that has a record, so a killed sweep resumes. Several `mjinspect bench` processes can share one results directory: the process training a run holds a lock on it (`flock`, released by the kernel if the process dies), and the others skip that run and say so, as they skip a run recorded after they started; no run is trained or written twice. The same seed gives the same record on the same machine; on another, CPU-specific kernels (OpenBLAS picks its kernels per CPU model) round differently and a float32 DDPG run can learn differently, so each record names its CPU and BLAS kernel (`machine`) and the version of the agent that trained it (`agent_version`; the site's benchmark and records pages say which committed records an older agent made and whether the installed one computes the same returns from their seeds).
 
-    Each record names a command that reruns it from a checkout of the repository, on any machine: the command as typed, with a `--config` or `--results` path written from the repository's root (a `--results` directory outside it is left out); with a sweep file outside the repository (which no checkout has), the run's own `mjinspect bench --algo … --env … --preset … --seeds N --steps N` command with a `--kw`/`--set` for each env kwarg and setting the sweep gave, which plans the same run key. A command that would name another path of this machine (an env kwarg's model file outside the repository) is refused before anything trains. `--rerun RECORD` plans a record's run again from the record's own fields (refused if the installed agent's preset no longer gives the recorded config): give another `--results` directory to train it afresh and compare. `--dry-run` checks everything, lists the runs with their keys, whether each is recorded and the command its record names, and trains nothing.
+    Each record names a command that reruns it from a checkout of the repository, on any machine: the command as typed, with a `--config` or `--results` path written from the repository's root (a `--results` directory outside it is left out); with a sweep file outside the repository (which no checkout has), the run's own `mjinspect bench --algo … --env … --preset … --seeds N --steps N` command with a `--kw`/`--set` for each env kwarg and setting the sweep gave, which plans the same run key. A command that would name another path of this machine (an env kwarg's model file outside the repository) is refused before anything trains. `--rerun RECORD` plans a record's run again from the record's own fields (refused if the installed agent's preset no longer gives the recorded config): give another `--results` directory to train it afresh and compare. `--reproduce RECORD` trains the same settings and seed with the installed agent and records the run beside the record, in the same results directory, under its own key (the record's key and the installed agent's version hashed in) with a `reproduces` field naming the record and the agent version that made it: the site's benchmark pages compare the two (return curves, final evaluation), and the summaries over seeds leave a reproduction out. `--dry-run` checks everything, lists the runs with their keys, whether each is recorded and the command its record names, and trains nothing.
 
     A DDPG run also checkpoints its whole state (weights, Adam moments, replay buffer, generators) every `--checkpoint-every` env steps under `<results>/.partial/`: a run killed half-way resumes from there and writes the same record an uninterrupted run would (a checkpoint names the agent version that wrote it: another version trains the run afresh).
 
@@ -372,10 +398,18 @@ def run(
         console = Console(stderr=False)
         bench.check_execution(jobs=jobs, lockstep=lockstep, backend=backend, address=address)
         keys: list[str] = []
+        given = any([config, algo, env, episodes, steps, kw, set_, grid, only, seeds != "0"])
+        given = given or preset != "default"
+        if rerun and reproduce:
+            raise UserError("give --rerun or --reproduce, not both")
+        checked: list[dict[str, Any]] | None = None
         if rerun:
-            given = any([config, algo, env, episodes, steps, kw, set_, grid, only, seeds != "0"])
-            calls, keys = rerun_calls(rerun, sweep_options_given=given or preset != "default")
+            calls, keys = rerun_calls(rerun, sweep_options_given=given)
             command: bench.Command = bench.single_run(results)
+        elif reproduce:
+            checked, keys, calls = reproduce_calls(reproduce, sweep_options_given=given)
+            rerun = reproduce  # each must plan its record's run before it is made a reproduction
+            command = bench.recorded_command(sys.argv, config=None, results=results)
         else:
             calls, results = sweep_calls(
                 config=config, only=only or [], results=results, algo=algo, env=env,
@@ -385,7 +419,10 @@ def run(
             command = bench.recorded_command(sys.argv, config=config, results=results)
         import_registering(*dict.fromkeys(c["env_id"] for c in calls if c.get("env_id")))
         # every sweep is checked before any trains: a typo in the last one costs nothing
-        runs = [bench.plan_sweep(**call, results_dir=results, check=False) for call in calls]
+        runs = [
+            bench.plan_sweep(**call, results_dir=results, check=False)
+            for call in (calls if checked is None else checked)
+        ]
         check_plans(runs, command, rerun=rerun or [], keys=keys)  # before any env is made
         plans = [bench.plan_sweep(**call, results_dir=results) for call in calls]
         if dry_run:
