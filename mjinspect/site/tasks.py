@@ -37,6 +37,13 @@ class Task:
         """The constructor kwargs the task is built with."""
         return dict(self.task_kwargs)
 
+    @property
+    def label(self) -> str:
+        """What a link to its page reads: the target, or for one task of an id with tasks its
+        task's name (Meta-World's ``env_name``: ``reach-v3``) and the id."""
+        name = self.kwargs.get("env_name")
+        return self.target if name is None else f"{name} ({self.target})"
+
 
 @dataclass(frozen=True)
 class VersionMember:
