@@ -9,13 +9,20 @@ typed in but the published numbers (``mjinspect/data/published.toml``).
 from __future__ import annotations
 
 from collections.abc import Collection, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from mjinspect.digest import canonical_json, digest
 from mjinspect.errors import UserError
 from mjinspect.site.described import Described
+from mjinspect.site.explained import (
+    Reproduced,
+    SameResult,
+    below_random,
+    reproductions,
+    same_results,
+)
 from mjinspect.site.tasks import safe_name
 
 if TYPE_CHECKING:  # the bench layer is imported where it is used: it needs the agents
@@ -119,6 +126,14 @@ class Benchmarks:
     external: tuple[RecordEntry, ...] = ()  # other libraries' runs (schema external-run)
     files: tuple[tuple[str, bytes], ...] = ()  # (path under docs/, JSON bytes) to publish
     older: tuple[OlderAgent, ...] = ()  # records made by an older agent than the installed one
+    # records trained again by the installed agent (`mjinspect bench --reproduce`), beside them
+    reproduced: tuple[Reproduced, ...] = ()
+    # per env id, the pairs of its configurations with equal final evaluation results
+    same: dict[str, tuple[SameResult, ...]] = field(default_factory=dict)
+
+    def reproduced_of(self, algo: str) -> tuple[Reproduced, ...]:
+        """The reproductions of ``algo``'s records."""
+        return tuple(p for p in self.reproduced if p.record.algo == algo)
 
     def by_task(self) -> tuple[tuple[BenchTask, tuple[RecordEntry, ...]], ...]:
         """Each task with runs, by env id, and its records (ours): the run-records page's
@@ -169,13 +184,17 @@ def load_benchmarks(
         found_external = load_external_files(results)
     except UserError as exc:
         return Benchmarks(0, {}, (), str(exc))
-    records = [r for _, r in found]
     files = []
+    for path, _ in [*found, *found_external]:
+        files.append((_record_link(path, results), path.read_bytes()))
+    # a reproduction is the same seed again: beside its record, in no summary or listing
+    records, reproduced = reproductions([(r, _record_link(p, results)) for p, r in found])
     listing, external = [], []
     for path, rec in [*found, *found_external]:
-        link = "assets/records/" + path.relative_to(results).as_posix()
-        files.append((link, path.read_bytes()))
+        link = _record_link(path, results)
         ours = isinstance(rec, bench.RunRecord)
+        if ours and rec.reproduces is not None:
+            continue
         entry = RecordEntry(
             record=rec,
             link=link,
@@ -213,19 +232,27 @@ def load_benchmarks(
             _learning_curves(algo_groups, f"{env_id} {algo}", docs / path)
         curves.setdefault(env_id, []).append((algo, path))
     algos = tuple(dict.fromkeys(g.algo for g in groups))
+    bench_tasks = {
+        env_id: BenchTask(env_id, tuple(rows), tuple(curves.get(env_id, ())))
+        for env_id, rows in tasks.items()
+    }
     return Benchmarks(
         records=len(records),
-        tasks={
-            env_id: BenchTask(env_id, tuple(rows), tuple(curves.get(env_id, ())))
-            for env_id, rows in tasks.items()
-        },
+        tasks=bench_tasks,
         algos=algos,
         problem=None,
         listing=tuple(listing),
         external=tuple(external),
         files=tuple(files),
         older=older_agents(records),
+        reproduced=reproduced,
+        same=same_results(bench_tasks),
     )
+
+
+def _record_link(path: Path, results: Path) -> str:
+    """A record's JSON as the site publishes it, relative to docs/."""
+    return "assets/records/" + path.relative_to(results).as_posix()
 
 
 def _learning_curves(groups: Sequence[Any], title: str, path: Path) -> None:
@@ -374,6 +401,12 @@ class ReferenceFacts:
     published: dict[str, PublishedTask]
     side: dict[str, tuple[SideBySide, ...]]
     commands: tuple[CommandRow, ...] = ()
+    # every configuration (any algorithm) whose final evaluation is below the random policy's
+    below: dict[str, tuple[VsRandom, ...]] = field(default_factory=dict)
+
+    def below_rows(self, env_ids: Sequence[str]) -> tuple[VsRandom, ...]:
+        """The configurations of ``env_ids`` below the random policy, in that order."""
+        return tuple(v for env_id in env_ids for v in self.below.get(env_id, ()))
 
     def random_rows(self, env_ids: Sequence[str]) -> tuple[VsRandom, ...]:
         """The tabular rows against the random policy of ``env_ids``, in that order."""
@@ -470,24 +503,25 @@ def reference_facts(
             problem = str(exc)
     by_target = {d.task.target: d for d in described}
     vs_random: dict[str, tuple[VsRandom, ...]] = {}
+    below: dict[str, tuple[VsRandom, ...]] = {}
     for env_id, bt in bench.tasks.items():
         d = by_target.get(env_id)
         stats = None if d is None else d.report.stats
-        rows = []
-        for row in bt.rows:
-            if row.group.algo == "ddpg" or row.group.env_kwargs:
-                continue
-            rows.append(
-                VsRandom(
-                    env_id=env_id,
-                    row=row,
-                    random=None if stats is None else random_policy_return(stats),
-                    random_episodes=0 if stats is None else len(stats.episode_returns),
-                    random_steps=0 if stats is None else stats.steps,
-                )
+        every = [
+            VsRandom(
+                env_id=env_id,
+                row=row,
+                random=None if stats is None else random_policy_return(stats),
+                random_episodes=0 if stats is None else len(stats.episode_returns),
+                random_steps=0 if stats is None else stats.steps,
             )
-        if rows:
-            vs_random[env_id] = tuple(rows)
+            for row in bt.rows
+            if not row.group.env_kwargs  # the random baseline is of the task without kwargs
+        ]
+        if rows := tuple(v for v in every if v.row.group.algo != "ddpg"):
+            vs_random[env_id] = rows
+        if low := below_random(every):
+            below[env_id] = low
     pub = published()
     published: dict[str, PublishedTask] = {}
     env_ids = sorted(set(bench.tasks) | {d.task.target for d in described if d.task.kind == "env"})
@@ -514,6 +548,7 @@ def reference_facts(
         judged=tuple(judged),
         vs_random=vs_random,
         published=published,
+        below=below,
         side=_side_by_side(bench),
         commands=command_rows(bench.listing, progress),
     )

@@ -36,7 +36,8 @@ def test_the_benchmark_and_records_pages_say_when_an_older_agent_made_records(tm
     bench = load_benchmarks(tmp_path, None)
     # no sweep file: the page's reference-benchmark sections are left out
     ref = SimpleNamespace(
-        sweep_file=None, commands=(), vs_random=(), published={}, side={}, sweeps_of=lambda r: ()
+        sweep_file=None, commands=(), vs_random=(), published={}, side={}, sweeps_of=lambda r: (),
+        below_rows=lambda ids: (),
     )
     for page in ("benchmarks", "records"):
         text = render(f"site/{page}.md.j2", bench=bench, results="results", described=[], ref=ref)
