@@ -23,6 +23,17 @@ shape in other colours are meshes of their own whose vertex and index data the f
 (trimesh's exporter stores identical buffers once). Normals are not stored: glTF viewers then
 shade flat, which is what MuJoCo's meshes look like too, and a third of the bytes is saved.
 
+The file carries the model's names, so that a page can tie the view to its tables: each body with
+a drawn geom is a node named by the body's label (`mjinspect.introspect.labels.Labels`: its name,
+or ``body 4 (child of …)``) at the body's pose, whose children are its geoms' nodes, each named by
+the geom's label. Every material belongs to one body and is named by that body's label (a body
+whose geoms have several colours has one material per colour, all of that name), so a viewer that
+exposes only materials (model-viewer) finds a body's geoms by name. The nodes' ``extras`` say what
+else sits on or acts on the body: ``{"body": id, "joints": [...], "sites": [...], "actuators":
+[...]}`` (the joints that move it, its sites, the actuators whose transmission targets one of its
+joints or sites or the body itself), and a geom node's ``{"geom": id, "body": id}``. Names are JSON
+strings, stored as the model writes them: a page must escape them where it shows them.
+
 Skipped (and counted in ``GlbExport.skipped``): geoms with alpha 0, geoms in a group that
 ``mjvOption`` hides by default (groups 3-5: MuJoCo's collision-only convention), and heightfield and
 SDF geoms, which have no simple mesh here.
@@ -34,6 +45,7 @@ from __future__ import annotations
 
 import io
 import json
+import re
 import struct
 from dataclasses import dataclass
 
@@ -41,6 +53,7 @@ import mujoco
 import numpy as np
 import trimesh
 
+from mjinspect.introspect.labels import Labels, trn_obj
 from mjinspect.render.images import framing
 from mjinspect.render.meshes import face_targets, simplify
 
@@ -190,15 +203,25 @@ def _rgba(model: mujoco.MjModel, g: int, means: dict[int, np.ndarray]) -> np.nda
     return np.clip(rgba, 0.0, 1.0)
 
 
-def _material(rgba: np.ndarray) -> trimesh.visual.material.PBRMaterial:
+def _material(rgba: np.ndarray, body: int) -> trimesh.visual.material.PBRMaterial:
+    """A material of body ``body`` (named by its id, renamed to its label in the file)."""
     colour = np.concatenate([_srgb_to_linear(rgba[:3]), rgba[3:]])
     return trimesh.visual.material.PBRMaterial(
+        name=f"body-{body}",
         baseColorFactor=np.round(colour * 255).astype(np.uint8),
         metallicFactor=0.0,
         roughnessFactor=0.75,
         doubleSided=True,
         alphaMode="BLEND" if rgba[3] < 1 else "OPAQUE",
     )
+
+
+def _body_pose(data: mujoco.MjData, b: int) -> np.ndarray:
+    """The body's world pose (4 x 4)."""
+    pose = np.eye(4)
+    pose[:3, :3] = np.asarray(data.xmat[b], dtype=float).reshape(3, 3)
+    pose[:3, 3] = data.xpos[b]
+    return pose
 
 
 def _pose(
@@ -250,6 +273,65 @@ def _pad(data: bytes, fill: bytes) -> bytes:
     return data + fill * (-len(data) % 4)
 
 
+def write_glb(tree: dict, binary: bytes) -> bytes:
+    """A GLB file of a glTF JSON tree and its binary buffer (the inverse of `read_glb`)."""
+    content = _pad(json.dumps(tree, separators=(",", ":")).encode(), b" ")
+    chunks = struct.pack("<II", len(content), _JSON_CHUNK) + content
+    if binary:
+        binary = _pad(binary, b"\0")
+        chunks += struct.pack("<II", len(binary), _BIN_CHUNK) + binary
+    return struct.pack("<III", _MAGIC, 2, 12 + len(chunks)) + chunks
+
+
+def body_elements(model: mujoco.MjModel) -> list[dict[str, list[str]]]:
+    """Per body: the labels of the joints that move it, its sites, and the actuators whose
+    transmission targets the body, one of its joints or one of its sites (tendon and
+    slider-crank actuators, whose target spans several bodies, belong to none)."""
+    labels = Labels(model)
+    out: list[dict[str, list[str]]] = [
+        {"joints": [], "sites": [], "actuators": []} for _ in range(model.nbody)
+    ]
+    for j in range(model.njnt):
+        out[int(model.jnt_bodyid[j])]["joints"].append(labels.joint(j)[0])
+    for s in range(model.nsite):
+        out[int(model.site_bodyid[s])]["sites"].append(labels.site(s)[0])
+    body_of = {
+        mujoco.mjtObj.mjOBJ_JOINT: model.jnt_bodyid,
+        mujoco.mjtObj.mjOBJ_SITE: model.site_bodyid,
+        mujoco.mjtObj.mjOBJ_BODY: np.arange(model.nbody),
+    }
+    for a in range(model.nu):
+        trn_id, ref_id = (int(v) for v in model.actuator_trnid[a])
+        obj = trn_obj(int(model.actuator_trntype[a]), ref_id)
+        if obj in body_of and trn_id >= 0:
+            out[int(body_of[obj][trn_id])]["actuators"].append(labels.actuator(a)[0])
+    return out
+
+
+_INTERNAL = re.compile(r"(body|geom)-(\d+)")
+
+
+def label_names(glb: bytes, model: mujoco.MjModel) -> bytes:
+    """``glb`` (as `export_glb` builds it, its nodes and materials named ``body-N``/``geom-N``)
+    with those names replaced by the model's labels and the ``extras`` the module doc describes."""
+    tree, binary = read_glb(glb)
+    labels = Labels(model)
+    elements = body_elements(model)
+    for item in [*tree.get("nodes", []), *tree.get("materials", [])]:
+        found = _INTERNAL.fullmatch(str(item.get("name", "")))
+        if found is None:
+            continue
+        kind, i = found.group(1), int(found.group(2))
+        if kind == "body":
+            item["name"] = labels.body(i)[0]
+            if "pbrMetallicRoughness" not in item:  # a node, not a material
+                item["extras"] = {"body": i, **elements[i]}
+        else:
+            item["name"] = labels.geom(i)[0]
+            item["extras"] = {"geom": i, "body": int(model.geom_bodyid[i])}
+    return write_glb(tree, binary)
+
+
 def narrow_indices(glb: bytes) -> bytes:
     """``glb`` with its triangle indices stored as 16-bit integers where every index fits.
 
@@ -287,11 +369,7 @@ def narrow_indices(glb: bytes) -> bytes:
     buffer = b"".join(out)
     if tree.get("buffers"):
         tree["buffers"][0]["byteLength"] = len(buffer)
-    content = _pad(json.dumps(tree, separators=(",", ":")).encode(), b" ")
-    chunks = struct.pack("<II", len(content), _JSON_CHUNK) + content
-    if buffer:
-        chunks += struct.pack("<II", len(buffer), _BIN_CHUNK) + buffer
-    return struct.pack("<III", _MAGIC, 2, 12 + len(chunks)) + chunks
+    return write_glb(tree, buffer)
 
 
 def export_glb(
@@ -338,23 +416,33 @@ def export_glb(
     names = {key: f"shape_{i}" for i, key in enumerate(shapes)}
     scene = trimesh.Scene()
     for g, key, rgba in drawn:
-        name = f"{names[key]}_{bytes(np.round(rgba * 255).astype(np.uint8)).hex()}"
+        b = int(model.geom_bodyid[g])
+        name = f"{names[key]}_{bytes(np.round(rgba * 255).astype(np.uint8)).hex()}_body{b}"
         if name not in scene.geometry:
-            # a copy per colour; the exporter stores the identical vertex and index data once
+            # a copy per colour and body; the exporter stores identical vertex and index data once
             mesh = trimesh.Trimesh(
                 vertices=shapes[key].mesh.vertices, faces=shapes[key].mesh.faces, process=False
             )
-            mesh.visual = trimesh.visual.TextureVisuals(material=_material(rgba))
+            mesh.visual = trimesh.visual.TextureVisuals(material=_material(rgba, b))
             scene.geometry[name] = mesh
-        transform = _Z_UP_TO_Y_UP @ _pose(model, data, g, centre, plane_half)
+        if f"body-{b}" not in scene.graph.nodes:
+            body_pose = _Z_UP_TO_Y_UP @ _body_pose(data, b)
+            scene.graph.update(
+                frame_from=scene.graph.base_frame, frame_to=f"body-{b}", matrix=body_pose
+            )
+        transform = np.linalg.inv(_body_pose(data, b)) @ _pose(model, data, g, centre, plane_half)
         transform[:3, :3] = transform[:3, :3] * _scale(model, g)
         scene.graph.update(
-            frame_to=f"geom_{g}", matrix=transform, geometry=name, geometry_flags={"visible": True}
+            frame_from=f"body-{b}",
+            frame_to=f"geom-{g}",
+            matrix=transform,
+            geometry=name,
+            geometry_flags={"visible": True},
         )
     buf = io.BytesIO()
     scene.export(file_obj=buf, file_type="glb", include_normals=False)
     return GlbExport(
-        data=narrow_indices(buf.getvalue()),
+        data=label_names(narrow_indices(buf.getvalue()), model),
         exported=len(drawn),
         skipped=skipped,
         faces_before=sum(s.faces_before for s in shapes.values()),

@@ -82,9 +82,7 @@ def test_every_geom_is_exported_or_counted_as_skipped(exported):
     model, _, out, scene = exported
     assert out.skipped == {"mjGEOM_HFIELD not exported": 1}
     assert out.exported == model.ngeom - 1 == len(scene.graph.nodes_geometry)
-    assert set(scene.graph.nodes_geometry) == {
-        f"geom_{geom_id(model, n)}" for n in ("box", "tet", "glass")
-    }
+    assert set(scene.graph.nodes_geometry) == {"box", "tet", "glass"}  # named by the geoms
     # three shapes (box, tetrahedron, sphere), none simplified: 12 + 4 + 320 triangles
     assert (out.shapes, out.simplified) == (3, 0)
     assert out.faces_before == out.faces_after == 12 + 4 + 320
@@ -97,7 +95,7 @@ def test_a_mesh_geom_is_its_compiled_vertices_at_its_world_pose(exported):
     start, count = int(model.mesh_vertadr[mesh]), int(model.mesh_vertnum[mesh])
     local = model.mesh_vert[start : start + count]
     world = local @ data.geom_xmat[g].reshape(3, 3).T + data.geom_xpos[g]
-    got = world_mesh(scene, f"geom_{g}")
+    got = world_mesh(scene, "tet")
     assert len(got.faces) == model.mesh_facenum[mesh] == 4
     np.testing.assert_allclose(
         np.sort(got.vertices, axis=0), np.sort(world @ TO_Y_UP.T, axis=0), atol=1e-6
@@ -107,7 +105,7 @@ def test_a_mesh_geom_is_its_compiled_vertices_at_its_world_pose(exported):
 def test_a_primitive_sits_at_its_geom_pose_in_y_up(exported):
     model, data, _, scene = exported
     g = geom_id(model, "box")
-    box = world_mesh(scene, f"geom_{g}")
+    box = world_mesh(scene, "box")
     np.testing.assert_allclose(box.centroid, TO_Y_UP @ data.geom_xpos[g], atol=1e-6)
     # the box's long axis (x, half-size 0.1) keeps its direction from geom_xmat
     corners = (box.vertices - box.centroid) @ TO_Y_UP  # back to MuJoCo's frame
@@ -125,7 +123,7 @@ def test_a_primitive_sits_at_its_geom_pose_in_y_up(exported):
 )
 def test_colours_are_linear_and_take_the_materials_texture(exported, name, colour, mode):
     model, _, _, scene = exported
-    got = material(scene, f"geom_{geom_id(model, name)}")
+    got = material(scene, name)
     assert list(got.baseColorFactor) == colour
     assert got.alphaMode == mode
 
@@ -180,11 +178,11 @@ def test_geoms_of_one_mesh_store_it_once(shared):
     model, data = shared
     out = export_glb(model, data)
     tree, binary = read_glb(out.data)
-    views = {n: _positions(tree, f"geom_{geom_id(model, n)}") for n in ("egg1", "egg2", "egg3")}
+    views = {n: _positions(tree, n) for n in ("egg1", "egg2", "egg3")}
     # one vertex buffer for the three eggs, red or blue; one mesh for the two red ones
     assert len(set(views.values())) == 1
     assert len(tree["meshes"]) == 3  # red egg, blue egg, green sphere
-    spheres = {_positions(tree, f"geom_{geom_id(model, n)}") for n in ("s1", "s2", "s3")}
+    spheres = {_positions(tree, n) for n in ("s1", "s2", "s3")}
     assert len(spheres) == 1  # one unit sphere, scaled by each node
     assert (out.exported, out.shapes) == (6, 2)
     mesh = int(model.geom_dataid[geom_id(model, "egg1")])
@@ -197,7 +195,7 @@ def test_scaled_spheres_have_their_geom_sizes(shared):
     scene = trimesh.load(io.BytesIO(export_glb(model, data).data), file_type="glb")
     for name in ("s1", "s2", "s3"):
         g = geom_id(model, name)
-        got = world_mesh(scene, f"geom_{g}")
+        got = world_mesh(scene, name)
         extent = TO_Y_UP.T @ (got.bounds[1] - got.bounds[0])  # back to MuJoCo's axes
         size = model.geom_size[g] if name == "s3" else np.full(3, model.geom_size[g][0])
         np.testing.assert_allclose(np.abs(extent), 2 * size, rtol=0.02)
@@ -217,8 +215,7 @@ def test_meshes_over_the_budget_are_decimated_and_keep_their_bounds(shared):
     scene_small = trimesh.load(io.BytesIO(small.data), file_type="glb")
     np.testing.assert_allclose(scene_small.bounds, scene_whole.bounds, atol=0.02 * 0.6)
     for name in ("egg1", "egg2", "egg3"):
-        node = f"geom_{geom_id(model, name)}"
-        a, b = world_mesh(scene_whole, node).bounds, world_mesh(scene_small, node).bounds
+        a, b = world_mesh(scene_whole, name).bounds, world_mesh(scene_small, name).bounds
         np.testing.assert_allclose(b, a, atol=0.03 * 0.6)  # within 3 % of the egg's length
 
 
@@ -285,3 +282,63 @@ def test_simplify_keeps_a_small_mesh_and_decimates_a_large_one():
     assert trimesh.Trimesh(v, f).is_watertight
     np.testing.assert_allclose(v.min(axis=0), -1, atol=0.05)
     np.testing.assert_allclose(v.max(axis=0), 1, atol=0.05)
+
+
+# --------------------------------------------------------------------------- the model's names
+
+NAMED = """<mujoco model="named">
+  <worldbody>
+    <geom name="floor" type="plane" size="1 1 0.1"/>
+    <body name="&lt;b&gt;&quot;arm&quot;" pos="0 0 1">
+      <joint name="shoulder" type="hinge" axis="0 1 0"/>
+      <geom name="upper" type="capsule" size="0.05 0.2" rgba="1 0 0 1"/>
+      <geom name="elbow" type="sphere" size="0.06" pos="0 0 -0.2" rgba="0 0 1 1"/>
+      <site name="tip" pos="0 0 -0.3"/>
+      <body pos="0 0 -0.4">
+        <joint name="wrist" type="slide" axis="1 0 0"/>
+        <geom type="box" size="0.05 0.05 0.05" rgba="0 1 0 1"/>
+      </body>
+    </body>
+  </worldbody>
+  <tendon><fixed name="both"><joint joint="shoulder" coef="1"/><joint joint="wrist" coef="1"/></fixed></tendon>
+  <actuator>
+    <motor name="m_shoulder" joint="shoulder"/>
+    <motor name="m_tip" site="tip" gear="0 0 1 0 0 0"/>
+    <motor joint="wrist"/>
+    <motor name="m_tendon" tendon="both"/>
+  </actuator>
+</mujoco>"""
+
+
+def test_nodes_and_materials_carry_the_models_names():
+    model = mujoco.MjModel.from_xml_string(NAMED)
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    tree, _ = read_glb(export_glb(model, data).data)
+    nodes = {n["name"]: n for n in tree["nodes"]}
+    arm = '<b>"arm"'  # stored as the model writes it, escaped only where a page shows it
+    assert sorted(nodes) == sorted(
+        [
+            "world",
+            "floor",
+            arm,
+            "upper",
+            "elbow",
+            'body 2 (child of <b>"arm")',
+            "geom 3 (in body 2)",
+        ]
+    )
+    assert nodes[arm]["extras"] == {
+        "body": 1,
+        "joints": ["shoulder"],
+        "sites": ["tip"],
+        "actuators": ["m_shoulder", "m_tip"],  # the tendon's actuator belongs to no body
+    }
+    assert nodes['body 2 (child of <b>"arm")']["extras"]["actuators"] == ["actuator 2 (on wrist)"]
+    # a body's geoms are its node's children, each naming its geom and body
+    children = [tree["nodes"][i]["name"] for i in nodes[arm]["children"]]
+    assert sorted(c for c in children if c in ("upper", "elbow")) == ["elbow", "upper"]
+    assert nodes["elbow"]["extras"] == {"geom": 2, "body": 1}
+    # one material per body and colour, named by the body: the arm's red and blue, both its own
+    names = sorted(m["name"] for m in tree["materials"])
+    assert names == sorted(["world", arm, arm, 'body 2 (child of <b>"arm")'])
