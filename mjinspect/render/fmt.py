@@ -469,6 +469,17 @@ def _held(match: re.Match[str]) -> str:
     return f'<span class="mji-nobr">{match.group(0)}</span>'
 
 
+_ATTR_PLAIN = re.compile(r"[A-Za-z0-9 .-]")
+
+
+def attr(text: object) -> str:
+    """Text for a quoted HTML attribute inside a Markdown table cell: every character but ASCII
+    letters, digits, space, ``.`` and ``-`` as a numeric character reference, so that no quote,
+    ``<``, ``&``, Markdown punctuation or the cell's ``|`` survives, and the attribute still reads
+    the text unchanged (``element.dataset``)."""
+    return "".join(c if _ATTR_PLAIN.fullmatch(c) else f"&#{ord(c)};" for c in str(text))
+
+
 def code(text: object) -> str:
     """Inline code span that survives any content (backticks inside, HTML)."""
     s = str(text).replace("\n", " ")

@@ -37,6 +37,7 @@ def environment() -> jinja2.Environment:
         step_path=fmt.step_path,
         uniform=fmt.uniform,
         md=fmt.md,
+        attr=fmt.attr,
         code=fmt.code,
         count=fmt.count,
         stat=fmt.stat,

@@ -23,6 +23,7 @@ from mjinspect.site.faq import faq
 from mjinspect.site.overview import overview
 from mjinspect.site.paper import paper, paper_rows
 from mjinspect.site.tasks import VersionPair
+from mjinspect.site.viewer import row_bodies
 
 if TYPE_CHECKING:
     from mjinspect.audit.stored import StoredAudit
@@ -133,6 +134,8 @@ def _task_pages(
             bench_task=content.bench.tasks.get(d.task.target),
             use_in_code="../use-in-code.md",
             audit=task_view(content.audits.get(d.task.slug)),
+            # the rows' bodies, for the 3D view (none without one)
+            viewer=None if d.pictures is None or d.report is None else row_bodies(d.report),
             **common,
         )
     return out
