@@ -317,6 +317,13 @@ def label_names(glb: bytes, model: mujoco.MjModel) -> bytes:
     tree, binary = read_glb(glb)
     labels = Labels(model)
     elements = body_elements(model)
+    for node in tree.get("nodes", []):
+        if "matrix" in node:
+            # float32's 7 significant digits, the vertices' own precision: half the JSON's bytes
+            node["matrix"] = [float(f"{x:.7g}") for x in node["matrix"]]
+    for mesh in tree.get("meshes", []):
+        if mesh.get("extras") == {}:
+            del mesh["extras"]
     for item in [*tree.get("nodes", []), *tree.get("materials", [])]:
         found = _INTERNAL.fullmatch(str(item.get("name", "")))
         if found is None:
