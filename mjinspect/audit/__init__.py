@@ -21,7 +21,6 @@ from mjinspect.audit.arguments import Measure, Probe, make_measure, make_probe
 from mjinspect.audit.check import check_claims
 from mjinspect.audit.check.commanded import Laws
 from mjinspect.audit.docstring import read_doc
-from mjinspect.audit.resets import ResetProbe, StateProbe, make_reset_probe, make_state_probe
 from mjinspect.audit.result import (
     AuditReport,
     AuditStatus,
@@ -31,8 +30,14 @@ from mjinspect.audit.result import (
     TableSummary,
     Unparsed,
 )
-from mjinspect.audit.variant import Variants, make_variants
 from mjinspect.errors import UserError
+from mjinspect.introspect.probes.resets import (
+    ResetProbe,
+    StateProbe,
+    make_reset_probe,
+    make_state_probe,
+)
+from mjinspect.introspect.probes.variant import Variants, make_variants
 from mjinspect.introspect.report import EnvReport
 
 __all__ = [
@@ -61,12 +66,12 @@ class Documentation:
     defaults: dict[str, Any] | None  # constructor argument → the default gym.make passes
     version: str | None  # the audited id's version, "v4"
     probe: Probe | None = None  # tries an argument no signature names (audit.arguments)
-    resets: ResetProbe | None = None  # measures the reset distribution (audit.resets)
+    resets: ResetProbe | None = None  # measures the reset distribution (introspect.probes.resets)
     laws: Callable[[], Laws] | None = None  # reads the live env's actuator laws, on first call
     measure: Measure | None = None  # the spaces' sizes under arguments (audit.arguments)
     specs: dict[str, dict[str, Any]] | None = None  # registered id → its kwargs (check.ids)
-    states: StateProbe | None = None  # element states after seeded resets (audit.resets)
-    variants: Variants | None = None  # another reward variant's env (audit.variant)
+    states: StateProbe | None = None  # element states after seeded resets (probes.resets)
+    variants: Variants | None = None  # another reward variant's env (introspect.probes.variant)
 
 
 def _class(entry_point: str) -> type:

@@ -20,6 +20,12 @@ _HEADING = re.compile(r"^\s*(#{1,6})\s+(.*?)\s*#*\s*$")
 _SEPARATOR = re.compile(r"^:?-{3,}:?$")
 
 
+def is_heading(text: str) -> bool:
+    """Whether a docstring line is a Markdown heading (``## Rewards``): where a section starts,
+    which the readers of a section's paragraphs skip."""
+    return _HEADING.match(text) is not None
+
+
 @dataclass(frozen=True)
 class Line:
     """One line of the docstring, dedented, with its 1-based line number and section."""

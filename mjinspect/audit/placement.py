@@ -28,7 +28,7 @@ import re
 from dataclasses import dataclass
 
 from mjinspect.audit import docstring as ds
-from mjinspect.audit.prose import _sentences
+from mjinspect.audit.prose import sentences
 
 SECTION = "starting state"
 
@@ -129,7 +129,7 @@ def read_placements(doc: ds.Doc) -> list[PlaceClaim]:
     out: list[PlaceClaim] = []
     last: str | None = None
     section = None
-    for s in _sentences(doc):
+    for s in sentences(doc):
         if SECTION not in s.section.lower():
             continue
         if s.section != section:

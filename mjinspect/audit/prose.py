@@ -67,7 +67,10 @@ class ProseClaim:
 
 
 @dataclass(frozen=True)
-class _Sentence:
+class Sentence:
+    """One sentence of a prose paragraph the audit reads, with the docstring line each of its
+    characters stands on (`line_at`)."""
+
     text: str
     starts: tuple[tuple[int, int], ...]  # (offset in text, docstring line) of each line
     section: str
@@ -115,8 +118,12 @@ def _paragraphs(doc: ds.Doc) -> list[list[ds.Line]]:
 _SPLIT = re.compile(r"(?<=[.!?])\s+(?=[A-Z`*$])")
 
 
-def _sentences(doc: ds.Doc) -> list[_Sentence]:
-    out: list[_Sentence] = []
+def sentences(doc: ds.Doc) -> list[Sentence]:
+    """Every sentence of the paragraphs of the sections read (`SECTIONS`, not a reward
+    section's), in docstring order: each knows its lines, its section, the sentence before it
+    and its paragraph's text before it — what `read_prose` and
+    `mjinspect.audit.placement.read_placements` read claims from."""
+    out: list[Sentence] = []
     for para in _paragraphs(doc):
         text, starts = "", []
         for ln in para:
@@ -130,7 +137,7 @@ def _sentences(doc: ds.Doc) -> list[_Sentence]:
             offset = text.index(piece, at)
             at = offset + len(piece)
             inner = tuple((o - offset, n) for o, n in starts if o < offset + len(piece))
-            out.append(_Sentence(piece, inner, para[0].section, previous, text[:offset]))
+            out.append(Sentence(piece, inner, para[0].section, previous, text[:offset]))
             previous = piece
     return out
 
@@ -139,7 +146,7 @@ _TICK = re.compile(r"`([A-Za-z_]\w*)(?:\s*(?:=|is)\s*[^`]*)?`")
 _COND = re.compile(r"^(?:if|in this case|when|unless|otherwise)\b|\b(?:if|unless)\s+`", re.I)
 
 
-def _conditional(s: _Sentence, subject: str | None = None) -> str | None:
+def _conditional(s: Sentence, subject: str | None = None) -> str | None:
     """The setting ``s`` is said of: a sentence beginning "If …"/"In this case …", or with an
     "if `…`" clause; None when it holds under the defaults."""
     text = s.text.strip()
@@ -204,13 +211,13 @@ def _value(text: str) -> tuple[bool, Any]:
 def read_prose(doc: ds.Doc) -> list[ProseClaim]:
     """Every claim of the sections read (`SECTIONS`), in docstring order."""
     out: list[ProseClaim] = []
-    for s in _sentences(doc):
+    for s in sentences(doc):
         out.extend(_claims_of(s))
     out.sort(key=lambda c: c.line)
     return out
 
 
-def _claims_of(s: _Sentence) -> list[ProseClaim]:
+def _claims_of(s: Sentence) -> list[ProseClaim]:
     text = s.text
     out: list[ProseClaim] = []
     said = set()
@@ -260,11 +267,11 @@ def _claims_of(s: _Sentence) -> list[ProseClaim]:
     return out
 
 
-def _episode_end(s: _Sentence) -> bool:
+def _episode_end(s: Sentence) -> bool:
     return any(w in s.section.lower() for w in ("episode", "termination", "truncation"))
 
 
-def _resets(s: _Sentence, m: re.Match[str]) -> list[ProseClaim]:
+def _resets(s: Sentence, m: re.Match[str]) -> list[ProseClaim]:
     field = _SUBJECT[m.group("what")]
     part = m.group("part")
     math_text = m.group("math")
@@ -291,6 +298,6 @@ def _resets(s: _Sentence, m: re.Match[str]) -> list[ProseClaim]:
     return out
 
 
-def _claim(s: _Sentence, kind: str, offset: int, **kw: Any) -> ProseClaim:
+def _claim(s: Sentence, kind: str, offset: int, **kw: Any) -> ProseClaim:
     words = s.text if len(s.text) <= 240 else s.text[:237] + "…"
     return ProseClaim(kind, s.line_at(offset), s.section, words, **kw)

@@ -221,7 +221,7 @@ def items(doc: ds.Doc) -> list[Item]:
             )
 
     for ln in doc.prose:
-        if not is_reward_section(ln) or ds._HEADING.match(ln.text):
+        if not is_reward_section(ln) or ds.is_heading(ln.text):
             continue
         text = ln.text.strip()
         if not text:

@@ -1,4 +1,4 @@
-"""Reward claims said of the dense variant, judged on the dense env (audit/variant.py,
+"""Reward claims said of the dense variant, judged on the dense env (introspect/probes/variant.py,
 audit/check/dense.py): a distance term's sign and scale, a velocity penalty's norm or squares,
 a goal reward's dense form.
 
@@ -15,7 +15,7 @@ from pathlib import Path
 import pytest
 
 from mjinspect.audit import Documentation, FindingKind, audit_of, audit_report
-from mjinspect.audit.variant import make_variants, variant_target
+from mjinspect.introspect.probes.variant import make_variants, variant_target
 from mjinspect.introspect.report import EnvReport, from_jsonable
 
 pytest.importorskip("gymnasium_robotics")

@@ -13,8 +13,8 @@ from mjinspect.audit import docstring as ds
 from mjinspect.audit.check.common import Checked
 from mjinspect.audit.check.placement import check_placements
 from mjinspect.audit.placement import read_placements
-from mjinspect.audit.resets import StateSample
 from mjinspect.audit.result import FindingKind
+from mjinspect.introspect.probes.resets import StateSample
 from mjinspect.introspect.report import EnvReport, from_jsonable
 
 ROOT = Path(__file__).resolve().parents[2]

@@ -14,7 +14,7 @@ from mjinspect.audit import FindingKind, audit_of
 from mjinspect.audit import docstring as ds
 from mjinspect.audit.check import check_claims
 from mjinspect.audit.prose import read_prose
-from mjinspect.audit.resets import ResetSample
+from mjinspect.introspect.probes.resets import ResetSample
 from mjinspect.introspect.report import EnvReport, from_jsonable
 
 REPORTS = Path(__file__).resolve().parents[2] / "site" / "reports"

@@ -36,9 +36,9 @@ from mjinspect.audit.history import read_history
 from mjinspect.audit.ids import read_ids, vocabulary
 from mjinspect.audit.placement import read_placements
 from mjinspect.audit.prose import read_prose
-from mjinspect.audit.resets import ResetProbe, StateProbe
 from mjinspect.audit.result import Finding, FindingPart, TableSummary
-from mjinspect.audit.variant import Variants
+from mjinspect.introspect.probes.resets import ResetProbe, StateProbe
+from mjinspect.introspect.probes.variant import Variants
 from mjinspect.introspect.report import EnvReport
 
 __all__ = ["Checked", "check_claims"]
@@ -192,8 +192,9 @@ def check_claims(
         version: the audited id's version (``v4``), for rows marked "(`v4` only)" and for the
             Version History's notes of later versions (`mjinspect.audit.history`): a claim a
             later version's note explains is not judged against this one.
-        resets: measures the env's reset distribution (`mjinspect.audit.resets`); None: the
-            prose's reset claims are not judged.
+        resets: measures the env's reset distribution
+            (`mjinspect.introspect.probes.resets`); None: the prose's reset claims are not
+            judged.
         laws: reads the live env's actuator force laws (`mjinspect.introspect.laws`), for what
             an action table's bound columns and servo units claim; None: those are not judged.
         measure: builds the env under the arguments a condition of the prose names and reads
@@ -202,10 +203,11 @@ def check_claims(
         specs: the registry (every registered id → its spec's kwargs), for the env ids the
             docstring names (`mjinspect.audit.check.ids`); None: ids are not read.
         states: measures where every element and the goal are after seeded resets
-            (`mjinspect.audit.resets.make_state_probe`), for the starting-state placements
-            (`mjinspect.audit.placement`); None: those are not judged.
-        variants: builds the env of another reward variant (`mjinspect.audit.variant`), for
-            the reward claims said of it; None: those are not judged.
+            (`mjinspect.introspect.probes.resets.make_state_probe`), for the starting-state
+            placements (`mjinspect.audit.placement`); None: those are not judged.
+        variants: builds the env of another reward variant
+            (`mjinspect.introspect.probes.variant`), for the reward claims said of it; None:
+            those are not judged.
     """
     a = Checked()
     by_kind: dict[str, list[ds.Table]] = defaultdict(list)

@@ -1,5 +1,5 @@
 """Reward claims said of another variant than the audited id's, judged on that variant's env
-(`mjinspect.audit.variant`).
+(`mjinspect.introspect.probes.variant`).
 
 - a goal-conditioned dense form ("the negative Euclidean distance") against the variant's
   ``compute_reward`` shape, with `mjinspect.audit.check.reward`'s dense judging;
@@ -28,7 +28,7 @@ from typing import Any
 from mjinspect.audit import reward as rw
 from mjinspect.audit.check.common import Checked, Where, num_text
 from mjinspect.audit.result import FindingKind, NotJudged
-from mjinspect.audit.variant import DistanceResponse, Variant
+from mjinspect.introspect.probes.variant import DistanceResponse, Variant
 
 SPACE = "reward"
 _NUMBER = r"-?\d+(?:\.\d+)?"
@@ -63,45 +63,10 @@ def _words(text: str) -> set[str]:
 
 
 def _named_roots(v: Variant, text: str) -> list[str]:
-    """The root bodies of the model whose subtree has a body or site a word of ``text``
+    """The root bodies of ``v``'s model whose subtree has a body or site a word of ``text``
     names (a word of the name split at ``_``: ``palm``, ``S_handle`` → ``handle``)."""
-    import mujoco
-
-    got = v._physics()
-    if got is None:
-        return []
-    _, model, _ = got
     words = _words(text)
-    named: dict[str, set[str]] = {}
-    kinds = (
-        (mujoco.mjtObj.mjOBJ_BODY, model.nbody, None),
-        (mujoco.mjtObj.mjOBJ_SITE, model.nsite, model.site_bodyid),
-    )
-    for kind, count, body_of in kinds:
-        for i in range(count):
-            body = i if body_of is None else int(body_of[i])
-            root = int(model.body_rootid[body])
-            if root == 0:
-                continue
-            name = mujoco.mj_id2name(model, kind, i) or ""
-            parts = {p.lower() for p in name.split("_")}
-            root_name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, root) or ""
-            named.setdefault(root_name, set()).update(parts & words)
-    return [r for r, hit in named.items() if hit]
-
-
-def _all_roots(v: Variant) -> list[str]:
-    import mujoco
-
-    got = v._physics()
-    if got is None:
-        return []
-    _, model, _ = got
-    return [
-        mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, b) or ""
-        for b in range(1, model.nbody)
-        if model.body_parentid[b] == 0
-    ]
+    return [r for r, parts in v.root_names().items() if parts & words]
 
 
 def _response(
@@ -110,7 +75,7 @@ def _response(
     """The distance response a bullet is tied to, or None and why."""
     found = [r for r in (v.distance(n) for n in roots) if r.weight]
     if not found and only:
-        moving = [r for r in (v.distance(n) for n in _all_roots(v)) if r.weight != 0.0]
+        moving = [r for r in (v.distance(n) for n in v.root_bodies()) if r.weight != 0.0]
         if len(moving) == 1 and moving[0].weight is not None:
             return moving[0], ""
         return None, (

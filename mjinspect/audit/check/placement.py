@@ -1,5 +1,5 @@
 """Starting-state placements (`mjinspect.audit.placement`) against the states the env's seeded
-resets give (`mjinspect.audit.resets.make_state_probe`).
+resets give (`mjinspect.introspect.probes.resets.make_state_probe`).
 
 A claim's word is resolved to model elements by what the model and the docstring say, never by
 a table of envs: bodies and sites whose name has a token the word starts with or that starts
@@ -24,8 +24,8 @@ import numpy as np
 from mjinspect.audit import docstring as ds
 from mjinspect.audit.check.common import Checked, Where
 from mjinspect.audit.placement import PlaceClaim
-from mjinspect.audit.resets import StateProbe, StateSample
 from mjinspect.audit.result import FindingKind, NotJudged
+from mjinspect.introspect.probes.resets import StateProbe, StateSample
 from mjinspect.introspect.report import EnvReport
 
 _AXES = {"x": 0, "y": 1, "z": 2}

@@ -2,8 +2,8 @@
 measures: the step limit episodes run into (``report.model.options``), whether rollout episodes
 terminated (``report.reward.termination``), a goal's distance threshold
 (``report.reward.goal``), the constructor's defaults, and the reset distribution the env's resets
-show (`mjinspect.audit.resets`). What is not measured, or is said of another setting, is listed
-as not judged, with why.
+show (`mjinspect.introspect.probes.resets`). What is not measured, or is said of another
+setting, is listed as not judged, with why.
 """
 
 from __future__ import annotations
@@ -16,8 +16,8 @@ from mjinspect.audit import history as hist
 from mjinspect.audit.arguments import Measure
 from mjinspect.audit.check.common import Checked, Where, num_text, same_value, span_list
 from mjinspect.audit.prose import STEPS, ProseClaim
-from mjinspect.audit.resets import ResetProbe, ResetSample
 from mjinspect.audit.result import FindingKind, NotJudged
+from mjinspect.introspect.probes.resets import ResetProbe, ResetSample
 from mjinspect.introspect.report import EnvReport
 
 # a uniform [-a, a] over n resets leaves its observed maximum below a·(1 - ε) with probability

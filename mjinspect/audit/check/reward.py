@@ -29,7 +29,7 @@ from mjinspect.audit import reward as rw
 from mjinspect.audit.check.common import Checked, Where, num_text
 from mjinspect.audit.check.dense import check_variant_goal, check_variant_terms
 from mjinspect.audit.result import FindingKind, NotJudged
-from mjinspect.audit.variant import Variants
+from mjinspect.introspect.probes.variant import Variants
 from mjinspect.introspect.report import EnvReport, GoalKind, RewardKind, RewardTerm
 
 SPACE = "reward"

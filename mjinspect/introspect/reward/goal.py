@@ -39,7 +39,7 @@ from mjinspect.introspect.reward.failures import failure
 from mjinspect.introspect.reward.tolerance import RELATIVE_TOLERANCE, tidy_number
 from mjinspect.introspect.rollout import RandomRollout
 
-__all__ = ["goal_function", "goal_reward", "termination_shape"]
+__all__ = ["goal_function", "goal_reward", "reset_goal_shape", "termination_shape"]
 
 _GOAL_KEYS = ("achieved_goal", "desired_goal")
 _GOAL_GRID = np.geomspace(1e-5, 1e3, 41)  # distances probed along each direction
@@ -73,6 +73,26 @@ def goal_function(env: Env) -> Callable[..., Any] | None:
     positional = sum(p.kind in kinds for p in parameters)
     variadic = any(p.kind is inspect.Parameter.VAR_POSITIONAL for p in parameters)
     return compute if positional >= 3 or variadic else None
+
+
+def reset_goal_shape(env: Env, obs: Any, info: Any, seed: int = 0) -> GoalShape | None:
+    """How ``env``'s ``compute_reward`` depends on the goal distance, probed (as
+    `goal_reward` probes it) around the desired goal of ``obs`` — a reset's observation, its
+    ``info`` passed to every call; for an env built to measure one claim (another reward
+    variant's) without a rollout. None when the env is not goal-conditioned, its desired goal
+    is not one array, or ``compute_reward`` raises (the env's own code)."""
+    compute = goal_function(env)
+    desired = obs.get("desired_goal") if isinstance(obs, dict) else None
+    if compute is None or not isinstance(desired, np.ndarray):
+        return None
+
+    def reward(a: np.ndarray, d: np.ndarray) -> float:
+        return _scalar(compute(a, d, info))
+
+    try:
+        return _probe_shape(reward, desired, None, np.random.default_rng(seed))
+    except Exception:  # noqa: BLE001 - the env's own code
+        return None
 
 
 def termination_shape(env: Env, seed: int = 0) -> GoalShape | None:

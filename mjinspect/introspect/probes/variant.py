@@ -1,4 +1,5 @@
-"""The env of another reward variant than the audited id's, built and measured: `make_variants`.
+"""The env of another reward variant than the audited id's, built and measured: `make_variants`
+(for `mjinspect.audit.check.dense`, which judges the docstring's claims on what it returns).
 
 The site audits one id per class (Adroit's ``…Sparse-v1``, the sparse Maze, Fetch and Shadow
 Hand ids), while their docstrings describe the ``dense`` reward too. A claim said of the other
@@ -19,7 +20,9 @@ What is measured, each exactly or not at all:
   only when every sample fits to 1e-9: then ``w`` is the distance's weight, and the model's frames
   whose distance has that value and slope are named;
 - `Variant.velocity`: the same reward with ``qvel = s·v`` (v a unit vector): ``r(s) − r(0) =
-  p₁·s + p₂·s²`` fitted exactly says whether the velocity enters as a norm (p₁) or squared (p₂).
+  p₁·s + p₂·s²`` fitted exactly says whether the velocity enters as a norm (p₁) or squared (p₂);
+- `Variant.root_bodies` and `Variant.root_names`: the model's root bodies, and the names of the
+  bodies and sites under each (what the audit ties a bullet's words to).
 """
 
 from __future__ import annotations
@@ -125,24 +128,56 @@ class Variant:
     def goal_shape(self) -> Any:
         """The `GoalShape` of the env's ``compute_reward`` (an array goal only), or None."""
         if self._goal is None and self._built() is not None:
-            from mjinspect.introspect.reward.goal import _probe_shape, _scalar, goal_function
+            from mjinspect.introspect.reward.goal import reset_goal_shape
 
-            compute = goal_function(self._env)
-            desired = self._obs.get("desired_goal") if isinstance(self._obs, dict) else None
-            if compute is None or not isinstance(desired, np.ndarray):
-                self._goal = False
-            else:
-                info = self._info
-
-                def reward(a: np.ndarray, d: np.ndarray) -> float:
-                    return _scalar(compute(a, d, info))
-
-                try:
-                    rng = np.random.default_rng(self.seed)
-                    self._goal = _probe_shape(reward, desired, None, rng)
-                except Exception:  # noqa: BLE001 - the env's own code
-                    self._goal = False
+            shape = reset_goal_shape(self._env, self._obs, self._info, self.seed)
+            self._goal = shape if shape is not None else False
         return self._goal or None
+
+    # ------------------------------------------------------------------ the model's roots
+
+    def root_names(self) -> dict[str, set[str]]:
+        """Each root body of the model (a child of the world) → the lower-cased parts (split at
+        ``_``) of the names of every body and site in its subtree (``S_handle`` → ``s``,
+        ``handle``), roots in the order their first body or site comes; empty when the env
+        has no MjModel. The audit ties a docstring's words to a root with it."""
+        import mujoco
+
+        got = self._physics()
+        if got is None:
+            return {}
+        _, model, _ = got
+        named: dict[str, set[str]] = {}
+        kinds = (
+            (mujoco.mjtObj.mjOBJ_BODY, model.nbody, None),
+            (mujoco.mjtObj.mjOBJ_SITE, model.nsite, model.site_bodyid),
+        )
+        for kind, count, body_of in kinds:
+            for i in range(count):
+                body = i if body_of is None else int(body_of[i])
+                root = int(model.body_rootid[body])
+                if root == 0:
+                    continue
+                name = mujoco.mj_id2name(model, kind, i) or ""
+                parts = {p.lower() for p in name.split("_")}
+                root_name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, root) or ""
+                named.setdefault(root_name, set()).update(parts)
+        return named
+
+    def root_bodies(self) -> list[str]:
+        """The names of the model's root bodies (children of the world), in body order; empty
+        when the env has no MjModel."""
+        import mujoco
+
+        got = self._physics()
+        if got is None:
+            return []
+        _, model, _ = got
+        return [
+            mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, b) or ""
+            for b in range(1, model.nbody)
+            if model.body_parentid[b] == 0
+        ]
 
     # ------------------------------------------------------------------ step()'s reward
 
