@@ -13,7 +13,7 @@ import pytest
 from mjinspect.audit import FindingKind, audit_of
 from mjinspect.audit import docstring as ds
 from mjinspect.audit.check import check_claims
-from mjinspect.audit.prose import read_prose
+from mjinspect.audit.prose import read_prose, sentences
 from mjinspect.introspect.probes.resets import ResetSample
 from mjinspect.introspect.report import EnvReport, from_jsonable
 
@@ -180,3 +180,18 @@ def test_v4_reset_claims_a_later_version_explains_are_not_judged():
     audit = audit_of(committed("gymnasium/InvertedPendulum-v4.json"))
     why = {n.line: n.why for n in audit.not_judged}
     assert "Added `reset_noise_scale`" in why[46] and "Added `reset_noise_scale`" in why[47]
+
+
+def test_sentences_keep_their_lines_and_headings_are_told_apart():
+    doc = ds.read_doc(
+        "Env.\n\n    ## Starting State\n\n    The target is here. It is\n"
+        "    initialized at zero.\n"
+    )
+    found = [(s.text, s.line_at(0), s.section) for s in sentences(doc)]
+    assert found == [
+        ("The target is here.", 5, "Starting State"),
+        ("It is initialized at zero.", 5, "Starting State"),
+    ]
+    assert [s.line_at(len("It is ")) for s in sentences(doc)][1] == 6
+    assert ds.is_heading("## Starting State") and ds.is_heading("   ### Rewards ##")
+    assert not ds.is_heading("#hashtag") and not ds.is_heading("The ## sign")
