@@ -548,7 +548,8 @@ def test_published_numbers_and_other_libraries_sit_beside_ours(built):
     page = _page(built, ENV)
     published = page.split("### Next to published numbers", 1)[1]
     assert "https://arxiv.org/abs/1802.09477" in published
-    assert "| InvertedPendulum-v5 | td3-table1 | Our DDPG | - | 1000000 steps |" in published
+    # the paper's row names the task it ran (v1), not ours
+    assert "| InvertedPendulum-v1 | td3-table1 | Our DDPG | - | 1000000 steps |" in published
     assert "no recorded run of these algorithms yet" in published  # no DDPG run of this task
     side = page.split("### Side by side with other libraries", 1)[1]
     assert "**otherlib qlearning on InvertedPendulum-v5" in side
