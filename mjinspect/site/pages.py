@@ -21,7 +21,7 @@ from mjinspect.site.cli_reference import cli_page
 from mjinspect.site.described import Described
 from mjinspect.site.faq import faq
 from mjinspect.site.overview import overview
-from mjinspect.site.paper import paper, paper_rows
+from mjinspect.site.paper import paper, paper_citation, paper_rows
 from mjinspect.site.tasks import VersionPair
 from mjinspect.site.viewer import row_bodies
 
@@ -207,6 +207,7 @@ def _record_pages(content: SiteContent, common: Mapping[str, Any]) -> dict[str, 
             ddpg=ddpg,
             judged=judge_paper(content.bench, source),
             title=source.title,
+            cite=paper_citation(),
             **common,
         ),
     }

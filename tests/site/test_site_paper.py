@@ -18,7 +18,16 @@ from mjinspect.bench.record import Episodes, RunRecord, Timing, Versions, write_
 from mjinspect.render.markdown import render
 from mjinspect.site import claims
 from mjinspect.site.benchmarks import load_benchmarks
-from mjinspect.site.paper import paper, paper_rows
+from mjinspect.site.pages import static_assets
+from mjinspect.site.paper import (
+    PAPER_SOURCE,
+    Affiliation,
+    Author,
+    citation,
+    paper,
+    paper_citation,
+    paper_rows,
+)
 
 ENV = "HalfCheetah-v5"
 SEEDS = (0, 1, 2)
@@ -315,6 +324,7 @@ def test_the_page_states_the_rules_and_has_one_value_per_cell(tmp_path):
         ddpg=ddpg,
         judged=claims.judge_paper(bench, source),
         title=source.title,
+        cite=paper_citation(),
     )
     assert "Welch–Satterthwaite" in page and "Bonferroni" in page and "prediction interval" in page
     assert "6 supported, 3 not supported, 0 not tested here" in page
@@ -338,3 +348,76 @@ def test_the_page_states_the_rules_and_has_one_value_per_cell(tmp_path):
     row = next(r for h, rows in tables if h[:2] == ["α", "algorithm"] for r in rows
                if r[:2] == ["1", "Q-learning"])  # fmt: skip
     assert row[4:8] == ["500", "3", "-500", "1"]
+
+
+# --------------------------------------------------------------------------- the citation
+
+
+def test_the_citation_is_read_from_the_shipped_paper_tex_which_is_the_seeds():
+    cite = paper_citation()
+    assert cite.title == (
+        "Exploring reinforcement learning techniques for discrete and continuous control tasks "
+        "in the MuJoCo environment"
+    )
+    assert cite.title == paper().title  # paper.toml's title is the source's
+    assert cite.authors == (
+        Author("Vaddadi Sai Rahul", ("1",)),
+        Author("Debajyoti Chakraborty", ("1",)),
+    )
+    assert cite.affiliations == (
+        Affiliation(
+            "1",
+            (
+                "Northeastern University",
+                "360 Huntington Avenue",
+                "Boston, Massachusetts 02115",
+                "vaddadi.s@northeastern.edu,",
+                "chakraborty.de@northeastern.edu",
+            ),
+        ),
+    )
+    shipped = static_assets()[PAPER_SOURCE]  # the site ships the source it links
+    tex = _paper_tex()
+    if tex is None:
+        pytest.skip("paper.tex is not beside the repository: the shipped copy was not compared")
+    assert shipped == tex.read_bytes()
+
+
+def test_citation_reads_nested_braces_marks_and_several_affiliations():
+    tex = r"""\title{A {\em nested}\\title}
+\author{ Ann One \textsuperscript{\rm 1,2}, Bo Two\textsuperscript{2} \\ }
+\affiliations{ \textsuperscript{\rm 1}Uni A\\ Street 1\\ \textsuperscript{2}Lab B\\ }"""
+    cite = citation(tex)
+    assert cite.title == r"A {\em nested} title"
+    assert cite.authors == (Author("Ann One", ("1,2",)), Author("Bo Two", ("2",)))
+    assert cite.affiliations == (
+        Affiliation("1", ("Uni A", "Street 1")),
+        Affiliation("2", ("Lab B",)),
+    )
+    with pytest.raises(ValueError, match="affiliations"):
+        citation(r"\title{x}\author{y}")
+
+
+def test_the_paper_page_cites_the_paper_and_links_its_source():
+    source = paper()
+    bench = load_benchmarks(Path("/nonexistent-results"), None)
+    tabular, ddpg = paper_rows(bench, source)
+    page = render(
+        "site/paper.md.j2",
+        cheetah=None,
+        tabular=tabular,
+        ddpg=ddpg,
+        judged=claims.judge_paper(bench, source),
+        title=source.title,
+        cite=paper_citation(),
+    )
+    assert (
+        '!!! quote "The paper"\n'
+        "    By Vaddadi Sai Rahul<sup>1</sup>, Debajyoti Chakraborty<sup>1</sup>. *Exploring "
+        "reinforcement learning techniques for discrete and continuous control tasks in the "
+        "MuJoCo environment*. [Its LaTeX source (`paper.tex`)](assets/mjinspect/paper.tex), "
+        "from which this citation is read.\n\n"
+        "    <sup>1</sup>Northeastern University<br>360 Huntington Avenue<br>Boston, "
+        "Massachusetts 02115<br>vaddadi.s@northeastern.edu,<br>chakraborty.de@northeastern.edu\n\n"
+        '!!! note "Which numbers are whose"\n'
+    ) in page
