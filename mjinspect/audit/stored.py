@@ -86,7 +86,7 @@ def _dump(stored: StoredAudit) -> bytes:
 def _reports(out: Path) -> Iterable[tuple[str, str, Path]]:
     for path in sorted((out / REPORTS).glob("*/*.json")):
         name = path.name
-        if name.endswith((".site.json", SUFFIX)) or name == "family.json":
+        if name.endswith((".site.json", ".code.json", SUFFIX)) or name == "family.json":
             continue
         yield path.parent.name, name[: -len(".json")], path
 

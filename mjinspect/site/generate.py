@@ -18,7 +18,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -34,6 +34,7 @@ from mjinspect.site.cache import (
     write_file,
 )
 from mjinspect.site.described import Described
+from mjinspect.site.envcode import read_code, refresh_codes
 from mjinspect.site.jobs import Job, JobResult, run_jobs, worker_count
 from mjinspect.site.pages import DOCS, MANIFEST, SiteContent, manifest, pages, static_assets
 from mjinspect.site.plan import DESCRIBE_SEED, DESCRIBE_STEPS, BuildOptions, Plan, plan_build
@@ -54,6 +55,7 @@ if TYPE_CHECKING:
     from mjinspect.audit.stored import StoredAudit
     from mjinspect.diff import Comparison
     from mjinspect.render.images import ImageSettings
+    from mjinspect.site.envcode import StoredCode
     from mjinspect.site.plan import Progress
 
 
@@ -96,6 +98,7 @@ class Loaded:
     companions: dict[str, Described]  # env id → a companion of a version page
     bench: Benchmarks
     audits: dict[str, StoredAudit | None]
+    codes: dict[str, StoredCode | None] = field(default_factory=dict)  # `mjinspect.site.envcode`
 
     @property
     def good(self) -> list[Described]:
@@ -288,7 +291,7 @@ def prune_reports(plan: Plan, options: BuildOptions) -> None:
             f"{t.slug}{ext}"
             for t in everything
             if t.family == name
-            for ext in (".json", ".site.json", ".audit.json")
+            for ext in (".json", ".site.json", ".audit.json", ".code.json")
         }
         for path in family_dir(options.out, name).glob("*.json"):
             if path.name != FAMILY_FILE and path.name not in keep:
@@ -344,7 +347,11 @@ def load(plan: Plan, metas: dict[str, TaskMeta | None], options: BuildOptions) -
         for d in described
         if d.report is not None
     }
-    return Loaded(described, companions, bench, audits)
+    good = [(d.task.family, d.task.slug) for d in described if d.report is not None]
+    if options.write:  # the env code each page shows: signatures and docstrings only
+        refresh_codes(options.out, [t for t in good if t[0] != "files"])
+    codes = {slug: read_code(options.out, family, slug) for family, slug in good}
+    return Loaded(described, companions, bench, audits, codes)
 
 
 def compare_versions(plan: Plan, loaded: Loaded) -> dict[str, Comparison]:
@@ -387,6 +394,7 @@ def render_pages(
         all_described=loaded.described,
         missing=plan.missing,
         audits=loaded.audits,
+        codes=loaded.codes,
     )
     return pages(content)
 

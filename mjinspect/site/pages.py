@@ -30,6 +30,7 @@ if TYPE_CHECKING:
     from mjinspect.diff import Comparison
     from mjinspect.render.images import ImageSettings
     from mjinspect.site.atlas import FamilyPage
+    from mjinspect.site.envcode import StoredCode
     from mjinspect.site.store import StoredFamily
 
 DOCS = "docs"
@@ -67,6 +68,7 @@ class SiteContent:
     all_described: Sequence[Described] | None = None
     missing: Mapping[str, str] = field(default_factory=dict)
     audits: Mapping[str, StoredAudit | None] = field(default_factory=dict)
+    codes: Mapping[str, StoredCode | None] = field(default_factory=dict)  # by task slug
 
 
 def _render(name: str, **context: Any) -> str:
@@ -144,6 +146,7 @@ def _task_pages(
             audit=task_view(content.audits.get(d.task.slug)),
             # the rows' bodies, for the 3D view (none without one)
             viewer=None if d.pictures is None or d.report is None else row_bodies(d.report),
+            code=content.codes.get(d.task.slug),
             **common,
         )
     return out
