@@ -260,5 +260,5 @@ def test_the_quoted_docstring_cannot_break_the_page():
         "<strong>Inner heading</strong>" in quoted and "<strong>Setext heading</strong>" in quoted
     )
     assert "<code>&lt;b&gt;code&lt;/b&gt;</code>" in quoted  # a code span shows as written
-    assert "<pre><code>x = \"&lt;b&gt;\"" in quoted
+    assert '<pre><code>x = "&lt;b&gt;"' in quoted
     assert "figures/x.png" not in html and "not quoted" not in html
