@@ -8,6 +8,8 @@ Under ``<out>/reports/<family>/`` (``site/reports/fetch/`` …)::
                        checked against the shipped describe schema when written and read
     <slug>.site.json   how it was made (target, kwargs, steps, seed, the cache key of its inputs),
                        why a section is missing, and its picture set's names and sizes
+    <slug>.audit.json  its documentation audit (`mjinspect.audit.stored`)
+    <slug>.code.json   its gym.make call, arguments and docstring quote (`mjinspect.site.envcode`)
 
 A family is described by an install on which it builds (Gymnasium-Robotics' Fetch needs
 mujoco ≤ 3.11, so it is made in a venv with its own pins); every other install renders its pages

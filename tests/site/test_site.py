@@ -196,6 +196,9 @@ def test_pictures_are_real_images(built):
 def test_task_page_has_every_section(built):
     page = _page(built, ENV)
     for heading in (
+        "## Description",
+        "## Make it",
+        "## Arguments",
         "## Pictures",
         "## 3D view",
         "## Body tree",
@@ -213,6 +216,8 @@ def test_task_page_has_every_section(built):
     assert "<model-viewer" in page and "model.glb" in page
     assert "def _get_obs(self)" in page
     assert "**verified**" in page
+    assert '```python\nimport gymnasium as gym\nenv = gym.make("InvertedPendulum-v5")\n```' in page
+    assert "(gymnasium 1.4.0), its *Description* section." in page
 
 
 def test_mkdocs_build_strict(built, tmp_path):
