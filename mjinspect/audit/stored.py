@@ -91,7 +91,7 @@ def _reports(out: Path) -> Iterable[tuple[str, str, Path]]:
         yield path.parent.name, name[: -len(".json")], path
 
 
-def _not_here(family: str) -> str | None:
+def not_built_here(family: str) -> str | None:
     """Why the env of a task of ``family`` (a family's name, its reports' directory) is not
     probed here: the installed MuJoCo is outside the versions the family was measured to build
     on (`mjinspect.introspect.families`); None: it is, or the family is not catalogued."""
@@ -138,7 +138,7 @@ def refresh_audits(
     for family, slug, path in _reports(root):
         if wanted is not None and (family, slug) not in wanted:
             continue
-        why = _not_here(family)
+        why = not_built_here(family)
         if why is not None:
             reused[f"{family}/{slug}"] = why
             continue

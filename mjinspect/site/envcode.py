@@ -389,6 +389,12 @@ def _versions(code: EnvCode) -> dict[str, str]:
     return out
 
 
+def stored_code(report: EnvReport) -> StoredCode:
+    """`env_code` of ``report`` with the versions it was read with (see `env_code`)."""
+    code = env_code(report)
+    return StoredCode(_versions(code), code)
+
+
 def _dump(stored: StoredCode) -> str:
     return json.dumps(to_jsonable(stored), ensure_ascii=False, indent=1) + "\n"
 
@@ -402,26 +408,26 @@ def refresh_codes(out: str | Path, tasks: Iterable[tuple[str, str]]) -> dict[str
         ``{family/slug: why}`` of the tasks not read here.
     """
     from mjinspect.atomic import atomic_write_text
-    from mjinspect.audit.stored import _not_here
+    from mjinspect.audit.stored import not_built_here
 
     root = Path(out)
     kept: dict[str, str] = {}
     for family, slug in tasks:
         report_file = root / REPORTS / family / f"{slug}.json"
-        why = _not_here(family)
+        why = not_built_here(family)
         if why is None and not report_file.is_file():
             why = "no stored report"
         if why is None:
             try:
                 report = from_jsonable(EnvReport, json.loads(report_file.read_bytes()))
-                code = env_code(report)
+                stored = stored_code(report)
             except UserError as exc:
                 why = str(exc)
         if why is not None:
             kept[f"{family}/{slug}"] = why
             continue
         target = code_path(root, family, slug)
-        text = _dump(StoredCode(_versions(code), code))
+        text = _dump(stored)
         if not target.is_file() or target.read_text(encoding="utf-8") != text:
             atomic_write_text(target, text)
     return kept

@@ -19,11 +19,11 @@ from mjinspect.render.markdown import render
 from mjinspect.site.envcode import (
     QuoteLine,
     StoredCode,
-    _versions,
     env_code,
     quote_lines,
     read_code,
     refresh_codes,
+    stored_code,
 )
 from tests.conftest import package_specs
 
@@ -37,8 +37,7 @@ def _report(family: str, slug: str) -> EnvReport:
 
 
 def _stored(family: str, slug: str) -> StoredCode:
-    code = env_code(_report(family, slug))
-    return StoredCode(_versions(code), code)
+    return stored_code(_report(family, slug))
 
 
 def _page(stored: StoredCode) -> str:
@@ -170,9 +169,9 @@ def _snippet(page: str) -> str:
 
 
 def _python_for(family: str, venv: Path | None) -> str:
-    from mjinspect.audit.stored import _not_here
+    from mjinspect.audit.stored import not_built_here
 
-    if _not_here(family) is None:
+    if not_built_here(family) is None:
         return sys.executable
     if venv is None or not venv.is_file():
         pytest.skip(f"{family} does not build here and {venv} is absent")
