@@ -397,40 +397,84 @@ def run(
     with bench_errors():
         console = Console(stderr=False)
         bench.check_execution(jobs=jobs, lockstep=lockstep, backend=backend, address=address)
-        keys: list[str] = []
         given = any([config, algo, env, episodes, steps, kw, set_, grid, only, seeds != "0"])
         given = given or preset != "default"
-        if rerun and reproduce:
-            raise UserError("give --rerun or --reproduce, not both")
-        checked: list[dict[str, Any]] | None = None
-        if rerun:
-            calls, keys = rerun_calls(rerun, sweep_options_given=given)
-            command: bench.Command = bench.single_run(results)
-        elif reproduce:
-            checked, keys, calls = reproduce_calls(reproduce, sweep_options_given=given)
-            rerun = reproduce  # each must plan its record's run before it is made a reproduction
-            command = bench.recorded_command(sys.argv, config=None, results=results)
-        else:
-            calls, results = sweep_calls(
-                config=config, only=only or [], results=results, algo=algo, env=env,
-                kw=kw or [], preset=preset, seeds=seeds, episodes=episodes, steps=steps,
-                sets=set_ or [], grid=grid or [],
-            )  # fmt: skip
-            command = bench.recorded_command(sys.argv, config=config, results=results)
-        import_registering(*dict.fromkeys(c["env_id"] for c in calls if c.get("env_id")))
-        # every sweep is checked before any trains: a typo in the last one costs nothing
-        runs = [
-            bench.plan_sweep(**call, results_dir=results, check=False)
-            for call in (calls if checked is None else checked)
-        ]
-        check_plans(runs, command, rerun=rerun or [], keys=keys)  # before any env is made
-        plans = [bench.plan_sweep(**call, results_dir=results) for call in calls]
-        if dry_run:
-            return console.print(dry_run_table(plans, command, results), soft_wrap=True)
-        train_plans(
-            console, plans, results, command, backend=backend, address=address, jobs=jobs,
-            lockstep=lockstep, checkpoint_every=checkpoint_every,
+        calls, checked, keys, command, rerun, results = _chosen_runs(
+            rerun, reproduce, given, results=results, config=config, only=only or [], algo=algo,
+            env=env, kw=kw or [], preset=preset, seeds=seeds, episodes=episodes, steps=steps,
+            sets=set_ or [], grid=grid or [],
         )  # fmt: skip
+        _plan_and_train(
+            console, calls, checked, keys, command, rerun, results, dry_run=dry_run,
+            backend=backend, address=address, jobs=jobs, lockstep=lockstep,
+            checkpoint_every=checkpoint_every,
+        )  # fmt: skip
+
+
+def _plan_and_train(
+    console: Console,
+    calls: list[dict[str, Any]],
+    checked: list[dict[str, Any]] | None,
+    keys: list[str],
+    command: bench.Command,
+    rerun: list[Path] | None,
+    results: Path,
+    *,
+    dry_run: bool,
+    **execution: Any,
+) -> None:
+    """Every sweep of ``calls`` checked before any trains (a typo in the last one costs
+    nothing), then listed (``dry_run``) or trained with ``execution`` (backend, address, jobs,
+    lockstep, checkpoint_every)."""
+    import_registering(*dict.fromkeys(c["env_id"] for c in calls if c.get("env_id")))
+    # every sweep is checked before any trains: a typo in the last one costs nothing
+    runs = [
+        bench.plan_sweep(**call, results_dir=results, check=False)
+        for call in (calls if checked is None else checked)
+    ]
+    check_plans(runs, command, rerun=rerun or [], keys=keys)  # before any env is made
+    plans = [bench.plan_sweep(**call, results_dir=results) for call in calls]
+    if dry_run:
+        console.print(dry_run_table(plans, command, results), soft_wrap=True)
+        return
+    train_plans(console, plans, results, command, **execution)
+
+
+def _chosen_runs(
+    rerun: list[Path] | None,
+    reproduce: list[Path] | None,
+    given: bool,
+    *,
+    results: Path,
+    config: Path | None,
+    **sweep: Any,
+) -> tuple[
+    list[dict[str, Any]],
+    list[dict[str, Any]] | None,
+    list[str],
+    bench.Command,
+    list[Path] | None,
+    Path,
+]:
+    """What `run` trains: the sweep calls (``checked``: the calls whose plans are checked, when
+    they are not the calls themselves), the record keys they must plan, the command their records
+    name, the records they rerun and the results directory — from ``--rerun``, ``--reproduce``
+    or the sweep options (``given``: whether any sweep option was given)."""
+    keys: list[str] = []
+    if rerun and reproduce:
+        raise UserError("give --rerun or --reproduce, not both")
+    checked: list[dict[str, Any]] | None = None
+    if rerun:
+        calls, keys = rerun_calls(rerun, sweep_options_given=given)
+        command: bench.Command = bench.single_run(results)
+    elif reproduce:
+        checked, keys, calls = reproduce_calls(reproduce, sweep_options_given=given)
+        rerun = reproduce  # each must plan its record's run before it is made a reproduction
+        command = bench.recorded_command(sys.argv, config=None, results=results)
+    else:
+        calls, results = sweep_calls(config=config, results=results, **sweep)
+        command = bench.recorded_command(sys.argv, config=config, results=results)
+    return calls, checked, keys, command, rerun, results
 
 
 @app.command("report")
