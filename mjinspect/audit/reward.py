@@ -139,6 +139,9 @@ class TimingClaim:
     timestep: float | None
     dt: tuple[int, float, float] | None
     words: str
+    # the line each part stands on (frame_skip, frametime, dt; None where not said): a sentence
+    # can run over two lines, and a finding is filed where its wrong number is written
+    lines: tuple[int | None, int | None, int | None] = (None, None, None)
 
 
 @dataclass(frozen=True)
@@ -369,6 +372,11 @@ def read_reward(doc: ds.Doc) -> RewardClaims:
                     if dt
                     else None,
                     " … ".join(m.group(0) for m in (fs, ft, dt) if m),
+                    (
+                        item.line_at(fs.start()) if fs else None,
+                        item.line_at(ft.start()) if ft else None,
+                        item.line_at(dt.start()) if dt else None,
+                    ),
                 )
             )
         if goal := _goal(item):

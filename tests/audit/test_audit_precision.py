@@ -89,3 +89,34 @@ def test_a_component_order_the_docs_get_right_is_no_finding():
     _, right = _humanoid(fixed)
     kinds = [f for f in right.findings if f.kind == FindingKind.COMPONENT_ORDER]
     assert [f.truth.split("'s ")[1].split()[0] for f in kinds] == ["cvel"]
+
+
+# ------------------------------------------------ the hand check of seed 2033 (precision-2033.md)
+
+
+def _timesteps(result):
+    return [f for f in result.findings if f.kind == FindingKind.TIMESTEP]
+
+
+def test_a_timing_finding_is_filed_at_the_line_of_its_wrong_number():
+    doc, result = _humanoid()
+    lines = doc.expandtabs().splitlines()
+    (found,) = _timesteps(result)
+    # "… (default is $5$)," on one line, "and `frametime` which is $0.001$ …" on the next
+    assert "frametime" in found.truth
+    assert "`frametime` which is $0.001$" in lines[found.line - 1], (found.line, found.docs)
+    assert "`frame_skip` parameter" not in lines[found.line - 1]
+    # a wrong frame_skip is filed on its own line, the one before
+    skip_said = "`frame_skip` parameter (default is $4$)"
+    wrong_skip = doc.replace("`frame_skip` parameter (default is $5$)", skip_said)
+    wrong_skip = wrong_skip.replace("$0.001$", "$0.003$")
+    _, moved = _humanoid(wrong_skip)
+    (skip,) = _timesteps(moved)
+    assert skip.truth.startswith("frame_skip is 5")
+    assert skip_said in wrong_skip.expandtabs().splitlines()[skip.line - 1]
+
+
+def test_a_timing_claim_the_docs_get_right_is_no_finding():
+    doc, _ = _humanoid()
+    _, right = _humanoid(doc.replace("which is $0.001$", "which is $0.003$"))
+    assert not _timesteps(right), _timesteps(right)

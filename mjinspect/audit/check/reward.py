@@ -304,19 +304,22 @@ def _check_timing(a: Checked, report: EnvReport, t: rw.TimingClaim) -> None:
         a.not_judged.append(NotJudged(t.line, t.words, "the id sets frame_skip, or it is unknown"))
         return
     a.checked += 1
-    wrong = []
+    wrong: list[str] = []
+    at: list[int | None] = []  # the line of each wrong part
     if t.frame_skip is not None and t.frame_skip != skip:
         wrong.append(f"frame_skip is {skip}")
+        at.append(t.lines[0])
     if t.timestep is not None and not _close(t.timestep, step):
         wrong.append(f"the model's timestep (frametime) is {num_text(step)}")
+        at.append(t.lines[1])
     if t.dt is not None:
         n, each, total = t.dt
         if n != skip or not _close(each, step) or not _close(total, dt):
             wrong.append(f"dt = {skip} × {num_text(step)} = {num_text(dt)}")
+            at.append(t.lines[2])
     if wrong:
-        a.find(
-            FindingKind.TIMESTEP, Where(t.line, t.section), t.words, "; ".join(wrong), space=SPACE
-        )
+        line = next((ln for ln in at if ln is not None), t.line)
+        a.find(FindingKind.TIMESTEP, Where(line, t.section), t.words, "; ".join(wrong), space=SPACE)
 
 
 def _rename(words: str) -> str:
