@@ -111,7 +111,8 @@ def test_planted_reward_errors_are_found(old, new, kind, truth):
         return
     (f,) = found
     assert f.kind is kind and truth in f.truth, f
-    assert f.line in {4, 11, 16}
+    # the formula's line, the weight's, or (a timing claim over two lines) the frametime's
+    assert f.line == {FindingKind.TIMESTEP: 12}.get(kind, f.line) and f.line in {4, 12, 16}
 
 
 def test_a_penalty_whose_values_are_positive_is_a_sign_finding():
@@ -162,13 +163,15 @@ def test_a_dense_claim_is_judged_on_a_dense_reward_only():
 
 def test_humanoid_s_frametime_is_not_its_timestep():
     (f,) = [f for f in audit_of(committed("Humanoid-v5")).findings if f.kind in REWARD_KINDS]
-    assert f.kind is FindingKind.TIMESTEP and f.line == 182
+    # line 182 says frame_skip (default is 5), right; line 183 "`frametime` which is $0.001$"
+    assert f.kind is FindingKind.TIMESTEP and f.line == 183
     assert f.truth == "the model's timestep (frametime) is 0.003"
 
 
 def test_humanoid_standup_s_dt_is_not_0_05():
     (f,) = [f for f in audit_of(committed("HumanoidStandup-v5")).findings if f.kind in REWARD_KINDS]
     assert f.kind is FindingKind.TIMESTEP and "dt = 5 × 0.003 = 0.015" in f.truth
+    assert f.line == 181  # "and `frametime`, which is $0.01$ - so … $dt = 5 \times 0.01 = 0.05$"
 
 
 def test_reacher_v5_reward_weights():
