@@ -4,6 +4,7 @@ reset sample (over the committed FetchPush-v4 report's model), and real envs whe
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -101,6 +102,21 @@ def test_unknown_word_is_not_judged() -> None:
     assert any("'widget' names no body or site" in n.why for n in a.not_judged)
 
 
+def test_a_value_another_element_holds_is_not_judged() -> None:
+    """The stated gripper position is where another (named) site is at every reset: the word
+    is in doubt, not the value; without that site the same claim is a finding."""
+    wrong = _sample(0.4336, 0.1, 0.1)
+    a = _check(wrong)
+    assert [f.line for f in a.findings if f.kind is FindingKind.STARTING_STATE] == [4]
+    n = wrong.n
+    at = np.tile(np.array([1.3419, 0.7491, 0.555]), (n, 1, 1))
+    held = replace(wrong, sites=("grasp_point",), site_xpos=at)
+    a = _check(held)
+    assert [f for f in a.findings if f.kind is FindingKind.STARTING_STATE] == []
+    (why,) = [x.why for x in a.not_judged if x.line == 4 and "grasp_point" in x.why]
+    assert "site grasp_point" in why and "robot0:gripper_link is at (1.342" in why
+
+
 def _builds(env_id: str) -> bool:
     """Fetch builds on MuJoCo 3.x only (the mujoco33 venv); Adroit on both."""
     import mujoco
@@ -115,7 +131,8 @@ def _builds(env_id: str) -> bool:
         ("FetchReach-v4", 83, False),  # gripper_link at (1.3418, 0.7491, 0.5547): right
         ("FetchPush-v4", 99, True),  # target_in_the_air False
         ("FetchPickAndPlace-v4", 99, False),  # target_in_the_air True, and offsets within ±0.15
-        ("AdroitHandPenSparse-v1", 113, True),  # target body at (0.2, -0.2, 0.25)
+        # body target is at (0.2, -0.2, 0.25), the goal site eps_ball at the docs' (0, -0.2, 0.25)
+        ("AdroitHandPenSparse-v1", 113, False),
         ("AdroitHandPenSparse-v1", 115, False),  # the joints do start at zero
     ],
 )
@@ -131,3 +148,17 @@ def test_real_env(env_id: str, line: int, wrong: bool) -> None:
     result = audit_of(from_jsonable(EnvReport, json.loads(path.read_text())))
     at = [f for f in result.findings if f.line == line and f.kind is FindingKind.STARTING_STATE]
     assert bool(at) is wrong, [f.truth for f in at]
+
+
+def test_pen_target_position_is_the_goal_site_not_judged() -> None:
+    """Adroit Pen's "The initial position of the target is (0,-0.2,0.25)": the goal the reward
+    and observation measure (site eps_ball) is there; body target (a display copy) is not."""
+    from conftest import use_package
+
+    use_package("gymnasium_robotics")
+    from mjinspect.audit import audit_of
+
+    (path,) = (ROOT / "site/reports").glob("*/AdroitHandPenSparse-v1.json")
+    result = audit_of(from_jsonable(EnvReport, json.loads(path.read_text())))
+    (why,) = [n.why for n in result.not_judged if n.line == 113]
+    assert "site eps_ball" in why and "body target is at (0.2, -0.2, 0.25)" in why

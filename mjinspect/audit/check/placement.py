@@ -11,7 +11,8 @@ every reset puts it within the tolerance of the digits written (half a unit of t
 at least 0.001, at most 0.05; quaternions up to sign, after normalising). When no element fits,
 the truth is the element named exactly the word, else the body welded to a mocap body among them
 (the one the action moves), else the only one; several
-elements and no fit, or a word that resolves to nothing, is not judged.
+elements and no fit, or a word that resolves to nothing, is not judged; so is a position no
+element of the word fits but another named element holds at every reset (the word is in doubt).
 """
 
 from __future__ import annotations
@@ -199,6 +200,13 @@ def _value(a: Checked, report: EnvReport, doc: ds.Doc, c: PlaceClaim, s: StateSa
             f"({', '.join(n for _, n in list(series)[:4])}…) and the value fits none"
         )
     v = series[truth]
+    if other := _fits_elsewhere(c, s, series):
+        held = ", ".join(_label(*k) for k in other[:3]) + (" …" if len(other) > 3 else "")
+        return skip(
+            f"the value is where {held} {'is' if len(other) == 1 else 'are'} at every reset, "
+            f"while {_label(*truth)} is at {_show(v[0])}: the docs' '{c.subject}' may name "
+            f"{'it' if len(other) == 1 else 'one of them'}"
+        )
     what = "orientation (w, x, y, z)" if c.axes == "wxyz" else f"({', '.join(c.axes)})"
     still = np.ptp(v, axis=0).max() <= 1e-9
     at = (
@@ -219,6 +227,27 @@ def _value(a: Checked, report: EnvReport, doc: ds.Doc, c: PlaceClaim, s: StateSa
         c.words,
         f"over {s.n} seeded resets the {what} of {_label(*truth)}{welded} {at}{extra}{also}",
     )
+
+
+def _fits_elsewhere(
+    c: PlaceClaim, s: StateSample, tried: dict[tuple[str, str], np.ndarray]
+) -> list[tuple[str, str]]:
+    """The named bodies and sites outside ``tried`` (the elements the claim's word names) that
+    every reset puts at the stated position (sites first); empty when there is none.
+
+    A position of two or more coordinates, not all zero, that another element holds to the
+    digits written may be that element's under a looser name (Adroit Pen's "target" at (0,
+    -0.2, 0.25) is site eps_ball, the goal the reward and the observation measure; body target
+    is a display copy beside it): the word, not the value, is in doubt, so the claim is not
+    judged. Orientations are left out (the identity quaternion is every unrotated body's)."""
+    if c.axes == "wxyz" or len(c.axes) < 2 or not np.any(np.abs(c.value) > _tolerance(c)):
+        return []
+    others = [("site", n) for n in s.sites if n] + [("body", n) for n in s.bodies if n]
+    return [
+        k
+        for k in others
+        if k not in tried and (v := _series(s, k[0], k[1], c.axes)) is not None and _fits(c, v)
+    ]
 
 
 def _joint_note(report: EnvReport, c: PlaceClaim, truth: tuple[str, str], s: StateSample) -> str:
