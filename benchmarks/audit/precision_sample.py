@@ -6,15 +6,16 @@ Strata are family × kind over ``site/reports/*/*.audit.json``. Two allocation s
 * ``surplus`` (the 2031 sample, main at 0d3475c, n=30): every stratum gets one finding; the
   rest go in proportion to each stratum's size beyond that one (largest remainder); within a
   stratum the findings are sorted by (target, line).
-* ``cut`` (the 2032 sample, main at 92cd946, n=48): each stratum gets its proportional share
-  ``round(n × size / total)``, at least one; while the total exceeds n the stratum with the
-  largest allocation (then the largest size) gives one back, while it falls short the stratum
-  with the largest rounding loss gets one. The population is sorted by
-  (family, target, line, kind).
+* ``cut`` (the 2032 sample, main at 92cd946, n=48; the 2033 sample, main at 1f6754c, n=48):
+  each stratum gets its proportional share ``round(n × size / total)``, at least one; while
+  the total exceeds n the stratum with the largest allocation (then the largest size) gives one
+  back, while it falls short the stratum with the largest rounding loss gets one. The
+  population is sorted by (family, target, line, kind).
 
 Within each stratum (in sorted order) the findings are drawn with ``random.Random(seed)``.
-Run: ``python benchmarks/audit/precision_sample.py --seed 2032 --n 48`` (the default) or
-``--seed 2031 --n 30 --scheme surplus``. Prints one JSON line per sampled finding.
+Run: ``python benchmarks/audit/precision_sample.py --seed 2032 --n 48`` (the default; ``--seed
+2033`` for the 2033 sample) or ``--seed 2031 --n 30 --scheme surplus``. Prints one JSON line
+per sampled finding.
 """
 
 from __future__ import annotations
