@@ -67,6 +67,11 @@ def viewer_site(tmp_path_factory) -> Iterator[tuple[str, str]]:
 def _open(drv, url: str) -> None:
     drv.get_log("browser")
     drv.get(url)
+    # the 3D view is a closed <details> whose viewer script loads when it is opened and seen
+    drv.execute_script(
+        "const v = document.querySelector('model-viewer'); v.closest('details').open = true;"
+        "v.scrollIntoView();"
+    )
     assert _wait(drv, _LOADED, 60), "model-viewer did not load its model"
 
 
