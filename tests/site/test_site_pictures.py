@@ -154,7 +154,10 @@ def test_an_adroit_page_fits_the_budget(tmp_path):
     assert glb_file.shapes < glb_file.exported
     assert glb_file.faces_after <= glb_file.faces_before
     tree, _ = read_glb((tmp_path / glb_file.path).read_bytes())
-    assert len(tree["nodes"]) == glb_file.exported
+    # a node per exported geom, under a node per body that holds one (named by the model)
+    geoms = [n for n in tree["nodes"] if "geom" in n.get("extras", {})]
+    assert len(geoms) == glb_file.exported
+    assert all("body" in n.get("extras", {}) for n in tree["nodes"])
     json.dumps(pictures.glb.__dict__)  # plain data, as the page and the manifest need
 
 
