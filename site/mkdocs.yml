@@ -34,12 +34,19 @@ theme:
   font: false
 
 plugins:
-  # Split words at whitespace and punctuation, colons included (Fetch's robot0:gripper_link), and
-  # at an underscore between two runs of 3+ letters or digits, so shoulder_pan_joint is found by
-  # "pan" while ball_x, hip_4 and A_ARTz stay one word: a short part is no useful search word, and
-  # the search matches every word by prefix. The same key configures zensical's search.
+  # A model's element names are whole words, so the search finds a task by its exact name:
+  # split at whitespace and punctuation but not at "_", "." or "/" (shoulder_pan_joint,
+  # walker/left_hip and 0.05 are one word each). A colon splits: lunr's query parser reads
+  # "robot0:" as a field name, and Material turns that colon into a space, so a typed
+  # robot0:shoulder_pan_joint searches "robot0" and "shoulder_pan_joint*", which the index
+  # must hold as two words. Every query word is matched by prefix ("shoulder_pan" finds it too)
+  # and without the pipeline, so the index is not stemmed: a stemmed name ("..._links" ->
+  # "..._link") would no longer match its own prefix. The same keys configure zensical's search.
   - search:
-      separator: '[\s\-,:;!=\[\]()\\"`/|]+|(?<=[^\W_]{3})_(?=[^\W_]{3})|\.(?!\d)|&[lg]t;'
+      separator: '[\s\-,:;!=\[\]()\\"`|]+|&[lg]t;'
+      pipeline:
+        - stopWordFilter
+        - trimmer
   # The API reference (api.md) from the docstrings of the installed mjinspect (Google style).
   - mkdocstrings:
       handlers:
@@ -54,6 +61,10 @@ plugins:
 
 extra_css:
   - assets/mjinspect/mjinspect.css
+
+# loads the 3D viewer when a page's 3D view is scrolled to, not on every visit
+extra_javascript:
+  - assets/mjinspect/mjinspect.js
 
 markdown_extensions:
   - tables
