@@ -116,7 +116,9 @@ def explicit_plan(targets: Sequence[TargetSpec], *, versions: bool) -> Plan:
 
     from mjinspect.introspect.targets import load
 
-    tasks = list(dict.fromkeys(_explicit_task(t) for t in targets))
+    # one task per distinct target, in order (by repr: a kwarg's value may be a dict, such as the
+    # seeded dm_control tasks' task_kwargs, which does not hash)
+    tasks = list({repr(t): t for t in map(_explicit_task, targets)}.values())
     slugs = [t.slug for t in tasks]
     if len(set(slugs)) != len(slugs):
         raise UserError("two targets map to the same page name; give distinct targets")

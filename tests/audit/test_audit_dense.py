@@ -18,8 +18,6 @@ from mjinspect.audit import Documentation, FindingKind, audit_of, audit_report
 from mjinspect.introspect.probes.variant import make_variants, variant_target
 from mjinspect.introspect.report import EnvReport, from_jsonable
 
-pytest.importorskip("gymnasium_robotics")
-
 REPORTS = Path(__file__).resolve().parents[2] / "site" / "reports"
 DENSE_KINDS = {
     FindingKind.REWARD_SIGN,
@@ -36,10 +34,12 @@ def committed(env_id: str) -> EnvReport:
 
 @pytest.fixture(autouse=True)
 def _registered():
-    import gymnasium
-    import gymnasium_robotics
+    # imported in the test, not at collection: an import while collecting would register its ids
+    # before the session records what each package registers (tests/conftest.py), and into the
+    # registry other modules' parametrisations read
+    from conftest import use_package
 
-    gymnasium.register_envs(gymnasium_robotics)
+    use_package("gymnasium_robotics")
 
 
 DOOR = """Door.

@@ -113,7 +113,12 @@ def test_a_dm_control_task_made_by_a_function_says_so_and_lists_the_functions_ar
         "No description is quoted here. The env is made by a function, not by an env class: "
         "it has no class docstring."
     ) in page
-    assert 'gym.register_envs(shimmy)\nenv = gym.make("dm_control/cartpole-balance-v0")\n' in page
+    # the atlas describes dm_control seeded (shimmy's reset(seed) never seeds the task): the
+    # snippet makes the env the page describes
+    assert (
+        'gym.register_envs(shimmy)\nenv = gym.make("dm_control/cartpole-balance-v0", '
+        "task_kwargs={'random': 0})\n"
+    ) in page
     assert (
         "| <code>domain\\_<wbr>name</code> | required | <code>'cartpole'</code> | registration "
         "| <code>str</code> |"
