@@ -32,16 +32,21 @@ class ResetSample:
 ResetProbe = Callable[[], "ResetSample | None"]
 
 
-def make_reset_probe(env_id: str, n: int = RESETS) -> ResetProbe:
-    """The probe of ``env_id``'s resets: it builds the env once, on its first call."""
-    memo: list[ResetSample | None] = []
+def _once(measure: Callable[[], Any]) -> Callable[[], Any]:
+    """``measure`` run on the first call only, its result kept for the next ones."""
+    memo: list[Any] = []
 
-    def probe() -> ResetSample | None:
+    def probe() -> Any:
         if not memo:
-            memo.append(_measure(env_id, n))
+            memo.append(measure())
         return memo[0]
 
     return probe
+
+
+def make_reset_probe(env_id: str, n: int = RESETS) -> ResetProbe:
+    """The probe of ``env_id``'s resets: it builds the env once, on its first call."""
+    return _once(lambda: _measure(env_id, n))
 
 
 def _measure(env_id: str, n: int) -> ResetSample | None:
@@ -107,14 +112,7 @@ StateProbe = Callable[[], "StateSample | None"]
 def make_state_probe(env_id: str, n: int = 30) -> StateProbe:
     """The probe of the element states ``env_id``'s resets give: it builds the env once, on
     its first call; None when the env does not build, reset or hold MuJoCo physics."""
-    memo: list[StateSample | None] = []
-
-    def probe() -> StateSample | None:
-        if not memo:
-            memo.append(_states(env_id, n))
-        return memo[0]
-
-    return probe
+    return _once(lambda: _states(env_id, n))
 
 
 def _states(env_id: str, n: int) -> StateSample | None:
