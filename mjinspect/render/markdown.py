@@ -54,6 +54,7 @@ def environment() -> jinja2.Environment:
         column_names=column_names,
         wbr=_wbr,
         ident=_ident,
+        command=_command,
     )
     env.globals["dead_rules"] = fmt.DEAD_RULE_TEXT  # what each rule proves, for the tables
     env.globals["unindexed"] = _unindexed
@@ -74,6 +75,21 @@ def _ident(context: jinja2.runtime.Context, text: object) -> str:
     elsewhere."""
     if context.get("break_names"):
         return f"<code>{fmt.breakable(fmt.md(text))}</code>"
+    return fmt.code(text)
+
+
+@jinja2.pass_context
+def _command(context: jinja2.runtime.Context, text: object) -> str:
+    """A shell command as code: on the site each word is held on one line, so a narrow cell
+    breaks it between words and never inside ``--config`` or ``ddpg-all``; a code span
+    elsewhere."""
+    if context.get("break_names"):
+        words = str(text).split()
+        return (
+            "<code>"
+            + " ".join(f'<span class="mji-nobr">{fmt.md(w)}</span>' for w in words)
+            + "</code>"
+        )
     return fmt.code(text)
 
 

@@ -122,6 +122,36 @@ def test_committed_report_is_what_describe_says_now(family, slug):
     assert not diffs, f"{committed.relative_to(ROOT)} differs from describe now: {diffs[:5]}"
 
 
+@pytest.mark.skipif(not MADE_HERE, reason="no committed family was made on this install's versions")
+def test_a_fresh_clone_describes_no_committed_task_again():
+    """Every committed report of the families made here is keyed to this install's code and
+    versions, so `bash scripts/site` on a fresh clone renders pictures and pages only (a change
+    to the introspection code makes every report stale: `bash scripts/build-site` remakes them)."""
+    import warnings
+
+    from mjinspect.introspect.families import packages
+    from mjinspect.render.images import ImageSettings
+    from mjinspect.site.generate import find_work
+    from mjinspect.site.plan import BuildOptions, atlas_plan
+
+    for package in packages():  # register the ecosystem's ids for this test module
+        if package.importable:
+            use_package(package.module)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        made_here = {family for family, _ in MADE_HERE}
+        plan = atlas_plan(SITE, versions=True, only=None, write=False)
+        plan.here = {t.slug for t in plan.everything if t.family in made_here}
+        options = BuildOptions(out=SITE, results=ROOT / "results", write=False, pictures=False)
+        work = find_work(plan, options, ImageSettings())
+    assert len(work.keys) == len(plan.here) > 0
+    stale = sorted(j.task.slug for j in work.todo if j.describe)
+    assert not stale, (
+        f"{len(stale)} of {len(plan.here)} committed reports of {sorted(made_here)} are not "
+        f"keyed to this install's code (first: {stale[:3]}): run `bash scripts/build-site`"
+    )
+
+
 def test_difference_finder_can_fail():
     a = {"stats": {"steps_per_second": 10.0, "mean": [1.0, 2.0]}, "n": 3}
     assert _differences(a, {"stats": {"steps_per_second": 99.0, "mean": [1.0, 2.0]}, "n": 3}) == []

@@ -86,3 +86,20 @@ def test_a_picture_on_disk_is_linked_and_a_missing_one_named(unbuilt, tmp_path):
     assert f"The 3D model of this page was not built here: `{BUILD_PICTURES}`" in page
     result = _mkdocs_strict(out, tmp_path / "html")
     assert result.returncode == 0, result.stdout + result.stderr
+
+
+def test_an_atlas_without_pictures_says_so_on_its_home_and_family_pages(tmp_path):
+    """Rendered from committed reports (whose metas plan thumbnails) without pictures: the home
+    page and each family index count the thumbnails not built and name the command."""
+    from tests.site.test_site_browser_tables import PAGES, _small_site
+
+    out = tmp_path / "site"
+    _small_site(out)
+    site.build_site(out=out, results=tmp_path / "none", pictures=False, only=())
+    sentence = f"of the thumbnails below were not built here: `{BUILD_PICTURES}` renders them."
+    home = (out / "docs" / "index.md").read_text()
+    assert f"{len(PAGES)} {sentence}" in home and "thumb.webp" not in home
+    for family in PAGES:
+        index = (out / "docs" / "families" / family / "index.md").read_text()
+        assert f"1 {sentence}" in index, family
+        assert "thumb.webp" not in index, family
