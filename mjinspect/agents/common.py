@@ -7,10 +7,10 @@ and `mjinspect.agents.registry` import this module and it imports none of them.
 from __future__ import annotations
 
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 
 @dataclass
@@ -22,6 +22,8 @@ class EpisodeLog:
     terminated: bool  # ended by the env, not by the time limit
     reward_terms: dict[str, float]  # per-episode sums of each reward_* info term
     env_steps: int  # total env steps of the run when this episode ended
+    # the episode's success by the env family's rule (`SuccessRule`); None: not measured
+    success: float | None = None
 
 
 @dataclass
@@ -34,6 +36,8 @@ class EvalPoint:
     # seconds since training started when this point was reached (before its episodes ran);
     # None where the agent does not time itself; not part of equality (timings differ run to run)
     wall_time_s: float | None = field(default=None, compare=False)
+    # per evaluation episode, 1.0 or 0.0 by the env family's `SuccessRule`; None: not measured
+    successes: list[float] | None = None
 
 
 @dataclass
@@ -65,6 +69,90 @@ class AgentVersion:
     order, which changes what a seed learns."""
     change: str
     """What changed, in a sentence."""
+
+
+SuccessProtocol = Literal["last", "any", "more_steps_than", "none_left"]
+
+
+@dataclass(frozen=True)
+class SuccessRule:
+    """How an episode's success is read from the ``info`` of its steps: the info key an env family
+    is judged by and its protocol (the families' catalogue, ``mjinspect/data/families.toml``, names
+    both; `mjinspect.bench` hands the rule to ``train(..., success=rule)``, so no agent reads the
+    catalogue).
+
+    Protocols, per episode, 1.0 or 0.0:
+
+    - ``last``: ``info[key]`` is true at the episode's last step (Gymnasium-Robotics' Fetch, Hand
+      and Maze: the state the episode reached; as the HER code behind Plappert et al. 2018 reads
+      ``is_success``, openai/baselines ``baselines/her/rollout.py``:
+      ``successful = np.array(successes)[-1, :]``);
+    - ``any``: ``info[key]`` is true at some step of the episode (Meta-World's protocol:
+      ``docs/evaluation/evaluation.md``, "succeeded if the success flag is 1 *at any point during
+      the episode*"; ``metaworld/evaluation.py`` ends episodes on success and counts
+      ``final_info["success"]``);
+    - ``more_steps_than``: ``info[key]`` is true on more than ``steps`` steps of the episode
+      (Adroit, as the DAPG suite judges it: mj_envs ``hand_manipulation_suite`` ``door_v0.py``
+      ``evaluate_success``, "door open for 25 steps", ``np.sum(goal_achieved) > 25``; 20 for pen);
+    - ``none_left``: the list ``info[key]`` is empty at the last step (Franka Kitchen's
+      ``tasks_to_complete``: every task of the episode was completed, ``kitchen_env.py`` removes a
+      task once done).
+    """
+
+    key: str
+    protocol: SuccessProtocol
+    steps: int | None = None  # the count ``more_steps_than`` must exceed; None for the others
+
+    def __post_init__(self) -> None:
+        if self.protocol not in ("last", "any", "more_steps_than", "none_left"):
+            raise ValueError(
+                f"unknown success protocol {self.protocol!r}: last, any, more_steps_than or "
+                "none_left"
+            )
+        if (self.protocol == "more_steps_than") != (self.steps is not None):
+            raise ValueError("steps is given exactly for the more_steps_than success protocol")
+
+    def value(self, info: Mapping[str, Any]) -> float:
+        """This step's success, 1.0 or 0.0.
+
+        Raises:
+            KeyError: ``info`` has no ``key`` (the env does not report what its family is judged
+                by: better no figure than a made-up 0).
+        """
+        try:
+            raw = info[self.key]
+        except KeyError:
+            raise KeyError(
+                f"info has no {self.key!r} (the success key of this env's family); "
+                f"it has {', '.join(map(repr, info)) or 'no keys'}"
+            ) from None
+        if self.protocol == "none_left":
+            return 1.0 if len(raw) == 0 else 0.0
+        return 1.0 if float(raw) > 0.5 else 0.0
+
+    def update(self, so_far: float, info: Mapping[str, Any]) -> float:
+        """The episode's running tally after one more step whose info is ``info`` (0.0 before the
+        first step): the last value, the best, or the count of successful steps."""
+        now = self.value(info)
+        if self.protocol == "any":
+            return max(so_far, now)
+        if self.protocol == "more_steps_than":
+            return so_far + now
+        return now
+
+    def final(self, tally: float) -> float:
+        """The episode's success, 1.0 or 0.0, from its final tally."""
+        if self.protocol == "more_steps_than":
+            assert self.steps is not None
+            return 1.0 if tally > self.steps else 0.0
+        return tally
+
+    def episode(self, infos: Iterable[Mapping[str, Any]]) -> float:
+        """The success of an episode whose steps' infos are ``infos``, in order (0.0 for none)."""
+        tally = 0.0
+        for info in infos:
+            tally = self.update(tally, info)
+        return self.final(tally)
 
 
 # Called after each training episode with (episode_index, log); used for progress bars.

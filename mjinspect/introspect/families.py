@@ -109,6 +109,25 @@ def _versions_text(versions: list[str]) -> str:
 
 
 @dataclass(frozen=True)
+class Success:
+    """What a family's tasks are judged by: an info key and its protocol (``families.toml``
+    ``[family.success]``; `mjinspect.agents.common.SuccessRule` computes the protocols)."""
+
+    key: str
+    protocol: str  # last | any | more_steps_than | none_left
+    source: str  # where the protocol comes from
+    steps: int | None = None  # for more_steps_than
+    steps_by_prefix: tuple[tuple[str, int], ...] = ()  # ids beginning so take their own count
+
+    def steps_for(self, env_id: str) -> int | None:
+        """The step count of ``env_id``: its prefix's own, else the family's."""
+        for prefix, n in self.steps_by_prefix:
+            if env_id.startswith(prefix):
+                return n
+        return self.steps
+
+
+@dataclass(frozen=True)
 class Family:
     """Envs that share their code, matched by their entry point (see ``families.toml``)."""
 
@@ -116,6 +135,7 @@ class Family:
     title: str
     package: str
     entry_points: tuple[str, ...]
+    success: Success | None = None  # None: judged by return alone (Gymnasium MuJoCo, dm_control)
 
     def checks(self) -> list[Check]:
         """The measurements of this family, oldest MuJoCo first."""
@@ -238,8 +258,21 @@ def packages() -> tuple[Package, ...]:
 def families() -> tuple[Family, ...]:
     """The families ``families.toml`` names, in its order."""
     return tuple(
-        Family(f["name"], f["title"], f["package"], tuple(f["entry_points"]))
+        Family(f["name"], f["title"], f["package"], tuple(f["entry_points"]), _success(f))
         for f in families_data()["family"]
+    )
+
+
+def _success(family: dict[str, Any]) -> Success | None:
+    data = family.get("success")
+    if data is None:
+        return None
+    return Success(
+        key=data["key"],
+        protocol=data["protocol"],
+        source=data["source"],
+        steps=data.get("steps"),
+        steps_by_prefix=tuple(data.get("steps_by_prefix", {}).items()),
     )
 
 

@@ -16,7 +16,7 @@ from typing import Any
 import gymnasium
 import numpy as np
 
-from mjinspect.agents.common import EpisodeHook, EpisodeLog, EvalPoint, TrainResult
+from mjinspect.agents.common import EpisodeHook, EpisodeLog, EvalPoint, SuccessRule, TrainResult
 from mjinspect.agents.ddpg.agent import ActionScale, DDPGAgent
 from mjinspect.agents.ddpg.buffer import ReplayBuffer
 from mjinspect.agents.ddpg.checkpoint import Checkpoint, Checkpointer, Progress, fingerprint
@@ -53,8 +53,10 @@ def evaluate(
     scale: ActionScale,
     env_steps: int,
     seed: int | None = None,
+    success: SuccessRule | None = None,
 ) -> EvalPoint:
-    """Run deterministic episodes (no noise, no dropout) and record returns and lengths.
+    """Run deterministic episodes (no noise, no dropout) and record returns, lengths and, with a
+    ``success`` rule, each episode's success.
 
     Args:
         agent: the agent whose actor acts.
@@ -63,20 +65,27 @@ def evaluate(
         scale: [-1, 1] → action bounds.
         env_steps: training env steps so far, recorded in the ``EvalPoint``.
         seed: seed for the first reset (later resets continue the env's own RNG).
+        success: the info key and protocol the env's family is judged by (handed in by the
+            caller, `mjinspect.bench`); None: success is not measured (``successes`` is None).
     """
     returns: list[float] = []
     lengths: list[int] = []
+    successes: list[float] | None = None if success is None else []
     for k in range(episodes):
         obs, _ = env.reset(seed=seed if k == 0 else None)
-        ret, length, done = 0.0, 0, False
+        ret, length, done, tally = 0.0, 0, False, 0.0
         while not done:
-            obs, reward, terminated, truncated, _ = env.step(scale(agent.act(obs)))
+            obs, reward, terminated, truncated, info = env.step(scale(agent.act(obs)))
             ret += float(reward)
             length += 1
             done = terminated or truncated
+            if success is not None:
+                tally = success.update(tally, info)
         returns.append(ret)
         lengths.append(length)
-    return EvalPoint(env_steps=env_steps, returns=returns, lengths=lengths)
+        if successes is not None and success is not None:
+            successes.append(success.final(tally))
+    return EvalPoint(env_steps=env_steps, returns=returns, lengths=lengths, successes=successes)
 
 
 def _noise(
@@ -96,8 +105,21 @@ def _noise(
 
 
 def check_spaces(env: gymnasium.Env) -> None:
-    """Raise ValueError unless ``env`` has a 1-D Box observation and a 1-D Box action space."""
+    """Raise ValueError unless ``env`` has a 1-D Box observation and a 1-D Box action space.
+
+    `mjinspect.bench` flattens a Dict of arrays (dm_control's) with
+    ``gymnasium.wrappers.FlattenObservation`` before it gets here, refuses camera images, and
+    keeps a goal Dict (``observation``/``achieved_goal``/``desired_goal``) for HER; the message
+    says which of those a Dict that reaches DDPG as it is needs.
+    """
     obs_space, act_space = env.observation_space, env.action_space
+    if isinstance(obs_space, gymnasium.spaces.Dict):
+        keys = ", ".join(obs_space.spaces)
+        raise ValueError(
+            f"DDPG needs a 1-D Box observation space, got a Dict ({keys}): flatten it with "
+            "gymnasium.wrappers.FlattenObservation (mjinspect bench does for a Dict of arrays); "
+            "a goal Dict (observation, achieved_goal, desired_goal) needs HER"
+        )
     if not isinstance(obs_space, gymnasium.spaces.Box) or len(obs_space.shape) != 1:
         raise ValueError(
             f"DDPG needs a 1-D Box observation space, got {type(obs_space).__name__} "
@@ -116,6 +138,7 @@ def train(
     episodes: int | None = None,
     on_episode: EpisodeHook | None = None,
     checkpoint: Checkpoint | None = None,
+    success: SuccessRule | None = None,
 ) -> TrainResult:
     """Train DDPG on ``env`` until ``steps`` env steps or ``episodes`` episodes, whichever is first.
 
@@ -130,6 +153,10 @@ def train(
         checkpoint: save the state there every ``checkpoint.every`` env steps (at an episode end)
             and resume from it if it holds a state of this same run (same env, config, seed and
             budget); the caller deletes it once the result is safe.
+        success: how the evaluation episodes' success is read from ``info`` (the env family's
+            key and protocol, from `mjinspect.bench`, which reads the families' catalogue: the
+            agent does not); None: not measured. A call argument, not a config field, so it is
+            no part of a run's key.
 
     Returns:
         Per-episode logs (return, length, terminated, sums of ``reward_*`` info terms), evaluation
@@ -144,6 +171,7 @@ def train(
         raise ValueError(f"budgets must be >= 0, got steps={steps}, episodes={episodes}")
     check_spaces(env)
     run = _Run(env, cfg, seed=seed, steps=steps, episodes=episodes, checkpoint=checkpoint)
+    run.success = success
     try:
         run.resume()
         run.loop(on_episode)
@@ -195,6 +223,7 @@ class _Run:
         self.obs32 = np.asarray(obs, dtype=np.float32)
         self.noise.reset()
         self.progress = Progress()
+        self.success: SuccessRule | None = None  # how evaluations read success (`train` sets it)
         self.saver = None
         if checkpoint is not None:
             self.saver = Checkpointer(
@@ -222,6 +251,7 @@ class _Run:
             scale=self.scale,
             env_steps=run.n_steps,
             seed=None if run.eval_seeded else self.eval_seed,
+            success=self.success,
         )
         point.wall_time_s = reached
         run.result.evals.append(point)

@@ -266,6 +266,11 @@ class BatchLoop:
             run.first_info(infos[0])
         run.ret = _ordered_sum(self.ep_rewards[j])
         run.terms = {k: _ordered_sum([i[k] for i in infos]) for k in run.term_keys or ()}
+        if run.success is not None:
+            tally = 0.0
+            for info in infos:
+                tally = run.success.update(tally, info)
+            run.tally = tally
         run.env_steps, run.length = self.t, self.t - self.started[j]
 
     def _drop(self, finished: list[int]) -> None:

@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 from gymnasium import Env
 
-from mjinspect.agents.common import TrainResult
+from mjinspect.agents.common import SuccessRule, TrainResult
 from mjinspect.agents.tabular.batch import BatchLoop, LockstepHook
 from mjinspect.agents.tabular.config import TabularConfig
 from mjinspect.agents.tabular.discretize import (
@@ -68,6 +68,8 @@ class Lockstep:
         seeds: one seed per run.
         stats: observation statistics for the bounds (default: a rollout of ``envs[0]`` with
             the config's ``stats_steps``/``stats_seed``).
+        success: how episodes' success is read from ``info`` (`SuccessRule`, handed in by
+            `mjinspect.bench`); None: not measured.
 
     Raises:
         TableTooLarge: the group's tables do not fit ``max_table_bytes``.
@@ -81,6 +83,7 @@ class Lockstep:
         seeds: Sequence[int],
         *,
         stats: RolloutStats | ObsStats | None = None,
+        success: SuccessRule | None = None,
     ) -> None:
         n = len(envs)
         if n == 0 or len(cfgs) != n or len(seeds) != n:
@@ -103,7 +106,7 @@ class Lockstep:
             )
         longest = longest_episode(envs[0])
         self._runs = [
-            RunState(env, cfg, seed, self.discretization, longest)
+            RunState(env, cfg, seed, self.discretization, longest, success)
             for env, cfg, seed in zip(envs, cfgs, seeds, strict=True)
         ]
         self._tables = Tables(self.discretization, cfgs)
@@ -155,9 +158,10 @@ def train_lockstep(
     episodes: int | None = None,
     on_episode: LockstepHook | None = None,
     stats: RolloutStats | ObsStats | None = None,
+    success: SuccessRule | None = None,
     batch: bool | None = None,
 ) -> list[TrainResult]:
     """``Lockstep(envs, cfgs, seeds, stats=stats).train(...)``: see `Lockstep`."""
     check_budget(steps, episodes)
-    group = Lockstep(envs, cfgs, seeds, stats=stats)
+    group = Lockstep(envs, cfgs, seeds, stats=stats, success=success)
     return group.train(steps=steps, episodes=episodes, on_episode=on_episode, batch=batch)

@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 from gymnasium import Env
 
-from mjinspect.agents.common import EpisodeLog, EvalPoint, TrainResult
+from mjinspect.agents.common import EpisodeLog, EvalPoint, SuccessRule, TrainResult
 from mjinspect.agents.tabular.config import TabularConfig, epsilon
 from mjinspect.agents.tabular.discretize import Discretization
 
@@ -48,10 +48,18 @@ class RunState:
         seed: seeds its one generator.
         disc: the discretization (shared by the runs of a lockstep group).
         longest: where evaluation episodes stop (the env's time limit, `longest_episode`).
+        success: how an episode's success is read from ``info`` (handed in by the caller,
+            `mjinspect.bench`); None: not measured.
     """
 
     def __init__(
-        self, env: Env, cfg: TabularConfig, seed: int, disc: Discretization, longest: int
+        self,
+        env: Env,
+        cfg: TabularConfig,
+        seed: int,
+        disc: Discretization,
+        longest: int,
+        success: SuccessRule | None = None,
     ) -> None:
         self.env = env
         self.cfg = cfg
@@ -64,6 +72,8 @@ class RunState:
         self.ret = 0.0
         self.length = 0
         self.terms: dict[str, float] = {}
+        self.success = success
+        self.tally = 0.0  # the episode's success tally so far (`SuccessRule.update`)
         self.term_keys: tuple[str, ...] | None = None
         self.next_eval = cfg.eval_interval if cfg.eval_interval > 0 else None
         self.key_chunks: list[np.ndarray] = []
@@ -84,6 +94,7 @@ class RunState:
         """Reset; returns the observation, ε of the episode, and the draws of its first action."""
         self.ret = 0.0
         self.length = 0
+        self.tally = 0.0
         self.terms = dict.fromkeys(self.term_keys, 0.0) if self.term_keys else {}
         obs = self.reset(seeded=self.episode == 0)
         grid = self.disc.grid
@@ -110,6 +121,7 @@ class RunState:
             terminated=bool(terminated),
             reward_terms={k: float(v) for k, v in self.terms.items()},
             env_steps=self.env_steps,
+            success=None if self.success is None else self.success.final(self.tally),
         )
         self.result.episodes.append(log)
         if hook is not None:
@@ -127,20 +139,27 @@ class RunState:
         reached = time.perf_counter() - self.started
         returns: list[float] = []
         lengths: list[int] = []
+        rule = self.success
+        successes: list[float] | None = None if rule is None else []
         for _ in range(self.cfg.eval_episodes):
             obs = self.reset(seeded=True)
-            ret, length = 0.0, 0
+            ret, length, tally = 0.0, 0, 0.0
             while True:
-                obs, r, te, tr, _ = self.env.step(greedy(enc.row_one(enc.key_one(obs))))
+                obs, r, te, tr, info = self.env.step(greedy(enc.row_one(enc.key_one(obs))))
                 obs = np.asarray(obs, dtype=np.float64).reshape(-1)
                 ret += r
                 length += 1
+                if rule is not None:
+                    tally = rule.update(tally, info)
                 if te or tr or length >= cap:
                     break
             returns.append(float(ret))
             lengths.append(length)
+            if successes is not None and rule is not None:
+                successes.append(rule.final(tally))
         if self.cfg.eval_episodes:
-            self.result.evals.append(EvalPoint(self.env_steps, returns, lengths, reached))
+            point = EvalPoint(self.env_steps, returns, lengths, reached, successes=successes)
+            self.result.evals.append(point)
         if self.next_eval is not None:
             while self.next_eval <= self.env_steps:
                 self.next_eval += self.cfg.eval_interval

@@ -58,11 +58,14 @@ def scalar_loop(
     started = 0
     terms = run.terms
     term_keys = run.term_keys
+    rule = run.success
     while True:
         obs, r, te, tr, info = env_step(table[a])
         if term_keys is None:
             run.first_info(info)
             terms, term_keys = run.terms, run.term_keys
+        if rule is not None:
+            run.tally = rule.update(run.tally, info)
         ret += r
         for k in term_keys:
             terms[k] += info[k]

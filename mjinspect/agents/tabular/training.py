@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from gymnasium import Env
 
-from mjinspect.agents.common import EpisodeHook, TrainResult
+from mjinspect.agents.common import EpisodeHook, SuccessRule, TrainResult
 from mjinspect.agents.tabular.batch import BatchLoop
 from mjinspect.agents.tabular.config import TabularConfig
 from mjinspect.agents.tabular.discretize import discretization
@@ -22,6 +22,7 @@ def train(
     steps: int | None = None,
     episodes: int | None = None,
     on_episode: EpisodeHook | None = None,
+    success: SuccessRule | None = None,
 ) -> TrainResult:
     """Train one run.
 
@@ -31,13 +32,16 @@ def train(
         seed: seeds the run's one generator.
         steps, episodes: the budget (exactly one).
         on_episode: called after each training episode with ``(episode, log)``.
+        success: how training and evaluation episodes' success is read from ``info`` (the env
+            family's key and protocol, handed in by `mjinspect.bench`); None: not measured. A
+            call argument, not a config field, so it is no part of a run's key.
 
     Returns:
         The `TrainResult`; ``notes`` holds the discretization and visits.
     """
     check_budget(steps, episodes)
     disc = discretization(env, cfg)
-    run = RunState(env, cfg, seed, disc, longest_episode(env))
+    run = RunState(env, cfg, seed, disc, longest_episode(env), success)
     tables = Tables(disc, [cfg])
     if tables.joint:
         scalar_loop(run, tables, steps=steps, episodes=episodes, on_episode=on_episode)
