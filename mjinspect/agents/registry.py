@@ -79,6 +79,11 @@ class AlgoSpec:
     `AgentVersion`)."""
     history: tuple[AgentVersion, ...] = ()
     """What changed at each version after the first, oldest first."""
+    keeps_goal_dict: bool = False
+    """Whether the agent takes a goal Dict observation (``observation``/``achieved_goal``/
+    ``desired_goal``) as it is, to train goal-conditioned (DDPG with HER); otherwise
+    `mjinspect.bench` flattens every Dict of arrays before the agent sees it. Every agent's
+    ``train`` also takes ``success=`` (a `mjinspect.agents.common.SuccessRule` or None)."""
 
     def same_results(self, version: int) -> bool:
         """Whether this agent computes, for one seed on one machine, the very records that agent
@@ -132,6 +137,7 @@ def _ddpg(name: str) -> AlgoSpec:
         version=ddpg.AGENT_VERSION,
         history=ddpg.AGENT_HISTORY,
         preflight=preflight,
+        keeps_goal_dict=True,
     )
 
 

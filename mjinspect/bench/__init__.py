@@ -3,6 +3,8 @@
 The modules, each one concept:
 
 - `plan`: a sweep checked before any training (`plan_sweep` → `SweepPlan` of `RunSpec`).
+- `envs`: a run's env as its agent takes it (Dict observations flattened, camera images
+  refused) and its family's success rule.
 - `execute`: training a plan in chunks in local processes, with locks and checkpoints, writing one
   `RunRecord` per run; `ray`: the same chunks as tasks on a Ray cluster; `backends`: which of the
   two trains a sweep (`execute`, the function).
@@ -19,6 +21,7 @@ Errors are `BenchError`s (`errors`) that name settings; the CLI names its flags.
 from __future__ import annotations
 
 from mjinspect.bench.backends import BACKENDS, Backend, check_execution, execute
+from mjinspect.bench.envs import PreparedEnv, make_env, prepare_env
 from mjinspect.bench.errors import BenchError
 from mjinspect.bench.execute import (
     Chunk,
@@ -40,7 +43,6 @@ from mjinspect.bench.plan import (
     RunSpec,
     SweepPlan,
     coerce_setting,
-    make_env,
     plan_sweep,
     settable_hints,
     type_name,
@@ -119,6 +121,8 @@ __all__ = [
     "machine_paths",
     "make_chunks",
     "make_env",
+    "prepare_env",
+    "PreparedEnv",
     "plan_sweep",
     "read_record",
     "recorded_command",

@@ -32,18 +32,22 @@ from pathlib import Path
 from typing import Any, Protocol
 
 from mjinspect.agents import registry
-from mjinspect.agents.common import TrainResult, checkpoint_summary_path
+from mjinspect.agents.common import SuccessRule, TrainResult, checkpoint_summary_path
 from mjinspect.agents.registry import AlgoSpec, Preflight
+from mjinspect.bench.envs import Flattening, PreparedEnv, prepare_env
 from mjinspect.bench.errors import BenchError, TooSmall
-from mjinspect.bench.plan import RunSpec, SweepPlan, make_env
+from mjinspect.bench.plan import RunSpec, SweepPlan
 from mjinspect.bench.record import (
     PARTIAL_DIR,
     RECORD_SCHEMA,
     Blas,
     Episodes,
     Evaluation,
+    FlatKey,
     Machine,
+    ObservationWrapping,
     RunRecord,
+    SuccessInfo,
     Timing,
     Versions,
     read_record,
@@ -82,8 +86,12 @@ def build_record(
     wall_time: float,
     lockstep_runs: int,
     command: str,
+    success: SuccessRule | None = None,
+    flattening: Flattening | None = None,
 ) -> RunRecord:
-    """The record of one finished run (see `mjinspect.bench.record`)."""
+    """The record of one finished run (see `mjinspect.bench.record`): ``success`` is the rule its
+    episodes were judged by and ``flattening`` how its Dict observation was made flat (None:
+    not measured, not flattened)."""
     eps = result.episodes
     terms = sorted({k for e in eps for k in e.reward_terms})
     here = machine()
@@ -105,6 +113,8 @@ def build_record(
             cpu=here["cpu"], cores=here["cores"], blas=tuple(Blas(**b) for b in here["blas"])
         ),
         reproduces=run.reproduces,
+        success=_success_info(success),
+        observation=_wrapping(flattening),
         env_steps=int(result.env_steps),
         episodes=Episodes(
             returns=tuple(float(e.ret) for e in eps),
@@ -112,12 +122,16 @@ def build_record(
             terminated=tuple(bool(e.terminated) for e in eps),
             env_steps=tuple(int(e.env_steps) for e in eps),
             reward_terms={k: tuple(float(e.reward_terms.get(k, 0.0)) for e in eps) for k in terms},
+            successes=None
+            if success is None
+            else tuple(None if e.success is None else float(e.success) for e in eps),
         ),
         evaluations=tuple(
             Evaluation(
                 env_steps=int(p.env_steps),
                 returns=tuple(float(x) for x in p.returns),
                 lengths=tuple(int(x) for x in p.lengths),
+                successes=None if p.successes is None else tuple(float(x) for x in p.successes),
             )
             for p in result.evals
         ),
@@ -132,6 +146,17 @@ def build_record(
             finished_at=datetime.now(UTC).isoformat(timespec="seconds"),
         ),
     )
+
+
+def _success_info(rule: SuccessRule | None) -> SuccessInfo | None:
+    return None if rule is None else SuccessInfo(rule.key, rule.protocol, rule.steps)
+
+
+def _wrapping(flattening: Flattening | None) -> ObservationWrapping | None:
+    if flattening is None:
+        return None
+    keys = tuple(FlatKey(k.key, k.shape, k.start, k.stop) for k in flattening.keys)
+    return ObservationWrapping(flattening.wrapper, keys)
 
 
 @dataclass(frozen=True)
@@ -380,6 +405,20 @@ def budget_progress(run: RunSpec) -> tuple[int, str]:
     return int(run.budget.steps or 0), "steps"
 
 
+def _prepare_envs(runs: Sequence[RunSpec], *, keep_goal_dict: bool) -> list[PreparedEnv]:
+    """One prepared env per run (`mjinspect.bench.envs.prepare_env`); if one fails, those
+    already built are closed."""
+    prepared: list[PreparedEnv] = []
+    try:
+        for r in runs:
+            prepared.append(prepare_env(r.env_id, r.env_kwargs, keep_goal_dict=keep_goal_dict))
+    except BaseException:
+        for p in prepared:
+            p.env.close()
+        raise
+    return prepared
+
+
 def _train_claimed(
     chunk: Chunk,
     runs: list[RunSpec],
@@ -389,7 +428,10 @@ def _train_claimed(
     checkpoint_every: int,
 ) -> list[str]:
     spec = registry.get(chunk.algo)
-    envs = [make_env(r.env_id, r.env_kwargs) for r in runs]
+    prepared = _prepare_envs(runs, keep_goal_dict=spec.keeps_goal_dict)
+    envs = [p.env for p in prepared]
+    # one success rule for the chunk's runs: they share an env id
+    judged = {"success": prepared[0].success} if prepared[0].success is not None else {}
     try:
         for r in runs:
             emit(("start", r.key, *budget_progress(r)))
@@ -408,6 +450,7 @@ def _train_claimed(
                 episodes=runs[0].budget.episodes,
                 on_episode=lambda i, ep, log: hook_for(runs[i])(ep, log),
                 stats=chunk.preflight.shared,
+                **judged,
             )
             wall = time.perf_counter() - start
             timed = [(r, res, wall) for r, res in zip(runs, results, strict=True)]
@@ -428,11 +471,18 @@ def _train_claimed(
                     episodes=r.budget.episodes,
                     on_episode=hook_for(r),
                     **extra,
+                    **judged,
                 )
                 timed.append((r, res, time.perf_counter() - start + res.wall_offset_s))
         for r, res, wall in timed:
             record = build_record(
-                r, res, wall_time=wall, lockstep_runs=len(runs), command=command_text(command, r)
+                r,
+                res,
+                wall_time=wall,
+                lockstep_runs=len(runs),
+                command=command_text(command, r),
+                success=prepared[0].success,
+                flattening=prepared[0].flattening,
             )
             path = write_record(r.path(Path(results_dir)), record)
             paths.append(str(path))

@@ -30,6 +30,8 @@ from typing import Any, Literal
 
 from mjinspect.agents import registry
 from mjinspect.agents.registry import AlgoSpec, Budget, Preflight
+from mjinspect.bench.envs import make_env as make_env  # re-exported: its old home
+from mjinspect.bench.envs import prepare_env
 from mjinspect.bench.errors import (
     BadSettingValue,
     BenchError,
@@ -44,7 +46,6 @@ from mjinspect.bench.errors import (
 )
 from mjinspect.bench.record import Reproduction, setting_label
 from mjinspect.digest import canonical_json, digest
-from mjinspect.errors import UserError
 
 DEFAULT_ENV = "HalfCheetah-v5"  # the paper's task
 
@@ -136,20 +137,6 @@ def check_writable(directory: Path) -> None:
         os.unlink(tmp)
     except OSError as exc:
         raise Unwritable(directory, str(exc.strerror or exc)) from None
-
-
-def make_env(env_id: str, kwargs: Mapping[str, Any]) -> Any:
-    """Build the env through `mjinspect.introspect.targets.load_env`, importing the installed
-    package that registers the id first (a worker process starts with none imported); failures
-    become
-    `BenchError`."""
-    from mjinspect.introspect.targets import import_claiming_package, load_env
-
-    try:
-        import_claiming_package(env_id)
-        return load_env(env_id, dict(kwargs))
-    except UserError as exc:
-        raise BenchError(str(exc)) from None
 
 
 def algo_spec(algo: str | None) -> AlgoSpec:
@@ -358,7 +345,8 @@ def plan_sweep(
             results,
         )
     planned: list[Group] = []
-    env = make_env(env_id, env_kwargs) if groups else None
+    keep = spec.keeps_goal_dict
+    env = prepare_env(env_id, env_kwargs, keep_goal_dict=keep).env if groups else None
     try:
         for members in groups.values():
             flight = Preflight()

@@ -9,10 +9,13 @@ steps/s, peak resident memory and how many runs shared the process. Everything o
 
 ``RunRecord.to_json`` writes the fields in the order of the dataclasses, which is the order of
 every record written so far, so a record read and written again is the same file, byte for byte.
-Five fields came later than the first records: ``agent_version``, ``machine``, ``reproduces``,
+Nine fields came later than the first records: ``agent_version``, ``machine``, ``reproduces``,
+``success``, ``observation``, ``episodes.successes``, ``evaluations[].successes``,
 ``timing.evaluation_wall_time_s`` and ``timing.resumed_at_steps``. A record without them still has
 schema ``mjinspect-bench-run/1``: the field is None in the `RunRecord` (not recorded, not "empty")
-and left out when it is written again, so no migration is needed. The shipped JSON Schema
+and left out when it is written again, so no migration is needed. A record without success
+fields means success was not measured (the family is judged by return, or the record is older),
+never a success rate of 0. The shipped JSON Schema
 (``mjinspect schema run``) is generated from these dataclasses.
 """
 
@@ -107,6 +110,14 @@ class Episodes:
     reward_terms: dict[str, tuple[float, ...]] = field(
         metadata=_doc("per-episode sums of each reward_* info term")
     )
+    successes: tuple[float | None, ...] | None = field(
+        default=None,
+        metadata=_doc(
+            "each training episode's success (1 or 0) by the run's success rule; absent where "
+            "success is not measured",
+            **_LATER,
+        ),
+    )
 
 
 @dataclass(frozen=True)
@@ -116,11 +127,54 @@ class Evaluation:
     env_steps: int
     returns: tuple[float, ...]
     lengths: tuple[int, ...]
+    successes: tuple[float, ...] | None = field(
+        default=None,
+        metadata=_doc(
+            "each evaluation episode's success (1 or 0) by the run's success rule; absent where "
+            "success is not measured",
+            **_LATER,
+        ),
+    )
 
     @property
     def mean_return(self) -> float | None:
         """The mean return of its episodes; None without episodes."""
         return sum(self.returns) / len(self.returns) if self.returns else None
+
+    @property
+    def success_rate(self) -> float | None:
+        """The fraction of its episodes that succeeded; None where success is not measured."""
+        if not self.successes:
+            return None
+        return sum(self.successes) / len(self.successes)
+
+
+@dataclass(frozen=True)
+class SuccessInfo:
+    """How a run's episodes were judged successful: the info key and protocol of its family
+    (``mjinspect/data/families.toml``, `mjinspect.agents.common.SuccessRule`)."""
+
+    key: str
+    protocol: str = field(metadata=_doc("last, any, more_steps_than or none_left"))
+    steps: int | None = field(default=None, metadata=_doc("for more_steps_than"))
+
+
+@dataclass(frozen=True)
+class FlatKey:
+    """One key of a flattened Dict observation and its slice of the flat vector."""
+
+    key: str
+    shape: tuple[int, ...]
+    start: int
+    stop: int
+
+
+@dataclass(frozen=True)
+class ObservationWrapping:
+    """How the env's Dict observation was made flat for the agent."""
+
+    wrapper: str = field(metadata=_doc("gymnasium.wrappers.FlattenObservation"))
+    keys: tuple[FlatKey, ...] = field(metadata=_doc("the keys in their flat order"))
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -194,6 +248,22 @@ class RunRecord:
             **_LATER,
         ),
     )
+    success: SuccessInfo | None = field(
+        default=None,
+        metadata=_doc(
+            "the info key and protocol the run's episodes were judged successful by; absent "
+            "where success is not measured (Gymnasium MuJoCo, dm_control, older records)",
+            **_LATER,
+        ),
+    )
+    observation: ObservationWrapping | None = field(
+        default=None,
+        metadata=_doc(
+            "how a Dict observation was flattened for the agent; absent where the agent took "
+            "the env's observation as it is",
+            **_LATER,
+        ),
+    )
     env_steps: int
     episodes: Episodes
     evaluations: tuple[Evaluation, ...]
@@ -256,6 +326,7 @@ def _tuple(values: Sequence[Any] | None) -> tuple[Any, ...] | None:
 
 def _from_json(d: Mapping[str, Any]) -> RunRecord:
     ep, t, m, again = d["episodes"], d["timing"], d.get("machine"), d.get("reproduces")
+    judged, wrapped = d.get("success"), d.get("observation")
     return RunRecord(
         schema=d["schema"],
         key=d["key"],
@@ -274,6 +345,8 @@ def _from_json(d: Mapping[str, Any]) -> RunRecord:
         if m is None
         else Machine(cpu=m["cpu"], cores=m["cores"], blas=tuple(Blas(**b) for b in m["blas"])),
         reproduces=None if again is None else Reproduction(**again),
+        success=None if judged is None else SuccessInfo(**judged),
+        observation=None if wrapped is None else _wrapping(wrapped),
         env_steps=d["env_steps"],
         episodes=Episodes(
             returns=tuple(ep["returns"]),
@@ -281,10 +354,14 @@ def _from_json(d: Mapping[str, Any]) -> RunRecord:
             terminated=tuple(ep["terminated"]),
             env_steps=tuple(ep["env_steps"]),
             reward_terms={k: tuple(v) for k, v in ep["reward_terms"].items()},
+            successes=_tuple(ep.get("successes")),
         ),
         evaluations=tuple(
             Evaluation(
-                env_steps=p["env_steps"], returns=tuple(p["returns"]), lengths=tuple(p["lengths"])
+                env_steps=p["env_steps"],
+                returns=tuple(p["returns"]),
+                lengths=tuple(p["lengths"]),
+                successes=_tuple(p.get("successes")),
             )
             for p in d["evaluations"]
         ),  # fmt: skip
@@ -299,6 +376,14 @@ def _from_json(d: Mapping[str, Any]) -> RunRecord:
             finished_at=t["finished_at"],
         ),
     )
+
+
+def _wrapping(d: Mapping[str, Any]) -> ObservationWrapping:
+    keys = tuple(
+        FlatKey(key=k["key"], shape=tuple(k["shape"]), start=k["start"], stop=k["stop"])
+        for k in d["keys"]
+    )
+    return ObservationWrapping(wrapper=d["wrapper"], keys=keys)
 
 
 def migrate(data: Mapping[str, Any]) -> Mapping[str, Any]:

@@ -2,8 +2,10 @@
 
 A **setting** is a run but for its seed: (env, kwargs, algorithm, config, budget). Over the seeds
 of one: the final training return (mean return of the last 10% of training episodes, at least
-one), the final evaluation return (mean of the last evaluation's episodes), wall time and env
-steps/s; each as mean ± sample standard deviation (``ddof=1``; none for a single seed).
+one), the final evaluation return (mean of the last evaluation's episodes), the final evaluation
+success rate where the run's family is judged by success (the fraction of the last evaluation's
+episodes that succeeded; None, not 0, where success is not measured), wall time and env steps/s;
+each as mean ± sample standard deviation (``ddof=1``; none for a single seed).
 """
 
 from __future__ import annotations
@@ -60,6 +62,7 @@ class GroupSummary:
     wall_time: Stat | None
     steps_per_s: Stat | None
     records: tuple[RunRecord, ...]
+    final_success: Stat | None = None  # None: success is not measured for this setting
 
     @property
     def setting(self) -> str:
@@ -82,6 +85,13 @@ def final_eval_return(record: RunRecord | ExternalRun) -> float | None:
     if not evals or not evals[-1].returns:
         return None
     return float(np.mean(evals[-1].returns))
+
+
+def final_success_rate(record: RunRecord) -> float | None:
+    """The fraction of the last evaluation's episodes that succeeded; None where the record does
+    not measure success (never 0 for "not measured")."""
+    evals = record.evaluations
+    return evals[-1].success_rate if evals else None
 
 
 def setting_key(run: RunSpec | RunRecord) -> str:
@@ -119,6 +129,7 @@ def summarize(records: Iterable[RunRecord]) -> list[GroupSummary]:
                 wall_time=Stat.of([r.timing.wall_time_s for r in recs]),
                 steps_per_s=Stat.of([r.timing.env_steps_per_s for r in recs]),
                 records=tuple(recs),
+                final_success=Stat.of([final_success_rate(r) for r in recs]),
             )
         )
     out.sort(key=lambda g: (g.env_id, canonical_json(g.env_kwargs), g.algo, g.setting))

@@ -119,7 +119,10 @@ def summary_table(groups: list[bench.GroupSummary], title: str) -> Table:
     """
     table = Table(title=title, show_lines=True)
     table.add_column("run", no_wrap=True, overflow="fold")
-    for name in ("final train return", "final eval return", "wall time (s)", "env steps/s"):
+    judged = any(g.final_success is not None for g in groups)
+    names = ["final train return", "final eval return"]
+    names += ["final eval success"] if judged else []
+    for name in (*names, "wall time (s)", "env steps/s"):
         table.add_column(name, justify="right")
 
     def stat(value: bench.Stat | None, digits: int = 1) -> str:
@@ -128,10 +131,12 @@ def summary_table(groups: list[bench.GroupSummary], title: str) -> Table:
     for g in groups:
         run = run_lines(g.env_id, g.env_kwargs, g.algo, g.preset, g.overrides)
         run.append(count(len(g.seeds), "seed"))
+        success = [stat(g.final_success, 2) if g.final_success else "not measured"]
         table.add_row(
             "\n".join(run),
             stat(g.final_train),
             stat(g.final_eval),
+            *(success if judged else []),
             stat(g.wall_time),
             stat(g.steps_per_s, 0),
         )
