@@ -138,8 +138,9 @@ def summarize(records: Iterable[RunRecord]) -> list[GroupSummary]:
 
 def curve_set(group: GroupSummary) -> CurveSet:
     """The learning curves of one setting, as `mjinspect.render.curves` draws them: per seed, the
-    training returns against env steps and the mean evaluation return at each evaluation."""
-    train, evals = [], []
+    training returns against env steps, the mean evaluation return at each evaluation and, where
+    every evaluation measured it, the evaluation success rate."""
+    train, evals, success = [], [], []
     for rec in group.records:
         ep = rec.episodes
         if ep.returns:
@@ -151,9 +152,14 @@ def curve_set(group: GroupSummary) -> CurveSet:
                     values=tuple(float(np.mean(p.returns)) for p in rec.evaluations),
                 )
             )
+        rates = [(p.env_steps, p.success_rate) for p in rec.evaluations]
+        if rates and all(rate is not None for _, rate in rates):
+            steps, values = zip(*rates, strict=True)
+            success.append(Series(steps=steps, values=values))
     return CurveSet(
         label=f"{group.setting} ({count(len(group.seeds), 'seed')})",
         runs=len(group.records),
         train=tuple(train),
         evaluation=tuple(evals),
+        success=tuple(success),
     )

@@ -115,7 +115,9 @@ def summary_table(groups: list[bench.GroupSummary], title: str) -> Table:
 
     It fits an 80-column terminal without cutting an env id or a number: a run is described one
     fact per line (env id, its kwargs, algorithm and preset, each changed setting, seeds), and
-    each std goes on a line under its mean.
+    each std goes on a line under its mean. Where a setting measures success (its family is
+    judged by it), a final evaluation success column joins the returns ("not measured" in the
+    rows that do not).
     """
     table = Table(title=title, show_lines=True)
     table.add_column("run", no_wrap=True, overflow="fold")

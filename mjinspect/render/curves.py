@@ -5,7 +5,8 @@ the site draw the same plot without this module knowing what a run record is. Pe
 returns are smoothed by a moving average over ``max(1, episodes // 50)`` episodes; each seed's
 curve is interpolated onto a common env-step grid over the steps every seed reached; the line is
 the mean over seeds and the band ± one sample standard deviation. A setting gets a line only when
-every one of its runs has that curve.
+every one of its runs has that curve. Where a setting measures success (its family is judged by
+it), a third panel draws the evaluation success rate (0 to 1) the same way.
 """
 
 from __future__ import annotations
@@ -35,6 +36,7 @@ class CurveSet:
     runs: int  # runs of the setting: with fewer curves than runs, that panel leaves it out
     train: tuple[Series, ...]  # raw training returns per episode (smoothed here)
     evaluation: tuple[Series, ...]  # mean evaluation return per evaluation point
+    success: tuple[Series, ...] = ()  # evaluation success rate per evaluation point, if measured
 
 
 @dataclass(frozen=True)
@@ -73,15 +75,21 @@ def plot_learning_curves(sets: Sequence[CurveSet], title: str, path: Path) -> No
     """Draw training (left) and evaluation (right) curves of ``sets`` into the PNG ``path``."""
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(10, 4), dpi=110)
-    ax_train, ax_eval = fig.subplots(1, 2, sharey=True)
+    judged = any(s.success for s in sets)
+    fig = Figure(figsize=(15 if judged else 10, 4), dpi=110)
+    axes = fig.subplots(1, 3 if judged else 2)
+    ax_train, ax_eval = axes[0], axes[1]
+    ax_eval.sharey(ax_train)
     for s in sets:
         train = []
         for series in s.train:
             x, y = _arrays(series)
             train.append((x, smooth(y, max(1, y.size // 50))))
         evals = [_arrays(series) for series in s.evaluation]
-        for ax, curves in ((ax_train, train), (ax_eval, evals)):
+        panels = [(ax_train, train), (ax_eval, evals)]
+        if judged:
+            panels.append((axes[2], [_arrays(series) for series in s.success]))
+        for ax, curves in panels:
             if len(curves) == s.runs and curves:
                 b = band(curves)
                 (line,) = ax.plot(b.steps, b.mean, label=s.label)
@@ -90,7 +98,10 @@ def plot_learning_curves(sets: Sequence[CurveSet], title: str, path: Path) -> No
                 )
     ax_train.set_title("training return (smoothed)")
     ax_eval.set_title("greedy / deterministic evaluation return")
-    for ax in (ax_train, ax_eval):
+    if judged:
+        axes[2].set_title("evaluation success rate")
+        axes[2].set_ylim(-0.05, 1.05)
+    for ax in axes:
         ax.set_xlabel("env steps")
         ax.grid(alpha=0.3)
     ax_train.set_ylabel("episode return")

@@ -41,6 +41,7 @@ class BenchRow:
     tenth_return: Any  # Stat of the 10th training episode's return (None if fewer)
     versions: tuple[str, ...]  # distinct "mujoco X, gymnasium Y, mjinspect Z" of its records
     budget: str
+    success: str | None = None  # the final evaluation success (`success_text`); None: not measured
 
 
 @dataclass(frozen=True)
@@ -50,6 +51,11 @@ class BenchTask:
     env_id: str
     rows: tuple[BenchRow, ...]
     curves: tuple[tuple[str, str], ...]  # (algo, path relative to docs/)
+
+    @property
+    def judged(self) -> bool:
+        """Whether a run of the task measured success (its family is judged by it)."""
+        return any(row.success is not None for row in self.rows)
 
     @property
     def anchor(self) -> str:
@@ -67,6 +73,7 @@ class RecordEntry:
     final_train: float | None
     final_eval: float | None
     budget: str = "-"  # ours: "500 episodes" or "100000 steps"
+    final_success: float | None = None  # the last evaluation's success rate; None: not measured
 
 
 @dataclass(frozen=True)
@@ -162,6 +169,23 @@ def _episode_stat(records: Sequence[RunRecord], index: int) -> Any:
     return Stat.of([r.episodes.returns[index] for r in records])
 
 
+def success_text(group: Any) -> str | None:
+    """The final evaluation success of one setting (a ``GroupSummary``) in words: the mean rate
+    over seeds with its sd and the count of the last evaluations' episodes that succeeded; a
+    setting that never succeeded says so plainly. None where success is not measured."""
+    from mjinspect.render.fmt import stat
+
+    last = [r.evaluations[-1] for r in group.records if r.evaluations]
+    judged = [p.successes for p in last if p.successes]
+    if group.final_success is None or not judged:
+        return None
+    won = int(sum(sum(s) for s in judged))
+    total = sum(len(s) for s in judged)
+    if won == 0:
+        return f"success 0 of {total} evaluation episodes: a baseline, not hidden"
+    return f"{stat(group.final_success, 2)} ({won} of {total} evaluation episodes)"
+
+
 def load_benchmarks(
     results: Path, docs: Path | None, *, curves_for: Collection[str] = ()
 ) -> Benchmarks:
@@ -202,6 +226,7 @@ def load_benchmarks(
             final_train=bench.final_train_return(rec) if ours else None,
             final_eval=bench.final_eval_return(rec),
             budget=_budget_text(rec.budget) if ours else "-",
+            final_success=bench.final_success_rate(rec) if ours else None,
         )
         (listing if ours else external).append(entry)
     listing.sort(key=lambda e: (e.record.env_id, e.record.algo, e.setting,
@@ -218,6 +243,7 @@ def load_benchmarks(
                 tenth_return=_episode_stat(recs, 9),
                 versions=tuple(dict.fromkeys(_versions_text(r) for r in recs)),
                 budget=_budget_text(g.budget),
+                success=success_text(g),
             )
         )
         by_algo.setdefault((g.env_id, g.algo), []).append(g)
