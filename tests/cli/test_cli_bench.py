@@ -229,6 +229,9 @@ def test_bench_imports_the_package_that_registers_an_id(tmp_path):
     lines = [line for line in (out.stdout + out.stderr).splitlines() if line.strip()]
     assert lines == [
         "mjinspect: imported gymnasium_robotics, which registers PointMaze_UMaze-v3",
-        "error: ddpg on PointMaze_UMaze-v3: DDPG needs a 1-D Box observation space, got Dict",
+        "error: ddpg on PointMaze_UMaze-v3: DDPG needs a 1-D Box observation space, got a Dict "
+        "(achieved_goal, desired_goal, observation): flatten it with "
+        "gymnasium.wrappers.FlattenObservation (mjinspect bench does for a Dict of arrays); a "
+        "goal Dict (observation, achieved_goal, desired_goal) needs HER",
     ]
     assert not list(tmp_path.rglob("*.json"))
