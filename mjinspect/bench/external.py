@@ -1,10 +1,11 @@
 """Runs of other libraries, recorded beside ours: JSON with schema ``mjinspect-external-run/1``.
 
 ``benchmarks/bench_ddpg.py sb3-run`` writes them under the results directory: another library
-trained with one of our presets' settings on this machine, with its evaluation returns and the
-wall time at which it reached each evaluation, and (``beside``) the key of the run of ours that
-trained at the same time, one core each. They are compared at equal env steps, evaluation return
-and wall time (`mjinspect.bench.evals`, `mjinspect.bench.judge`).
+trained with one of our presets' settings on this machine, with its evaluation returns (and, on a
+task judged by success, each episode's success), the wall time at which it reached each
+evaluation, and (``beside``) the key of the run of ours that trained at the same time, one core
+each. They are compared at equal env steps, evaluation return and wall time
+(`mjinspect.bench.evals`, `mjinspect.bench.judge`).
 """
 
 from __future__ import annotations
@@ -21,9 +22,19 @@ EXTERNAL_SCHEMA = "mjinspect-external-run/1"
 
 @dataclass(frozen=True)
 class TimedEvaluation(Evaluation):
-    """An evaluation point with the wall time (s) at which the run reached it."""
+    """An evaluation point with the wall time (s) at which the run reached it, and the success of
+    each of its episodes where the task is judged by success."""
 
     wall_time_s: float | None = None
+    successes: tuple[float, ...] | None = None
+    """1.0 or 0.0 per evaluation episode (``sb3-run``: the env's success flag at the episode's
+    last step, ``info["is_success"]`` on Gymnasium-Robotics goal tasks); None: not measured, as
+    in records written before it was kept, never read as 0."""
+
+    @property
+    def success_rate(self) -> float | None:
+        """The fraction of its episodes that succeeded; None where success was not measured."""
+        return sum(self.successes) / len(self.successes) if self.successes else None
 
 
 @dataclass(frozen=True)
@@ -90,6 +101,7 @@ class ExternalRun:
                         returns=tuple(p["returns"]),
                         lengths=tuple(p.get("lengths", ())),
                         wall_time_s=p.get("wall_time_s"),
+                        successes=_successes(p.get("successes"), len(p["returns"])),
                     )
                     for p in data.get("evaluations", ())
                 ),
@@ -105,6 +117,24 @@ class ExternalRun:
             )
         except (KeyError, TypeError, AttributeError) as exc:
             raise ValueError(f"not a valid {EXTERNAL_SCHEMA} record: {exc}") from None
+
+
+def _successes(value: Any, episodes: int) -> tuple[float, ...] | None:
+    """The ``successes`` of one evaluation of ``episodes`` episodes as floats, None where the
+    record has none.
+
+    Raises:
+        TypeError: not a list of one number per episode.
+    """
+    if value is None:
+        return None
+    if (
+        not isinstance(value, (list, tuple))
+        or not all(isinstance(v, (int, float)) for v in value)
+        or len(value) != episodes
+    ):
+        raise TypeError(f"successes must be one number per episode ({episodes}), got {value!r}")
+    return tuple(float(v) for v in value)
 
 
 def load_external_files(results: str | Path) -> list[tuple[Path, ExternalRun]]:
