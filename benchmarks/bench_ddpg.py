@@ -34,12 +34,25 @@ retraining whole runs).
 steps, batch, buffer, learning rates, τ, γ, update schedule) and evaluates it on the same schedule
 as ours (``eval_interval`` steps, ``eval_episodes`` deterministic episodes on a separate env),
 writing an external run record (schema ``mjinspect-external-run/1``) that the site shows beside
-mjinspect's own records of the same task and preset. Run it while one of ours trains on the other
-core, so both see the same machine::
+mjinspect's own records of the same task and preset. Where the env's last step of an episode has
+a success flag (``info["is_success"]`` on Fetch and Hand, ``info["success"]`` on Maze;
+``--success-key`` names another), each evaluation also keeps every episode's success. With
+``--her`` it trains a goal env (Dict observation, ``compute_reward``) with
+``DDPG("MultiInputPolicy", replay_buffer_class=HerReplayBuffer, n_sampled_goal=4,
+goal_selection_strategy="future")`` and the ``her-sb3`` preset's settings. Run it while one of
+ours trains on the other core, so both see the same machine::
 
     mjinspect bench --algo ddpg --env HalfCheetah-v5 --preset default --seeds 1 --steps 300000 &
     /tmp/sb3venv/bin/python benchmarks/bench_ddpg.py sb3-run --seed 0 --steps 100000 \
         --out results/external/sb3/HalfCheetah-v5-ddpg-default-seed0.json
+
+Fetch builds only on mujoco 3.3.0 (``constraints-mujoco33.txt``); a scratch venv for ``--her``::
+
+    python -m venv /tmp/sb3her
+    /tmp/sb3her/bin/pip install torch==2.13.0 stable-baselines3 -e "/work/main[robotics]" \
+        -c /work/main/constraints-mujoco33.txt
+    /tmp/sb3her/bin/python benchmarks/bench_ddpg.py --threads 1 sb3-run --her --env FetchReach-v4 \
+        --seed 0 --steps 20000 --out results/external/sb3/FetchReach-v4-ddpg-her-sb3-seed0.json
 
 SB3 is not a dependency of mjinspect; run from a scratch venv that has it::
 
@@ -120,7 +133,18 @@ def _parse() -> argparse.Namespace:
     rep.add_argument("--steps", type=int, required=True, help="env steps to retrain")
     r = sub.add_parser("sb3-run", help="train stable-baselines3's DDPG with a preset, record it")
     r.add_argument("--env", default="HalfCheetah-v5")
-    r.add_argument("--preset", default="default")
+    r.add_argument("--preset", help="default: `default`, or `her-sb3` with --her")
+    r.add_argument(
+        "--her",
+        action="store_true",
+        help="a goal env (Dict observation, compute_reward): MultiInputPolicy with "
+        "HerReplayBuffer(n_sampled_goal=4, goal_selection_strategy='future')",
+    )
+    r.add_argument(
+        "--success-key",
+        help="the info key of an episode's success, read at its last step (default: the first "
+        "of is_success, success the env's info has; none: no successes recorded)",
+    )
     r.add_argument("--steps", type=int, default=100_000)
     r.add_argument("--seed", type=int, default=0)
     r.add_argument("--out", required=True, help="path of the JSON record to write")
@@ -723,69 +747,100 @@ def _reproduce(args: argparse.Namespace) -> None:
         )
 
 
-def _sb3_run(args: argparse.Namespace) -> None:
-    import importlib.metadata as md
-    import json
-    import platform
-    import time
-    from datetime import UTC, datetime
+# The settings of the `her-sb3` preset (issue 32), used while this mjinspect has no such preset:
+# stable-baselines3 2.x DDPG defaults (its `DDPG.__init__`, `TD3Policy` net_arch [400, 300] ReLU)
+# with Gaussian action noise σ = 0.1, and evaluation of 10 deterministic episodes.
+_HER_SB3_FALLBACK = {
+    "hidden": (400, 300),
+    "activation": "relu",
+    "actor_lr": 1e-3,
+    "critic_lr": 1e-3,
+    "gamma": 0.99,
+    "tau": 0.005,
+    "batch_size": 256,
+    "buffer_size": 1_000_000,
+    "learning_starts": 100,
+    "train_freq": 1,
+    "gradient_steps": 1,
+    "noise": "gaussian",
+    "noise_mu": 0.0,
+    "noise_sigma": 0.1,
+    "eval_interval": 2000,
+    "eval_episodes": 10,
+}
+# HerReplayBuffer's settings of the `her-sb3` preset: its defaults (stable_baselines3/her/
+# her_replay_buffer.py: n_sampled_goal=4, goal_selection_strategy="future").
+_HER_KWARGS = {"n_sampled_goal": 4, "goal_selection_strategy": "future"}
+# The DDPGConfig fields SB3's DDPG expresses (the rest must keep their defaults, or it differs).
+_SB3_FIELDS = frozenset(_HER_SB3_FALLBACK) | {"tanh_output", "note"}
 
-    import gymnasium as gym
-    import numpy as np
-    import torch
-    from stable_baselines3 import DDPG
-    from stable_baselines3.common.callbacks import BaseCallback
-    from stable_baselines3.common.noise import NormalActionNoise
+
+def _sb3_preset(args: argparse.Namespace):  # -> ddpg.DDPGConfig
+    """The preset ``sb3-run`` trains with (``her-sb3`` by default with ``--her``), refusing what
+    SB3's DDPG cannot express, and saying which of its fields SB3 does not read."""
+    import dataclasses
 
     from mjinspect.agents import ddpg
-    from mjinspect.atomic import atomic_write_text
-    from mjinspect.introspect.versions import machine
 
-    torch.set_num_threads(args.threads)
-    cfg = ddpg.PRESETS[args.preset]
+    name = args.preset or ("her-sb3" if args.her else "default")
+    if name in ddpg.PRESETS:
+        cfg = ddpg.PRESETS[name]
+    elif name == "her-sb3":
+        print("preset her-sb3 is not in this mjinspect: using issue 32's values", flush=True)
+        cfg = ddpg.DDPGConfig(**_HER_SB3_FALLBACK, note="her-sb3 (issue 32), sb3-run fallback")
+    else:
+        raise SystemExit(f"unknown preset {name!r}; known: {', '.join(ddpg.PRESETS)}")
     if cfg.noise != "gaussian" or cfg.dropout or not cfg.tanh_output or cfg.critic_hidden:
-        raise SystemExit(
-            f"preset {args.preset}: SB3's DDPG cannot express it (noise, dropout, ...)"
-        )
-    env, eval_env = gym.make(args.env), gym.make(args.env)
+        raise SystemExit(f"preset {name}: SB3's DDPG cannot express it (noise, dropout, ...)")
+    if cfg.actor_lr != cfg.critic_lr:
+        raise SystemExit(f"preset {name}: SB3's DDPG has one learning rate for both networks")
+    default = ddpg.DDPGConfig()
+    unread = [
+        f"{f.name}={getattr(cfg, f.name)!r}"
+        for f in dataclasses.fields(cfg)
+        if f.name not in _SB3_FIELDS and getattr(cfg, f.name) != getattr(default, f.name, None)
+    ]
+    if unread:  # e.g. the HER fields of ours, which SB3 sets through HerReplayBuffer instead
+        print(f"preset {name}: fields SB3's DDPG does not read: {', '.join(unread)}", flush=True)
+    return name, cfg
+
+
+def _episode_success(info: dict, key: str | None) -> float | None:
+    """1.0 or 0.0: the success flag ``info[key]`` of an episode's last step (the first of
+    ``is_success`` (Gymnasium-Robotics Fetch, Hand) and ``success`` (Maze, Adroit) in ``info``
+    when ``key`` is None); None when the info has no such key."""
+    key = key or next((k for k in ("is_success", "success") if k in info), None)
+    return None if key is None or key not in info else float(bool(info[key]))
+
+
+def _sb3_evaluate(model: Any, eval_env: Any, episodes: int, seed: int | None, key: str | None):
+    """``episodes`` deterministic episodes of ``model`` on ``eval_env``: their returns, lengths
+    and successes (None unless every episode's last info had the success flag)."""
+    returns, lengths, successes = [], [], []
+    for k in range(episodes):
+        obs, _ = eval_env.reset(seed=seed if k == 0 else None)
+        ret, n, done, info = 0.0, 0, False, {}
+        while not done:
+            action, _ = model.predict(obs, deterministic=True)
+            obs, reward, term, trunc, info = eval_env.step(action)
+            ret, n, done = ret + float(reward), n + 1, term or trunc
+        returns.append(ret)
+        lengths.append(n)
+        successes.append(_episode_success(info, key))
+    return returns, lengths, None if None in successes else successes
+
+
+def _sb3_model(args: argparse.Namespace, cfg: Any, env: Any) -> tuple[Any, dict[str, Any]]:
+    """SB3's DDPG with ``cfg``'s settings (``MultiInputPolicy`` and ``HerReplayBuffer`` with
+    ``--her``), and those settings as the record keeps them."""
+    import numpy as np
+    from stable_baselines3 import DDPG, HerReplayBuffer
+    from stable_baselines3.common.noise import NormalActionNoise
+
     act_dim = env.action_space.shape[0]
-    evaluations: list[dict] = []
-    started = time.perf_counter()
-
-    class Evaluate(BaseCallback):
-        """Every eval_interval env steps, eval_episodes deterministic episodes on eval_env."""
-
-        def _on_step(self) -> bool:
-            if self.num_timesteps % cfg.eval_interval == 0 or self.num_timesteps == args.steps:
-                reached = time.perf_counter() - started
-                returns, lengths = [], []
-                for k in range(cfg.eval_episodes):
-                    obs, _ = eval_env.reset(
-                        seed=args.seed + 10_000 if not evaluations and k == 0 else None
-                    )
-                    ret, n, done = 0.0, 0, False
-                    while not done:
-                        action, _ = self.model.predict(obs, deterministic=True)
-                        obs, reward, term, trunc, _ = eval_env.step(action)
-                        ret, n, done = ret + float(reward), n + 1, term or trunc
-                    returns.append(ret)
-                    lengths.append(n)
-                evaluations.append(
-                    {
-                        "env_steps": self.num_timesteps,
-                        "returns": returns,
-                        "lengths": lengths,
-                        "wall_time_s": reached,
-                    }
-                )
-                print(
-                    f"{self.num_timesteps} steps, {reached:.0f} s: eval {np.mean(returns):.1f}",
-                    flush=True,
-                )
-            return True
-
+    her = {"replay_buffer_class": HerReplayBuffer, "replay_buffer_kwargs": _HER_KWARGS}
     model = DDPG(
-        "MlpPolicy",
+        "MultiInputPolicy" if args.her else "MlpPolicy",
         env,
         learning_rate=cfg.actor_lr,
         buffer_size=cfg.buffer_size,
@@ -801,48 +856,105 @@ def _sb3_run(args: argparse.Namespace) -> None:
         policy_kwargs={"net_arch": list(cfg.hidden)},
         device="cpu",
         seed=args.seed,
+        **(her if args.her else {}),
     )
+    settings = {
+        "net_arch": list(cfg.hidden),
+        "learning_rate": cfg.actor_lr,
+        "buffer_size": cfg.buffer_size,
+        "learning_starts": cfg.learning_starts,
+        "batch_size": cfg.batch_size,
+        "tau": cfg.tau,
+        "gamma": cfg.gamma,
+        "train_freq": cfg.train_freq,
+        "gradient_steps": cfg.gradient_steps,
+        "action_noise": f"NormalActionNoise(mean={cfg.noise_mu}, sigma={cfg.noise_sigma})",
+        "eval_interval": cfg.eval_interval,
+        "eval_episodes": cfg.eval_episodes,
+        "torch_threads": args.threads,
+    }
+    if args.her:
+        settings |= {"policy": "MultiInputPolicy", "replay_buffer_class": "HerReplayBuffer"}
+        settings |= {"replay_buffer_kwargs": dict(_HER_KWARGS)}
+    return model, settings
+
+
+def _versions(her: bool) -> dict[str, str]:
+    import importlib.metadata as md
+    import platform
+
+    pkgs = ("stable-baselines3", "torch", "gymnasium", "mujoco")
+    return {
+        "python": platform.python_version(),
+        **{pkg: md.version(pkg) for pkg in (*pkgs, *(("gymnasium-robotics",) if her else ()))},
+    }
+
+
+def _sb3_run(args: argparse.Namespace) -> None:
+    import json
+    import time
+    from datetime import UTC, datetime
+
+    import gymnasium as gym
+    import numpy as np
+    import torch
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    from mjinspect.atomic import atomic_write_text
+    from mjinspect.introspect.versions import machine
+
+    torch.set_num_threads(args.threads)
+    preset, cfg = _sb3_preset(args)
+    if args.env not in gym.registry:  # Fetch, Hand, Maze: registered by their package
+        import gymnasium_robotics
+
+        gym.register_envs(gymnasium_robotics)
+    env, eval_env = gym.make(args.env), gym.make(args.env)
+    evaluations: list[dict] = []
+    started = time.perf_counter()
+
+    class Evaluate(BaseCallback):
+        """Every eval_interval env steps and at the end, eval_episodes deterministic episodes on
+        eval_env (its first reset seeded with seed + 10000, as ours)."""
+
+        def _on_step(self) -> bool:
+            steps = self.num_timesteps
+            if (cfg.eval_interval and steps % cfg.eval_interval == 0) or steps == args.steps:
+                reached = time.perf_counter() - started
+                seed = args.seed + 10_000 if not evaluations else None
+                returns, lengths, successes = _sb3_evaluate(
+                    self.model, eval_env, cfg.eval_episodes, seed, args.success_key
+                )
+                point = {"env_steps": steps, "returns": returns, "lengths": lengths}
+                point |= {"wall_time_s": reached}
+                if successes is not None:
+                    point["successes"] = successes
+                evaluations.append(point)
+                rate = "" if successes is None else f", success {np.mean(successes):.2f}"
+                print(
+                    f"{steps} steps, {reached:.0f} s: eval {np.mean(returns):.2f}{rate}", flush=True
+                )
+            return True
+
+    model, settings = _sb3_model(args, cfg, env)
     model.learn(total_timesteps=args.steps, callback=Evaluate())
     wall = time.perf_counter() - started
+    note = (
+        "trained at the same time as this mjinspect run, one core each, with nothing else running"
+    )
     record = {
         "schema": "mjinspect-external-run/1",
         "library": "stable-baselines3",
         "algo": "ddpg",
         "env_id": args.env,
-        "preset": args.preset,
+        "preset": preset,
         "seed": args.seed,
         "env_steps": args.steps,
-        "settings": {
-            "net_arch": list(cfg.hidden),
-            "learning_rate": cfg.actor_lr,
-            "buffer_size": cfg.buffer_size,
-            "learning_starts": cfg.learning_starts,
-            "batch_size": cfg.batch_size,
-            "tau": cfg.tau,
-            "gamma": cfg.gamma,
-            "train_freq": cfg.train_freq,
-            "gradient_steps": cfg.gradient_steps,
-            "action_noise": f"NormalActionNoise(mean={cfg.noise_mu}, sigma={cfg.noise_sigma})",
-            "eval_interval": cfg.eval_interval,
-            "eval_episodes": cfg.eval_episodes,
-            "torch_threads": args.threads,
-        },
+        "settings": settings,
         "command": "python " + " ".join(sys.argv),
-        "beside": None
-        if args.beside is None
-        else {
-            "key": args.beside,
-            "note": "trained at the same time as this mjinspect run, one core each, with "
-            "nothing else running",
-        },
+        "beside": None if args.beside is None else {"key": args.beside, "note": note},
         "machine": machine(),
-        "versions": {
-            "python": platform.python_version(),
-            **{
-                pkg: md.version(pkg)
-                for pkg in ("stable-baselines3", "torch", "gymnasium", "mujoco")
-            },
-        },
+        "versions": _versions(args.her),
         "evaluations": evaluations,
         "timing": {
             "wall_time_s": wall,
@@ -851,7 +963,9 @@ def _sb3_run(args: argparse.Namespace) -> None:
         },
     }
     atomic_write_text(args.out, json.dumps(record, indent=1) + "\n")
-    print(f"wrote {args.out}: {wall:.0f} s, final eval {np.mean(evaluations[-1]['returns']):.1f}")
+    last = evaluations[-1]
+    rate = f", success {np.mean(last['successes']):.2f}" if "successes" in last else ""
+    print(f"wrote {args.out}: {wall:.0f} s, final eval {np.mean(last['returns']):.2f}{rate}")
 
 
 def main() -> None:
