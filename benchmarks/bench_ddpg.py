@@ -145,6 +145,14 @@ def _parse() -> argparse.Namespace:
         help="the info key of an episode's success, read at its last step (default: the first "
         "of is_success, success the env's info has; none: no successes recorded)",
     )
+    r.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="FIELD=VALUE",
+        help="change a number of the preset SB3 reads (as `mjinspect bench --set`), e.g. "
+        "learning_starts=300; recorded in the record's overrides",
+    )
     r.add_argument("--steps", type=int, default=100_000)
     r.add_argument("--seed", type=int, default=0)
     r.add_argument("--out", required=True, help="path of the JSON record to write")
@@ -775,7 +783,7 @@ _HER_KWARGS = {"n_sampled_goal": 4, "goal_selection_strategy": "future"}
 _SB3_FIELDS = frozenset(_HER_SB3_FALLBACK) | {"tanh_output", "note"}
 
 
-def _sb3_preset(args: argparse.Namespace):  # -> ddpg.DDPGConfig
+def _sb3_preset(args: argparse.Namespace):  # -> (name, ddpg.DDPGConfig, overrides)
     """The preset ``sb3-run`` trains with (``her-sb3`` by default with ``--her``), refusing what
     SB3's DDPG cannot express, and saying which of its fields SB3 does not read."""
     import dataclasses
@@ -790,6 +798,8 @@ def _sb3_preset(args: argparse.Namespace):  # -> ddpg.DDPGConfig
         cfg = ddpg.DDPGConfig(**_HER_SB3_FALLBACK, note="her-sb3 (issue 32), sb3-run fallback")
     else:
         raise SystemExit(f"unknown preset {name!r}; known: {', '.join(ddpg.PRESETS)}")
+    overrides = _overrides(args.set, cfg)
+    cfg = dataclasses.replace(cfg, **overrides)
     if cfg.noise != "gaussian" or cfg.dropout or not cfg.tanh_output or cfg.critic_hidden:
         raise SystemExit(f"preset {name}: SB3's DDPG cannot express it (noise, dropout, ...)")
     if cfg.actor_lr != cfg.critic_lr:
@@ -802,7 +812,28 @@ def _sb3_preset(args: argparse.Namespace):  # -> ddpg.DDPGConfig
     ]
     if unread:  # e.g. the HER fields of ours, which SB3 sets through HerReplayBuffer instead
         print(f"preset {name}: fields SB3's DDPG does not read: {', '.join(unread)}", flush=True)
-    return name, cfg
+    return name, cfg, overrides
+
+
+def _overrides(items: list[str], cfg: Any) -> dict[str, int | float]:
+    """``FIELD=VALUE`` items as preset fields, each a number SB3's DDPG reads, typed as the
+    field is."""
+    out: dict[str, int | float] = {}
+    for item in items:
+        key, _, value = item.partition("=")
+        current = getattr(cfg, key, None)
+        if (
+            key not in _SB3_FIELDS
+            or isinstance(current, bool)
+            or not isinstance(current, int | float)
+        ):
+            raise SystemExit(f"--set {item}: not a number of the preset that SB3's DDPG reads")
+        kind = "an int" if isinstance(current, int) else "a number"
+        try:
+            out[key] = type(current)(value)
+        except ValueError:
+            raise SystemExit(f"--set {item}: {value!r} is not {kind}") from None
+    return out
 
 
 def _episode_success(info: dict, key: str | None) -> float | None:
@@ -904,12 +935,19 @@ def _sb3_run(args: argparse.Namespace) -> None:
     from mjinspect.introspect.versions import machine
 
     torch.set_num_threads(args.threads)
-    preset, cfg = _sb3_preset(args)
+    preset, cfg, overrides = _sb3_preset(args)
     if args.env not in gym.registry:  # Fetch, Hand, Maze: registered by their package
         import gymnasium_robotics
 
         gym.register_envs(gymnasium_robotics)
     env, eval_env = gym.make(args.env), gym.make(args.env)
+    horizon = env.spec.max_episode_steps if env.spec is not None else None
+    if args.her and horizon and cfg.learning_starts < horizon:
+        raise SystemExit(
+            f"learning_starts {cfg.learning_starts} < {args.env}'s episode length {horizon}: "
+            "SB3's HerReplayBuffer cannot sample before the first episode ends; "
+            f"--set learning_starts={horizon} (and the same for ours)"
+        )
     evaluations: list[dict] = []
     started = time.perf_counter()
 
@@ -948,6 +986,7 @@ def _sb3_run(args: argparse.Namespace) -> None:
         "algo": "ddpg",
         "env_id": args.env,
         "preset": preset,
+        "overrides": overrides,
         "seed": args.seed,
         "env_steps": args.steps,
         "settings": settings,

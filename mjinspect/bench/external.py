@@ -11,7 +11,7 @@ each. They are compared at equal env steps, evaluation return and wall time
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -63,6 +63,9 @@ class ExternalRun:
     env_id: str
     algo: str
     preset: str
+    overrides: dict[str, Any] = field(default_factory=dict)
+    """Fields of the preset the run changed (``sb3-run --set``), as our records' ``overrides``;
+    none in records written before it was kept."""
     seed: int
     env_steps: int | None = None
     evaluations: tuple[TimedEvaluation, ...] = ()
@@ -74,9 +77,8 @@ class ExternalRun:
 
     @property
     def setting(self) -> str:
-        """The preset of ours whose settings it was trained with (an external run has no
-        overrides)."""
-        return setting_label(self.preset, {})
+        """The preset of ours whose settings it was trained with, and what it changed in it."""
+        return setting_label(self.preset, self.overrides)
 
     @classmethod
     def from_json(cls, data: Mapping[str, Any]) -> ExternalRun:
@@ -93,6 +95,7 @@ class ExternalRun:
                 env_id=data["env_id"],
                 algo=data["algo"],
                 preset=str(data.get("preset")),
+                overrides=dict(data.get("overrides") or {}),
                 seed=data["seed"],
                 env_steps=data.get("env_steps"),
                 evaluations=tuple(

@@ -103,3 +103,27 @@ def test_sb3_run_reads_success_at_each_episodes_last_step():
             return obs, r, term, trunc, {}
 
     assert b._sb3_evaluate(Model(), NoFlag(), 2, None, None)[2] is None
+
+
+def test_an_external_record_keeps_the_preset_fields_it_changed():
+    data = _with_successes([[0, 1], [1, 1]]) | {"preset": "her-sb3"}
+    assert ExternalRun.from_json(data).setting == "her-sb3"  # older records: none changed
+    run = ExternalRun.from_json(data | {"overrides": {"learning_starts": 300}})
+    assert run.overrides == {"learning_starts": 300}
+    assert run.setting == "her-sb3 learning_starts=300"
+
+
+def test_sb3_run_set_changes_only_numbers_sb3_reads_typed_as_the_preset():
+    from mjinspect.agents import ddpg
+
+    b = _bench_ddpg()
+    cfg = ddpg.PRESETS["default"]
+    out = b._overrides(["learning_starts=300", "tau=0.05"], cfg)
+    assert out == {"learning_starts": 300, "tau": 0.05}
+    assert type(out["learning_starts"]) is int and type(out["tau"]) is float
+    with pytest.raises(SystemExit, match="not a number of the preset that SB3's DDPG reads"):
+        b._overrides(["dropout=0.1"], cfg)  # SB3's MlpPolicy has no dropout
+    with pytest.raises(SystemExit, match="not a number of the preset"):
+        b._overrides(["hidden=64"], cfg)
+    with pytest.raises(SystemExit, match="'1e2.5' is not an int"):
+        b._overrides(["batch_size=1e2.5"], cfg)
