@@ -798,7 +798,7 @@ def _sb3_preset(args: argparse.Namespace):  # -> (name, ddpg.DDPGConfig, overrid
         cfg = ddpg.DDPGConfig(**_HER_SB3_FALLBACK, note="her-sb3 (issue 32), sb3-run fallback")
     else:
         raise SystemExit(f"unknown preset {name!r}; known: {', '.join(ddpg.PRESETS)}")
-    overrides = _overrides(args.set, cfg)
+    overrides = preset_overrides(args.set, cfg)
     cfg = dataclasses.replace(cfg, **overrides)
     if cfg.noise != "gaussian" or cfg.dropout or not cfg.tanh_output or cfg.critic_hidden:
         raise SystemExit(f"preset {name}: SB3's DDPG cannot express it (noise, dropout, ...)")
@@ -815,7 +815,7 @@ def _sb3_preset(args: argparse.Namespace):  # -> (name, ddpg.DDPGConfig, overrid
     return name, cfg, overrides
 
 
-def _overrides(items: list[str], cfg: Any) -> dict[str, int | float]:
+def preset_overrides(items: list[str], cfg: Any) -> dict[str, int | float]:
     """``FIELD=VALUE`` items as preset fields, each a number SB3's DDPG reads, typed as the
     field is."""
     out: dict[str, int | float] = {}
@@ -836,7 +836,7 @@ def _overrides(items: list[str], cfg: Any) -> dict[str, int | float]:
     return out
 
 
-def _episode_success(info: dict, key: str | None) -> float | None:
+def episode_success(info: dict, key: str | None) -> float | None:
     """1.0 or 0.0: the success flag ``info[key]`` of an episode's last step (the first of
     ``is_success`` (Gymnasium-Robotics Fetch, Hand) and ``success`` (Maze, Adroit) in ``info``
     when ``key`` is None); None when the info has no such key."""
@@ -844,7 +844,7 @@ def _episode_success(info: dict, key: str | None) -> float | None:
     return None if key is None or key not in info else float(bool(info[key]))
 
 
-def _sb3_evaluate(model: Any, eval_env: Any, episodes: int, seed: int | None, key: str | None):
+def sb3_evaluate(model: Any, eval_env: Any, episodes: int, seed: int | None, key: str | None):
     """``episodes`` deterministic episodes of ``model`` on ``eval_env``: their returns, lengths
     and successes (None unless every episode's last info had the success flag)."""
     returns, lengths, successes = [], [], []
@@ -857,7 +857,7 @@ def _sb3_evaluate(model: Any, eval_env: Any, episodes: int, seed: int | None, ke
             ret, n, done = ret + float(reward), n + 1, term or trunc
         returns.append(ret)
         lengths.append(n)
-        successes.append(_episode_success(info, key))
+        successes.append(episode_success(info, key))
     return returns, lengths, None if None in successes else successes
 
 
@@ -960,7 +960,7 @@ def _sb3_run(args: argparse.Namespace) -> None:
             if (cfg.eval_interval and steps % cfg.eval_interval == 0) or steps == args.steps:
                 reached = time.perf_counter() - started
                 seed = args.seed + 10_000 if not evaluations else None
-                returns, lengths, successes = _sb3_evaluate(
+                returns, lengths, successes = sb3_evaluate(
                     self.model, eval_env, cfg.eval_episodes, seed, args.success_key
                 )
                 point = {"env_steps": steps, "returns": returns, "lengths": lengths}

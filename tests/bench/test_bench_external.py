@@ -68,12 +68,12 @@ def _bench_ddpg():
 
 def test_sb3_run_reads_success_at_each_episodes_last_step():
     b = _bench_ddpg()
-    assert b._episode_success({"is_success": 1.0, "success": False}, None) == 1.0
-    assert b._episode_success({"success": True}, None) == 1.0
-    assert b._episode_success({"is_success": 0.0}, None) == 0.0
-    assert b._episode_success({"reward_ctrl": -1.0}, None) is None
-    assert b._episode_success({"is_success": 1.0, "success": False}, "success") == 0.0
-    assert b._episode_success({"is_success": 1.0}, "success") is None
+    assert b.episode_success({"is_success": 1.0, "success": False}, None) == 1.0
+    assert b.episode_success({"success": True}, None) == 1.0
+    assert b.episode_success({"is_success": 0.0}, None) == 0.0
+    assert b.episode_success({"reward_ctrl": -1.0}, None) is None
+    assert b.episode_success({"is_success": 1.0, "success": False}, "success") == 0.0
+    assert b.episode_success({"is_success": 1.0}, "success") is None
 
     class Env:  # episodes of 3 steps: succeeds at step 2 of every episode, and at the last of odd
         def __init__(self):
@@ -93,7 +93,7 @@ def test_sb3_run_reads_success_at_each_episodes_last_step():
             assert deterministic
             return 0, None
 
-    returns, lengths, successes = b._sb3_evaluate(Model(), Env(), 4, 7, None)
+    returns, lengths, successes = b.sb3_evaluate(Model(), Env(), 4, 7, None)
     assert (returns, lengths) == ([-3.0] * 4, [3] * 4)
     assert successes == [0.0, 1.0, 0.0, 1.0]
 
@@ -102,7 +102,7 @@ def test_sb3_run_reads_success_at_each_episodes_last_step():
             obs, r, term, trunc, _ = super().step(action)
             return obs, r, term, trunc, {}
 
-    assert b._sb3_evaluate(Model(), NoFlag(), 2, None, None)[2] is None
+    assert b.sb3_evaluate(Model(), NoFlag(), 2, None, None)[2] is None
 
 
 def test_an_external_record_keeps_the_preset_fields_it_changed():
@@ -118,12 +118,12 @@ def test_sb3_run_set_changes_only_numbers_sb3_reads_typed_as_the_preset():
 
     b = _bench_ddpg()
     cfg = ddpg.PRESETS["default"]
-    out = b._overrides(["learning_starts=300", "tau=0.05"], cfg)
+    out = b.preset_overrides(["learning_starts=300", "tau=0.05"], cfg)
     assert out == {"learning_starts": 300, "tau": 0.05}
     assert type(out["learning_starts"]) is int and type(out["tau"]) is float
     with pytest.raises(SystemExit, match="not a number of the preset that SB3's DDPG reads"):
-        b._overrides(["dropout=0.1"], cfg)  # SB3's MlpPolicy has no dropout
+        b.preset_overrides(["dropout=0.1"], cfg)  # SB3's MlpPolicy has no dropout
     with pytest.raises(SystemExit, match="not a number of the preset"):
-        b._overrides(["hidden=64"], cfg)
+        b.preset_overrides(["hidden=64"], cfg)
     with pytest.raises(SystemExit, match="'1e2.5' is not an int"):
-        b._overrides(["batch_size=1e2.5"], cfg)
+        b.preset_overrides(["batch_size=1e2.5"], cfg)
