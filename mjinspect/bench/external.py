@@ -1,16 +1,17 @@
 """Runs of other libraries, recorded beside ours: JSON with schema ``mjinspect-external-run/1``.
 
 ``benchmarks/bench_ddpg.py sb3-run`` writes them under the results directory: another library
-trained with one of our presets' settings on this machine, with its evaluation returns and the
-wall time at which it reached each evaluation, and (``beside``) the key of the run of ours that
-trained at the same time, one core each. They are compared at equal env steps, evaluation return
-and wall time (`mjinspect.bench.evals`, `mjinspect.bench.judge`).
+trained with one of our presets' settings on this machine, with its evaluation returns (and, on a
+task judged by success, each episode's success), the wall time at which it reached each
+evaluation, and (``beside``) the key of the run of ours that trained at the same time, one core
+each. They are compared at equal env steps, evaluation return and wall time
+(`mjinspect.bench.evals`, `mjinspect.bench.judge`).
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -21,9 +22,19 @@ EXTERNAL_SCHEMA = "mjinspect-external-run/1"
 
 @dataclass(frozen=True)
 class TimedEvaluation(Evaluation):
-    """An evaluation point with the wall time (s) at which the run reached it."""
+    """An evaluation point with the wall time (s) at which the run reached it, and the success of
+    each of its episodes where the task is judged by success."""
 
     wall_time_s: float | None = None
+    successes: tuple[float, ...] | None = None
+    """1.0 or 0.0 per evaluation episode (``sb3-run``: the env's success flag at the episode's
+    last step, ``info["is_success"]`` on Gymnasium-Robotics goal tasks); None: not measured, as
+    in records written before it was kept, never read as 0."""
+
+    @property
+    def success_rate(self) -> float | None:
+        """The fraction of its episodes that succeeded; None where success was not measured."""
+        return sum(self.successes) / len(self.successes) if self.successes else None
 
 
 @dataclass(frozen=True)
@@ -52,6 +63,9 @@ class ExternalRun:
     env_id: str
     algo: str
     preset: str
+    overrides: dict[str, Any] = field(default_factory=dict)
+    """Fields of the preset the run changed (``sb3-run --set``), as our records' ``overrides``;
+    none in records written before it was kept."""
     seed: int
     env_steps: int | None = None
     evaluations: tuple[TimedEvaluation, ...] = ()
@@ -63,9 +77,8 @@ class ExternalRun:
 
     @property
     def setting(self) -> str:
-        """The preset of ours whose settings it was trained with (an external run has no
-        overrides)."""
-        return setting_label(self.preset, {})
+        """The preset of ours whose settings it was trained with, and what it changed in it."""
+        return setting_label(self.preset, self.overrides)
 
     @classmethod
     def from_json(cls, data: Mapping[str, Any]) -> ExternalRun:
@@ -82,6 +95,7 @@ class ExternalRun:
                 env_id=data["env_id"],
                 algo=data["algo"],
                 preset=str(data.get("preset")),
+                overrides=dict(data.get("overrides") or {}),
                 seed=data["seed"],
                 env_steps=data.get("env_steps"),
                 evaluations=tuple(
@@ -90,6 +104,7 @@ class ExternalRun:
                         returns=tuple(p["returns"]),
                         lengths=tuple(p.get("lengths", ())),
                         wall_time_s=p.get("wall_time_s"),
+                        successes=_successes(p.get("successes"), len(p["returns"])),
                     )
                     for p in data.get("evaluations", ())
                 ),
@@ -105,6 +120,24 @@ class ExternalRun:
             )
         except (KeyError, TypeError, AttributeError) as exc:
             raise ValueError(f"not a valid {EXTERNAL_SCHEMA} record: {exc}") from None
+
+
+def _successes(value: Any, episodes: int) -> tuple[float, ...] | None:
+    """The ``successes`` of one evaluation of ``episodes`` episodes as floats, None where the
+    record has none.
+
+    Raises:
+        TypeError: not a list of one number per episode.
+    """
+    if value is None:
+        return None
+    if (
+        not isinstance(value, (list, tuple))
+        or not all(isinstance(v, (int, float)) for v in value)
+        or len(value) != episodes
+    ):
+        raise TypeError(f"successes must be one number per episode ({episodes}), got {value!r}")
+    return tuple(float(v) for v in value)
 
 
 def load_external_files(results: str | Path) -> list[tuple[Path, ExternalRun]]:
