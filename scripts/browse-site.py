@@ -3,8 +3,9 @@ what a reader would see go wrong:
 
 - a console error (SEVERE in Chromium's log: a failed request, a script error);
 - a picture that does not load (``naturalWidth`` 0 once every image is made eager);
-- a table whose scrolling wrapper reaches past the window, or a table of the home or a family
-  index page (the task tables) that needs sideways scrolling at all;
+- a table whose scrolling wrapper reaches past the window (a wider table scrolls inside it, its
+  first column held), or a task table — the home page's tables, the first table of each
+  family's index page — that needs sideways scrolling at all;
 - a link to a page of the site that is not there.
 
     python scripts/browse-site.py [site/_build] [--limit N] [--json FILE]
@@ -144,9 +145,12 @@ def _wait(drv, script: str, timeout: float) -> bool:
     return False
 
 
-def _is_task_index(page: str) -> bool:
-    """The home page and the family index pages, whose task tables must fit without scrolling."""
-    return page == "index.html" or (page.startswith("families/") and page.endswith("/index.html"))
+def _must_fit(page: str, n: int) -> bool:
+    """Whether the ``n``-th table of ``page`` must fit without sideways scrolling: every table of
+    the home page (its families and tasks), the first of a family's index page (its tasks)."""
+    if page == "index.html":
+        return True
+    return n == 0 and page.startswith("families/") and page.endswith("/index.html")
 
 
 def browse_page(drv, url: str, page: str, found: Browsed) -> None:
@@ -162,7 +166,7 @@ def browse_page(drv, url: str, page: str, found: Browsed) -> None:
     for src, complete, width in seen["imgs"]:
         if not complete or width == 0:
             found.problems.append(Problem(page, "picture", f"{src} did not load"))
-    for w in seen["wide"]:
+    for n, w in enumerate(seen["wide"]):
         if w["right"] > seen["viewport"] + 0.5:
             found.problems.append(
                 Problem(
@@ -172,7 +176,7 @@ def browse_page(drv, url: str, page: str, found: Browsed) -> None:
                     f"in a {seen['viewport']} px window ({w['head']})",
                 )
             )
-        elif _is_task_index(page) and w["scroll"] > w["client"]:
+        elif _must_fit(page, n) and w["scroll"] > w["client"]:
             found.problems.append(
                 Problem(
                     page,

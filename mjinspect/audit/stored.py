@@ -62,7 +62,10 @@ def read_audit(out: Path, family: str, slug: str) -> StoredAudit | None:
 
 
 @functools.cache
-def _distributions() -> dict[str, list[str]]:
+def module_distributions() -> dict[str, list[str]]:
+    """Top-level module → the distributions holding it. Walks every installed distribution's
+    file list (about 1 s here): read once per process (the site's env-code step asked it once
+    per page, 170 s of a 214 s page build)."""
     return importlib.metadata.packages_distributions()
 
 
@@ -72,7 +75,7 @@ def _versions(audit: AuditReport) -> dict[str, str]:
     out = {"mjinspect": __version__}
     if audit.documented_by:
         top = audit.documented_by.split(".")[0]
-        for dist in _distributions().get(top, [])[:1]:
+        for dist in module_distributions().get(top, [])[:1]:
             out[dist] = importlib.metadata.version(dist)
     return out
 

@@ -309,8 +309,10 @@ def _spaced(lines: list[QuoteLine]) -> tuple[QuoteLine, ...]:
 def _package_of(owner: str) -> str:
     import importlib.metadata
 
+    from mjinspect.audit.stored import module_distributions
+
     top = owner.split(".")[0]
-    dists = importlib.metadata.packages_distributions().get(top, [])
+    dists = module_distributions().get(top, [])
     if not dists:
         return top
     return f"{dists[0]} {importlib.metadata.version(dists[0])}"
