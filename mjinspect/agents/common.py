@@ -22,6 +22,9 @@ class EpisodeLog:
     terminated: bool  # ended by the env, not by the time limit
     reward_terms: dict[str, float]  # per-episode sums of each reward_* info term
     env_steps: int  # total env steps of the run when this episode ended
+    # a goal-conditioned task's success at the episode's last step (info["is_success"], or
+    # info["success"]); None where the env reports none
+    success: float | None = None
 
 
 @dataclass
@@ -34,6 +37,9 @@ class EvalPoint:
     # seconds since training started when this point was reached (before its episodes ran);
     # None where the agent does not time itself; not part of equality (timings differ run to run)
     wall_time_s: float | None = field(default=None, compare=False)
+    # per episode, the success at its last step (info["is_success"], or info["success"]), as
+    # OpenAI baselines' her/rollout.py records it; None where the env reports none
+    successes: list[float] | None = None
 
 
 @dataclass

@@ -119,12 +119,13 @@ def _ddpg(name: str) -> AlgoSpec:
     own = ddpg.DEFAULT_BUDGETS
 
     def preflight(env: Env, cfg: Any) -> Preflight:
-        ddpg.check_spaces(env)  # one line before training, not a traceback in a worker
+        ddpg.check_config(env, cfg)  # one line before training, not a traceback in a worker
         return Preflight()
 
     return AlgoSpec(
         name=name,
-        config_cls=ddpg.DDPGConfig,
+        # the HER fields are settable too; on a plain preset they are refused as bad settings
+        config_cls=ddpg.HERConfig,
         presets=dict(ddpg.PRESETS),
         budgets={k: Budget(**own[k]) if k in own else _DDPG_BUDGET for k in ddpg.PRESETS},
         train=ddpg.train,

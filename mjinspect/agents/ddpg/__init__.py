@@ -35,6 +35,13 @@ A long run can checkpoint (``train(..., checkpoint=Checkpoint(path, every))``) a
 resume from its last checkpoint to the same ``TrainResult`` as an uninterrupted run: see
 `mjinspect.agents.ddpg.checkpoint`.
 
+On a goal env (a ``Dict`` observation with ``observation``, ``achieved_goal`` and
+``desired_goal``, and ``compute_reward``) the same agent trains with hindsight experience replay
+(Andrychowicz et al. 2017; Plappert et al. 2018): `mjinspect.agents.ddpg.dispatch` chooses the
+loop, `her_training` runs it, `her_buffer` stores episodes and relabels goals with the *future*
+strategy, `normalizer` keeps running statistics, `goalenv` reads the goal spaces; presets
+``her`` (baselines' HER) and ``her-sb3`` (stable-baselines3's DDPG with ``HerReplayBuffer``).
+
 The modules, one concept each: `config` (`DDPGConfig`, `PRESETS`, `DEFAULT_BUDGETS`), `mlp` (the
 networks and Adam), `agent` (`DDPGAgent`, `soft_update`, `ActionScale`), `noise`, `buffer` (the
 replay buffer), `checkpoint`, `training` (`train`, `evaluate`) and `version` (`AGENT_VERSION`,
@@ -47,27 +54,37 @@ from mjinspect.agents.ddpg.agent import ActionScale, DDPGAgent, soft_update
 from mjinspect.agents.ddpg.checkpoint import Checkpoint
 from mjinspect.agents.ddpg.config import (
     DEFAULT_BUDGETS,
+    HER_PRESETS,
     NOISE_KINDS,
     PRESETS,
     DDPGConfig,
+    HERConfig,
     NoiseKind,
+    as_her,
 )
-from mjinspect.agents.ddpg.training import check_spaces, evaluate, train
+from mjinspect.agents.ddpg.dispatch import check_config, check_spaces, train
+from mjinspect.agents.ddpg.goalenv import is_goal_env
+from mjinspect.agents.ddpg.training import evaluate
 from mjinspect.agents.ddpg.version import AGENT_HISTORY, AGENT_VERSION
 
 __all__ = [
     "AGENT_HISTORY",
     "AGENT_VERSION",
     "DEFAULT_BUDGETS",
+    "HER_PRESETS",
     "NOISE_KINDS",
     "PRESETS",
     "ActionScale",
     "Checkpoint",
     "DDPGAgent",
     "DDPGConfig",
+    "HERConfig",
     "NoiseKind",
+    "as_her",
+    "check_config",
     "check_spaces",
     "evaluate",
+    "is_goal_env",
     "soft_update",
     "train",
 ]

@@ -33,6 +33,10 @@ class DDPGAgent:
         cfg: hyper-parameters.
         rng: generator for the initial weights.
         dtype: ``np.float32`` for training; ``np.float64`` for exact tests.
+        target_clip: clip the TD target to ``[low, high]`` (HER's target clipping, Plappert et
+            al. 2018; baselines' ``her/ddpg.py``); None: no clipping.
+        action_l2: coefficient of ``mean(μ(s)²)`` (over the batch and the action entries) added
+            to the actor's loss (baselines' ``action_l2``); 0: none.
     """
 
     def __init__(
@@ -43,8 +47,14 @@ class DDPGAgent:
         *,
         rng: np.random.Generator,
         dtype: type[np.floating] = np.float32,
+        target_clip: tuple[float, float] | None = None,
+        action_l2: float = 0.0,
     ) -> None:
         self.cfg = cfg
+        self.target_clip = (
+            None if target_clip is None else (float(target_clip[0]), float(target_clip[1]))
+        )
+        self.action_l2 = float(action_l2)
         self.obs_dim = int(obs_dim)
         self.act_dim = int(act_dim)
         self.dtype = np.dtype(dtype)
@@ -106,7 +116,8 @@ class DDPGAgent:
         return a
 
     def td_target(self, batch: Batch) -> np.ndarray:
-        """``y = r + γ (1 − terminated) Q'(s', μ'(s'))``, shape ``(batch x 1)`` (reused buffer)."""
+        """``y = r + γ (1 − terminated) Q'(s', μ'(s'))``, clipped to ``target_clip`` if one is
+        given; shape ``(batch x 1)`` (reused buffer)."""
         y = self._scratch(batch.obs.shape[0])["y"]
         next_action = self.target_actor.forward(batch.next_obs)
         if not self.cfg.tanh_output:
@@ -116,6 +127,8 @@ class DDPGAgent:
         y *= self.cfg.gamma
         y *= q_next
         y += batch.rewards
+        if self.target_clip is not None:
+            np.clip(y, self.target_clip[0], self.target_clip[1], out=y)
         return y
 
     def critic_loss(self, batch: Batch) -> float:
@@ -138,6 +151,21 @@ class DDPGAgent:
         Returns:
             The loss on this batch before the step (with dropout if the config has it).
         """
+        loss = self.critic_gradient(batch, rng=rng)
+        if self.cfg.critic_weight_decay > 0:
+            for w, g in zip(self.critic.weights, self.critic.weight_grads, strict=True):
+                g += self.cfg.critic_weight_decay * w
+        self.critic_opt.step(then=self._soft_update_critic if soft_update_target else None)
+        return loss
+
+    def critic_gradient(self, batch: Batch, *, rng: np.random.Generator | None) -> float:
+        """Write d/dθ of ``mean((Q(s, a) − y)²)`` into ``critic.grads`` (``y`` held fixed: it is
+        computed by the target networks) and return the loss; no weight decay, no step.
+
+        Args:
+            batch: the mini-batch.
+            rng: the run's generator (dropout); None: no dropout.
+        """
         n = batch.obs.shape[0]
         grad_q = self._scratch(n)["grad_q"]
         y = self.td_target(batch)
@@ -146,10 +174,6 @@ class DDPGAgent:
         loss = float(np.dot(grad_q[:, 0], grad_q[:, 0])) / n
         grad_q *= 2.0 / n
         self.critic.backward(grad_q)
-        if self.cfg.critic_weight_decay > 0:
-            for w, g in zip(self.critic.weights, self.critic.weight_grads, strict=True):
-                g += self.cfg.critic_weight_decay * w
-        self.critic_opt.step(then=self._soft_update_critic if soft_update_target else None)
         return loss
 
     def update_actor(
@@ -166,6 +190,18 @@ class DDPGAgent:
         Returns:
             ``mean(Q(s, μ(s)))`` on this batch before the step.
         """
+        mean_q = self.actor_gradient(batch, rng=rng)
+        self.actor_opt.step(then=self._soft_update_actor if soft_update_target else None)
+        return mean_q
+
+    def actor_gradient(self, batch: Batch, *, rng: np.random.Generator | None) -> float:
+        """Write d/dθ of the actor's loss ``−mean(Q(s, μ(s))) + action_l2 · mean(μ(s)²)`` into
+        ``actor.grads`` and return ``mean(Q(s, μ(s)))``; no step.
+
+        Args:
+            batch: the mini-batch (its ``obs`` only).
+            rng: the run's generator (dropout); None: no dropout.
+        """
         n = batch.obs.shape[0]
         action = self.actor.forward(batch.obs, dropout_rng=rng)
         q = self.critic.forward(batch.obs, action)
@@ -176,9 +212,19 @@ class DDPGAgent:
             input_grad=slice(self.obs_dim, None),
         )
         assert grad_action is not None
+        if self.action_l2 > 0:
+            # d/da of l2 · mean over (n x act_dim) of a², on the actor's own output
+            grad_action += (2.0 * self.action_l2 / (n * self.act_dim)) * action
         self.actor.backward(grad_action)
-        self.actor_opt.step(then=self._soft_update_actor if soft_update_target else None)
         return mean_q
+
+    def actor_loss(self, batch: Batch) -> float:
+        """``−mean(Q(s, μ(s))) + action_l2 · mean(μ(s)²)`` without dropout or any change."""
+        action = self.actor.forward(batch.obs)
+        if not self.cfg.tanh_output:
+            action = np.clip(action, -1.0, 1.0)
+        penalty = self.action_l2 * float(np.mean(np.square(action)))
+        return -float(np.mean(self.critic.forward(batch.obs, action))) + penalty
 
     def _soft_update_actor(self, block: slice) -> None:
         self._soft_update(self.target_actor.params, self.actor.params, block)

@@ -14,9 +14,11 @@ id and kwargs, the config, the seed, the budget and the agent's version), ``n_st
 ``n_updates``, ``critic_loss``, ``mean_q``, ``eval_seeded``, ``elapsed_s``, ``rng``, ``env_rng``,
 ``eval_env_rng``, ``nets`` (actor, critic, target actor, target critic), ``adam`` (``(m, v, t)`` of
 the actor's and the critic's, as `mjinspect.agents.ddpg.mlp.Adam` keeps them), ``buffer`` (``(rows,
-pos, size)``), ``noise`` and ``result``. It is read back with the classes of `PICKLED_CLASSES`
-and numpy's only, so that files written before a class moved still load. A file that does not
-load, has another format or another fingerprint is ignored, and the run starts afresh. Next to it,
+pos, size)``), ``noise`` and ``result``; a HER run's also ``normalizers`` (each one's sums and
+count), and its ``buffer`` is the episode buffer's rows. It is read back with the classes of
+`PICKLED_CLASSES` and numpy's only, so that files written before a class moved still load. A file
+that does not load, has another format or another fingerprint is ignored, and the run starts
+afresh. Next to it,
 ``<path>.json`` (`mjinspect.agents.common.checkpoint_summary_path`) says how far the state got
 (``env_steps``, ``episodes``, ``elapsed_s``) without loading it; it is written after the state, so
 it is never ahead of it.
@@ -35,7 +37,7 @@ import json
 import os
 import pickle
 import time
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -46,7 +48,9 @@ from mjinspect.agents.common import EpisodeLog, EvalPoint, TrainResult, checkpoi
 from mjinspect.agents.ddpg.agent import DDPGAgent
 from mjinspect.agents.ddpg.buffer import ReplayBuffer
 from mjinspect.agents.ddpg.config import DDPGConfig
+from mjinspect.agents.ddpg.her_buffer import EpisodeReplay
 from mjinspect.agents.ddpg.noise import GaussianNoise, OrnsteinUhlenbeckNoise
+from mjinspect.agents.ddpg.normalizer import Normalizer
 from mjinspect.atomic import atomic_write_bytes, atomic_write_text
 
 CHECKPOINT_FORMAT = "mjinspect-ddpg-checkpoint/1"
@@ -174,11 +178,12 @@ class Checkpointer:
         ckpt: where and how often.
         fingerprint: the run's `fingerprint`.
         agent: the networks and optimizers.
-        buffer: the replay buffer.
+        buffer: the replay buffer (HER's: the episode buffer, saved the same way).
         noise: the exploration noise.
         rng: the run's one generator.
         env: the training env.
         eval_env: the evaluation env, None without evaluation.
+        normalizers: HER's observation and goal normalisers (their sums are saved too).
     """
 
     def __init__(
@@ -187,12 +192,14 @@ class Checkpointer:
         fingerprint: dict[str, Any],
         *,
         agent: DDPGAgent,
-        buffer: ReplayBuffer,
+        buffer: ReplayBuffer | EpisodeReplay,
         noise: OrnsteinUhlenbeckNoise | GaussianNoise,
         rng: np.random.Generator,
         env: gymnasium.Env,
         eval_env: gymnasium.Env | None,
+        normalizers: Sequence[Normalizer] = (),
     ) -> None:
+        self.normalizers = tuple(normalizers)
         self.ckpt = ckpt
         self.fingerprint = fingerprint
         self.agent = agent
@@ -234,6 +241,8 @@ class Checkpointer:
             "noise": None if not isinstance(noise, OrnsteinUhlenbeckNoise) else noise.state.copy(),
             "result": progress.result,
         }
+        if self.normalizers:  # HER only: a flat run's file keeps the keys it always had
+            state["normalizers"] = [n.state() for n in self.normalizers]
         path = self.ckpt.path
         atomic_write_bytes(path, pickle.dumps(state, protocol=pickle.HIGHEST_PROTOCOL))
         summary = {
@@ -272,6 +281,8 @@ class Checkpointer:
         self.buffer.pos, self.buffer.size = pos, n
         if saved["noise"] is not None:
             self.noise.state[:] = saved["noise"]
+        for norm, norm_state in zip(self.normalizers, saved.get("normalizers", ()), strict=True):
+            norm.load(norm_state)
         progress.result = saved["result"]
         progress.result.resumed_at_steps.append(progress.n_steps)
         progress.result.wall_offset_s = saved["elapsed_s"]

@@ -254,3 +254,186 @@ DEFAULT_BUDGETS: dict[str, dict[str, int]] = {
     "paper_literal": {"episodes": 10},
     "default": {"steps": 100_000},
 }
+
+
+# --------------------------------------------------------------------------- goal-conditioned
+
+GoalInputs = Literal["observation_goal", "sorted_keys"]
+GOAL_INPUTS: tuple[str, ...] = ("observation_goal", "sorted_keys")
+
+
+@dataclass(frozen=True)
+class HERConfig(DDPGConfig):
+    """DDPG with hindsight experience replay on a goal env (Andrychowicz et al. 2017).
+
+    Every `DDPGConfig` field means what it means there, with one exception: when ``cycle_episodes``
+    is > 0, ``train_freq`` is not read (the updates come in cycles, see ``cycle_episodes``). The
+    defaults of the fields added here are stable-baselines3 2.x's ``HerReplayBuffer`` (file
+    ``stable_baselines3/her/her_replay_buffer.py``: ``n_sampled_goal=4``,
+    ``goal_selection_strategy="future"``) on top of its DDPG, which neither normalises nor clips:
+    so a plain `DDPGConfig` on a goal env trains as `as_her` makes it, SB3's DDPG with
+    ``HerReplayBuffer`` and that config's values.
+    """
+
+    n_sampled_goal: int = 4
+    """k of the *future* strategy: a sampled transition's goal is replaced, with probability
+    ``1 − 1/(1 + k)`` (0.8 for k = 4), by the goal achieved at a later step of its episode
+    (Andrychowicz et al. 2017, Sec. 4.5; baselines' ``her/her_sampler.py``, ``replay_k``);
+    0: none."""
+    normalize: bool = False
+    """Normalise observation and goal with running mean and std (baselines' ``her/normalizer.py``)
+    before the networks see them."""
+    norm_clip_obs: float = 200.0
+    """Raw observation and goal entries are clipped to ±this before normalising and before their
+    statistics are updated (baselines' ``her/ddpg.py``, ``clip_obs=200``)."""
+    norm_clip: float = 5.0
+    """Normalised values are clipped to ±this (baselines' ``Normalizer(default_clip_range=5)``)."""
+    norm_eps: float = 0.01
+    """The normaliser's std is at least this (baselines' ``Normalizer(eps=1e-2)``)."""
+    clip_target: bool = False
+    """Clip the TD target to the range a discounted sum of the env's rewards can have,
+    ``[r_min/(1−γ), r_max/(1−γ)]`` with ``r_min``, ``r_max`` the rewards ``compute_reward``
+    gives for missing and for reaching a goal: Fetch's −1/0 give baselines' ``[−1/(1−γ), 0]``
+    (``her/ddpg.py``: ``clip_return=1/(1−γ)``, ``clip_pos_returns=True``)."""
+    action_l2: float = 0.0
+    """Coefficient of ``mean(μ(s)²)`` added to the actor's loss, on its [-1, 1] output (baselines'
+    ``action_l2``)."""
+    random_eps: float = 0.0
+    """Probability of replacing an exploring action by a uniform random one, per step, after the
+    noise (baselines' ``random_eps``)."""
+    cycle_episodes: int = 0
+    """0: update as `DDPGConfig` says (``gradient_steps`` updates every ``train_freq`` env steps,
+    each followed by a soft target update). > 0: baselines' cycles: after every this many
+    training episodes, ``gradient_steps`` critic and actor steps, then one soft target update with
+    ``tau`` (baselines' ``rollout_batch_size``, ``n_batches``, ``polyak = 1 − tau``)."""
+    inputs: GoalInputs = "sorted_keys"
+    """What the networks read: ``"observation_goal"`` is (observation, desired goal), as baselines'
+    actor and critic; ``"sorted_keys"`` is the Dict's arrays in sorted key order (achieved_goal,
+    desired_goal, observation), as stable-baselines3's ``MultiInputPolicy`` flattens them."""
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if isinstance(self.n_sampled_goal, bool) or not isinstance(self.n_sampled_goal, int):
+            raise TypeError(f"HERConfig.n_sampled_goal must be an int, got {self.n_sampled_goal!r}")
+        if isinstance(self.cycle_episodes, bool) or not isinstance(self.cycle_episodes, int):
+            raise TypeError(f"HERConfig.cycle_episodes must be an int, got {self.cycle_episodes!r}")
+        for name in ("norm_clip_obs", "norm_clip", "norm_eps", "action_l2", "random_eps"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float, np.number)):
+                raise TypeError(f"HERConfig.{name} must be a number, got {value!r}")
+            object.__setattr__(self, name, float(value))
+        for name in ("normalize", "clip_target"):
+            if not isinstance(getattr(self, name), bool):
+                raise TypeError(f"HERConfig.{name} must be a bool, got {getattr(self, name)!r}")
+        if self.inputs not in GOAL_INPUTS:
+            raise ValueError(f"HERConfig.inputs must be one of {GOAL_INPUTS}, got {self.inputs!r}")
+        checks = {
+            "n_sampled_goal": self.n_sampled_goal >= 0,
+            "norm_clip_obs": self.norm_clip_obs > 0,
+            "norm_clip": self.norm_clip > 0,
+            "norm_eps": self.norm_eps > 0,
+            "action_l2": self.action_l2 >= 0,
+            "random_eps": 0.0 <= self.random_eps <= 1.0,
+            "cycle_episodes": self.cycle_episodes >= 0,
+        }
+        for name, ok in checks.items():
+            if not ok:
+                raise ValueError(f"HERConfig.{name} is out of range: {getattr(self, name)!r}")
+
+    @property
+    def future_p(self) -> float:
+        """Probability that a sampled transition's goal is relabelled: ``1 − 1/(1 + k)``."""
+        return 1.0 - 1.0 / (1.0 + self.n_sampled_goal)
+
+
+def as_her(cfg: DDPGConfig) -> HERConfig:
+    """``cfg`` itself if it is a `HERConfig`; else its values with the added fields at their
+    defaults (stable-baselines3's ``HerReplayBuffer`` on its DDPG)."""
+    if isinstance(cfg, HERConfig):
+        return cfg
+    return HERConfig(**{f.name: getattr(cfg, f.name) for f in dataclasses.fields(DDPGConfig)})
+
+
+_HER = HERConfig(
+    hidden=(256, 256, 256),
+    activation="relu",
+    tanh_output=True,
+    actor_lr=1e-3,
+    critic_lr=1e-3,
+    gamma=0.98,
+    tau=0.05,
+    batch_size=256,
+    buffer_size=1_000_000,
+    learning_starts=0,
+    train_freq=1,
+    gradient_steps=40,
+    noise="gaussian",
+    noise_mu=0.0,
+    noise_sigma=0.2,
+    eval_interval=2000,
+    eval_episodes=10,
+    n_sampled_goal=4,
+    normalize=True,
+    norm_clip_obs=200.0,
+    norm_clip=5.0,
+    norm_eps=0.01,
+    clip_target=True,
+    action_l2=1.0,
+    random_eps=0.3,
+    cycle_episodes=2,
+    inputs="observation_goal",
+    note="Plappert et al. 2018 (arXiv:1802.09464, Sec. 2 and Appendix) as OpenAI baselines' "
+    "her/experiment/config.py DEFAULT_PARAMS runs it, without its MPI workers (one worker, "
+    "rollout_batch_size 2): actor and critic 3x256 ReLU, tanh actor output, Adam lr 1e-3 both, "
+    "batch 256, gamma 0.98, polyak 0.95 (tau 0.05), buffer 1e6 transitions, action_l2 1.0, "
+    "Gaussian noise 0.2 and a uniform random action with probability 0.3, future strategy k=4, "
+    "observation and goal normalised (clip_obs 200, clip 5, eps 0.01), TD target clipped to "
+    "[-1/(1-gamma), 0]; cycles of 2 episodes, then 40 gradient steps, then one target update "
+    "(n_batches 40); 10 deterministic evaluation episodes (n_test_rollouts 10). Not as baselines: "
+    "PyTorch's nn.Linear initialisation (baselines: TensorFlow's Glorot uniform), the actor's "
+    "step uses the critic its own step has just updated (baselines computes both gradients "
+    "before either step), and the episodes of a cycle run one after the other.",
+)
+
+_HER_SB3 = HERConfig(
+    hidden=(400, 300),
+    activation="relu",
+    tanh_output=True,
+    actor_lr=1e-3,
+    critic_lr=1e-3,
+    gamma=0.99,
+    tau=0.005,
+    batch_size=256,
+    buffer_size=1_000_000,
+    learning_starts=100,
+    train_freq=1,
+    gradient_steps=1,
+    noise="gaussian",
+    noise_mu=0.0,
+    noise_sigma=0.1,
+    eval_interval=2000,
+    eval_episodes=10,
+    n_sampled_goal=4,
+    normalize=False,
+    clip_target=False,
+    action_l2=0.0,
+    random_eps=0.0,
+    cycle_episodes=0,
+    inputs="sorted_keys",
+    note="stable-baselines3 2.x DDPG('MultiInputPolicy', env, replay_buffer_class="
+    "HerReplayBuffer) with its defaults (stable_baselines3/ddpg/ddpg.py, "
+    "her/her_replay_buffer.py): net_arch [400, 300] ReLU, learning_rate 1e-3, gamma 0.99, "
+    "tau 0.005, batch 256, buffer 1e6, learning_starts 100, train_freq 1, gradient_steps 1, "
+    "n_sampled_goal 4, goal_selection_strategy 'future' (goals relabelled when sampled), the "
+    "Dict's arrays concatenated in sorted key order (achieved_goal, desired_goal, observation); "
+    "no normalisation, no target clipping, no action L2. The one value not SB3's default: "
+    "Gaussian action noise sigma 0.1, because SB3's DDPG has no action noise by default and "
+    "would not explore. Evaluation: 10 deterministic episodes every 2000 env steps.",
+)
+
+HER_PRESETS: dict[str, HERConfig] = {"her": _HER, "her-sb3": _HER_SB3}
+PRESETS.update(HER_PRESETS)
+
+# FetchReach is solved within 20k env steps (the issue's target; rl-baselines3-zoo trains
+# her.yml's FetchReach for 20k); harder goal tasks need a budget of their own.
+DEFAULT_BUDGETS.update({"her": {"steps": 20_000}, "her-sb3": {"steps": 20_000}})

@@ -25,7 +25,7 @@ from mjinspect.agents.ddpg.noise import GaussianNoise, OrnsteinUhlenbeckNoise, o
 from mjinspect.agents.ddpg.version import AGENT_VERSION
 
 
-def _evaluation_env(env: gymnasium.Env) -> tuple[gymnasium.Env, str]:
+def evaluation_env(env: gymnasium.Env) -> tuple[gymnasium.Env, str]:
     """A separate instance of the same task, and how it was made.
 
     Prefers the env's full spec (id, kwargs, time limit and recorded wrappers); if a wrapper cannot
@@ -79,7 +79,7 @@ def evaluate(
     return EvalPoint(env_steps=env_steps, returns=returns, lengths=lengths)
 
 
-def _noise(
+def make_noise(
     cfg: DDPGConfig, act_dim: int, rng: np.random.Generator
 ) -> OrnsteinUhlenbeckNoise | GaussianNoise:
     """The exploration noise ``cfg.noise`` names, drawing from the run's generator."""
@@ -183,12 +183,12 @@ class _Run:
         self.agent = DDPGAgent(obs_dim, act_dim, cfg, rng=rng)
         capacity = cfg.buffer_size if steps is None else max(1, min(cfg.buffer_size, steps))
         self.buffer = ReplayBuffer(capacity, obs_dim, act_dim)
-        self.noise = _noise(cfg, act_dim, rng)
+        self.noise = make_noise(cfg, act_dim, rng)
         self.do_eval = cfg.eval_episodes > 0
         self.eval_seed = int(rng.integers(2**31 - 1))
         self.eval_env: gymnasium.Env | None
         self.eval_env, self.eval_env_how = (
-            _evaluation_env(env) if self.do_eval else (None, "no evaluation")
+            evaluation_env(env) if self.do_eval else (None, "no evaluation")
         )
         env.action_space.seed(seed)
         obs, _ = env.reset(seed=seed)
