@@ -124,8 +124,9 @@ def _ddpg(name: str) -> AlgoSpec:
 
     return AlgoSpec(
         name=name,
-        # the HER fields are settable too; on a plain preset they are refused as bad settings
-        config_cls=ddpg.HERConfig,
+        # the fields --set/--grid may change: DDPGConfig's, which every preset has (the HER
+        # presets' own fields, ddpg.HERConfig's, come with the preset)
+        config_cls=ddpg.DDPGConfig,
         presets=dict(ddpg.PRESETS),
         budgets={k: Budget(**own[k]) if k in own else _DDPG_BUDGET for k in ddpg.PRESETS},
         train=ddpg.train,

@@ -344,7 +344,8 @@ def test_the_history_says_which_records_the_installed_agent_computes_again():
     assert not spec.same_results(2) and not spec.same_results(1)  # version 3 rounds differently
 
 
-@pytest.mark.parametrize("preset", sorted(ddpg.PRESETS))
+# the HER presets train on goal envs: tests/agents/test_her.py
+@pytest.mark.parametrize("preset", sorted(set(ddpg.PRESETS) - set(ddpg.HER_PRESETS)))
 def test_every_preset_trains(preset):
     cfg = dataclasses.replace(
         ddpg.PRESETS[preset], learning_starts=50, batch_size=16, eval_interval=100, eval_episodes=1

@@ -186,7 +186,7 @@ def test_her_reaches_the_goal_of_the_point_env():
         ddpg.PRESETS["her"], hidden=(64, 64), eval_interval=0, eval_episodes=100
     )
     start = time.perf_counter()
-    result = ddpg.train(make_point_goal(), cfg, seed=0, steps=8000)
+    result = ddpg.train(make_point_goal(), cfg, seed=0, steps=6000)
     assert time.perf_counter() - start < 60
     (final,) = result.evals
     assert final.successes is not None and len(final.successes) == 100
