@@ -91,6 +91,9 @@ class EpisodeReplay:
         self.pos = 0
         self.size = 0
         self.last_episode = slice(0, 0)  # the rows of the episode added last
+        self.episodes_added = 0
+        self._valid = np.zeros(0, dtype=np.int64)
+        self._valid_key: tuple[int, int, int] = (0, 0, 0)
         self._samples: dict[int, tuple[np.ndarray, GoalSample]] = {}
 
     def column(self, name: str) -> np.ndarray:
@@ -103,7 +106,16 @@ class EpisodeReplay:
     @property
     def n_valid(self) -> int:
         """Transitions that may be sampled."""
-        return int(self.column("valid")[: self.size].sum())
+        return int(self.valid_rows().size)
+
+    def valid_rows(self) -> np.ndarray:
+        """The rows that may be sampled, ascending; found again only after the buffer changed
+        (an episode added, or ``data``, ``pos`` and ``size`` restored from a checkpoint)."""
+        key = (self.size, self.pos, self.episodes_added)
+        if self._valid_key != key:
+            self._valid = np.flatnonzero(self.column("valid")[: self.size, 0])
+            self._valid_key = key
+        return self._valid
 
     def add_episode(
         self,
@@ -147,6 +159,7 @@ class EpisodeReplay:
         self.pos = (start + n) % self.capacity
         self.size = max(self.size, start + n)
         self.last_episode = slice(start, start + n)
+        self.episodes_added += 1
 
     def _invalidate(self, rows: np.ndarray) -> None:
         """Mark invalid every stored episode with a row in ``rows`` (about to be overwritten)."""
@@ -175,10 +188,7 @@ class EpisodeReplay:
         Raises:
             ValueError: if no episode is stored.
         """
-        if within is None:
-            valid = np.flatnonzero(self.column("valid")[: self.size, 0])
-        else:
-            valid = np.arange(self.size)[within]
+        valid = self.valid_rows() if within is None else np.arange(self.size)[within]
         if valid.size == 0:
             raise ValueError("cannot sample from an empty episode buffer")
         rows = valid[rng.integers(0, valid.size, size=batch_size)]
