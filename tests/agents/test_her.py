@@ -144,6 +144,23 @@ def test_relabelled_rewards_are_fetchs_compute_reward():
     _check_relabelling(env, 4)
 
 
+def test_the_fixed_split_relabels_sb3s_share_of_every_batch():
+    env = make_point_goal()
+    buf = EpisodeReplay(1000, GoalSpaces.of(env), 2, n_sampled_goal=4, split="fixed")
+    full = _fill(env, 3, k=4)
+    buf.add_episode(*_episode_arrays(full, 0))
+    sample = buf.sample(256, np.random.default_rng(0))
+    np.testing.assert_array_equal(sample.relabelled, np.arange(256) < 204)  # int(0.8 * 256)
+
+
+def _episode_arrays(buf: EpisodeReplay, start: int):
+    n = int(buf.column("length")[start, 0])
+    rows = slice(start, start + n)
+    obs = np.vstack([buf.column("obs")[rows], buf.column("next_obs")[start + n - 1]])
+    ag = np.vstack([buf.column("ag")[rows], buf.column("next_ag")[start + n - 1]])
+    return obs, ag, buf.column("goal")[rows], buf.column("action")[rows], np.zeros(n)
+
+
 def test_k_0_relabels_nothing():
     buf = _fill(make_point_goal(), 3, k=0)
     sample = buf.sample(500, np.random.default_rng(0))

@@ -260,6 +260,8 @@ DEFAULT_BUDGETS: dict[str, dict[str, int]] = {
 
 GoalInputs = Literal["observation_goal", "sorted_keys"]
 GOAL_INPUTS: tuple[str, ...] = ("observation_goal", "sorted_keys")
+RelabelSplit = Literal["random", "fixed"]
+RELABEL_SPLITS: tuple[str, ...] = ("random", "fixed")
 
 
 @dataclass(frozen=True)
@@ -280,6 +282,10 @@ class HERConfig(DDPGConfig):
     ``1 − 1/(1 + k)`` (0.8 for k = 4), by the goal achieved at a later step of its episode
     (Andrychowicz et al. 2017, Sec. 4.5; baselines' ``her/her_sampler.py``, ``replay_k``);
     0: none."""
+    relabel_split: RelabelSplit = "fixed"
+    """``"fixed"``: exactly ``int(future_p · batch_size)`` rows of each mini-batch are relabelled,
+    as stable-baselines3 2.x's ``HerReplayBuffer.sample`` does; ``"random"``: each row with
+    probability ``future_p``, as baselines' ``her/her_sampler.py`` does."""
     normalize: bool = False
     """Normalise observation and goal with running mean and std (baselines' ``her/normalizer.py``)
     before the networks see them."""
@@ -325,6 +331,11 @@ class HERConfig(DDPGConfig):
         for name in ("normalize", "clip_target"):
             if not isinstance(getattr(self, name), bool):
                 raise TypeError(f"HERConfig.{name} must be a bool, got {getattr(self, name)!r}")
+        if self.relabel_split not in RELABEL_SPLITS:
+            raise ValueError(
+                f"HERConfig.relabel_split must be one of {RELABEL_SPLITS}, "
+                f"got {self.relabel_split!r}"
+            )
         if self.inputs not in GOAL_INPUTS:
             raise ValueError(f"HERConfig.inputs must be one of {GOAL_INPUTS}, got {self.inputs!r}")
         checks = {
@@ -373,6 +384,7 @@ _HER = HERConfig(
     eval_interval=2000,
     eval_episodes=10,
     n_sampled_goal=4,
+    relabel_split="random",
     normalize=True,
     norm_clip_obs=200.0,
     norm_clip=5.0,
@@ -414,6 +426,7 @@ _HER_SB3 = HERConfig(
     eval_interval=2000,
     eval_episodes=10,
     n_sampled_goal=4,
+    relabel_split="fixed",
     normalize=False,
     clip_target=False,
     action_l2=0.0,
@@ -424,7 +437,8 @@ _HER_SB3 = HERConfig(
     "HerReplayBuffer) with its defaults (stable_baselines3/ddpg/ddpg.py, "
     "her/her_replay_buffer.py): net_arch [400, 300] ReLU, learning_rate 1e-3, gamma 0.99, "
     "tau 0.005, batch 256, buffer 1e6, learning_starts 100, train_freq 1, gradient_steps 1, "
-    "n_sampled_goal 4, goal_selection_strategy 'future' (goals relabelled when sampled), the "
+    "n_sampled_goal 4, goal_selection_strategy 'future' (goals relabelled when sampled: "
+    "int(0.8 * 256) = 204 rows of each batch), the "
     "Dict's arrays concatenated in sorted key order (achieved_goal, desired_goal, observation); "
     "no normalisation, no target clipping, no action L2. The one value not SB3's default: "
     "Gaussian action noise sigma 0.1, because SB3's DDPG has no action noise by default and "

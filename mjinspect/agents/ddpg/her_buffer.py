@@ -22,6 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from mjinspect.agents.ddpg.config import RelabelSplit
 from mjinspect.agents.ddpg.goalenv import GoalSpaces
 
 
@@ -63,6 +64,10 @@ class EpisodeReplay:
         spaces: the goal env's sizes and reward function.
         act_dim: action size.
         n_sampled_goal: k; a sampled transition is relabelled with probability ``1 − 1/(1 + k)``.
+        split: ``"random"``: each sampled transition is relabelled with that probability, as
+            baselines' ``her_sampler.py`` does; ``"fixed"``: the first ``int(future_p · n)`` rows
+            of a batch of ``n`` are, as stable-baselines3 2.x's ``HerReplayBuffer.sample``
+            (``nb_virtual = int(self.her_ratio * batch_size)``).
 
     Attributes:
         data: ``(capacity x width)`` float32, a row per transition (see the module docstring);
@@ -72,8 +77,15 @@ class EpisodeReplay:
     """
 
     def __init__(
-        self, capacity: int, spaces: GoalSpaces, act_dim: int, *, n_sampled_goal: int
+        self,
+        capacity: int,
+        spaces: GoalSpaces,
+        act_dim: int,
+        *,
+        n_sampled_goal: int,
+        split: RelabelSplit = "random",
     ) -> None:
+        self.split = split
         if capacity <= 0 or capacity >= 2**24:
             raise ValueError(f"capacity must be in [1, 2**24), got {capacity}")
         self.capacity = int(capacity)
@@ -178,7 +190,8 @@ class EpisodeReplay:
         """Draw ``batch_size`` valid transitions uniformly (with replacement) and relabel them.
 
         Draws from ``rng`` in this order: the rows, then whether each is relabelled (one uniform
-        per row), then each row's future step (one integer per row).
+        per row; none with the ``"fixed"`` split), then each row's future step (one integer per
+        row).
 
         Args:
             batch_size: rows to draw.
@@ -192,7 +205,10 @@ class EpisodeReplay:
         if valid.size == 0:
             raise ValueError("cannot sample from an empty episode buffer")
         rows = valid[rng.integers(0, valid.size, size=batch_size)]
-        relabelled = rng.random(batch_size) < self.future_p
+        if self.split == "fixed":
+            relabelled = np.arange(batch_size) < int(self.future_p * batch_size)
+        else:
+            relabelled = rng.random(batch_size) < self.future_p
         t = self.column("t")[rows, 0].astype(np.int64)
         length = self.column("length")[rows, 0].astype(np.int64)
         start = self.column("start")[rows, 0].astype(np.int64)

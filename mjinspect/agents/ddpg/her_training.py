@@ -246,7 +246,13 @@ class _HerRun:
             action_l2=cfg.action_l2,
         )
         capacity = cfg.buffer_size if steps is None else max(1, min(cfg.buffer_size, steps))
-        self.buffer = EpisodeReplay(capacity, spaces, act_dim, n_sampled_goal=cfg.n_sampled_goal)
+        self.buffer = EpisodeReplay(
+            capacity,
+            spaces,
+            act_dim,
+            n_sampled_goal=cfg.n_sampled_goal,
+            split=cfg.relabel_split,
+        )
         self.noise = make_noise(cfg, act_dim, rng)
         self.do_eval = cfg.eval_episodes > 0
         self.eval_seed = int(rng.integers(2**31 - 1))
