@@ -219,10 +219,9 @@ class DDPGAgent:
         return mean_q
 
     def actor_loss(self, batch: Batch) -> float:
-        """``−mean(Q(s, μ(s))) + action_l2 · mean(μ(s)²)`` without dropout or any change."""
+        """``−mean(Q(s, μ(s))) + action_l2 · mean(μ(s)²)`` without dropout or any change: the
+        loss `actor_gradient` differentiates (a linear output is not clipped here either)."""
         action = self.actor.forward(batch.obs)
-        if not self.cfg.tanh_output:
-            action = np.clip(action, -1.0, 1.0)
         penalty = self.action_l2 * float(np.mean(np.square(action)))
         return -float(np.mean(self.critic.forward(batch.obs, action))) + penalty
 
