@@ -124,11 +124,13 @@ def _ddpg(name: str) -> AlgoSpec:
     own = ddpg.DEFAULT_BUDGETS
 
     def preflight(env: Env, cfg: Any) -> Preflight:
-        ddpg.check_spaces(env)  # one line before training, not a traceback in a worker
+        ddpg.check_config(env, cfg)  # one line before training, not a traceback in a worker
         return Preflight()
 
     return AlgoSpec(
         name=name,
+        # the fields --set/--grid may change: DDPGConfig's, which every preset has (the HER
+        # presets' own fields, ddpg.HERConfig's, come with the preset)
         config_cls=ddpg.DDPGConfig,
         presets=dict(ddpg.PRESETS),
         budgets={k: Budget(**own[k]) if k in own else _DDPG_BUDGET for k in ddpg.PRESETS},

@@ -4,6 +4,7 @@ words of the options (exit code 2), the summary table, ``bench report``."""
 from __future__ import annotations
 
 import os
+import json
 import subprocess
 import sys
 
@@ -219,19 +220,18 @@ def test_the_summary_table_fits_80_columns_without_cutting_ids_or_numbers(tmp_pa
 
 def test_bench_imports_the_package_that_registers_an_id(tmp_path):
     # bench takes no --import: a package's id is found in a fresh process by the package that
-    # claims it (here the test session cannot show it, having put the registry back), and an env
-    # DDPG cannot train is refused in one line before any work
+    # claims it (here the test session cannot show it, having put the registry back); DDPG on a
+    # goal Dict trains with HER and the record says so
     pytest.importorskip("gymnasium_robotics")
     cmd = [sys.executable, "-m", "mjinspect", "bench", "--algo", "ddpg", "--env",
-           "PointMaze_UMaze-v3", "--steps", "5", "--results", str(tmp_path)]  # fmt: skip
-    out = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
-    assert out.returncode == 2, out.stderr
-    lines = [line for line in (out.stdout + out.stderr).splitlines() if line.strip()]
-    assert lines == [
-        "mjinspect: imported gymnasium_robotics, which registers PointMaze_UMaze-v3",
-        "error: ddpg on PointMaze_UMaze-v3: DDPG needs a 1-D Box observation space, got a Dict "
-        "(achieved_goal, desired_goal, observation): flatten it with "
-        "gymnasium.wrappers.FlattenObservation (mjinspect bench does for a Dict of arrays); a "
-        "goal Dict (observation, achieved_goal, desired_goal) needs HER",
-    ]
-    assert not list(tmp_path.rglob("*.json"))
+           "PointMaze_UMaze-v3", "--steps", "20", "--set", "eval_episodes=0",
+           "--results", str(tmp_path)]  # fmt: skip
+    out = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    assert "mjinspect: imported gymnasium_robotics, which registers PointMaze_UMaze-v3" in (
+        out.stdout + out.stderr
+    )
+    (record,) = [p for p in tmp_path.rglob("*.json") if p.parent.name == "ddpg"]
+    data = json.loads(record.read_text())
+    assert data["env_id"] == "PointMaze_UMaze-v3" and data["env_steps"] == 20
+    assert data["notes"]["algorithm"] == "DDPG+HER"
