@@ -28,7 +28,6 @@ from mjinspect.agents.common import SuccessRule
 from mjinspect.bench.errors import BenchError
 from mjinspect.errors import UserError
 
-GOAL_KEYS = frozenset({"observation", "achieved_goal", "desired_goal"})
 FLATTEN_WRAPPER = "gymnasium.wrappers.FlattenObservation"
 
 
@@ -71,15 +70,12 @@ class ImageObservation(BenchError):
 
 
 def is_goal_dict(env: Any) -> bool:
-    """Whether ``env``'s observation is a goal Dict with a ``compute_reward`` (as HER needs)."""
-    from gymnasium import spaces
+    """Whether ``env`` is a goal env HER trains (`mjinspect.agents.ddpg.is_goal_env`: a Dict of
+    1-D Boxes ``observation``/``achieved_goal``/``desired_goal`` and a ``compute_reward``).
+    Franka Kitchen's goals are Dicts of their own: it is flattened instead."""
+    from mjinspect.agents.ddpg import is_goal_env
 
-    space = env.observation_space
-    return (
-        isinstance(space, spaces.Dict)
-        and set(space.spaces) >= GOAL_KEYS
-        and callable(getattr(env.unwrapped, "compute_reward", None))
-    )
+    return is_goal_env(env)
 
 
 def image_key(space: Any, prefix: str = "") -> tuple[str, tuple[int, ...], str] | None:

@@ -143,3 +143,22 @@ def test_bench_refuses_a_goal_dict_for_ddpg_without_her_in_one_line(tmp_path):
     assert out.exit_code == 2
     assert "Traceback" not in out.output
     assert "a goal Dict (observation, achieved_goal, desired_goal) needs HER" in out.output
+
+
+class _GoalEnv(_DictEnv):
+    def compute_reward(self, achieved_goal, desired_goal, info):
+        return -np.ones(np.shape(achieved_goal)[:-1])
+
+
+def test_a_goal_dict_of_boxes_is_kept_for_ddpg_and_nested_goals_are_flattened():
+    box = gym.spaces.Box(-1.0, 1.0, (3,), np.float32)
+    flat_goals = _GoalEnv({"observation": box, "achieved_goal": box, "desired_goal": box})
+    kept = flatten_observation(flat_goals, "Goal-v0", keep_goal_dict=True)
+    assert kept.env is flat_goals and kept.flattening is None
+    # Franka Kitchen's goals are Dicts of their own (one per task): HER cannot take them, so
+    # DDPG gets the flattened observation
+    nested = gym.spaces.Dict({"microwave": gym.spaces.Box(-1.0, 1.0, (1,), np.float32)})
+    kitchen = _GoalEnv({"observation": box, "achieved_goal": nested, "desired_goal": nested})
+    flat = flatten_observation(kitchen, "Kitchen-v0", keep_goal_dict=True)
+    assert flat.flattening is not None
+    assert flat.env.observation_space.shape == (5,)
