@@ -26,8 +26,20 @@ def _std(xs: Sequence[float]) -> float | None:
     return float(np.std(np.asarray(xs, dtype=np.float64), ddof=1)) if len(xs) > 1 else None
 
 
-def eval_means(record: AnyRun) -> dict[int, float]:
-    """env steps → mean evaluation return of one record (ours or external)."""
+METRICS = ("return", "success")
+"""What an evaluation point is judged by: its mean return, or the fraction of its episodes that
+succeeded (where the record measured success: the family's rule, `mjinspect.bench.success`)."""
+
+
+def eval_means(record: AnyRun, metric: str = "return") -> dict[int, float]:
+    """env steps → mean evaluation return (or success rate) of one record (ours or external);
+    with ``metric="success"``, only the points that measured success."""
+    if metric == "success":
+        return {
+            int(p.env_steps): _mean(p.successes)
+            for p in record.evaluations
+            if getattr(p, "successes", None)
+        }
     return {int(p.env_steps): _mean(p.returns) for p in record.evaluations if p.returns}
 
 
@@ -87,8 +99,9 @@ class AtSteps:
         return _mean(self.wall_times) if self.wall_times else None
 
 
-def at_steps(records: Iterable[AnyRun], env_steps: int) -> AtSteps | None:
-    """The runs of ``records`` that have an evaluation at ``env_steps`` (None if none has).
+def at_steps(records: Iterable[AnyRun], env_steps: int, metric: str = "return") -> AtSteps | None:
+    """The runs of ``records`` that have an evaluation at ``env_steps`` (None if none has); their
+    ``returns`` are the ``metric`` (`METRICS`) of each.
 
     Wall times of runs recorded before evaluation times were kept are their whole wall time when
     ``env_steps`` is where they ended (an upper bound, counted in ``bounded``).
@@ -96,7 +109,7 @@ def at_steps(records: Iterable[AnyRun], env_steps: int) -> AtSteps | None:
     rets, seeds, walls = [], [], []
     bounded = 0
     for rec in sorted(records, key=lambda r: r.seed):
-        means = eval_means(rec)
+        means = eval_means(rec, metric)
         if env_steps in means:
             rets.append(means[env_steps])
             seeds.append(int(rec.seed))
@@ -136,9 +149,9 @@ def max_average_eval(records: Sequence[AnyRun]) -> BestPoint | None:
     return BestPoint(_mean([c[best] for c in curves]), best)
 
 
-def first_reaching(record: AnyRun, value: float) -> int | None:
-    """The first evaluation point whose mean return is ≥ ``value``."""
-    return next((s for s, m in sorted(eval_means(record).items()) if m >= value), None)
+def first_reaching(record: AnyRun, value: float, metric: str = "return") -> int | None:
+    """The first evaluation point whose mean return (or success rate) is ≥ ``value``."""
+    return next((s for s, m in sorted(eval_means(record, metric).items()) if m >= value), None)
 
 
 def matching(
@@ -149,8 +162,10 @@ def matching(
     preset: str,
     steps: int | None = None,
     overrides: Mapping[str, object] | None = None,
+    kwargs: Mapping[str, object] | None = None,
 ) -> list[RunRecord]:
-    """Records of one task, algorithm and preset with these overrides (default none), no kwargs.
+    """Records of one task, algorithm and preset with these overrides and env kwargs (default
+    none of either).
 
     ``steps`` keeps only runs with that step budget; None keeps every budget.
     """
@@ -161,7 +176,7 @@ def matching(
         and r.algo == algo
         and r.preset == preset
         and dict(r.overrides) == dict(overrides or {})
-        and not r.env_kwargs
+        and dict(r.env_kwargs) == dict(kwargs or {})
         and (steps is None or r.budget.steps == steps)
     ]
 

@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import Any
 
 from mjinspect.bench.evals import (
+    METRICS,
     AtSteps,
     SidePair,
     at_steps,
@@ -25,7 +26,7 @@ from mjinspect.bench.record import RunRecord
 from mjinspect.errors import UserError
 
 _TARGET_KEYS = {"name", "env", "algo", "preset", "steps", "measure", "at", "at_least", "seeds",
-                "against", "set"}  # fmt: skip
+                "against", "set", "metric", "kw"}  # fmt: skip
 
 
 class Measure(enum.StrEnum):
@@ -68,6 +69,8 @@ class BenchTarget:
     seeds: int  # runs needed before the target is judged
     against: str | None  # an external library: ours must match its return in less wall time
     overrides: dict[str, Any] = field(default_factory=dict)  # the runs' config overrides
+    metric: str = "return"  # what is judged: the evaluation return or success rate (`METRICS`)
+    kwargs: dict[str, Any] = field(default_factory=dict)  # the runs' env kwargs (``kw``)
 
 
 def load_targets(path: str | Path) -> list[BenchTarget]:
@@ -96,6 +99,8 @@ def load_targets(path: str | Path) -> list[BenchTarget]:
             raise UserError(f"{where}: measure eval_at needs at = ENV_STEPS")
         if "at_least" not in t and "against" not in t:
             raise UserError(f"{where} needs at_least or against")
+        if t.get("metric", "return") not in METRICS:
+            raise UserError(f"{where}: metric must be one of {', '.join(METRICS)}")
         out.append(
             BenchTarget(
                 name=str(t["name"]),
@@ -109,6 +114,8 @@ def load_targets(path: str | Path) -> list[BenchTarget]:
                 seeds=int(t.get("seeds", 1)),
                 against=None if t.get("against") is None else str(t["against"]),
                 overrides=dict(t.get("set", {})),
+                metric=str(t.get("metric", "return")),
+                kwargs=dict(t.get("kw", {})),
             )
         )
     return out
@@ -140,8 +147,9 @@ def _judge_reaches(target: BenchTarget, ours: Sequence[RunRecord]) -> Judgement:
     assert target.at_least is not None
     if not ours:
         return Judgement(target, Verdict.PENDING, 0, Pending.NO_RUNS)
-    firsts = tuple(first_reaching(r, target.at_least) for r in ours)
-    best = tuple(max(eval_means(r).values(), default=float("nan")) for r in ours)
+    metric = target.metric
+    firsts = tuple(first_reaching(r, target.at_least, metric) for r in ours)
+    best = tuple(max(eval_means(r, metric).values(), default=float("nan")) for r in ours)
     facts = dict(first_reached=firsts, best=best)
     if len(ours) < target.seeds:
         return Judgement(target, Verdict.PENDING, len(ours), Pending.TOO_FEW_SEEDS, **facts)
@@ -156,11 +164,12 @@ def judge(
 ) -> Judgement:
     """Check one target against our records and other libraries' runs."""
     ours = matching(records, env_id=target.env, algo=target.algo, preset=target.preset,
-                    steps=target.steps, overrides=target.overrides)  # fmt: skip
+                    steps=target.steps, overrides=target.overrides,
+                    kwargs=target.kwargs)  # fmt: skip
     if target.measure == Measure.REACHES:
         return _judge_reaches(target, ours)
     assert target.at is not None
-    point = at_steps(ours, target.at)
+    point = at_steps(ours, target.at, target.metric)
     if point is None:
         return Judgement(target, Verdict.PENDING, 0, Pending.NOT_REACHED)
     n = len(point.returns)
@@ -169,7 +178,7 @@ def judge(
     if target.against is not None:
         runs = [e for e in external if e.library == target.against and e.env_id == target.env
                 and e.algo == target.algo and e.preset == target.preset]  # fmt: skip
-        theirs = at_steps(runs, target.at)
+        theirs = at_steps(runs, target.at, target.metric)
         if theirs is None:
             return Judgement(target, Verdict.PENDING, n, Pending.NO_EXTERNAL, ours=point)
         pairs = tuple(side_by_side_pairs(runs, ours, target.at))

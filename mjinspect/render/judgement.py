@@ -33,6 +33,11 @@ def _kilo(steps: int) -> str:
     return f"{steps // 1000}k"
 
 
+def _what(j: Judgement) -> str:
+    """What is measured, as the sentence names it."""
+    return "success rate" if j.target.metric == "success" else "evaluation return"
+
+
 def measured_text(j: Judgement) -> str:
     """What the records show of ``j``'s target, in one sentence (no trailing period)."""
     t = j.target
@@ -45,13 +50,15 @@ def measured_text(j: Judgement) -> str:
         words = f"{len(reached)} of {len(j.first_reached)} seeds reach {_num(t.at_least)}"
         if reached:
             words += " (first at " + ", ".join(f"{_kilo(f)}" for f in reached) + " steps)"
-        words += "; best evaluation per seed " + ", ".join(_num(b) for b in j.best)
+        words += f"; best {_what(j)} per seed " + ", ".join(_num(b) for b in j.best)
         return words + needed
     assert t.at is not None
     if j.pending == Pending.NOT_REACHED or j.ours is None:
         return f"no run has reached {_kilo(t.at)} steps yet"
     point = j.ours
     words = f"{_stat(point)} at {_kilo(t.at)} steps over {count(len(point.returns), 'run')}"
+    if t.metric == "success":
+        words = f"{_what(j)} {words}"
     if point.wall_mean is not None:
         words += f", reached in {point.wall_mean:.0f} s on average" + _bounded(point)
     if t.at_least is not None:

@@ -110,3 +110,47 @@ def test_the_reference_file_targets_load():
     assert {t.env for t in targets} >= {"InvertedPendulum-v5", "HalfCheetah-v5"}
     assert any(t.against == "stable-baselines3" for t in targets)
     assert {t.measure for t in targets} == {Measure.EVAL_AT, Measure.REACHES}
+
+
+def _with_successes(record, successes: dict[int, list[float]], kwargs=None):
+    import dataclasses
+
+    evals = tuple(
+        dataclasses.replace(e, successes=tuple(successes[e.env_steps]))
+        if e.env_steps in successes
+        else e
+        for e in record.evaluations
+    )
+    return dataclasses.replace(record, evaluations=evals, env_kwargs=dict(kwargs or {}))
+
+
+def test_a_success_target_is_judged_on_the_success_rate_not_the_return():
+    # returns far below the bar (−2 per episode) while the success rate is 1.0 and 0.9
+    runs = [
+        _with_successes(make_record(0, {20: [-2.0, -2.0]}, env="FetchReach-v4"), {20: [1.0, 1.0]}),
+        _with_successes(make_record(1, {20: [-2.0, -2.0]}, env="FetchReach-v4"), {20: [1.0, 0.8]}),
+    ]
+    target = _target(env="FetchReach-v4", metric="success", at_least=0.95, seeds=2)
+    j = judge(target, runs)
+    assert j.verdict == Verdict.MET and j.ours.returns == (1.0, 0.9)
+    assert measured_text(j).startswith("success rate 0.95 ± 0.0707 at 0k steps over 2 runs")
+    missed = judge(_target(env="FetchReach-v4", metric="success", at_least=0.96, seeds=2), runs)
+    assert missed.verdict == Verdict.MISSED
+    # a record that did not measure success at that point is not counted as 0
+    unmeasured = [make_record(0, {20: [-2.0]}, env="FetchReach-v4")]
+    assert judge(target, unmeasured).pending == Pending.NOT_REACHED
+
+
+def test_a_target_with_env_kwargs_matches_only_runs_with_those_kwargs():
+    reach = _with_successes(make_record(0, {20: [1.0]}, env="MW"), {20: [1.0]}, {"env_name": "r"})
+    push = _with_successes(make_record(1, {20: [1.0]}, env="MW"), {20: [0.0]}, {"env_name": "p"})
+    target = _target(env="MW", metric="success", at_least=0.9, kwargs={"env_name": "r"})
+    j = judge(target, [reach, push])
+    assert j.verdict == Verdict.MET and j.ours.seeds == (0,)
+    assert judge(_target(env="MW", at_least=0.0), [reach, push]).pending == Pending.NOT_REACHED
+
+
+def test_the_reference_file_judges_fetch_reach_on_success():
+    targets = {t.env: t for t in load_targets("benchmarks/reference.toml") if t.preset == "her"}
+    assert targets["FetchReach-v4"].metric == "success"
+    assert targets["FetchReach-v4"].at_least == 0.95
