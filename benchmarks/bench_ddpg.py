@@ -162,6 +162,12 @@ def _parse() -> argparse.Namespace:
         help="the key of our run record that trains at the same time, one core each, with "
         "nothing else running: the pair whose wall times the reference target compares",
     )
+    r.add_argument(
+        "--beside-note",
+        default="trained at the same time as this mjinspect run, one core each, with nothing "
+        "else running",
+        help="how the pair was trained, kept in the record (say so when it was not at once)",
+    )
     return p.parse_args()
 
 
@@ -977,9 +983,7 @@ def _sb3_run(args: argparse.Namespace) -> None:
     model, settings = _sb3_model(args, cfg, env)
     model.learn(total_timesteps=args.steps, callback=Evaluate())
     wall = time.perf_counter() - started
-    note = (
-        "trained at the same time as this mjinspect run, one core each, with nothing else running"
-    )
+    note = args.beside_note
     record = {
         "schema": "mjinspect-external-run/1",
         "library": "stable-baselines3",
