@@ -72,7 +72,9 @@ def measured_text(j: Judgement) -> str:
                 f"; no run of ours was recorded side by side with a {t.against} run yet "
                 "(`benchmarks/bench_ddpg.py sb3-run --beside KEY`), so wall times are not compared"
             )
-        words += f"; wall time to {_kilo(t.at)} steps, run side by side: " + ", ".join(
-            f"ours {p.ours_wall_s:.0f} s vs {p.their_wall_s:.0f} s" for p in j.pairs
+        words += (
+            f"; wall time to {_kilo(t.at)} steps, one core each "
+            "(each pair's record says how it ran): "
+            + ", ".join(f"ours {p.ours_wall_s:.0f} s vs {p.their_wall_s:.0f} s" for p in j.pairs)
         )
     return words + needed

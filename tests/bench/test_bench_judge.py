@@ -64,7 +64,7 @@ def test_against_needs_a_higher_return_and_less_wall_time_side_by_side():
     j = judge(t, ours, paired)
     assert j.verdict == Verdict.MET and j.theirs.mean == 4000.0 and len(j.pairs) == 1
     assert "stable-baselines3: 4000" in measured_text(j)
-    assert "run side by side: ours 500 s vs 800 s" in measured_text(j)
+    assert "one core each (each pair's record says how it ran): ours 500 s vs 800 s" in measured_text(j)
     # beside our seed 1, which took 900 s: slower side by side
     slower = [make_external(0, {20: [4000.0]}, [800.0], beside="k1")]
     assert judge(t, ours, slower).verdict == Verdict.MISSED

@@ -3,8 +3,8 @@ words of the options (exit code 2), the summary table, ``bench report``."""
 
 from __future__ import annotations
 
-import os
 import json
+import os
 import subprocess
 import sys
 
