@@ -8,7 +8,7 @@ typed in but the published numbers (``mjinspect/data/published.toml``).
 
 from __future__ import annotations
 
-from collections.abc import Collection, Sequence
+from collections.abc import Collection, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -61,6 +61,24 @@ class BenchTask:
     def anchor(self) -> str:
         """The id of its section on the run-records page (``records.md#runs-Ant-v5``)."""
         return f"runs-{safe_name(self.env_id)}"
+
+    def for_page(self, kwargs: Mapping[str, Any]) -> BenchTask | None:
+        """The rows of the page of this env id made with ``kwargs``: a row is left out when it
+        set a kwarg the page also sets, to another value (Meta-World's one id, ``Meta-World/MT1``,
+        has a page per ``env_name``); a row with kwargs the page leaves at their default stays
+        (``HalfCheetah-v5`` with another ``ctrl_cost_weight``). The learning curves draw every
+        row of the env id, so a page that loses a row loses them (None: no row left)."""
+
+        def fits(row: BenchRow) -> bool:
+            own = row.group.env_kwargs
+            return all(k not in kwargs or kwargs[k] == v for k, v in own.items())
+
+        rows = tuple(r for r in self.rows if fits(r))
+        if not rows:
+            return None
+        if len(rows) == len(self.rows):
+            return self
+        return BenchTask(self.env_id, rows, ())
 
 
 @dataclass(frozen=True)

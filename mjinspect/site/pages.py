@@ -141,7 +141,9 @@ def _task_pages(
             layout_error=d.layout_error,
             pair=pair_of.get(d.task.target),
             atlas=page_of_family.get(d.task.family),
-            bench_task=content.bench.tasks.get(d.task.target),
+            bench_task=_bench_of(content.bench, d),
+            family_runs=_family_runs(content, d),
+            bench_command=_bench_command(d),
             use_in_code="../use-in-code.md",
             audit=task_view(content.audits.get(d.task.slug)),
             # the rows' bodies, for the 3D view (none without one)
@@ -150,6 +152,38 @@ def _task_pages(
             **common,
         )
     return out
+
+
+def _bench_of(bench: Benchmarks, d: Described) -> Any:
+    """The benchmark rows of ``d``'s page (`BenchTask.for_page`), or None."""
+    task = bench.tasks.get(d.task.target)
+    return None if task is None else task.for_page(dict(d.task.kwargs))
+
+
+def _bench_command(d: Described) -> str:
+    """The command that records a DDPG run of ``d``'s task: its env id and the kwargs that make
+    the task (Meta-World's ``env_name``), not those its page was described seeded with
+    (`mjinspect.site.atlas.SEEDS`: the bench seeds the env itself)."""
+    from mjinspect.site.atlas import SEEDS
+
+    kw = "".join(
+        f" --kw {k}={v}"
+        for k, v in d.task.kwargs.items()
+        if not (k in SEEDS and SEEDS[k] == v)
+    )
+    return f"mjinspect bench --algo ddpg --env {d.task.target}{kw}"
+
+
+def _family_runs(content: SiteContent, d: Described) -> list[Described]:
+    """The other tasks of ``d``'s family whose pages show recorded runs (for a page without
+    its own: where its family's runs are)."""
+    return [
+        o
+        for o in content.described
+        if o.task.family == d.task.family
+        and o.task.slug != d.task.slug
+        and _bench_of(content.bench, o) is not None
+    ]
 
 
 def _built(d: Described) -> dict[str, Any] | None:

@@ -55,3 +55,24 @@ def test_the_benchmark_and_records_pages_say_when_an_older_agent_made_records(tm
     current = dataclasses.replace(bench, older=())
     page = render("site/records.md.j2", bench=current, results="results", ref=ref)
     assert "older agent" not in page
+
+
+def test_a_task_page_shows_only_the_rows_of_its_own_task():
+    """Meta-World's one id has a page per env_name: a row made with another env_name is left
+    out (and with it the curves, which draw every row); a row with a kwarg the page leaves at
+    its default stays."""
+    from types import SimpleNamespace
+
+    from mjinspect.site.benchmarks import BenchTask
+
+    def row(**kw):
+        return SimpleNamespace(group=SimpleNamespace(env_kwargs=kw), success=None)
+
+    reach, push, plain = row(env_name="reach-v3"), row(env_name="push-v3"), row()
+    task = BenchTask("Meta-World/MT1", (reach, push, plain), (("ddpg", "curve.png"),))
+    on_reach = task.for_page({"env_name": "reach-v3", "seed": 0})
+    assert on_reach.rows == (reach, plain) and on_reach.curves == ()
+    assert task.for_page({"env_name": "basketball-v3"}).rows == (plain,)
+    cheetah = BenchTask("HalfCheetah-v5", (plain, row(ctrl_cost_weight=0.2)), (("ddpg", "c.png"),))
+    assert cheetah.for_page({}) is cheetah
+    assert BenchTask("X", (push,), ()).for_page({"env_name": "reach-v3"}) is None
