@@ -250,7 +250,12 @@ def _draw(
 ) -> np.ndarray:
     renderer.update_scene(data, camera=camera)
     if fast:
+        # An animation frame: no reflection and no shadow. Each shadow-casting light costs a
+        # pass of its own on llvmpipe: measured at 320x240 (2026-12-22, both cores busy), a frame
+        # of Meta-World's reach-v3 takes 58 ms with shadows and 24 ms without, Ant-v5 16 and 6,
+        # Humanoid-v5 29 and 15. The stills keep both.
         renderer.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = 0
+        renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = 0
     return renderer.render().copy()
 
 
