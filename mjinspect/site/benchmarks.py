@@ -294,6 +294,43 @@ def load_benchmarks(
     )
 
 
+@dataclass(frozen=True)
+class FamilyBench:
+    """The benchmark rows of one family's tasks, for its table on the benchmarks page."""
+
+    title: str
+    rows: tuple[tuple[str | None, str, BenchRow], ...]  # (task page slug or None, env id, row)
+
+    @property
+    def judged(self) -> bool:
+        """Whether a run of the family measured success."""
+        return any(row.success is not None for _, _, row in self.rows)
+
+
+def family_tables(
+    bench: Benchmarks, described: Sequence[Described], titles: Mapping[str, str]
+) -> tuple[FamilyBench, ...]:
+    """The rows of ``bench`` grouped by the family of their task's page (in ``titles``' order;
+    an env id without a page last, under "Other"), each row linked to the page of its own task
+    (Meta-World's rows to the page of their ``env_name``: `BenchTask.for_page`)."""
+    out: dict[str, list[tuple[str | None, str, BenchRow]]] = {}
+    for env_id, bt in sorted(bench.tasks.items()):
+        pages = [d for d in described if d.task.target == env_id]
+        for row in bt.rows:
+            own = next(
+                (d for d in pages if bt.for_page(dict(d.task.kwargs)) is not None
+                 and row in bt.for_page(dict(d.task.kwargs)).rows
+                 and set(row.group.env_kwargs) <= set(d.task.kwargs)),
+                pages[0] if pages else None,
+            )  # fmt: skip
+            family = own.task.family if own is not None else "other"
+            out.setdefault(family, []).append((own.task.slug if own else None, env_id, row))
+    order = [*titles, *sorted(set(out) - set(titles))]
+    return tuple(
+        FamilyBench(titles.get(name, "Other"), tuple(out[name])) for name in order if name in out
+    )
+
+
 def _record_link(path: Path, results: Path) -> str:
     """A record's JSON as the site publishes it, relative to docs/."""
     return "assets/records/" + path.relative_to(results).as_posix()
@@ -328,6 +365,14 @@ class VsRandom:
         if ev is None or self.random is None:
             return None
         return ev.mean > self.random.mean
+
+    @property
+    def below(self) -> bool:
+        """Whether the final evaluation return is below the random mean: not only not above it
+        (a sparse task's 0 against a random policy's 0, or FetchPush's −50 against −50, is
+        equal, not below)."""
+        ev = self.row.group.final_eval
+        return ev is not None and self.random is not None and ev.mean < self.random.mean
 
 
 @dataclass(frozen=True)

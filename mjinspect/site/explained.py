@@ -120,7 +120,7 @@ def same_results(tasks: Mapping[str, BenchTask]) -> dict[str, tuple[SameResult, 
 
 def below_random(vs: Sequence[VsRandom]) -> tuple[VsRandom, ...]:
     """The configurations whose final evaluation return is below the random policy's mean."""
-    return tuple(v for v in vs if v.beats is False)
+    return tuple(v for v in vs if v.below)
 
 
 # --------------------------------------------------------------------------- reproductions

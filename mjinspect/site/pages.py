@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING, Any
 
 from mjinspect.introspect.versions import versions
 from mjinspect.render.audit import overview_view, task_view
-from mjinspect.site.benchmarks import Benchmarks, reference_facts
+from mjinspect.site.benchmarks import Benchmarks, family_tables, reference_facts
 from mjinspect.site.claims import judge_paper
 from mjinspect.site.cli_reference import cli_page
 from mjinspect.site.described import Described
@@ -120,6 +120,9 @@ def _common(content: SiteContent, family_pages: Sequence[FamilyPage]) -> dict[st
         "version_pairs": content.pairs,
         "bench": content.bench,
         "ref": reference_facts(content.bench, content.described, content.sweeps, content.results),
+        "family_bench": family_tables(
+            content.bench, content.described, {fp.name: fp.title for fp in family_pages}
+        ),
     }
 
 

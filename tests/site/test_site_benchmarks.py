@@ -10,7 +10,7 @@ from benchtools import make_record
 from mjinspect.agents import ddpg, registry
 from mjinspect.bench.record import write_record
 from mjinspect.render.markdown import render
-from mjinspect.site.benchmarks import load_benchmarks, older_agents
+from mjinspect.site.benchmarks import family_tables, load_benchmarks, older_agents
 
 
 def _records():
@@ -40,7 +40,9 @@ def test_the_benchmark_and_records_pages_say_when_an_older_agent_made_records(tm
         below_rows=lambda ids: (),
     )
     for page in ("benchmarks", "records"):
-        text = render(f"site/{page}.md.j2", bench=bench, results="results", described=[], ref=ref)
+        tables = family_tables(bench, [], {})
+        text = render(f"site/{page}.md.j2", bench=bench, results="results", described=[], ref=ref,
+                      family_bench=tables)  # fmt: skip
         assert '!!! note "Records of an older ddpg agent"' in text
         assert (
             "1 of the 2 ddpg records were made by an older agent than the installed one "
@@ -76,3 +78,34 @@ def test_a_task_page_shows_only_the_rows_of_its_own_task():
     cheetah = BenchTask("HalfCheetah-v5", (plain, row(ctrl_cost_weight=0.2)), (("ddpg", "c.png"),))
     assert cheetah.for_page({}) is cheetah
     assert BenchTask("X", (push,), ()).for_page({"env_name": "reach-v3"}) is None
+
+
+def test_the_benchmarks_page_has_a_table_per_family_each_row_linked_to_its_own_task():
+    from types import SimpleNamespace
+
+    from mjinspect.site.benchmarks import BenchTask
+
+    def row(**kw):
+        return SimpleNamespace(group=SimpleNamespace(env_kwargs=kw), success=None)
+
+    def page(target, slug, family, **kw):
+        return SimpleNamespace(task=SimpleNamespace(target=target, slug=slug, family=family,
+                                                    kwargs=kw))  # fmt: skip
+
+    reach, plain, cheetah = row(env_name="reach-v3"), row(), row()
+    bench = SimpleNamespace(tasks={
+        "Meta-World/MT1": BenchTask("Meta-World/MT1", (reach, plain), ()),
+        "HalfCheetah-v5": BenchTask("HalfCheetah-v5", (cheetah,), ()),
+        "Gone-v0": BenchTask("Gone-v0", (row(),), ()),
+    })  # fmt: skip
+    described = [
+        page("Meta-World/MT1", "MW_abalone", "metaworld", env_name="abalone-v3", seed=0),
+        page("Meta-World/MT1", "MW_reach", "metaworld", env_name="reach-v3", seed=0),
+        page("HalfCheetah-v5", "HalfCheetah-v5", "gymnasium"),
+    ]
+    titles = {"gymnasium": "Gymnasium", "metaworld": "Meta-World"}
+    tables = family_tables(bench, described, titles)
+    assert [t.title for t in tables] == ["Gymnasium", "Meta-World", "Other"]
+    assert [(slug, r) for slug, _, r in tables[1].rows] == [("MW_reach", reach),
+                                                            ("MW_abalone", plain)]  # fmt: skip
+    assert tables[2].rows[0][0] is None  # no page of Gone-v0 on the site

@@ -55,8 +55,11 @@ def _write(tmp_path, records):
 
 
 def _page(bench_, ref=None, described=()):
+    from mjinspect.site.benchmarks import family_tables
+
+    tables = family_tables(bench_, list(described), {})
     return render("site/benchmarks.md.j2", bench=bench_, results="results",
-                  described=list(described), ref=ref or _ref())  # fmt: skip
+                  described=list(described), ref=ref or _ref(), family_bench=tables)  # fmt: skip
 
 
 def test_equal_results_of_qlearning_and_sarsa_are_explained_by_their_records(tmp_path):
@@ -107,7 +110,10 @@ def test_a_configuration_below_the_random_policy_is_flagged(tmp_path):
     rand = SimpleNamespace(mean=112.0, std=20.0)
     low = VsRandom("Humanoid-v5", row, rand, 10, 250)
     high = VsRandom("Humanoid-v5", row, SimpleNamespace(mean=50.0, std=1.0), 10, 250)
-    assert below_random([low, high]) == (low,)
+    # equal is not below (a sparse task's 0 against a random policy's 0): it does not beat it
+    equal = VsRandom("Humanoid-v5", row, SimpleNamespace(mean=60.5, std=0.0), 10, 250)
+    assert below_random([low, high, equal]) == (low,)
+    assert equal.beats is False and not equal.below
     text = _page(b, _ref(below_rows=lambda ids: (low,) if "Humanoid-v5" in ids else ()))
     assert (
         '!!! warning "Below a uniform random policy"\n'

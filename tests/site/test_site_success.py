@@ -10,7 +10,7 @@ from benchtools import make_record
 
 from mjinspect.bench.record import Evaluation, SuccessInfo, write_record
 from mjinspect.render.markdown import render
-from mjinspect.site.benchmarks import load_benchmarks
+from mjinspect.site.benchmarks import family_tables, load_benchmarks
 
 REF = SimpleNamespace(
     sweep_file=None, commands=(), vs_random=(), published={}, side={}, sweeps_of=lambda r: (),
@@ -35,9 +35,11 @@ def test_a_run_whose_success_stays_at_0_says_so_plainly(tmp_path):
     (row,) = bench.tasks["FetchReach-v4"].rows
     assert row.success == "success 0 of 20 evaluation episodes: a baseline, not hidden"
     for page in ("benchmarks", "records"):
-        text = render(f"site/{page}.md.j2", bench=bench, results="results", described=[], ref=REF)
+        text = render(f"site/{page}.md.j2", bench=bench, results="results", described=[], ref=REF,
+                      family_bench=family_tables(bench, [], {}))  # fmt: skip
         assert "final evaluation success" in text
-    text = render("site/benchmarks.md.j2", bench=bench, results="r", described=[], ref=REF)
+    text = render("site/benchmarks.md.j2", bench=bench, results="r", described=[], ref=REF,
+                  family_bench=family_tables(bench, [], {}))  # fmt: skip
     assert "| success 0 of 20 evaluation episodes: a baseline, not hidden |" in text
 
 
@@ -53,8 +55,10 @@ def test_tasks_judged_by_return_alone_get_no_success_column(tmp_path):
     bench = _bench(tmp_path, [make_record(0, {100: [1.0]})])
     assert not bench.tasks["HalfCheetah-v5"].judged
     for page in ("benchmarks", "records"):
-        text = render(f"site/{page}.md.j2", bench=bench, results="results", described=[], ref=REF)
+        text = render(f"site/{page}.md.j2", bench=bench, results="results", described=[], ref=REF,
+                      family_bench=family_tables(bench, [], {}))  # fmt: skip
         assert "success" not in text.lower()
     mixed = _bench(tmp_path, [_judged(3, (1.0,))])
-    text = render("site/benchmarks.md.j2", bench=mixed, results="r", described=[], ref=REF)
+    text = render("site/benchmarks.md.j2", bench=mixed, results="r", described=[], ref=REF,
+                  family_bench=family_tables(mixed, [], {}))  # fmt: skip
     assert "*-*: the family is judged by return alone" in text
