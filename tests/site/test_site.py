@@ -505,7 +505,8 @@ def test_benchmark_page_checks_the_sweeps_and_targets(built):
     assert "| sweep `tiny` plans 3 runs of this setting: 2 recorded, 1 to run |" in runs
     assert "sweep `tiny`" not in _page(built, ENV).split("## Benchmarks", 1)[1]
     # the command that recorded both runs, and the sweep that plans the same two runs
-    assert "| `test` | 2 | tiny (2) |" in page
+    # (each word of a command held on one line: it breaks between words only)
+    assert '| <code><span class="mji-nobr">test</span></code> | 2 | tiny (2) |' in page
     curve = next((built["out"] / "docs" / "assets" / "bench").glob("*qlearning*.png"))
     assert f'??? note "{ENV}"' in page and f"(assets/bench/{curve.name})" in page
 
