@@ -44,9 +44,13 @@ def test_an_old_external_record_without_successes_stays_valid_and_means_not_meas
     assert point.mean_return == -3.0
 
 
-def test_the_committed_external_records_have_no_successes_and_load():
+def test_the_committed_external_records_load_with_successes_where_measured():
+    # the flat HalfCheetah runs measured none (absent, not 0); the DDPG+HER runs every one
     runs = load_external(ROOT / "results")
-    assert runs and all(p.successes is None for r in runs for p in r.evaluations)
+    flat = [r for r in runs if r.env_id == "HalfCheetah-v5"]
+    her = [r for r in runs if r.preset == "her-sb3"]
+    assert flat and all(p.successes is None for r in flat for p in r.evaluations)
+    assert her and all(len(p.successes) == len(p.returns) for r in her for p in r.evaluations)
 
 
 @pytest.mark.parametrize("bad", [[1.0], [1.0, "yes"], "11", {"a": 1}, 1])

@@ -24,7 +24,7 @@ def test_reference_sweep_parses_and_plans():
     assert sweeps.results == "results" and sweeps.results_dir(None) == Path("results")
     assert sweeps.results_dir(Path("elsewhere")) == Path("elsewhere")
     names = {e.name for e in entries}
-    assert names == {
+    gymnasium_sweeps = {
         "paper-tabular",
         "paper-ddpg",
         "paper-nets-default",
@@ -32,6 +32,11 @@ def test_reference_sweep_parses_and_plans():
         "ddpg-all",
         "ddpg-long",
     }
+    # issue 32's sweeps of the other families (each run in the venv its family builds in)
+    families = {"her-fetch", "her-sb3-side", "her-hand", "ddpg-metaworld", "ddpg-kitchen",
+                "tabular-families-33", "her-maze", "her-sb3-maze", "ddpg-dmc", "ddpg-adroit",
+                "tabular-families"}  # fmt: skip
+    assert names == gymnasium_sweeps | families
     paper = [e for e in entries if e.name == "paper-tabular"]
     assert [e.algo for e in paper] == ["qlearning", "sarsa"]
     assert paper[0].grid == {"alpha": (0.01, 0.05, 0.1, 0.5, 1.0)} and paper[0].episodes == 500
@@ -45,7 +50,7 @@ def test_reference_sweep_parses_and_plans():
         plan = bench.plan_sweep(**e.plan_args(), results_dir=ROOT / "results")
         assert len(plan.runs) == 3 * points[e.name]
     planned = [bench.plan_sweep(**e.plan_args(), results_dir=ROOT / "results", check=False)
-               for e in entries]  # fmt: skip
+               for e in entries if e.name in gymnasium_sweeps]  # fmt: skip
     assert sum(len(p.runs) for p in planned) == 150
     assert all(not p.todo for p in planned)
 
